@@ -1,0 +1,13 @@
+//! cdpr: complete stiffness of planar cable-driven parallel robots, at sweep scale.
+//!
+//! Data flow: [`sweep`] (spec → plan → run) evaluates [`model`] poses in parallel and
+//! writes through [`lake`]; [`query`], [`plot`], [`optimize`] and [`trajectory`] build on
+//! the lake and the model. [`cli`] holds the argument types and handlers of the binary.
+pub mod cli;
+pub mod lake;
+pub mod model;
+pub mod optimize;
+pub mod plot;
+pub mod query;
+pub mod sweep;
+pub mod trajectory;

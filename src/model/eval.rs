@@ -1,0 +1,296 @@
+//! The pose kernel: geometry, tensions, stiffness and indices for one pose (MODEL §2–§6).
+use super::indices;
+use super::robot::{Kind, MAX_CABLES, Robot};
+use super::tension::{self, TensionPolicy, Tensions};
+use nalgebra::Matrix3;
+
+/// Complete `K = JᵀK_qJ + K_τ`, or the conventional `JᵀK_qJ` (MODEL §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum StiffnessForm {
+    #[default]
+    Complete,
+    Conventional,
+}
+
+impl StiffnessForm {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StiffnessForm::Complete => "complete",
+            StiffnessForm::Conventional => "conventional",
+        }
+    }
+}
+
+/// What the kernel computes: the tension policy and the stiffness form.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Options {
+    pub policy: TensionPolicy,
+    pub stiffness: StiffnessForm,
+}
+
+/// Outcome of one pose. Only `Feasible` poses are in a stiffness map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Status {
+    /// Tensions within bounds and K positive definite.
+    Feasible,
+    /// No tension distribution within bounds (or a jammed motor cannot reach).
+    #[default]
+    Infeasible,
+    /// The structure matrix has rank < M (or a cable has zero length).
+    Singular,
+    /// Tensions feasible but K is not positive definite.
+    NotPd,
+}
+
+impl Status {
+    /// The lake spelling: `feasible`, `infeasible`, `singular`, `not_pd`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Feasible => "feasible",
+            Status::Infeasible => "infeasible",
+            Status::Singular => "singular",
+            Status::NotPd => "not_pd",
+        }
+    }
+    /// Tensions exist (feasible or not positive definite): K and indices are meaningful.
+    pub fn has_tensions(self) -> bool {
+        matches!(self, Status::Feasible | Status::NotPd)
+    }
+}
+
+/// Stiffness indices of MODEL §5. NaN where undefined (rotational entries for 2T,
+/// compliance-based entries when K is singular, everything when infeasible).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Indices {
+    /// Directional stiffness `1/(uᵀCu)` along X, along Y (N/m) and about Z (N·m/rad).
+    pub kx: f64,
+    pub ky: f64,
+    pub krz: f64,
+    /// Single-dimensional stiffness along X and Y (N/m); unit-homogenised for 1R2T.
+    pub ke_x: f64,
+    pub ke_y: f64,
+    /// Inverse condition number λ_min/λ_max in [0, 1] (translational, homogenised, for 1R2T).
+    pub kappa: f64,
+    /// Stiffness-ellipse area: π λ₁λ₂ (2T), π σ₁σ₂ (1R2T).
+    pub ellipse_area: f64,
+    /// Elastic potential energy ½K_jj of a unit deflection along X, Y, about Z.
+    pub energy_x: f64,
+    pub energy_y: f64,
+    pub energy_rz: f64,
+    /// K positive definite.
+    pub positive_definite: bool,
+}
+
+impl Default for Indices {
+    fn default() -> Self {
+        Indices {
+            kx: f64::NAN,
+            ky: f64::NAN,
+            krz: f64::NAN,
+            ke_x: f64::NAN,
+            ke_y: f64::NAN,
+            kappa: f64::NAN,
+            ellipse_area: f64::NAN,
+            energy_x: f64::NAN,
+            energy_y: f64::NAN,
+            energy_rz: f64::NAN,
+            positive_definite: false,
+        }
+    }
+}
+
+/// Everything the kernel computes for one pose; reused across poses (no allocation).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct PoseResult {
+    pub status: Status,
+    /// Cable lengths `l_i`, indexed like the intact robot.
+    pub lengths: [f64; MAX_CABLES],
+    /// Tensions, indexed like the intact robot; 0 for a failed or slack cable, NaN when infeasible.
+    pub tau: [f64; MAX_CABLES],
+    /// Stiffness matrix in the platform-translating frame; 2T uses the top-left 2×2.
+    pub k: Matrix3<f64>,
+    /// Compliance `C = K⁻¹` (NaN when K is singular); 2T uses the top-left 2×2.
+    pub c: Matrix3<f64>,
+    pub idx: Indices,
+}
+
+/// A robot at a fixed orientation φ: rotated attachments precomputed once per job.
+#[derive(Clone, Copy, Debug)]
+pub struct Oriented {
+    pub(crate) robot: Robot,
+    pub(crate) phi: f64,
+    /// `b_i = R(φ) b'_i` for each modelled cable.
+    pub(crate) b: [[f64; 2]; MAX_CABLES],
+}
+
+impl Robot {
+    /// Fixes the platform orientation φ (radians; ignored for 2T).
+    pub fn at_phi(&self, phi: f64) -> Oriented {
+        let (s, c) = if self.kind == Kind::R1T2 {
+            phi.sin_cos()
+        } else {
+            (0.0, 1.0)
+        };
+        let mut b = [[0.0; 2]; MAX_CABLES];
+        for (i, bi) in b.iter_mut().enumerate().take(self.n) {
+            let a = self.attach[i];
+            *bi = [c * a[0] - s * a[1], s * a[0] + c * a[1]];
+        }
+        Oriented {
+            robot: *self,
+            phi,
+            b,
+        }
+    }
+
+    /// Convenience: evaluates one pose `[x, y, φ]` (φ ignored for 2T).
+    pub fn evaluate(&self, pose: [f64; 3], opts: &Options) -> PoseResult {
+        let mut out = PoseResult::default();
+        self.at_phi(pose[2]).evaluate(pose[0], pose[1], opts, &mut out);
+        out
+    }
+}
+
+/// Per-pose geometry of the modelled cables (MODEL §2).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Geometry {
+    pub m: usize,
+    pub n: usize,
+    /// Rows of J: `[u_x, u_y, b×u]`.
+    pub j: [[f64; 3]; MAX_CABLES],
+    /// Rows of G: `[−u_y, u_x, b·u]`.
+    pub gr: [[f64; 3]; MAX_CABLES],
+    pub l: [f64; MAX_CABLES],
+    /// Cable stiffness `k_i = EA/(l_i + l_c)`.
+    pub k: [f64; MAX_CABLES],
+    pub lo: [f64; MAX_CABLES],
+    pub hi: [f64; MAX_CABLES],
+}
+
+impl Oriented {
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+    pub fn phi(&self) -> f64 {
+        self.phi
+    }
+
+    /// Evaluates the pose `(x, y)` into `out`. Allocation-free.
+    pub fn evaluate(&self, x: f64, y: f64, opts: &Options, out: &mut PoseResult) {
+        let r = &self.robot;
+        out.idx = Indices::default();
+        out.k = Matrix3::zeros();
+        out.c = Matrix3::from_element(f64::NAN);
+        for t in out.tau.iter_mut().take(r.n_def) {
+            *t = f64::NAN;
+        }
+        // Geometry of every modelled cable.
+        let mut geo = Geometry {
+            m: r.kind.dof(),
+            n: 0,
+            j: [[0.0; 3]; MAX_CABLES],
+            gr: [[0.0; 3]; MAX_CABLES],
+            l: [0.0; MAX_CABLES],
+            k: [0.0; MAX_CABLES],
+            lo: [0.0; MAX_CABLES],
+            hi: [0.0; MAX_CABLES],
+        };
+        // Map from kernel slot to intact-robot index.
+        let mut slot = [0usize; MAX_CABLES];
+        let mut singular = false;
+        let mut unreachable = false;
+        for i in 0..r.n {
+            let b = self.b[i];
+            let a = r.anchor[i];
+            let dx = x + b[0] - a[0];
+            let dy = y + b[1] - a[1];
+            let l = (dx * dx + dy * dy).sqrt();
+            out.lengths[r.orig[i]] = l;
+            if let Some((jam, lf)) = r.jam
+                && jam == i
+            {
+                // Jammed motor (MODEL §6): longer than l_f is unreachable, shorter is slack.
+                let tol = 1e-12 * lf.max(1.0);
+                if l > lf + tol {
+                    unreachable = true;
+                }
+                if l < lf - tol {
+                    out.tau[r.orig[i]] = 0.0;
+                    continue;
+                }
+            }
+            if l <= 0.0 {
+                singular = true;
+                continue;
+            }
+            let inv = 1.0 / l;
+            let (ux, uy) = (dx * inv, dy * inv);
+            let s = geo.n;
+            geo.j[s] = [ux, uy, b[0] * uy - b[1] * ux];
+            geo.gr[s] = [-uy, ux, b[0] * ux + b[1] * uy];
+            geo.l[s] = l;
+            let c = &r.cable[i];
+            geo.k[s] = c.ea / (l + c.lc);
+            geo.lo[s] = c.tau_min;
+            geo.hi[s] = c.tau_max;
+            slot[s] = r.orig[i];
+            geo.n += 1;
+        }
+        if singular {
+            out.status = Status::Singular;
+            return;
+        }
+        if unreachable {
+            out.status = Status::Infeasible;
+            return;
+        }
+        let mut ten = Tensions::default();
+        let st = tension::distribute(&geo, &r.load, opts.policy, &mut ten);
+        if st != Status::Feasible {
+            out.status = st;
+            return;
+        }
+        for s in 0..geo.n {
+            out.tau[slot[s]] = ten.tau[s];
+        }
+        stiffness(&geo, &ten.tau, opts.stiffness, &mut out.k);
+        out.idx = indices::compute(r.kind, &out.k, &mut out.c);
+        out.status = if out.idx.positive_definite {
+            Status::Feasible
+        } else {
+            Status::NotPd
+        };
+    }
+}
+
+/// K for tensions `tau` (MODEL §4). Writes the M×M block of `k`; the rest stays zero.
+pub(crate) fn stiffness(
+    geo: &Geometry,
+    tau: &[f64; MAX_CABLES],
+    form: StiffnessForm,
+    k: &mut Matrix3<f64>,
+) {
+    let m = geo.m;
+    let complete = form == StiffnessForm::Complete;
+    let mut a = [[0.0f64; 3]; 3];
+    for s in 0..geo.n {
+        let jr = &geo.j[s];
+        let gr = &geo.gr[s];
+        let kq = geo.k[s];
+        let kt = if complete { tau[s] / geo.l[s] } else { 0.0 };
+        for p in 0..m {
+            for q in p..m {
+                a[p][q] += kq * jr[p] * jr[q] + kt * gr[p] * gr[q];
+            }
+        }
+        if complete && m == 3 {
+            a[2][2] -= tau[s] * gr[2];
+        }
+    }
+    for p in 0..m {
+        for q in p..m {
+            k[(p, q)] = a[p][q];
+            k[(q, p)] = a[p][q];
+        }
+    }
+}

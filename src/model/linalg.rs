@@ -1,0 +1,1 @@
+//! Small fixed-size linear algebra for the pose kernel.

@@ -1,0 +1,404 @@
+//! Robot definitions (MODEL.md §1, §8): anchors, attachments, cables, load, failure.
+use super::error::ModelError;
+use std::fmt;
+use std::str::FromStr;
+
+/// Largest number of cables a robot may have (fixed-size pose kernel).
+pub const MAX_CABLES: usize = 8;
+
+/// Robot kind: 2T point mass (M = 2) or 1R2T planar rigid body (M = 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Kind {
+    /// Point-mass platform, pose `[x, y]`.
+    T2,
+    /// Rigid-body platform, pose `[x, y, phi]`.
+    R1T2,
+}
+
+impl Kind {
+    /// Degrees of freedom M.
+    pub fn dof(self) -> usize {
+        match self {
+            Kind::T2 => 2,
+            Kind::R1T2 => 3,
+        }
+    }
+    /// The spec/lake spelling: `"2t"` or `"1r2t"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Kind::T2 => "2t",
+            Kind::R1T2 => "1r2t",
+        }
+    }
+}
+
+impl fmt::Display for Kind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Elastic and tension properties of one cable.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cable {
+    /// Axial stiffness E·A in newtons.
+    pub ea: f64,
+    /// Extra cable length between pulley and drum, metres (MODEL §4).
+    pub lc: f64,
+    /// Lower tension bound, newtons.
+    pub tau_min: f64,
+    /// Upper tension bound, newtons.
+    pub tau_max: f64,
+}
+
+impl Cable {
+    /// A cable from modulus `e` (Pa) and diameter `d` (m): A = π d²/4.
+    pub fn from_diameter(e: f64, d: f64, lc: f64, tau_min: f64, tau_max: f64) -> Cable {
+        Cable::from_area(e, std::f64::consts::PI * d * d / 4.0, lc, tau_min, tau_max)
+    }
+    /// A cable from modulus `e` (Pa) and metallic area `a` (m²).
+    pub fn from_area(e: f64, a: f64, lc: f64, tau_min: f64, tau_max: f64) -> Cable {
+        Cable {
+            ea: e * a,
+            lc,
+            tau_min,
+            tau_max,
+        }
+    }
+    /// The thesis's rope: E = 57.3 GPa, d = 1.5 mm, l_c = 0.3 m, τ ∈ [5, 500] N.
+    pub fn thesis() -> Cable {
+        Cable::from_diameter(57.3e9, 0.0015, 0.3, 5.0, 500.0)
+    }
+}
+
+/// One cable's geometry: base anchor and platform-frame attachment (zero for 2T).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CableDef {
+    pub anchor: [f64; 2],
+    pub attach: [f64; 2],
+    pub cable: Cable,
+}
+
+/// A failure mode (MODEL §6). Cable indices are 0-based here and 1-based in text.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Failure {
+    #[default]
+    None,
+    /// Cable `i` broken: the robot loses the cable.
+    Cable(usize),
+    /// Motor of cable `cable` jammed with `length` metres of cable out.
+    Motor { cable: usize, length: f64 },
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Failure::None => f.write_str("none"),
+            Failure::Cable(i) => write!(f, "cable:{}", i + 1),
+            Failure::Motor { cable, length } => write!(f, "motor:{}@{}", cable + 1, length),
+        }
+    }
+}
+
+impl FromStr for Failure {
+    type Err = ModelError;
+    /// Parses `none`, `cable:I` or `motor:I@L` (I from 1).
+    fn from_str(s: &str) -> Result<Failure, ModelError> {
+        let bad = || ModelError::FailureSyntax {
+            text: s.to_string(),
+        };
+        let t = s.trim();
+        if t == "none" {
+            return Ok(Failure::None);
+        }
+        let index = |txt: &str| -> Result<usize, ModelError> {
+            let i: usize = txt.trim().parse().map_err(|_| bad())?;
+            if i == 0 {
+                return Err(bad());
+            }
+            Ok(i - 1)
+        };
+        if let Some(rest) = t.strip_prefix("cable:") {
+            return Ok(Failure::Cable(index(rest)?));
+        }
+        if let Some(rest) = t.strip_prefix("motor:") {
+            let (i, l) = rest.split_once('@').ok_or_else(bad)?;
+            let length: f64 = l.trim().parse().map_err(|_| bad())?;
+            if !length.is_finite() || length <= 0.0 {
+                return Err(bad());
+            }
+            return Ok(Failure::Motor {
+                cable: index(i)?,
+                length,
+            });
+        }
+        Err(bad())
+    }
+}
+
+/// Everything needed to build a [`Robot`]; validated by [`Robot::new`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotDef {
+    pub kind: Kind,
+    pub cables: Vec<CableDef>,
+    /// Platform mass in kg; 0 means a horizontal plane.
+    pub mass: f64,
+    /// Gravity in m/s², acting along −Y.
+    pub g: f64,
+    /// External wrench `[F_x, F_y, M_z]` (M_z ignored for 2T).
+    pub wrench: [f64; 3],
+}
+
+/// A validated robot: fixed-size arrays, cheap to copy, ready for the pose kernel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Robot {
+    pub(crate) kind: Kind,
+    /// Cables of the intact robot (before a cable failure removed one).
+    pub(crate) n_def: usize,
+    /// Cables the kernel models.
+    pub(crate) n: usize,
+    /// Index in the intact robot of each modelled cable.
+    pub(crate) orig: [usize; MAX_CABLES],
+    pub(crate) anchor: [[f64; 2]; MAX_CABLES],
+    pub(crate) attach: [[f64; 2]; MAX_CABLES],
+    pub(crate) cable: [Cable; MAX_CABLES],
+    /// `F = [F_x, F_y − m g, M_z]`, the wrench the cables must balance (MODEL §3).
+    pub(crate) load: [f64; 3],
+    pub(crate) mass: f64,
+    pub(crate) g: f64,
+    pub(crate) wrench: [f64; 3],
+    pub(crate) failure: Failure,
+    /// For a jammed motor: the modelled-cable index and its fixed length.
+    pub(crate) jam: Option<(usize, f64)>,
+}
+
+fn finite(field: impl Fn() -> String, v: f64) -> Result<f64, ModelError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ModelError::NotFinite {
+            field: field(),
+            value: v,
+        })
+    }
+}
+
+impl Robot {
+    /// Validates a definition: finite numbers, EA > 0, τ_min ≤ τ_max, n ≥ M+1, distinct anchors.
+    pub fn new(def: &RobotDef) -> Result<Robot, ModelError> {
+        let m = def.kind.dof();
+        let n = def.cables.len();
+        if n < m + 1 {
+            return Err(ModelError::TooFewCables {
+                kind: def.kind.as_str(),
+                needed: m + 1,
+                got: n,
+            });
+        }
+        if n > MAX_CABLES {
+            return Err(ModelError::TooManyCables {
+                got: n,
+                max: MAX_CABLES,
+            });
+        }
+        let mass = finite(|| "robot.mass".into(), def.mass)?;
+        if mass < 0.0 {
+            return Err(ModelError::Negative {
+                field: "robot.mass".into(),
+                value: mass,
+            });
+        }
+        let g = finite(|| "robot.g".into(), def.g)?;
+        for (k, w) in def.wrench.iter().enumerate() {
+            finite(|| format!("wrench.{}", ["fx", "fy", "mz"][k]), *w)?;
+        }
+        let mut robot = Robot {
+            kind: def.kind,
+            n_def: n,
+            n,
+            orig: [0; MAX_CABLES],
+            anchor: [[0.0; 2]; MAX_CABLES],
+            attach: [[0.0; 2]; MAX_CABLES],
+            cable: [Cable::thesis(); MAX_CABLES],
+            load: [def.wrench[0], def.wrench[1] - mass * g, def.wrench[2]],
+            mass,
+            g,
+            wrench: def.wrench,
+            failure: Failure::None,
+            jam: None,
+        };
+        if def.kind == Kind::T2 {
+            robot.load[2] = 0.0;
+        }
+        for (i, c) in def.cables.iter().enumerate() {
+            let no = i + 1;
+            for k in 0..2 {
+                finite(|| format!("cable {no}: anchor[{k}]"), c.anchor[k])?;
+                finite(|| format!("cable {no}: attach[{k}]"), c.attach[k])?;
+            }
+            if def.kind == Kind::T2 && (c.attach[0] != 0.0 || c.attach[1] != 0.0) {
+                return Err(ModelError::AttachOn2T { cable: no });
+            }
+            let cb = c.cable;
+            finite(|| format!("cable {no}: EA"), cb.ea)?;
+            finite(|| format!("cable {no}: lc"), cb.lc)?;
+            finite(|| format!("cable {no}: tau_min"), cb.tau_min)?;
+            finite(|| format!("cable {no}: tau_max"), cb.tau_max)?;
+            if cb.ea <= 0.0 {
+                return Err(ModelError::NotPositive {
+                    field: format!("cable {no}: EA (E times area)"),
+                    value: cb.ea,
+                });
+            }
+            if cb.lc < 0.0 {
+                return Err(ModelError::Negative {
+                    field: format!("cable {no}: lc"),
+                    value: cb.lc,
+                });
+            }
+            if cb.tau_min > cb.tau_max {
+                return Err(ModelError::TensionBounds {
+                    cable: no,
+                    tau_min: cb.tau_min,
+                    tau_max: cb.tau_max,
+                });
+            }
+            // The reference pose is the origin at phi = 0: a cable of length zero there
+            // means anchor and attachment coincide.
+            let d = [c.attach[0] - c.anchor[0], c.attach[1] - c.anchor[1]];
+            if d[0].hypot(d[1]) == 0.0 {
+                return Err(ModelError::CoincidentAnchor { cable: no });
+            }
+            for j in 0..i {
+                if def.cables[j].anchor == c.anchor && def.cables[j].attach == c.attach {
+                    return Err(ModelError::DuplicateAnchor {
+                        cable: no,
+                        other: j + 1,
+                    });
+                }
+            }
+            robot.orig[i] = i;
+            robot.anchor[i] = c.anchor;
+            robot.attach[i] = c.attach;
+            robot.cable[i] = cb;
+        }
+        Ok(robot)
+    }
+
+    /// Applies a failure (MODEL §6): a broken cable is removed (n−1 ≥ M cables remain);
+    /// a jammed motor keeps the cable and masks it per pose.
+    pub fn with_failure(&self, failure: Failure) -> Result<Robot, ModelError> {
+        if failure == Failure::None {
+            return Ok(*self);
+        }
+        if self.failure != Failure::None {
+            return Err(ModelError::AlreadyFailed {
+                existing: self.failure.to_string(),
+            });
+        }
+        let (i, _) = match failure {
+            Failure::Cable(i) => (i, 0.0),
+            Failure::Motor { cable, length } => (cable, length),
+            Failure::None => unreachable!(),
+        };
+        if i >= self.n {
+            return Err(ModelError::FailureIndex {
+                cable: i + 1,
+                n: self.n,
+            });
+        }
+        let mut r = *self;
+        r.failure = failure;
+        match failure {
+            Failure::Cable(_) => {
+                let mut k = 0;
+                for j in 0..self.n {
+                    if j != i {
+                        r.orig[k] = self.orig[j];
+                        r.anchor[k] = self.anchor[j];
+                        r.attach[k] = self.attach[j];
+                        r.cable[k] = self.cable[j];
+                        k += 1;
+                    }
+                }
+                r.n = self.n - 1;
+            }
+            Failure::Motor { length, .. } => {
+                if !length.is_finite() || length <= 0.0 {
+                    return Err(ModelError::NotPositive {
+                        field: format!("motor {} jam length", i + 1),
+                        value: length,
+                    });
+                }
+                r.jam = Some((i, length));
+            }
+            Failure::None => {}
+        }
+        Ok(r)
+    }
+
+    pub fn kind(&self) -> Kind {
+        self.kind
+    }
+    /// Cables of the intact robot (the length of every per-cable output).
+    pub fn n_cables(&self) -> usize {
+        self.n_def
+    }
+    /// Cables the kernel models (one fewer after a cable failure).
+    pub fn n_active(&self) -> usize {
+        self.n
+    }
+    pub fn failure(&self) -> Failure {
+        self.failure
+    }
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+    pub fn g(&self) -> f64 {
+        self.g
+    }
+    pub fn wrench(&self) -> [f64; 3] {
+        self.wrench
+    }
+    /// The wrench the cables balance, `[F_x, F_y − m g, M_z]` (MODEL §3).
+    pub fn load(&self) -> [f64; 3] {
+        self.load
+    }
+    /// Anchor of modelled cable `i`.
+    pub fn anchor(&self, i: usize) -> [f64; 2] {
+        self.anchor[i]
+    }
+    /// Platform-frame attachment of modelled cable `i`.
+    pub fn attach(&self, i: usize) -> [f64; 2] {
+        self.attach[i]
+    }
+    /// Properties of modelled cable `i`.
+    pub fn cable(&self, i: usize) -> Cable {
+        self.cable[i]
+    }
+    /// Index in the intact robot of modelled cable `i`.
+    pub fn original_index(&self, i: usize) -> usize {
+        self.orig[i]
+    }
+    /// The same robot with a different external wrench (gravity kept).
+    pub fn with_wrench(&self, wrench: [f64; 3]) -> Robot {
+        let mut r = *self;
+        r.wrench = wrench;
+        r.load = [wrench[0], wrench[1] - self.mass * self.g, wrench[2]];
+        if r.kind == Kind::T2 {
+            r.load[2] = 0.0;
+        }
+        r
+    }
+    /// Adds a force (e.g. centrifugal) to the load the cables balance.
+    pub fn with_extra_load(&self, f: [f64; 3]) -> Robot {
+        let mut r = *self;
+        for k in 0..3 {
+            r.load[k] += f[k];
+        }
+        if r.kind == Kind::T2 {
+            r.load[2] = 0.0;
+        }
+        r
+    }
+}
