@@ -1,1 +1,487 @@
-//! lake (to be written).
+//! The Parquet lake: versioned schemas (`schemas/*.json`), atomic part-file writers and
+//! the resume scan.
+//!
+//! Layout of one sweep: `<out>/<name>/{spec.toml, jobs/part-bNNNNNNNN.parquet,
+//! poses/part-bNNNNNNNN.parquet}`. A jobs file is the commit marker of its batch; done
+//! jobs are read from the `job_id` column of every jobs file, so merged (compacted) part
+//! files keep working.
+pub mod schema;
+
+pub use schema::{ColumnDef, TableSchema};
+
+use arrow::array::{AsArray, RecordBatch};
+use arrow::datatypes::{Float64Type, UInt64Type};
+use parquet::arrow::ArrowWriter;
+use parquet::arrow::ProjectionMask;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::basic::Compression;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Metadata key of the cdpr version that wrote a file.
+pub const META_VERSION: &str = "cdpr.version";
+/// Metadata key of the spec hash (see `Spec::hash`).
+pub const META_SPEC_HASH: &str = "cdpr.spec_hash";
+/// Metadata key of the schema, e.g. `jobs.v1`.
+pub const META_SCHEMA: &str = "cdpr.schema";
+/// Metadata key of the batch number.
+pub const META_BATCH: &str = "cdpr.batch";
+/// Metadata key of the shard, `K/N`.
+pub const META_SHARD: &str = "cdpr.shard";
+/// Metadata key of the batch's compute time in seconds.
+pub const META_ELAPSED: &str = "cdpr.elapsed_s";
+/// Metadata key of the number of poses the batch evaluated.
+pub const META_POSES: &str = "cdpr.poses";
+
+/// I/O and format errors of the lake; each names the file.
+#[derive(Debug, Error)]
+pub enum LakeError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: Parquet: {source}")]
+    Parquet {
+        path: PathBuf,
+        #[source]
+        source: parquet::errors::ParquetError,
+    },
+    #[error("{path}: Arrow: {source}")]
+    Arrow {
+        path: PathBuf,
+        #[source]
+        source: arrow::error::ArrowError,
+    },
+    #[error("{path}: {message}")]
+    Format { path: PathBuf, message: String },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> LakeError + '_ {
+    move |source| LakeError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn pq_err(path: &Path) -> impl FnOnce(parquet::errors::ParquetError) -> LakeError + '_ {
+    move |source| LakeError::Parquet {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The temporary name a file is written under before its rename: a dot file in the same
+/// folder (ignored by [`LakeDir::parts`]), unique per process.
+pub fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Writes `bytes` to `path` atomically (temp file, fsync, rename).
+pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), LakeError> {
+    let tmp = temp_path(path);
+    let res = (|| {
+        let mut f = fs::File::create(&tmp).map_err(io_err(&tmp))?;
+        f.write_all(bytes).map_err(io_err(&tmp))?;
+        f.sync_all().map_err(io_err(&tmp))?;
+        fs::rename(&tmp, path).map_err(io_err(path))
+    })();
+    if res.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    res
+}
+
+/// Writes record batches (all with one schema) to a Parquet file at `path` atomically:
+/// Snappy, row groups of up to 1 Mi rows, and `metadata` as key-value metadata.
+/// An empty `batches` writes a file with the schema and no rows.
+pub fn write_parquet_atomic(
+    path: &Path,
+    schema: arrow::datatypes::SchemaRef,
+    batches: &[RecordBatch],
+    metadata: &[(String, String)],
+) -> Result<(), LakeError> {
+    let tmp = temp_path(path);
+    let res = (|| {
+        let file = fs::File::create(&tmp).map_err(io_err(&tmp))?;
+        let kv = metadata
+            .iter()
+            .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+            .collect();
+        let props = WriterProperties::builder()
+            .set_compression(Compression::SNAPPY)
+            .set_max_row_group_row_count(Some(1 << 20))
+            .set_key_value_metadata(Some(kv))
+            .build();
+        let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err(&tmp))?;
+        for b in batches {
+            w.write(b).map_err(pq_err(&tmp))?;
+        }
+        let file = w.into_inner().map_err(pq_err(&tmp))?;
+        file.sync_all().map_err(io_err(&tmp))?;
+        fs::rename(&tmp, path).map_err(io_err(path))
+    })();
+    if res.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    res
+}
+
+/// Key-value metadata of a Parquet file.
+pub fn read_metadata(path: &Path) -> Result<Vec<(String, String)>, LakeError> {
+    let f = fs::File::open(path).map_err(io_err(path))?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(pq_err(path))?;
+    Ok(b.metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .map(|kv| {
+            kv.iter()
+                .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+                .collect()
+        })
+        .unwrap_or_default())
+}
+
+/// A set of job ids in `0..n`, one bit each.
+#[derive(Clone, Debug)]
+pub struct JobSet {
+    bits: Vec<u64>,
+    n: u64,
+    count: u64,
+}
+
+impl JobSet {
+    pub fn new(n: u64) -> JobSet {
+        JobSet {
+            bits: vec![0; n.div_ceil(64) as usize],
+            n,
+            count: 0,
+        }
+    }
+    /// Inserts `id`; returns false if it was already present.
+    pub fn insert(&mut self, id: u64) -> bool {
+        let (w, b) = ((id / 64) as usize, id % 64);
+        let was = self.bits[w] >> b & 1 == 1;
+        self.bits[w] |= 1 << b;
+        if !was {
+            self.count += 1;
+        }
+        !was
+    }
+    pub fn contains(&self, id: u64) -> bool {
+        id < self.n && self.bits[(id / 64) as usize] >> (id % 64) & 1 == 1
+    }
+    /// Number of ids in the set.
+    pub fn len(&self) -> u64 {
+        self.count
+    }
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+}
+
+/// One sweep's folder in the lake: `<out>/<name>/`.
+#[derive(Clone, Debug)]
+pub struct LakeDir {
+    pub root: PathBuf,
+}
+
+impl LakeDir {
+    /// The lake folder of sweep `name` under `out`.
+    pub fn new(out: &Path, name: &str) -> LakeDir {
+        LakeDir {
+            root: out.join(name),
+        }
+    }
+    pub fn spec_path(&self) -> PathBuf {
+        self.root.join("spec.toml")
+    }
+    pub fn jobs_dir(&self) -> PathBuf {
+        self.root.join("jobs")
+    }
+    pub fn poses_dir(&self) -> PathBuf {
+        self.root.join("poses")
+    }
+    /// `jobs/part-b{batch:08}.parquet`.
+    pub fn jobs_part(&self, batch: u64) -> PathBuf {
+        self.jobs_dir().join(part_name(batch))
+    }
+    /// `poses/part-b{batch:08}.parquet`.
+    pub fn poses_part(&self, batch: u64) -> PathBuf {
+        self.poses_dir().join(part_name(batch))
+    }
+    /// Creates `jobs/` and `poses/` and checks they are writable (probe file).
+    pub fn create(&self) -> Result<(), LakeError> {
+        for d in [self.jobs_dir(), self.poses_dir()] {
+            fs::create_dir_all(&d).map_err(io_err(&d))?;
+        }
+        let probe = self
+            .jobs_dir()
+            .join(format!(".probe-{}", std::process::id()));
+        fs::write(&probe, b"").map_err(io_err(&probe))?;
+        fs::remove_file(&probe).map_err(io_err(&probe))?;
+        Ok(())
+    }
+    /// Whether anything of a previous run is here (spec.toml or part files).
+    pub fn exists(&self) -> bool {
+        self.spec_path().exists()
+            || !self.parts(&self.jobs_dir()).unwrap_or_default().is_empty()
+            || !self.parts(&self.poses_dir()).unwrap_or_default().is_empty()
+    }
+    /// The `*.parquet` files of a folder (not dot files), sorted by name; none if it is missing.
+    pub fn parts(&self, dir: &Path) -> Result<Vec<PathBuf>, LakeError> {
+        let rd = match fs::read_dir(dir) {
+            Ok(rd) => rd,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+            Err(e) => return Err(io_err(dir)(e)),
+        };
+        let mut out = Vec::new();
+        for e in rd {
+            let e = e.map_err(io_err(dir))?;
+            let name = e.file_name().to_string_lossy().into_owned();
+            if !name.starts_with('.') && name.ends_with(".parquet") {
+                out.push(e.path());
+            }
+        }
+        out.sort();
+        Ok(out)
+    }
+    /// The jobs part files.
+    pub fn jobs_parts(&self) -> Result<Vec<PathBuf>, LakeError> {
+        self.parts(&self.jobs_dir())
+    }
+    /// The poses part files.
+    pub fn poses_parts(&self) -> Result<Vec<PathBuf>, LakeError> {
+        self.parts(&self.poses_dir())
+    }
+    /// Removes leftover temp files of batches for which `mine(batch)` holds (a killed run's).
+    pub fn remove_stale_temps(&self, mine: impl Fn(u64) -> bool) -> Result<(), LakeError> {
+        for dir in [self.jobs_dir(), self.poses_dir()] {
+            let Ok(rd) = fs::read_dir(&dir) else { continue };
+            for e in rd.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if let Some(b) = name
+                    .strip_prefix(".part-b")
+                    .and_then(|r| r.get(..8))
+                    .and_then(|d| d.parse::<u64>().ok())
+                    && name.contains(".tmp-")
+                    && mine(b)
+                {
+                    let p = e.path();
+                    fs::remove_file(&p).map_err(io_err(&p))?;
+                }
+            }
+        }
+        Ok(())
+    }
+    /// Job ids (`< n_jobs`) present in the `job_id` column of all jobs files. Checks each
+    /// file's `cdpr.spec_hash` against `spec_hash` and that no job appears twice.
+    pub fn done_jobs(&self, n_jobs: u64, spec_hash: &str) -> Result<JobSet, LakeError> {
+        let mut set = JobSet::new(n_jobs);
+        for path in self.jobs_parts()? {
+            check_file_hash(&path, spec_hash)?;
+            for_each_batch(&path, &["job_id"], |b| {
+                let ids = b.column(0).as_primitive::<UInt64Type>();
+                for id in ids.values().iter() {
+                    if *id >= n_jobs {
+                        return Err(format!(
+                            "job_id {id} is outside this sweep's 0..{n_jobs}; the file belongs to another sweep"
+                        ));
+                    }
+                    if !set.insert(*id) {
+                        return Err(format!(
+                            "job_id {id} appears twice in the lake; remove the duplicate part file or rerun with --overwrite"
+                        ));
+                    }
+                }
+                Ok(())
+            })?;
+        }
+        Ok(set)
+    }
+    /// The `k` jobs with the largest `area` (ties: smaller job_id first), streaming all files.
+    pub fn top_by_area(&self, k: usize) -> Result<Vec<(u64, f64)>, LakeError> {
+        let mut top: Vec<(u64, f64)> = Vec::with_capacity(k + 1);
+        for path in self.jobs_parts()? {
+            for_each_batch(&path, &["job_id", "area"], |b| {
+                let ids = b.column(0).as_primitive::<UInt64Type>();
+                let area = b.column(1).as_primitive::<Float64Type>();
+                for i in 0..b.num_rows() {
+                    let cand = (ids.value(i), area.value(i));
+                    let pos = top
+                        .iter()
+                        .position(|&(id, a)| cand.1 > a || (cand.1 == a && cand.0 < id))
+                        .unwrap_or(top.len());
+                    if pos < k {
+                        top.insert(pos, cand);
+                        top.truncate(k);
+                    }
+                }
+                Ok(())
+            })?;
+        }
+        Ok(top)
+    }
+}
+
+/// `part-b{batch:08}.parquet`.
+pub fn part_name(batch: u64) -> String {
+    format!("part-b{batch:08}.parquet")
+}
+
+/// Fails when a file's `cdpr.spec_hash` metadata differs from `spec_hash`.
+pub fn check_file_hash(path: &Path, spec_hash: &str) -> Result<(), LakeError> {
+    let meta = read_metadata(path)?;
+    match meta.iter().find(|(k, _)| k == META_SPEC_HASH) {
+        Some((_, h)) if h == spec_hash => Ok(()),
+        Some((_, h)) => Err(LakeError::Format {
+            path: path.to_path_buf(),
+            message: format!(
+                "written by a different spec (hash {h}, this spec {spec_hash}); rerun with --overwrite or choose another --out"
+            ),
+        }),
+        None => Err(LakeError::Format {
+            path: path.to_path_buf(),
+            message:
+                "has no cdpr.spec_hash metadata: not a cdpr part file; move it out of the lake"
+                    .into(),
+        }),
+    }
+}
+
+/// Streams the named columns of a Parquet file (in the order given) batch by batch.
+pub fn for_each_batch(
+    path: &Path,
+    columns: &[&str],
+    mut f: impl FnMut(&RecordBatch) -> Result<(), String>,
+) -> Result<(), LakeError> {
+    let file = fs::File::open(path).map_err(io_err(path))?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(file).map_err(pq_err(path))?;
+    let schema = b.schema().clone();
+    let mut idx = Vec::new();
+    for c in columns {
+        idx.push(schema.index_of(c).map_err(|_| LakeError::Format {
+            path: path.to_path_buf(),
+            message: format!("has no column {c}"),
+        })?);
+    }
+    let mut sorted = idx.clone();
+    sorted.sort();
+    let mask = ProjectionMask::roots(b.parquet_schema(), sorted.iter().copied());
+    let reader = b.with_projection(mask).build().map_err(pq_err(path))?;
+    for batch in reader {
+        let batch = batch.map_err(|source| LakeError::Arrow {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        // Reorder the projected columns into the requested order.
+        let cols: Vec<_> = idx
+            .iter()
+            .map(|i| {
+                batch
+                    .column(sorted.iter().position(|s| s == i).unwrap())
+                    .clone()
+            })
+            .collect();
+        let fields: Vec<_> = idx
+            .iter()
+            .map(|i| schema.field(*i).clone())
+            .collect::<Vec<_>>();
+        let rb = RecordBatch::try_new(
+            std::sync::Arc::new(arrow::datatypes::Schema::new(fields)),
+            cols,
+        )
+        .map_err(|source| LakeError::Arrow {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        f(&rb).map_err(|message| LakeError::Format {
+            path: path.to_path_buf(),
+            message,
+        })?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arrow::array::{Float64Array, UInt64Array};
+    use arrow::datatypes::{DataType, Field, Schema};
+    use std::sync::Arc;
+
+    fn batch(ids: &[u64], area: &[f64]) -> (arrow::datatypes::SchemaRef, RecordBatch) {
+        let schema = Arc::new(Schema::new(vec![
+            Field::new("job_id", DataType::UInt64, false),
+            Field::new("area", DataType::Float64, false),
+        ]));
+        let b = RecordBatch::try_new(
+            schema.clone(),
+            vec![
+                Arc::new(UInt64Array::from(ids.to_vec())),
+                Arc::new(Float64Array::from(area.to_vec())),
+            ],
+        )
+        .unwrap();
+        (schema, b)
+    }
+
+    #[test]
+    fn write_read_done_and_top() {
+        let dir = tempfile::tempdir().unwrap();
+        let lake = LakeDir::new(dir.path(), "t");
+        lake.create().unwrap();
+        let meta = vec![(META_SPEC_HASH.to_string(), "h1".to_string())];
+        let (s, b) = batch(&[0, 2, 5], &[1.0, 3.0, 2.0]);
+        write_parquet_atomic(&lake.jobs_part(0), s.clone(), &[b], &meta).unwrap();
+        let (s, b) = batch(&[7], &[3.0]);
+        write_parquet_atomic(&lake.jobs_part(1), s, &[b], &meta).unwrap();
+        let done = lake.done_jobs(8, "h1").unwrap();
+        assert_eq!(done.len(), 4);
+        assert!(done.contains(5) && !done.contains(1));
+        // Tie on area 3.0: the smaller job id first.
+        assert_eq!(
+            lake.top_by_area(2).unwrap(),
+            vec![(2, 3.0), (7, 3.0)],
+            "exact"
+        );
+        let err = lake.done_jobs(8, "other").unwrap_err().to_string();
+        assert!(err.contains("different spec"), "{err}");
+        // No temp files left behind.
+        let names: Vec<_> = fs::read_dir(lake.jobs_dir()).unwrap().flatten().collect();
+        assert_eq!(names.len(), 2);
+    }
+
+    #[test]
+    fn duplicate_ids_are_reported() {
+        let dir = tempfile::tempdir().unwrap();
+        let lake = LakeDir::new(dir.path(), "t");
+        lake.create().unwrap();
+        let meta = vec![(META_SPEC_HASH.to_string(), "h".to_string())];
+        for b in 0..2 {
+            let (s, rb) = batch(&[3], &[1.0]);
+            write_parquet_atomic(&lake.jobs_part(b), s, &[rb], &meta).unwrap();
+        }
+        let err = lake.done_jobs(8, "h").unwrap_err().to_string();
+        assert!(err.contains("appears twice"), "{err}");
+    }
+
+    #[test]
+    fn jobset_counts() {
+        let mut s = JobSet::new(130);
+        assert!(s.insert(129));
+        assert!(!s.insert(129));
+        assert!(s.insert(0));
+        assert_eq!(s.len(), 2);
+        assert!(!s.contains(200));
+    }
+}

@@ -1,0 +1,378 @@
+//! Map evaluation of one job over its grid: allocation-free, chunked so that results do not
+//! depend on how chunks are spread over threads.
+use super::spec::{Analysis, Grid};
+use crate::model::{Kind, Oriented, PoseResult, Robot, Status};
+
+/// Poses per chunk (whole grid rows); the chunking depends only on the grid.
+pub const CHUNK_POSES: u32 = 4096;
+
+/// Per-thread scratch of the pose loop.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    pub pose: PoseResult,
+}
+
+/// Running min / max / sum of one index over map poses.
+#[derive(Clone, Copy, Debug)]
+pub struct Stat {
+    pub min: f64,
+    pub max: f64,
+    pub sum: f64,
+    pub n: u64,
+}
+
+impl Default for Stat {
+    fn default() -> Self {
+        Stat {
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+            sum: 0.0,
+            n: 0,
+        }
+    }
+}
+
+impl Stat {
+    #[inline]
+    fn add(&mut self, v: f64) {
+        if v.is_finite() {
+            self.min = self.min.min(v);
+            self.max = self.max.max(v);
+            self.sum += v;
+            self.n += 1;
+        }
+    }
+    fn merge(&mut self, o: &Stat) {
+        self.min = self.min.min(o.min);
+        self.max = self.max.max(o.max);
+        self.sum += o.sum;
+        self.n += o.n;
+    }
+    fn min(&self) -> f64 {
+        if self.n > 0 { self.min } else { f64::NAN }
+    }
+    fn max(&self) -> f64 {
+        if self.n > 0 { self.max } else { f64::NAN }
+    }
+    fn mean(&self) -> f64 {
+        if self.n > 0 {
+            self.sum / self.n as f64
+        } else {
+            f64::NAN
+        }
+    }
+}
+
+/// Partial statistics of some poses of one job; merged in chunk order.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Acc {
+    pub feasible: u64,
+    pub map: u64,
+    pub req: u64,
+    pub kx: Stat,
+    pub ky: Stat,
+    pub krz: Stat,
+    pub kappa: Stat,
+    pub ellipse: Stat,
+}
+
+impl Acc {
+    pub fn merge(&mut self, o: &Acc) {
+        self.feasible += o.feasible;
+        self.map += o.map;
+        self.req += o.req;
+        self.kx.merge(&o.kx);
+        self.ky.merge(&o.ky);
+        self.krz.merge(&o.krz);
+        self.kappa.merge(&o.kappa);
+        self.ellipse.merge(&o.ellipse);
+    }
+    /// The jobs-table statistics of a whole grid.
+    pub fn finish(&self, grid: &Grid, kind: Kind) -> JobStats {
+        let cell = grid.cell_area();
+        let rz = |v: f64| if kind == Kind::T2 { f64::NAN } else { v };
+        JobStats {
+            grid_points: grid.points(),
+            cell_area: cell,
+            feasible_count: self.feasible,
+            map_count: self.map,
+            req_count: self.req,
+            area: self.map as f64 * cell,
+            area_req: self.req as f64 * cell,
+            max_kx: self.kx.max(),
+            mean_kx: self.kx.mean(),
+            min_kx: self.kx.min(),
+            max_ky: self.ky.max(),
+            mean_ky: self.ky.mean(),
+            min_ky: self.ky.min(),
+            max_krz: rz(self.krz.max()),
+            mean_krz: rz(self.krz.mean()),
+            min_krz: rz(self.krz.min()),
+            max_kappa: self.kappa.max(),
+            mean_kappa: self.kappa.mean(),
+            min_kappa: self.kappa.min(),
+            max_ellipse_area: self.ellipse.max(),
+            mean_ellipse_area: self.ellipse.mean(),
+        }
+    }
+}
+
+/// Every statistic of a jobs-table row (NaN where the column is null).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JobStats {
+    pub grid_points: u64,
+    pub cell_area: f64,
+    /// Poses with feasible tensions (positive definite or not).
+    pub feasible_count: u64,
+    /// Poses in the map: feasible and K positive definite.
+    pub map_count: u64,
+    /// Map poses that also meet the minimum stiffness.
+    pub req_count: u64,
+    pub area: f64,
+    pub area_req: f64,
+    pub max_kx: f64,
+    pub mean_kx: f64,
+    pub min_kx: f64,
+    pub max_ky: f64,
+    pub mean_ky: f64,
+    pub min_ky: f64,
+    pub max_krz: f64,
+    pub mean_krz: f64,
+    pub min_krz: f64,
+    pub max_kappa: f64,
+    pub mean_kappa: f64,
+    pub min_kappa: f64,
+    pub max_ellipse_area: f64,
+    pub mean_ellipse_area: f64,
+}
+
+/// Number of value columns of [`PoseRows`]: kx … energy_rz (10), K (6), C (6).
+pub const POSE_VALUES: usize = 22;
+
+/// Per-pose output rows in column form (poses.v1 order); NaN means null.
+#[derive(Clone, Debug, Default)]
+pub struct PoseRows {
+    /// Job id stamped on rows pushed from now on.
+    pub job: u64,
+    pub n_cables: usize,
+    pub job_id: Vec<u64>,
+    pub ix: Vec<u32>,
+    pub iy: Vec<u32>,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub status: Vec<Status>,
+    /// kx, ky, krz, ke_x, ke_y, kappa, ellipse_area, energy_x, energy_y, energy_rz,
+    /// k_xx, k_xy, k_xrz, k_yy, k_yrz, k_rzrz, c_xx, c_xy, c_xrz, c_yy, c_yrz, c_rzrz.
+    pub vals: [Vec<f64>; POSE_VALUES],
+    /// `n_cables` tensions per row.
+    pub tau: Vec<f64>,
+    /// Whether the row's tau list is present (tensions feasible).
+    pub tau_valid: Vec<bool>,
+}
+
+impl PoseRows {
+    /// Empty rows for a robot with `n_cables` cables, with room for `cap` poses.
+    pub fn with_capacity(n_cables: usize, cap: usize) -> PoseRows {
+        PoseRows {
+            job: 0,
+            n_cables,
+            job_id: Vec::with_capacity(cap),
+            ix: Vec::with_capacity(cap),
+            iy: Vec::with_capacity(cap),
+            x: Vec::with_capacity(cap),
+            y: Vec::with_capacity(cap),
+            status: Vec::with_capacity(cap),
+            vals: std::array::from_fn(|_| Vec::with_capacity(cap)),
+            tau: Vec::with_capacity(cap * n_cables),
+            tau_valid: Vec::with_capacity(cap),
+        }
+    }
+    pub fn len(&self) -> usize {
+        self.job_id.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.job_id.is_empty()
+    }
+    #[inline]
+    fn push(&mut self, ix: u32, iy: u32, x: f64, y: f64, kind: Kind, r: &PoseResult) {
+        self.job_id.push(self.job);
+        self.ix.push(ix);
+        self.iy.push(iy);
+        self.x.push(x);
+        self.y.push(y);
+        self.status.push(r.status);
+        let ok = r.status.has_tensions();
+        let t2 = kind == Kind::T2;
+        let i = &r.idx;
+        let nan = f64::NAN;
+        let rz = |v: f64| if t2 || !ok { nan } else { v };
+        let tr = |v: f64| if ok { v } else { nan };
+        let v = [
+            tr(i.kx),
+            tr(i.ky),
+            rz(i.krz),
+            tr(i.ke_x),
+            tr(i.ke_y),
+            tr(i.kappa),
+            tr(i.ellipse_area),
+            tr(i.energy_x),
+            tr(i.energy_y),
+            rz(i.energy_rz),
+            tr(r.k[(0, 0)]),
+            tr(r.k[(0, 1)]),
+            rz(r.k[(0, 2)]),
+            tr(r.k[(1, 1)]),
+            rz(r.k[(1, 2)]),
+            rz(r.k[(2, 2)]),
+            tr(r.c[(0, 0)]),
+            tr(r.c[(0, 1)]),
+            rz(r.c[(0, 2)]),
+            tr(r.c[(1, 1)]),
+            rz(r.c[(1, 2)]),
+            rz(r.c[(2, 2)]),
+        ];
+        for (col, x) in self.vals.iter_mut().zip(v) {
+            col.push(x);
+        }
+        for k in 0..self.n_cables {
+            self.tau.push(if ok { r.tau[k] } else { nan });
+        }
+        self.tau_valid.push(ok);
+    }
+    /// Rows for every pose of a job whose robot could not be built (status singular).
+    pub fn push_degenerate(&mut self, grid: &Grid, rows: std::ops::Range<u32>) {
+        let r = PoseResult {
+            status: Status::Singular,
+            ..Default::default()
+        };
+        for iy in rows {
+            for ix in 0..grid.nx {
+                self.push(ix, iy, grid.x(ix), grid.y(iy), Kind::T2, &r);
+            }
+        }
+    }
+}
+
+/// Grid rows per chunk.
+pub fn chunk_rows(grid: &Grid) -> u32 {
+    (CHUNK_POSES / grid.nx.max(1)).max(1)
+}
+
+/// Number of chunks of a grid.
+pub fn n_chunks(grid: &Grid) -> u32 {
+    grid.ny.div_ceil(chunk_rows(grid))
+}
+
+/// Grid rows of chunk `c`.
+pub fn chunk_range(grid: &Grid, c: u32) -> std::ops::Range<u32> {
+    let r = chunk_rows(grid);
+    c * r..((c + 1) * r).min(grid.ny)
+}
+
+/// Evaluates rows `rows` of the grid (y outer, x inner); pushes pose rows if asked.
+pub fn evaluate_rows(
+    or: &Oriented,
+    grid: &Grid,
+    analysis: &Analysis,
+    rows: std::ops::Range<u32>,
+    scratch: &mut Scratch,
+    mut poses: Option<&mut PoseRows>,
+) -> Acc {
+    let kind = or.robot().kind();
+    let mut acc = Acc::default();
+    let opts = &analysis.options;
+    let t2 = kind == Kind::T2;
+    for iy in rows {
+        let y = grid.y(iy);
+        for ix in 0..grid.nx {
+            let x = grid.x(ix);
+            let r = &mut scratch.pose;
+            or.evaluate(x, y, opts, r);
+            if r.status.has_tensions() {
+                acc.feasible += 1;
+            }
+            if r.status == Status::Feasible {
+                acc.map += 1;
+                let i = &r.idx;
+                acc.kx.add(i.kx);
+                acc.ky.add(i.ky);
+                if !t2 {
+                    acc.krz.add(i.krz);
+                }
+                acc.kappa.add(i.kappa);
+                acc.ellipse.add(i.ellipse_area);
+                let meets = analysis.min_kx.is_none_or(|m| i.kx >= m)
+                    && analysis.min_ky.is_none_or(|m| i.ky >= m)
+                    && analysis.min_krz.is_none_or(|m| i.krz >= m);
+                if meets {
+                    acc.req += 1;
+                }
+            }
+            if let Some(p) = poses.as_deref_mut() {
+                p.push(ix, iy, x, y, kind, r);
+            }
+        }
+    }
+    acc
+}
+
+/// The jobs-table statistics of `robot` at orientation `phi_rad` over `grid`. Sequential and
+/// allocation-free (apart from pushing into `poses`, whose `job` field stamps the rows);
+/// bit-identical to what `cdpr sweep` writes for the same job.
+pub fn evaluate_map(
+    robot: &Robot,
+    phi_rad: f64,
+    grid: &Grid,
+    analysis: &Analysis,
+    scratch: &mut Scratch,
+    mut poses: Option<&mut PoseRows>,
+) -> JobStats {
+    let or = robot.at_phi(phi_rad);
+    let mut acc = Acc::default();
+    for c in 0..n_chunks(grid) {
+        let part = evaluate_rows(
+            &or,
+            grid,
+            analysis,
+            chunk_range(grid, c),
+            scratch,
+            poses.as_deref_mut(),
+        );
+        acc.merge(&part);
+    }
+    acc.finish(grid, robot.kind())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunks_tile_the_grid() {
+        let g = Grid {
+            x0: 0.0,
+            dx: 1.0,
+            nx: 1000,
+            y0: 0.0,
+            dy: 1.0,
+            ny: 11,
+        };
+        assert_eq!(chunk_rows(&g), 4);
+        assert_eq!(n_chunks(&g), 3);
+        assert_eq!(chunk_range(&g, 2), 8..11);
+        let g1 = Grid { nx: 10000, ..g };
+        assert_eq!(chunk_rows(&g1), 1);
+        assert_eq!(n_chunks(&g1), 11);
+    }
+
+    #[test]
+    fn stat_empty_is_nan() {
+        let s = Stat::default();
+        assert!(s.mean().is_nan() && s.max().is_nan() && s.min().is_nan());
+        let mut a = Stat::default();
+        a.add(2.0);
+        a.add(f64::NAN);
+        a.add(4.0);
+        assert_eq!((a.min(), a.max(), a.mean()), (2.0, 4.0, 3.0));
+    }
+}

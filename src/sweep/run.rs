@@ -1,0 +1,404 @@
+//! Parallel evaluation of a plan into the lake, batch by batch, resumable and shardable.
+//!
+//! Work inside a batch is split into (job, chunk of grid rows) items evaluated with rayon
+//! (`map_init` scratch per thread) and collected in order, so the output never depends on
+//! thread timing. A writer thread writes each finished batch (poses part, then jobs part,
+//! each atomically) while the next batch computes; at most two batches are in memory.
+pub use super::eval::{JobStats, PoseRows, Scratch, evaluate_map};
+
+use super::eval::{Acc, chunk_range, evaluate_rows, n_chunks};
+use super::plan::Plan;
+use super::spec::{JobParams, SpecError};
+use super::tables::{JobRow, jobs_batch, poses_batch};
+use crate::lake::{self, JobSet, LakeDir, LakeError, TableSchema};
+use crate::model::Oriented;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::sync::mpsc;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Errors of a sweep run; each says how to fix the problem.
+#[derive(Debug, Error)]
+pub enum SweepError {
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    #[error(transparent)]
+    Lake(#[from] LakeError),
+    #[error("--out {path}: cannot write there ({message}); choose a writable --out")]
+    Unwritable { path: PathBuf, message: String },
+    #[error("{0}")]
+    Refused(String),
+    #[error("--shard {0}: {1}")]
+    Shard(String, String),
+    #[error("building the output table: {0}")]
+    Arrow(#[from] arrow::error::ArrowError),
+}
+
+/// `--shard K/N`: shard K (numbered from 0) of N takes the batches b with b mod N = K.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub k: u64,
+    pub n: u64,
+}
+
+impl Default for Shard {
+    fn default() -> Self {
+        Shard { k: 0, n: 1 }
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+impl FromStr for Shard {
+    type Err = SweepError;
+    fn from_str(s: &str) -> Result<Shard, SweepError> {
+        let bad = |m: &str| SweepError::Shard(s.to_string(), m.to_string());
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| bad("write K/N, e.g. 0/4 (shards are numbered from 0)"))?;
+        let k: u64 = k
+            .trim()
+            .parse()
+            .map_err(|_| bad("K is not a whole number; write K/N, e.g. 0/4"))?;
+        let n: u64 = n
+            .trim()
+            .parse()
+            .map_err(|_| bad("N is not a whole number; write K/N, e.g. 0/4"))?;
+        if n == 0 {
+            return Err(bad("N must be >= 1"));
+        }
+        if k >= n {
+            return Err(bad(&format!(
+                "K must be in 0..{n}: shards are numbered from 0 (e.g. --shard 0/{n} … --shard {}/{n}, i.e. $SLURM_ARRAY_TASK_ID with --array=0-{})",
+                n - 1,
+                n - 1
+            )));
+        }
+        Ok(Shard { k, n })
+    }
+}
+
+/// What to do with an existing lake folder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// Resume if the lake holds the same spec, start if there is none, refuse otherwise.
+    #[default]
+    Auto,
+    /// Like `Auto` (the explicit `--resume`).
+    Resume,
+    /// Delete the sweep's previous output first.
+    Overwrite,
+}
+
+/// Settings of one run.
+#[derive(Clone, Debug)]
+pub struct RunConfig {
+    pub out: PathBuf,
+    pub shard: Shard,
+    pub mode: Mode,
+    /// Allow more than `FORCE_LIMIT` job-poses.
+    pub force: bool,
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    pub lake: LakeDir,
+    pub spec_hash: String,
+    /// Jobs of the whole sweep.
+    pub jobs_total: u64,
+    /// Jobs of this shard.
+    pub jobs_shard: u64,
+    /// Jobs of this shard already in the lake before the run.
+    pub jobs_before: u64,
+    /// Jobs computed by this run.
+    pub jobs_computed: u64,
+    pub poses_computed: u64,
+    /// Jobs whose layout was degenerate (e.g. coincident anchors): written with an empty map.
+    pub degenerate: u64,
+    pub batches_written: u64,
+    pub elapsed_s: f64,
+    pub resumed: bool,
+}
+
+/// Progress callback: `(jobs finished, poses evaluated)` increments; called from worker
+/// threads.
+pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
+
+/// Checks everything that can fail before computing: size limit, the lake's spec hash,
+/// that `--out` is writable. On success the lake folders and spec.toml exist and the
+/// returned set holds the jobs already done.
+pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), SweepError> {
+    let spec = plan.spec();
+    if !cfg.force
+        && let Some(e) = spec.too_large(plan.n_jobs())
+    {
+        return Err(e.into());
+    }
+    let lake = LakeDir::new(&cfg.out, &spec.name);
+    let hash = spec.hash();
+    let existed = lake.exists();
+    if existed && cfg.mode != Mode::Overwrite {
+        let sp = lake.spec_path();
+        let old = match std::fs::read_to_string(&sp) {
+            Ok(t) => Some(super::spec::hash_text(&t).map_err(|m| {
+                SweepError::Refused(format!(
+                    "{}: cannot read the lake's spec ({m}); rerun with --overwrite to start over",
+                    sp.display()
+                ))
+            })?),
+            Err(_) => None,
+        };
+        match old {
+            Some(h) if h == hash => {}
+            Some(h) => {
+                return Err(SweepError::Refused(format!(
+                    "{} holds a sweep of a different spec (hash {h}; this spec {hash}); rerun with --overwrite to replace it, or choose another --out or name",
+                    lake.root.display()
+                )));
+            }
+            None => {
+                return Err(SweepError::Refused(format!(
+                    "{} has part files but no spec.toml; rerun with --overwrite to replace them",
+                    lake.root.display()
+                )));
+            }
+        }
+    }
+    let unwritable = |p: &Path, e: &dyn std::fmt::Display| SweepError::Unwritable {
+        path: p.to_path_buf(),
+        message: e.to_string(),
+    };
+    if cfg.mode == Mode::Overwrite && existed {
+        for d in [lake.jobs_dir(), lake.poses_dir()] {
+            if d.exists() {
+                std::fs::remove_dir_all(&d).map_err(|e| unwritable(&cfg.out, &e))?;
+            }
+        }
+        let _ = std::fs::remove_file(lake.spec_path());
+    }
+    lake.create().map_err(|e| match e {
+        LakeError::Io { source, .. } => unwritable(&cfg.out, &source),
+        e => unwritable(&cfg.out, &e),
+    })?;
+    if !lake.spec_path().exists() {
+        lake::write_bytes_atomic(&lake.spec_path(), spec.text.as_bytes())?;
+    }
+    let done = if existed && cfg.mode != Mode::Overwrite {
+        lake.done_jobs(plan.n_jobs(), &hash)?
+    } else {
+        JobSet::new(0)
+    };
+    let shard = cfg.shard;
+    lake.remove_stale_temps(|b| b % shard.n == shard.k)?;
+    Ok((lake, done, existed && cfg.mode != Mode::Overwrite))
+}
+
+struct Written {
+    batch: u64,
+    jobs: arrow::array::RecordBatch,
+    poses: Option<Vec<arrow::array::RecordBatch>>,
+    meta: Vec<(String, String)>,
+    poses_meta: Vec<(String, String)>,
+}
+
+fn metadata(
+    hash: &str,
+    schema: &str,
+    batch: u64,
+    shard: Shard,
+    elapsed: f64,
+    poses: u64,
+) -> Vec<(String, String)> {
+    vec![
+        (lake::META_VERSION.into(), env!("CARGO_PKG_VERSION").into()),
+        (lake::META_SPEC_HASH.into(), hash.into()),
+        (lake::META_SCHEMA.into(), schema.into()),
+        (lake::META_BATCH.into(), batch.to_string()),
+        (lake::META_SHARD.into(), shard.to_string()),
+        (lake::META_ELAPSED.into(), format!("{elapsed:.6}")),
+        (lake::META_POSES.into(), poses.to_string()),
+    ]
+}
+
+/// One job of a batch, ready for the kernel (None: degenerate layout).
+struct Prepared {
+    id: u64,
+    params: JobParams,
+    oriented: Option<Oriented>,
+}
+
+/// Runs this shard's pending batches into the lake (call inside a rayon pool to limit threads).
+pub fn run(plan: &Plan, cfg: &RunConfig, progress: Progress) -> Result<Outcome, SweepError> {
+    let t0 = Instant::now();
+    let (lake, done, resumed) = prepare(plan, cfg)?;
+    let spec = plan.spec();
+    let hash = spec.hash();
+    let grid = spec.grid;
+    let analysis = spec.analysis;
+    let n_ch = n_chunks(&grid) as usize;
+    let shard = cfg.shard;
+    let n_cables = spec.cables.len();
+    let jobs_schema = TableSchema::jobs().id();
+    let poses_schema = TableSchema::poses().id();
+
+    let mut out = Outcome {
+        lake: lake.clone(),
+        spec_hash: hash.clone(),
+        jobs_total: plan.n_jobs(),
+        jobs_shard: 0,
+        jobs_before: 0,
+        jobs_computed: 0,
+        poses_computed: 0,
+        degenerate: 0,
+        batches_written: 0,
+        elapsed_s: 0.0,
+        resumed,
+    };
+    let (tx, rx) = mpsc::sync_channel::<Written>(1);
+    let writer_lake = lake.clone();
+    let result: Result<(), SweepError> = std::thread::scope(|s| {
+        let writer = s.spawn(move || -> Result<(), SweepError> {
+            for w in rx {
+                if let Some(p) = &w.poses {
+                    let schema = TableSchema::poses().arrow();
+                    lake::write_parquet_atomic(
+                        &writer_lake.poses_part(w.batch),
+                        schema,
+                        p,
+                        &w.poses_meta,
+                    )?;
+                }
+                let path = writer_lake.jobs_part(w.batch);
+                lake::write_parquet_atomic(
+                    &path,
+                    TableSchema::jobs().arrow(),
+                    std::slice::from_ref(&w.jobs),
+                    &w.meta,
+                )?;
+            }
+            Ok(())
+        });
+        let mut send_failed = false;
+        let mut b = shard.k;
+        while b < plan.n_batches() {
+            let range = plan.batch_range(b);
+            out.jobs_shard += range.end - range.start;
+            let ids: Vec<u64> = range.filter(|id| !done.contains(*id)).collect();
+            let batch_n = plan.batch_range(b).count() as u64;
+            out.jobs_before += batch_n - ids.len() as u64;
+            if ids.is_empty() {
+                b += shard.n;
+                continue;
+            }
+            let tb = Instant::now();
+            let jobs: Vec<Prepared> = ids
+                .iter()
+                .map(|&id| {
+                    let params = plan.params(id);
+                    let oriented = spec
+                        .robot(&params)
+                        .ok()
+                        .map(|r| r.at_phi(params.phi_deg.to_radians()));
+                    Prepared {
+                        id,
+                        params,
+                        oriented,
+                    }
+                })
+                .collect();
+            out.degenerate += jobs.iter().filter(|j| j.oriented.is_none()).count() as u64;
+            let want_poses = spec.poses;
+            let parts: Vec<(Acc, Option<PoseRows>)> = (0..jobs.len() * n_ch)
+                .into_par_iter()
+                .map_init(Scratch::default, |scratch, w| {
+                    let job = &jobs[w / n_ch];
+                    let rows = chunk_range(&grid, (w % n_ch) as u32);
+                    let n_poses = (rows.end - rows.start) as u64 * grid.nx as u64;
+                    let mut pr = want_poses.then(|| {
+                        let mut p = PoseRows::with_capacity(n_cables, n_poses as usize);
+                        p.job = job.id;
+                        p
+                    });
+                    let acc = match &job.oriented {
+                        Some(or) => evaluate_rows(or, &grid, &analysis, rows, scratch, pr.as_mut()),
+                        None => {
+                            if let Some(p) = pr.as_mut() {
+                                p.push_degenerate(&grid, rows);
+                            }
+                            Acc::default()
+                        }
+                    };
+                    progress(0, n_poses);
+                    (acc, pr)
+                })
+                .collect();
+            let mut stats = Vec::with_capacity(jobs.len());
+            for j in 0..jobs.len() {
+                let mut acc = Acc::default();
+                for p in &parts[j * n_ch..(j + 1) * n_ch] {
+                    acc.merge(&p.0);
+                }
+                stats.push(acc.finish(&grid, spec.kind));
+            }
+            let rows: Vec<JobRow> = jobs
+                .iter()
+                .zip(&stats)
+                .map(|(j, s)| JobRow {
+                    job_id: j.id,
+                    params: &j.params,
+                    stats: s,
+                })
+                .collect();
+            let jobs_rb = jobs_batch(spec.kind, &rows)?;
+            let poses_rb = if want_poses {
+                let mut v = Vec::with_capacity(parts.len());
+                for (_, p) in &parts {
+                    if let Some(p) = p {
+                        v.push(poses_batch(p)?);
+                    }
+                }
+                Some(v)
+            } else {
+                None
+            };
+            drop(parts);
+            let batch_poses = jobs.len() as u64 * grid.points();
+            let elapsed = tb.elapsed().as_secs_f64();
+            let w = Written {
+                batch: b,
+                jobs: jobs_rb,
+                poses: poses_rb,
+                meta: metadata(&hash, &jobs_schema, b, shard, elapsed, batch_poses),
+                poses_meta: metadata(&hash, &poses_schema, b, shard, elapsed, batch_poses),
+            };
+            if tx.send(w).is_err() {
+                send_failed = true;
+                break;
+            }
+            out.jobs_computed += jobs.len() as u64;
+            out.poses_computed += batch_poses;
+            out.batches_written += 1;
+            progress(jobs.len() as u64, 0);
+            b += shard.n;
+        }
+        drop(tx);
+        let w = writer.join().expect("writer thread panicked");
+        w?;
+        if send_failed {
+            return Err(SweepError::Refused(
+                "the writer stopped unexpectedly".into(),
+            ));
+        }
+        Ok(())
+    });
+    result?;
+    out.elapsed_s = t0.elapsed().as_secs_f64();
+    Ok(out)
+}

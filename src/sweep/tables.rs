@@ -1,0 +1,125 @@
+//! Arrow record batches of the jobs and poses tables (schemas `jobs.v1`, `poses.v1`).
+use super::eval::{JobStats, PoseRows};
+use super::spec::JobParams;
+use crate::lake::TableSchema;
+use crate::model::Kind;
+use arrow::array::{
+    ArrayRef, Float64Array, Float64Builder, ListBuilder, RecordBatch, StringArray, UInt32Array,
+    UInt64Array,
+};
+use std::sync::Arc;
+
+fn opt(v: f64) -> Option<f64> {
+    (!v.is_nan()).then_some(v)
+}
+
+fn nullable(it: impl Iterator<Item = f64>) -> ArrayRef {
+    Arc::new(it.map(opt).collect::<Float64Array>())
+}
+
+fn list(rows: impl Iterator<Item = Vec<Option<f64>>>) -> ArrayRef {
+    let mut b = ListBuilder::new(Float64Builder::new());
+    for r in rows {
+        for v in r {
+            b.values().append_option(v);
+        }
+        b.append(true);
+    }
+    Arc::new(b.finish())
+}
+
+/// One jobs-table row's inputs.
+pub struct JobRow<'a> {
+    pub job_id: u64,
+    pub params: &'a JobParams,
+    pub stats: &'a JobStats,
+}
+
+/// The jobs table for `rows` (in the given order).
+pub fn jobs_batch(kind: Kind, rows: &[JobRow]) -> Result<RecordBatch, arrow::error::ArrowError> {
+    let n_cables = rows.first().map(|r| r.params.anchors.len()).unwrap_or(0) as u32;
+    let f = |g: fn(&JobRow) -> f64| -> ArrayRef {
+        Arc::new(rows.iter().map(g).collect::<Float64Array>())
+    };
+    let s = |g: fn(&JobStats) -> f64| nullable(rows.iter().map(|r| g(r.stats)));
+    let u = |g: fn(&JobStats) -> u64| -> ArrayRef {
+        Arc::new(rows.iter().map(|r| g(r.stats)).collect::<UInt64Array>())
+    };
+    let cols: Vec<ArrayRef> = vec![
+        Arc::new(rows.iter().map(|r| r.job_id).collect::<UInt64Array>()),
+        Arc::new(StringArray::from_iter_values(
+            rows.iter().map(|_| kind.as_str()),
+        )),
+        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|_| n_cables))),
+        list(
+            rows.iter()
+                .map(|r| r.params.anchors.iter().map(|a| Some(a[0])).collect()),
+        ),
+        list(
+            rows.iter()
+                .map(|r| r.params.anchors.iter().map(|a| Some(a[1])).collect()),
+        ),
+        list(rows.iter().map(|r| r.params.rail_at.clone())),
+        f(|r| r.params.phi_deg),
+        f(|r| r.params.fx),
+        f(|r| r.params.fy),
+        f(|r| r.params.mz),
+        Arc::new(StringArray::from_iter_values(
+            rows.iter().map(|r| r.params.failure.to_string()),
+        )),
+        u(|s| s.grid_points),
+        f(|r| r.stats.cell_area),
+        u(|s| s.feasible_count),
+        u(|s| s.map_count),
+        u(|s| s.req_count),
+        f(|r| r.stats.area),
+        f(|r| r.stats.area_req),
+        s(|s| s.max_kx),
+        s(|s| s.mean_kx),
+        s(|s| s.min_kx),
+        s(|s| s.max_ky),
+        s(|s| s.mean_ky),
+        s(|s| s.min_ky),
+        s(|s| s.max_krz),
+        s(|s| s.mean_krz),
+        s(|s| s.min_krz),
+        s(|s| s.max_kappa),
+        s(|s| s.mean_kappa),
+        s(|s| s.min_kappa),
+        s(|s| s.max_ellipse_area),
+        s(|s| s.mean_ellipse_area),
+    ];
+    RecordBatch::try_new(TableSchema::jobs().arrow(), cols)
+}
+
+/// The poses table for `rows`.
+pub fn poses_batch(rows: &PoseRows) -> Result<RecordBatch, arrow::error::ArrowError> {
+    let mut cols: Vec<ArrayRef> = vec![
+        Arc::new(UInt64Array::from(rows.job_id.clone())),
+        Arc::new(UInt32Array::from(rows.ix.clone())),
+        Arc::new(UInt32Array::from(rows.iy.clone())),
+        Arc::new(Float64Array::from(rows.x.clone())),
+        Arc::new(Float64Array::from(rows.y.clone())),
+        Arc::new(StringArray::from_iter_values(
+            rows.status.iter().map(|s| s.as_str()),
+        )),
+    ];
+    for v in &rows.vals {
+        cols.push(nullable(v.iter().copied()));
+    }
+    let n = rows.n_cables;
+    let mut b =
+        ListBuilder::with_capacity(Float64Builder::with_capacity(rows.tau.len()), rows.len());
+    for (i, ok) in rows.tau_valid.iter().enumerate() {
+        if *ok {
+            for t in &rows.tau[i * n..(i + 1) * n] {
+                b.values().append_option(opt(*t));
+            }
+            b.append(true);
+        } else {
+            b.append(false);
+        }
+    }
+    cols.push(Arc::new(b.finish()));
+    RecordBatch::try_new(TableSchema::poses().arrow(), cols)
+}
