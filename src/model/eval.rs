@@ -36,7 +36,8 @@ pub enum Status {
     /// No tension distribution within bounds (or a jammed motor cannot reach).
     #[default]
     Infeasible,
-    /// The structure matrix has rank < M (or a cable has zero length).
+    /// The structure matrix has rank < M (or a cable has zero length). When the load
+    /// is still balanced, `tau` and `k` are filled in.
     Singular,
     /// Tensions feasible but K is not positive definite.
     NotPd,
@@ -146,7 +147,8 @@ impl Robot {
     /// Convenience: evaluates one pose `[x, y, φ]` (φ ignored for 2T).
     pub fn evaluate(&self, pose: [f64; 3], opts: &Options) -> PoseResult {
         let mut out = PoseResult::default();
-        self.at_phi(pose[2]).evaluate(pose[0], pose[1], opts, &mut out);
+        self.at_phi(pose[2])
+            .evaluate(pose[0], pose[1], opts, &mut out);
         out
     }
 }
@@ -255,7 +257,10 @@ impl Oriented {
         }
         stiffness(&geo, &ten.tau, opts.stiffness, &mut out.k);
         out.idx = indices::compute(r.kind, &out.k, &mut out.c);
-        out.status = if out.idx.positive_definite {
+        out.status = if !ten.full_rank {
+            // Jᵀτ = F is solvable but J lost rank: tensions and K are reported.
+            Status::Singular
+        } else if out.idx.positive_definite {
             Status::Feasible
         } else {
             Status::NotPd

@@ -1,16 +1,22 @@
-//! Tension distribution (MODEL §3): τ = τ₀ + N h within [τ_min, τ_max].
+//! Tension distribution (MODEL §3): `τ = τ₀ + N h` within `[τ_min, τ_max]`.
+//!
+//! `τ₀ = pinv(Jᵀ) F` and the orthonormal null-space basis `N` come from a
+//! rank-revealing Gram–Schmidt factorisation of J. The feasible set of `h` is an
+//! interval (r = 1), a polygon (r = 2) or a polytope (r ≥ 3); the policy picks a point.
 use super::eval::{Geometry, Status};
+use super::linalg::{Col, axpy, cholesky_solve, dot, gauss_solve};
 use super::robot::MAX_CABLES;
 
 /// How to pick τ among the feasible distributions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum TensionPolicy {
-    /// Largest stiffness (trace of K for r = 1, ellipse area for r ≥ 2). The thesis's choice.
+    /// Largest stiffness: the end with the larger trace of K for r = 1, the largest
+    /// stiffness-ellipse area for r ≥ 2. The thesis's choice.
     #[default]
     MaxStiffness,
-    /// Feasible τ closest to the minimum-norm solution τ₀.
+    /// Feasible τ closest to the minimum-norm solution τ₀ (least ‖τ‖).
     MinNorm,
-    /// Middle of the feasible interval or polytope.
+    /// Middle of the feasible interval, polygon (area centroid) or polytope (vertex mean).
     Centroid,
 }
 
@@ -24,16 +30,734 @@ impl TensionPolicy {
     }
 }
 
+impl std::str::FromStr for TensionPolicy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "max-stiffness" => Ok(TensionPolicy::MaxStiffness),
+            "min-norm" => Ok(TensionPolicy::MinNorm),
+            "centroid" => Ok(TensionPolicy::Centroid),
+            _ => Err(format!(
+                "unknown tension policy '{s}': use \"max-stiffness\", \"min-norm\" or \"centroid\""
+            )),
+        }
+    }
+}
+
+/// The chosen tensions (kernel slots) and whether J had full rank.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Tensions {
     pub tau: [f64; MAX_CABLES],
+    pub full_rank: bool,
 }
 
+/// Largest polygon the r = 2 clipper can hold: a box clipped by 2n half-planes.
+const MAX_POLY: usize = 2 * MAX_CABLES + 4;
+
+/// Null-space coordinates: `τ_s = τ₀_s + Σ_c nb[c][s] h_c`.
+struct Affine {
+    n: usize,
+    r: usize,
+    tau0: Col,
+    nb: [Col; MAX_CABLES],
+    lo: Col,
+    hi: Col,
+}
+
+impl Affine {
+    #[inline]
+    fn tau_at(&self, h: &[f64], out: &mut [f64; MAX_CABLES]) {
+        for s in 0..self.n {
+            let mut t = self.tau0[s];
+            for (c, hc) in h.iter().enumerate().take(self.r) {
+                t += self.nb[c][s] * hc;
+            }
+            out[s] = t;
+        }
+    }
+    /// Slack tolerance on a tension bound.
+    #[inline]
+    fn eps(&self, s: usize) -> f64 {
+        1e-9 * self.hi[s].abs().max(self.lo[s].abs()).max(1.0)
+    }
+}
+
+/// Chooses feasible tensions for the load `load` under `policy`.
+///
+/// Returns `Feasible` when tensions were found (the caller then classifies K),
+/// `Infeasible` when none lies within bounds, and `Singular` when `Jᵀτ = F` has no
+/// solution because J lost rank. A rank-deficient but consistent pose yields tensions
+/// with `full_rank = false`.
 pub(crate) fn distribute(
-    _geo: &Geometry,
-    _load: &[f64; 3],
-    _policy: TensionPolicy,
-    _out: &mut Tensions,
+    geo: &Geometry,
+    load: &[f64; 3],
+    policy: TensionPolicy,
+    out: &mut Tensions,
 ) -> Status {
-    todo!()
+    let (n, m) = (geo.n, geo.m);
+    if n == 0 {
+        return Status::Singular;
+    }
+    // Rank-revealing modified Gram–Schmidt on the m columns of J (n-vectors).
+    let mut q = [[0.0f64; MAX_CABLES]; 3];
+    let mut rr = [[0.0f64; 3]; 3]; // rr[t][p]: R is rho × m
+    let mut rho = 0;
+    for p in 0..m {
+        let mut v = [0.0f64; MAX_CABLES];
+        for s in 0..n {
+            v[s] = geo.j[s][p];
+        }
+        let norm0 = dot(&v, &v, n).sqrt();
+        for _pass in 0..2 {
+            for t in 0..rho {
+                let c = dot(&q[t], &v, n);
+                rr[t][p] += c;
+                axpy(&mut v, c, &q[t], n);
+            }
+        }
+        let nv = dot(&v, &v, n).sqrt();
+        if norm0 > 0.0 && nv > 1e-10 * norm0 {
+            for s in 0..n {
+                q[rho][s] = v[s] / nv;
+            }
+            rr[rho][p] = nv;
+            rho += 1;
+        }
+    }
+    // Jᵀ τ = F with J = Q R:  Rᵀ z = F, τ₀ = Q z; solve (R Rᵀ) z = R F (rho × rho).
+    let mut a = [[0.0f64; 3]; 3];
+    let mut rhs = [0.0f64; 3];
+    for t in 0..rho {
+        for u in 0..rho {
+            let mut s = 0.0;
+            for p in 0..m {
+                s += rr[t][p] * rr[u][p];
+            }
+            a[t][u] = s;
+        }
+        let mut s = 0.0;
+        for p in 0..m {
+            s += rr[t][p] * load[p];
+        }
+        rhs[t] = s;
+    }
+    let z = match cholesky_solve(&a, &rhs, rho) {
+        Some(z) => z,
+        None => return Status::Singular,
+    };
+    if rho < m {
+        // Consistency: Rᵀ z must reproduce F.
+        let mut res = 0.0f64;
+        let mut fnorm = 0.0f64;
+        for p in 0..m {
+            let mut s = -load[p];
+            for t in 0..rho {
+                s += rr[t][p] * z[t];
+            }
+            res += s * s;
+            fnorm += load[p] * load[p];
+        }
+        if res.sqrt() > 1e-9 * (fnorm.sqrt() + 1.0) {
+            return Status::Singular;
+        }
+    }
+    let mut aff = Affine {
+        n,
+        r: n - rho,
+        tau0: [0.0; MAX_CABLES],
+        nb: [[0.0; MAX_CABLES]; MAX_CABLES],
+        lo: geo.lo,
+        hi: geo.hi,
+    };
+    for t in 0..rho {
+        for s in 0..n {
+            aff.tau0[s] += q[t][s] * z[t];
+        }
+    }
+    // Orthonormal basis of null(Jᵀ): complete Q with pivoted Gram–Schmidt on e_k.
+    for c in 0..aff.r {
+        let mut best = [0.0f64; MAX_CABLES];
+        let mut best_norm = -1.0;
+        for k in 0..n {
+            let mut v = [0.0f64; MAX_CABLES];
+            v[k] = 1.0;
+            for _pass in 0..2 {
+                for qt in q.iter().take(rho) {
+                    let d = dot(qt, &v, n);
+                    axpy(&mut v, d, qt, n);
+                }
+                for nc in aff.nb.iter().take(c) {
+                    let d = dot(nc, &v, n);
+                    axpy(&mut v, d, nc, n);
+                }
+            }
+            let nv = dot(&v, &v, n);
+            if nv > best_norm {
+                best_norm = nv;
+                best = v;
+            }
+        }
+        let inv = 1.0 / best_norm.sqrt();
+        for s in 0..n {
+            aff.nb[c][s] = best[s] * inv;
+        }
+    }
+    out.full_rank = rho == m;
+    let ok = match aff.r {
+        0 => {
+            out.tau = aff.tau0;
+            (0..n).all(|s| {
+                let e = aff.eps(s);
+                aff.tau0[s] >= aff.lo[s] - e && aff.tau0[s] <= aff.hi[s] + e
+            })
+        }
+        1 => solve_r1(geo, &aff, policy, &mut out.tau),
+        2 => solve_r2(geo, &aff, policy, &mut out.tau),
+        _ => solve_polytope(geo, &aff, policy, &mut out.tau),
+    };
+    if !ok {
+        return Status::Infeasible;
+    }
+    // Snap round-off at the bounds so reported tensions respect them exactly.
+    for s in 0..n {
+        out.tau[s] = out.tau[s].clamp(aff.lo[s], aff.hi[s]);
+    }
+    Status::Feasible
+}
+
+/// `d tr(K) / d τ_s` for the complete K (MODEL §4): `|g|²/l − [M = 3] b·u`.
+#[inline]
+fn trace_weight(geo: &Geometry, s: usize) -> f64 {
+    let g = &geo.gr[s];
+    let mut w = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) / geo.l[s];
+    if geo.m == 3 {
+        w -= g[2];
+    }
+    w
+}
+
+fn solve_r1(
+    geo: &Geometry,
+    aff: &Affine,
+    policy: TensionPolicy,
+    tau: &mut [f64; MAX_CABLES],
+) -> bool {
+    let nv = &aff.nb[0];
+    let (mut hmin, mut hmax) = (f64::NEG_INFINITY, f64::INFINITY);
+    for s in 0..aff.n {
+        let e = aff.eps(s);
+        let (lo, hi) = (aff.lo[s] - aff.tau0[s], aff.hi[s] - aff.tau0[s]);
+        if nv[s].abs() < 1e-12 {
+            if lo > e || hi < -e {
+                return false;
+            }
+            continue;
+        }
+        let (a, b) = (lo / nv[s], hi / nv[s]);
+        let (a, b) = if nv[s] > 0.0 { (a, b) } else { (b, a) };
+        hmin = hmin.max(a);
+        hmax = hmax.min(b);
+    }
+    let slack = 1e-12 * hmin.abs().max(hmax.abs()).max(1.0);
+    if hmin > hmax + slack {
+        return false;
+    }
+    if hmax < hmin {
+        let mid = 0.5 * (hmin + hmax);
+        hmin = mid;
+        hmax = mid;
+    }
+    let h = match policy {
+        TensionPolicy::MaxStiffness => {
+            let mut slope = 0.0;
+            for s in 0..aff.n {
+                slope += nv[s] * trace_weight(geo, s);
+            }
+            if slope >= 0.0 { hmax } else { hmin }
+        }
+        TensionPolicy::MinNorm => 0.0f64.clamp(hmin, hmax),
+        TensionPolicy::Centroid => 0.5 * (hmin + hmax),
+    };
+    aff.tau_at(&[h], tau);
+    true
+}
+
+/// Convex polygon in the (h₁, h₂) plane.
+#[derive(Clone, Copy)]
+struct Polygon {
+    v: [[f64; 2]; MAX_POLY],
+    len: usize,
+}
+
+impl Polygon {
+    /// Keeps the part with `a·h ≤ c` (Sutherland–Hodgman, one edge).
+    fn clip(&mut self, a: [f64; 2], c: f64, eps: f64) {
+        let mut out = [[0.0f64; 2]; MAX_POLY];
+        let mut k = 0;
+        for i in 0..self.len {
+            let p = self.v[i];
+            let qv = self.v[(i + 1) % self.len];
+            let fp = a[0] * p[0] + a[1] * p[1] - c;
+            let fq = a[0] * qv[0] + a[1] * qv[1] - c;
+            let pin = fp <= eps;
+            let qin = fq <= eps;
+            if pin && k < MAX_POLY {
+                out[k] = p;
+                k += 1;
+            }
+            if pin != qin && k < MAX_POLY {
+                let t = fp / (fp - fq);
+                out[k] = [p[0] + t * (qv[0] - p[0]), p[1] + t * (qv[1] - p[1])];
+                k += 1;
+            }
+        }
+        self.v = out;
+        self.len = k;
+    }
+
+    /// Area centroid, or the vertex mean for a degenerate polygon.
+    fn centroid(&self) -> [f64; 2] {
+        let (mut a2, mut cx, mut cy) = (0.0, 0.0, 0.0);
+        let o = self.v[0];
+        for i in 1..self.len.saturating_sub(1) {
+            let p = [self.v[i][0] - o[0], self.v[i][1] - o[1]];
+            let qv = [self.v[i + 1][0] - o[0], self.v[i + 1][1] - o[1]];
+            let cr = p[0] * qv[1] - p[1] * qv[0];
+            a2 += cr;
+            cx += cr * (p[0] + qv[0]);
+            cy += cr * (p[1] + qv[1]);
+        }
+        let mut scale = 0.0f64;
+        for i in 0..self.len {
+            scale = scale.max((self.v[i][0] - o[0]).abs().max((self.v[i][1] - o[1]).abs()));
+        }
+        if a2.abs() <= 1e-12 * scale * scale || self.len < 3 {
+            let (mut mx, mut my) = (0.0, 0.0);
+            for i in 0..self.len {
+                mx += self.v[i][0];
+                my += self.v[i][1];
+            }
+            return [mx / self.len as f64, my / self.len as f64];
+        }
+        [o[0] + cx / (3.0 * a2), o[1] + cy / (3.0 * a2)]
+    }
+
+    fn contains(&self, h: [f64; 2], eps: f64) -> bool {
+        // Works for either orientation: all edge cross products share a sign.
+        let (mut pos, mut neg) = (false, false);
+        for i in 0..self.len {
+            let p = self.v[i];
+            let qv = self.v[(i + 1) % self.len];
+            let cr = (qv[0] - p[0]) * (h[1] - p[1]) - (qv[1] - p[1]) * (h[0] - p[0]);
+            if cr > eps {
+                pos = true;
+            }
+            if cr < -eps {
+                neg = true;
+            }
+        }
+        !(pos && neg)
+    }
+}
+
+/// K as an affine function of h: `K(h) = K₀ + h₁K₁ + h₂K₂ (+ …)`, complete form.
+struct AffineK {
+    m: usize,
+    k: [[[f64; 3]; 3]; MAX_CABLES + 1],
+}
+
+impl AffineK {
+    fn new(geo: &Geometry, aff: &Affine) -> AffineK {
+        let m = geo.m;
+        let mut k = [[[0.0f64; 3]; 3]; MAX_CABLES + 1];
+        for s in 0..geo.n {
+            let jr = &geo.j[s];
+            let g = &geo.gr[s];
+            let kq = geo.k[s];
+            let il = 1.0 / geo.l[s];
+            // Per-unit-tension matrix T_s = g gᵀ / l − [M = 3] (b·u) e₃e₃ᵀ.
+            let mut t = [[0.0f64; 3]; 3];
+            for p in 0..m {
+                for qq in 0..m {
+                    t[p][qq] = g[p] * g[qq] * il;
+                }
+            }
+            if m == 3 {
+                t[2][2] -= g[2];
+            }
+            for p in 0..m {
+                for qq in 0..m {
+                    k[0][p][qq] += kq * jr[p] * jr[qq] + aff.tau0[s] * t[p][qq];
+                    for c in 0..aff.r {
+                        k[c + 1][p][qq] += aff.nb[c][s] * t[p][qq];
+                    }
+                }
+            }
+        }
+        AffineK { m, k }
+    }
+
+    /// The ellipse-area objective at h: det K (2T), det(G_f G_fᵀ) (1R2T).
+    fn objective(&self, h: &[f64], r: usize) -> f64 {
+        let mut kk = self.k[0];
+        for c in 0..r {
+            for p in 0..self.m {
+                for qq in 0..self.m {
+                    kk[p][qq] += h[c] * self.k[c + 1][p][qq];
+                }
+            }
+        }
+        objective_of(self.m, &kk)
+    }
+}
+
+/// Monotone in the ellipse area where K is positive definite.
+#[inline]
+fn objective_of(m: usize, k: &[[f64; 3]; 3]) -> f64 {
+    if m == 2 {
+        k[0][0] * k[1][1] - k[0][1] * k[1][0]
+    } else {
+        // det(G Gᵀ) with G the first two rows of K (Cauchy–Binet: sum of squared minors).
+        let mut s = 0.0;
+        for a in 0..3 {
+            for b in a + 1..3 {
+                let d = k[0][a] * k[1][b] - k[0][b] * k[1][a];
+                s += d * d;
+            }
+        }
+        s
+    }
+}
+
+fn solve_r2(
+    geo: &Geometry,
+    aff: &Affine,
+    policy: TensionPolicy,
+    tau: &mut [f64; MAX_CABLES],
+) -> bool {
+    // |h| = |τ − τ₀| ≤ |τ| ≤ √n τ_max, so this box holds the whole feasible set.
+    let mut bound = 1.0;
+    for s in 0..aff.n {
+        bound += aff.hi[s].abs().max(aff.lo[s].abs());
+    }
+    let mut poly = Polygon {
+        v: [[0.0; 2]; MAX_POLY],
+        len: 4,
+    };
+    poly.v[0] = [-bound, -bound];
+    poly.v[1] = [bound, -bound];
+    poly.v[2] = [bound, bound];
+    poly.v[3] = [-bound, bound];
+    for s in 0..aff.n {
+        let a = [aff.nb[0][s], aff.nb[1][s]];
+        let e = aff.eps(s);
+        poly.clip(a, aff.hi[s] - aff.tau0[s], e);
+        poly.clip([-a[0], -a[1]], aff.tau0[s] - aff.lo[s], e);
+        if poly.len == 0 {
+            return false;
+        }
+    }
+    let h = match policy {
+        TensionPolicy::Centroid => poly.centroid(),
+        TensionPolicy::MinNorm => min_norm_point(&poly),
+        TensionPolicy::MaxStiffness => {
+            let ak = AffineK::new(geo, aff);
+            if geo.m == 2 {
+                max_quadratic(&ak, &poly)
+            } else {
+                max_numeric(&ak, &poly)
+            }
+        }
+    };
+    aff.tau_at(&h, tau);
+    true
+}
+
+fn min_norm_point(poly: &Polygon) -> [f64; 2] {
+    if poly.len >= 3 && poly.contains([0.0, 0.0], 0.0) {
+        return [0.0, 0.0];
+    }
+    let mut best = poly.v[0];
+    let mut best_d = f64::INFINITY;
+    for i in 0..poly.len {
+        let p = poly.v[i];
+        let qv = poly.v[(i + 1) % poly.len];
+        let d = [qv[0] - p[0], qv[1] - p[1]];
+        let dd = d[0] * d[0] + d[1] * d[1];
+        let t = if dd > 0.0 {
+            (-(p[0] * d[0] + p[1] * d[1]) / dd).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let c = [p[0] + t * d[0], p[1] + t * d[1]];
+        let n2 = c[0] * c[0] + c[1] * c[1];
+        if n2 < best_d {
+            best_d = n2;
+            best = c;
+        }
+    }
+    best
+}
+
+/// Exact maximum of the quadratic det K(h) (2T) over the polygon: vertices, the
+/// stationary point of each edge, and the interior stationary point.
+fn max_quadratic(ak: &AffineK, poly: &Polygon) -> [f64; 2] {
+    let f = |h: [f64; 2]| ak.objective(&h, 2);
+    // q(h) = c0 + g·h + ½ hᵀ H h, recovered exactly from the matrix coefficients.
+    let det = |a: &[[f64; 3]; 3]| a[0][0] * a[1][1] - a[0][1] * a[0][1];
+    let mixed = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| {
+        a[0][0] * b[1][1] + a[1][1] * b[0][0] - 2.0 * a[0][1] * b[0][1]
+    };
+    let (k0, k1, k2) = (&ak.k[0], &ak.k[1], &ak.k[2]);
+    let g = [mixed(k0, k1), mixed(k0, k2)];
+    let hess = [
+        [2.0 * det(k1), mixed(k1, k2)],
+        [mixed(k1, k2), 2.0 * det(k2)],
+    ];
+    let mut best = poly.v[0];
+    let mut best_f = f(best);
+    let consider = |h: [f64; 2], best: &mut [f64; 2], best_f: &mut f64| {
+        let v = f(h);
+        if v > *best_f {
+            *best_f = v;
+            *best = h;
+        }
+    };
+    for i in 0..poly.len {
+        let p = poly.v[i];
+        let qv = poly.v[(i + 1) % poly.len];
+        consider(p, &mut best, &mut best_f);
+        let d = [qv[0] - p[0], qv[1] - p[1]];
+        // Along the edge: q(p + t d) has t² coefficient ½ dᵀHd and t coefficient (g + Hp)·d.
+        let a2 = 0.5
+            * (d[0] * (hess[0][0] * d[0] + hess[0][1] * d[1])
+                + d[1] * (hess[1][0] * d[0] + hess[1][1] * d[1]));
+        let hp = [
+            hess[0][0] * p[0] + hess[0][1] * p[1],
+            hess[1][0] * p[0] + hess[1][1] * p[1],
+        ];
+        let a1 = (g[0] + hp[0]) * d[0] + (g[1] + hp[1]) * d[1];
+        if a2 < 0.0 {
+            let t = -a1 / (2.0 * a2);
+            if t > 0.0 && t < 1.0 {
+                consider([p[0] + t * d[0], p[1] + t * d[1]], &mut best, &mut best_f);
+            }
+        }
+    }
+    // Interior stationary point when the quadratic is concave.
+    let dh = hess[0][0] * hess[1][1] - hess[0][1] * hess[1][0];
+    if hess[0][0] < 0.0 && dh > 0.0 {
+        let h = [
+            -(hess[1][1] * g[0] - hess[0][1] * g[1]) / dh,
+            -(-hess[1][0] * g[0] + hess[0][0] * g[1]) / dh,
+        ];
+        if poly.contains(h, 0.0) {
+            consider(h, &mut best, &mut best_f);
+        }
+    }
+    best
+}
+
+/// Maximum of the quartic det(G_f G_fᵀ) (1R2T) over the polygon: vertices, edge
+/// samples and interior fan samples, then a shrinking pattern search inside the polygon.
+fn max_numeric(ak: &AffineK, poly: &Polygon) -> [f64; 2] {
+    let f = |h: [f64; 2]| ak.objective(&h, 2);
+    let c = poly.centroid();
+    let mut best = c;
+    let mut best_f = f(c);
+    let take = |h: [f64; 2], best: &mut [f64; 2], best_f: &mut f64| {
+        let v = f(h);
+        if v > *best_f {
+            *best_f = v;
+            *best = h;
+        }
+    };
+    const S: usize = 8;
+    for i in 0..poly.len {
+        let p = poly.v[i];
+        let qv = poly.v[(i + 1) % poly.len];
+        for k in 0..S {
+            let t = k as f64 / S as f64;
+            let e = [p[0] + t * (qv[0] - p[0]), p[1] + t * (qv[1] - p[1])];
+            take(e, &mut best, &mut best_f);
+            for w in 1..4 {
+                let u = w as f64 / 4.0;
+                take(
+                    [c[0] + u * (e[0] - c[0]), c[1] + u * (e[1] - c[1])],
+                    &mut best,
+                    &mut best_f,
+                );
+            }
+        }
+    }
+    let mut step = 0.0f64;
+    for i in 0..poly.len {
+        step = step.max((poly.v[i][0] - c[0]).abs().max((poly.v[i][1] - c[1]).abs()));
+    }
+    step *= 0.125;
+    const D: f64 = std::f64::consts::FRAC_1_SQRT_2;
+    let tol = 1e-12 * (step + 1.0);
+    while step > tol {
+        let mut moved = false;
+        for d in [
+            [1.0, 0.0],
+            [-1.0, 0.0],
+            [0.0, 1.0],
+            [0.0, -1.0],
+            [D, D],
+            [-D, -D],
+            [D, -D],
+            [-D, D],
+        ] {
+            let h = [best[0] + step * d[0], best[1] + step * d[1]];
+            if poly.contains(h, 0.0) {
+                let v = f(h);
+                if v > best_f {
+                    best_f = v;
+                    best = h;
+                    moved = true;
+                }
+            }
+        }
+        if !moved {
+            step *= 0.5;
+        }
+    }
+    best
+}
+
+/// Advances `idx[0..k]` to the next k-combination of `0..total`; false when done.
+fn next_combination(idx: &mut [usize; MAX_CABLES], k: usize, total: usize) -> bool {
+    let mut i = k;
+    while i > 0 {
+        i -= 1;
+        if idx[i] < total - k + i {
+            idx[i] += 1;
+            for j in i + 1..k {
+                idx[j] = idx[j - 1] + 1;
+            }
+            return true;
+        }
+    }
+    false
+}
+
+/// The point of `{h : τ_s(h) = bound for every active constraint}` nearest to h = 0,
+/// or `None` when the active set is degenerate. Constraint j is cable j/2 at its lower
+/// (even j) or upper (odd j) bound.
+fn project_on_active(
+    aff: &Affine,
+    idx: &[usize; MAX_CABLES],
+    k: usize,
+) -> Option<[f64; MAX_CABLES]> {
+    let r = aff.r;
+    let mut rows = [[0.0f64; MAX_CABLES]; MAX_CABLES];
+    let mut c = [0.0f64; MAX_CABLES];
+    for a in 0..k {
+        let s = idx[a] / 2;
+        if a > 0 && idx[a - 1] / 2 == s {
+            return None;
+        }
+        for (col, v) in rows[a].iter_mut().enumerate().take(r) {
+            *v = aff.nb[col][s];
+        }
+        let bound = if idx[a].is_multiple_of(2) {
+            aff.lo[s]
+        } else {
+            aff.hi[s]
+        };
+        c[a] = bound - aff.tau0[s];
+    }
+    // h = Aᵀ (A Aᵀ)⁻¹ c  (for k = r this is the vertex A⁻¹ c).
+    let mut g = [[0.0f64; MAX_CABLES]; MAX_CABLES];
+    for a in 0..k {
+        for b in 0..k {
+            g[a][b] = (0..r).map(|col| rows[a][col] * rows[b][col]).sum();
+        }
+    }
+    let y = if k == 0 {
+        [0.0; MAX_CABLES]
+    } else {
+        gauss_solve(&mut g, &mut c, k)?
+    };
+    let mut h = [0.0f64; MAX_CABLES];
+    for a in 0..k {
+        for col in 0..r {
+            h[col] += rows[a][col] * y[a];
+        }
+    }
+    Some(h)
+}
+
+fn within_bounds(aff: &Affine, h: &[f64; MAX_CABLES]) -> bool {
+    let mut t = [0.0f64; MAX_CABLES];
+    aff.tau_at(&h[..aff.r], &mut t);
+    (0..aff.n).all(|s| {
+        let e = aff.eps(s);
+        t[s] >= aff.lo[s] - e && t[s] <= aff.hi[s] + e
+    })
+}
+
+/// r ≥ 3: vertex enumeration (every choice of r active bounds) for max-stiffness
+/// (best vertex) and centroid (vertex mean); min-norm is exact, as the nearest feasible
+/// projection of h = 0 onto the affine hull of every candidate active set.
+fn solve_polytope(
+    geo: &Geometry,
+    aff: &Affine,
+    policy: TensionPolicy,
+    tau: &mut [f64; MAX_CABLES],
+) -> bool {
+    let r = aff.r;
+    let total = 2 * aff.n;
+    let ak = AffineK::new(geo, aff);
+    let mut idx = [0usize; MAX_CABLES];
+    let (first, last) = match policy {
+        TensionPolicy::MinNorm => (0, r),
+        _ => (r, r),
+    };
+    let mut count = 0usize;
+    let mut sum = [0.0f64; MAX_CABLES];
+    let mut best = [0.0f64; MAX_CABLES];
+    let mut best_f = f64::NEG_INFINITY;
+    for k in first..=last {
+        for (i, v) in idx.iter_mut().enumerate().take(k) {
+            *v = i;
+        }
+        loop {
+            if let Some(h) = project_on_active(aff, &idx, k)
+                && within_bounds(aff, &h)
+            {
+                count += 1;
+                for c in 0..r {
+                    sum[c] += h[c];
+                }
+                let v = match policy {
+                    TensionPolicy::MinNorm => -h[..r].iter().map(|x| x * x).sum::<f64>(),
+                    _ => ak.objective(&h[..r], r),
+                };
+                if v > best_f {
+                    best_f = v;
+                    best = h;
+                }
+            }
+            if k == 0 || !next_combination(&mut idx, k, total) {
+                break;
+            }
+        }
+    }
+    if count == 0 {
+        return false;
+    }
+    let h = match policy {
+        TensionPolicy::Centroid => {
+            let mut h = [0.0; MAX_CABLES];
+            for c in 0..r {
+                h[c] = sum[c] / count as f64;
+            }
+            h
+        }
+        _ => best,
+    };
+    aff.tau_at(&h[..r], tau);
+    true
 }

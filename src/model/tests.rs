@@ -1,1 +1,936 @@
+//! Model tests: golden values, finite differences, 2T/1R2T consistency, properties, errors.
+use super::*;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use serde_json::Value;
 
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+fn rel_close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * a.abs().max(b.abs()).max(1e-300)
+}
+
+fn f64s(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn thesis_cable() -> Cable {
+    Cable::from_diameter(57.3e9, 0.0015, 0.3, 5.0, 500.0)
+}
+
+fn def(
+    kind: Kind,
+    anchors: &[[f64; 2]],
+    attach: &[[f64; 2]],
+    mass: f64,
+    wrench: [f64; 3],
+) -> RobotDef {
+    RobotDef {
+        kind,
+        cables: anchors
+            .iter()
+            .enumerate()
+            .map(|(i, a)| CableDef {
+                anchor: *a,
+                attach: attach.get(i).copied().unwrap_or([0.0, 0.0]),
+                cable: thesis_cable(),
+            })
+            .collect(),
+        mass,
+        g: 9.81,
+        wrench,
+    }
+}
+
+fn circle(deg: &[f64]) -> Vec<[f64; 2]> {
+    deg.iter()
+        .map(|d| [(d * DEG).cos(), (d * DEG).sin()])
+        .collect()
+}
+
+const RECT: [[f64; 2]; 4] = [[-1.0, -0.75], [1.0, -0.75], [1.0, 0.75], [-1.0, 0.75]];
+
+fn attach_radial(angles: &[f64]) -> Vec<[f64; 2]> {
+    angles
+        .iter()
+        .map(|a| [0.125 * (a * DEG).cos(), 0.125 * (a * DEG).sin()])
+        .collect()
+}
+
+/// Every case of `tests/golden/planar_poses.json` (a copy of `shared/golden/`).
+#[test]
+fn golden_poses() {
+    let text = include_str!("../../tests/golden/planar_poses.json");
+    let doc: Value = serde_json::from_str(text).unwrap();
+    let cab = &doc["cable"];
+    let cable = Cable::from_diameter(
+        cab["E"].as_f64().unwrap(),
+        cab["diameter"].as_f64().unwrap(),
+        cab["lc"].as_f64().unwrap(),
+        cab["tau_min"].as_f64().unwrap(),
+        cab["tau_max"].as_f64().unwrap(),
+    );
+    assert!(
+        rel_close(cable.ea, cab["EA"].as_f64().unwrap(), 1e-14),
+        "EA rel 1e-14"
+    );
+    let g = doc["g"].as_f64().unwrap();
+    let cases = doc["cases"].as_array().unwrap();
+    assert!(cases.len() >= 15);
+    for case in cases {
+        let name = case["name"].as_str().unwrap();
+        let anchors: Vec<[f64; 2]> = case["anchors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| {
+                let v = f64s(a);
+                [v[0], v[1]]
+            })
+            .collect();
+        let (kind, attach) = if case["attach"].is_null() {
+            (Kind::T2, vec![[0.0, 0.0]; anchors.len()])
+        } else {
+            let at = case["attach"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|a| {
+                    let v = f64s(a);
+                    [v[0], v[1]]
+                })
+                .collect();
+            (Kind::R1T2, at)
+        };
+        let mut cables: Vec<CableDef> = anchors
+            .iter()
+            .zip(&attach)
+            .map(|(a, b)| CableDef {
+                anchor: *a,
+                attach: *b,
+                cable,
+            })
+            .collect();
+        let n = cables.len();
+        // A non-redundant case is the intact robot plus one cable that then fails.
+        let fail_extra = n == kind.dof();
+        if fail_extra {
+            cables.push(CableDef {
+                anchor: [10.0, 10.0],
+                attach: [0.0, 0.0],
+                cable,
+            });
+        }
+        let w = f64s(&case["wrench"]);
+        let robot = Robot::new(&RobotDef {
+            kind,
+            cables,
+            mass: case["mass"].as_f64().unwrap(),
+            g,
+            wrench: [w[0], w[1], w[2]],
+        })
+        .unwrap();
+        let robot = if fail_extra {
+            robot.with_failure(Failure::Cable(n)).unwrap()
+        } else {
+            robot
+        };
+        let policy = match case.get("policy").and_then(|p| p.as_str()) {
+            Some(p) => p.parse().unwrap(),
+            None => TensionPolicy::MaxStiffness,
+        };
+        let pose = f64s(&case["pose"]);
+        let phi = case["phi_deg"].as_f64().unwrap() * DEG;
+        let res = robot.evaluate(
+            [pose[0], pose[1], phi],
+            &Options {
+                policy,
+                ..Options::default()
+            },
+        );
+        for (i, l) in f64s(&case["cable_lengths"]).iter().enumerate() {
+            assert!(
+                rel_close(res.lengths[i], *l, 1e-12),
+                "{name}: length {i} rel 1e-12"
+            );
+        }
+        if !case["feasible"].as_bool().unwrap() {
+            assert_eq!(res.status, Status::Infeasible, "{name}");
+            continue;
+        }
+        assert_eq!(res.status, Status::Feasible, "{name}");
+        let tol = if name.contains("r2") { 1e-7 } else { 1e-9 };
+        let tau = f64s(&case["tau"]);
+        let tau_scale = tau.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+        for (i, t) in tau.iter().enumerate() {
+            assert!(
+                (res.tau[i] - t).abs() <= tol * tau_scale,
+                "{name}: tau {i} = {} vs {t} (rel {tol})",
+                res.tau[i]
+            );
+        }
+        let m = kind.dof();
+        let kref: Vec<Vec<f64>> = case["K"].as_array().unwrap().iter().map(f64s).collect();
+        let cref: Vec<Vec<f64>> = case["compliance"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(f64s)
+            .collect();
+        let kscale = kref.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs()));
+        let cscale = cref.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs()));
+        for p in 0..m {
+            for q in 0..m {
+                assert!(
+                    (res.k[(p, q)] - kref[p][q]).abs() <= tol * kscale,
+                    "{name}: K[{p}][{q}] = {} vs {} (rel {tol})",
+                    res.k[(p, q)],
+                    kref[p][q]
+                );
+                assert!(
+                    (res.c[(p, q)] - cref[p][q]).abs() <= 10.0 * tol * cscale,
+                    "{name}: C[{p}][{q}] (rel {})",
+                    10.0 * tol
+                );
+            }
+        }
+        let ds = &case["directional_stiffness"];
+        let itol = 10.0 * tol;
+        assert!(
+            rel_close(res.idx.kx, ds["x"].as_f64().unwrap(), itol),
+            "{name}: kx rel {itol}"
+        );
+        assert!(
+            rel_close(res.idx.ky, ds["y"].as_f64().unwrap(), itol),
+            "{name}: ky rel {itol}"
+        );
+        let ke = case["single_dim_stiffness_x"].as_f64().unwrap();
+        assert!(
+            rel_close(res.idx.ke_x, ke, itol),
+            "{name}: ke_x {} vs {ke} rel {itol}",
+            res.idx.ke_x
+        );
+        if kind == Kind::T2 {
+            let kap = case["condition_number"].as_f64().unwrap();
+            assert!(
+                rel_close(res.idx.kappa, kap, itol),
+                "{name}: kappa rel {itol}"
+            );
+            let area = case["ellipse_area"].as_f64().unwrap();
+            assert!(
+                rel_close(res.idx.ellipse_area, area, itol),
+                "{name}: ellipse rel {itol}"
+            );
+        } else {
+            assert!(
+                rel_close(res.idx.krz, ds["rz"].as_f64().unwrap(), itol),
+                "{name}: krz rel {itol}"
+            );
+            let kap = case["translational_condition_number"].as_f64().unwrap();
+            assert!(
+                rel_close(res.idx.kappa, kap, itol),
+                "{name}: kappa rel {itol}"
+            );
+            let area = case["translational_ellipse_area"].as_f64().unwrap();
+            assert!(
+                rel_close(res.idx.ellipse_area, area, itol),
+                "{name}: ellipse rel {itol}"
+            );
+            assert_eq!(
+                res.idx.positive_definite,
+                case["positive_definite"].as_bool().unwrap()
+            );
+        }
+    }
+}
+
+/// Cable wrench `Σ τ_i [u_i, b_i × u_i]` with spring tensions `τ* + k (l − l*)`,
+/// written independently of the kernel's J.
+fn spring_wrench(
+    robot: &Robot,
+    pose: [f64; 3],
+    tau_star: &[f64],
+    l_star: &[f64],
+    active: &[bool],
+) -> [f64; 3] {
+    let (s, c) = pose[2].sin_cos();
+    let mut w = [0.0; 3];
+    for i in 0..robot.n_active() {
+        let orig = robot.original_index(i);
+        if !active[orig] {
+            continue;
+        }
+        let a = robot.anchor(i);
+        let bp = robot.attach(i);
+        let b = if robot.kind() == Kind::R1T2 {
+            [c * bp[0] - s * bp[1], s * bp[0] + c * bp[1]]
+        } else {
+            [0.0, 0.0]
+        };
+        let d = [pose[0] + b[0] - a[0], pose[1] + b[1] - a[1]];
+        let l = d[0].hypot(d[1]);
+        let u = [d[0] / l, d[1] / l];
+        let cb = robot.cable(i);
+        let t = tau_star[orig] + cb.ea / (l_star[orig] + cb.lc) * (l - l_star[orig]);
+        w[0] += t * u[0];
+        w[1] += t * u[1];
+        w[2] += t * (b[0] * u[1] - b[1] * u[0]);
+    }
+    w
+}
+
+/// K equals the central finite difference of the spring wrench (MODEL §4).
+fn check_fd(robot: &Robot, rng: &mut StdRng, want: usize, span: f64) {
+    let m = robot.kind().dof();
+    let opts = Options::default();
+    let mut done = 0;
+    let mut tries = 0;
+    while done < want {
+        tries += 1;
+        assert!(
+            tries < 200 * want,
+            "too few feasible poses for {:?}",
+            robot.failure()
+        );
+        let phi = if m == 3 {
+            rng.random_range(-0.3..0.3)
+        } else {
+            0.0
+        };
+        let pose = [
+            rng.random_range(-span..span),
+            rng.random_range(-span..span),
+            phi,
+        ];
+        let res = robot.evaluate(pose, &opts);
+        if !res.status.has_tensions() {
+            continue;
+        }
+        let active: Vec<bool> = (0..robot.n_cables())
+            .map(|i| res.tau[i] != 0.0 || res.tau[i].is_nan())
+            .collect();
+        let active: Vec<bool> = active
+            .iter()
+            .enumerate()
+            .map(|(i, a)| *a && (0..robot.n_active()).any(|k| robot.original_index(k) == i))
+            .collect();
+        let h = 1e-6;
+        let mut scale = 0.0f64;
+        for p in 0..m {
+            for q in 0..m {
+                scale = scale.max(res.k[(p, q)].abs());
+            }
+        }
+        for q in 0..m {
+            let mut plus = pose;
+            let mut minus = pose;
+            plus[q] += h;
+            minus[q] -= h;
+            let wp = spring_wrench(robot, plus, &res.tau, &res.lengths, &active);
+            let wm = spring_wrench(robot, minus, &res.tau, &res.lengths, &active);
+            for p in 0..m {
+                let fd = (wp[p] - wm[p]) / (2.0 * h);
+                assert!(
+                    (fd - res.k[(p, q)]).abs() <= 1e-9 * scale,
+                    "K[{p}][{q}] = {} vs FD {fd} at {pose:?} (tol 1e-9 of max|K|)",
+                    res.k[(p, q)]
+                );
+            }
+        }
+        // Equilibrium: the wrench at the pose is the load.
+        let w0 = spring_wrench(robot, pose, &res.tau, &res.lengths, &active);
+        for p in 0..m {
+            assert!(
+                (w0[p] - robot.load()[p]).abs() <= 1e-9 * 500.0,
+                "equilibrium {p} (abs 5e-7 N)"
+            );
+        }
+        done += 1;
+    }
+}
+
+#[test]
+fn stiffness_is_the_wrench_derivative() {
+    let mut rng = StdRng::seed_from_u64(7);
+    let anchors = circle(&[45.0, 165.0, 285.0]);
+    let t2 = Robot::new(&def(Kind::T2, &anchors, &[], 2.0, [3.0, -2.0, 0.0])).unwrap();
+    check_fd(&t2, &mut rng, 100, 0.6);
+    let t2_4 = Robot::new(&def(
+        Kind::T2,
+        &circle(&[45.0, 135.0, 225.0, 315.0]),
+        &[],
+        2.0,
+        [1.0, 1.0, 0.0],
+    ))
+    .unwrap();
+    check_fd(&t2_4, &mut rng, 100, 0.6);
+    check_fd(
+        &t2_4.with_failure(Failure::Cable(1)).unwrap(),
+        &mut rng,
+        100,
+        0.6,
+    );
+    for angles in [
+        [180.0, 0.0, 0.0, 180.0],
+        [225.0, 315.0, 45.0, 135.0],
+        [135.0, 45.0, 315.0, 225.0],
+    ] {
+        let r = Robot::new(&def(
+            Kind::R1T2,
+            &RECT,
+            &attach_radial(&angles),
+            2.0,
+            [2.0, -1.0, 0.5],
+        ))
+        .unwrap();
+        check_fd(&r, &mut rng, 100, 0.5);
+    }
+    let a = Robot::new(&def(
+        Kind::R1T2,
+        &RECT,
+        &attach_radial(&[180.0, 0.0, 0.0, 180.0]),
+        2.0,
+        [0.0; 3],
+    ))
+    .unwrap();
+    check_fd(
+        &a.with_failure(Failure::Cable(0)).unwrap(),
+        &mut rng,
+        100,
+        0.7,
+    );
+    check_fd(
+        &t2.with_failure(Failure::Motor {
+            cable: 2,
+            length: 1.3,
+        })
+        .unwrap(),
+        &mut rng,
+        100,
+        0.6,
+    );
+}
+
+/// With all attachments at the centre, a 1R2T robot's translational block is the 2T K.
+#[test]
+fn centred_attachments_reproduce_2t() {
+    let anchors = circle(&[30.0, 120.0, 210.0, 300.0]);
+    let t2 = Robot::new(&def(Kind::T2, &anchors, &[], 2.0, [1.0, 2.0, 0.0])).unwrap();
+    let body = Robot::new(&def(
+        Kind::R1T2,
+        &anchors,
+        &[[0.0, 0.0]; 4],
+        2.0,
+        [1.0, 2.0, 0.0],
+    ))
+    .unwrap();
+    let mut compared = 0;
+    for ix in -5..=5 {
+        for iy in -5..=5 {
+            let (x, y) = (ix as f64 * 0.1, iy as f64 * 0.1);
+            let a = t2.evaluate([x, y, 0.0], &Options::default());
+            let b = body.evaluate([x, y, 0.3], &Options::default());
+            assert_eq!(
+                a.status.has_tensions(),
+                b.status.has_tensions() || b.status == Status::Singular
+            );
+            if !a.status.has_tensions() {
+                continue;
+            }
+            // J has rank 2 < 3 (no moment arm): reported as singular, with tensions and K.
+            assert_eq!(b.status, Status::Singular);
+            for p in 0..2 {
+                for q in 0..2 {
+                    assert!(
+                        rel_close(a.k[(p, q)], b.k[(p, q)], 1e-7)
+                            || (a.k[(p, q)] - b.k[(p, q)]).abs() < 1e-7 * a.k[(0, 0)],
+                        "K[{p}][{q}] rel 1e-7"
+                    );
+                }
+            }
+            for i in 0..4 {
+                assert!(
+                    (a.tau[i] - b.tau[i]).abs() <= 1e-7 * 500.0,
+                    "tau {i} abs 5e-5 N"
+                );
+            }
+            assert!(
+                b.k[(2, 2)].abs() < 1e-9 * a.k[(0, 0)],
+                "no rotational stiffness"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared > 20);
+}
+
+#[test]
+fn k_symmetric_and_tensions_within_bounds() {
+    let mut rng = StdRng::seed_from_u64(3);
+    let robots = [
+        Robot::new(&def(
+            Kind::T2,
+            &circle(&[45.0, 165.0, 285.0]),
+            &[],
+            2.0,
+            [0.0; 3],
+        ))
+        .unwrap(),
+        Robot::new(&def(
+            Kind::T2,
+            &circle(&[10.0, 80.0, 170.0, 260.0, 330.0]),
+            &[],
+            2.0,
+            [0.0; 3],
+        ))
+        .unwrap(),
+        Robot::new(&def(
+            Kind::R1T2,
+            &RECT,
+            &attach_radial(&[225.0, 315.0, 45.0, 135.0]),
+            2.0,
+            [0.0, 0.0, 1.0],
+        ))
+        .unwrap(),
+    ];
+    for robot in &robots {
+        for policy in [
+            TensionPolicy::MaxStiffness,
+            TensionPolicy::MinNorm,
+            TensionPolicy::Centroid,
+        ] {
+            let opts = Options {
+                policy,
+                ..Options::default()
+            };
+            let mut feasible = 0;
+            for _ in 0..300 {
+                let pose = [
+                    rng.random_range(-0.8..0.8),
+                    rng.random_range(-0.7..0.7),
+                    rng.random_range(-0.2..0.2),
+                ];
+                let r = robot.evaluate(pose, &opts);
+                if !r.status.has_tensions() {
+                    continue;
+                }
+                feasible += 1;
+                for i in 0..robot.n_cables() {
+                    assert!(
+                        r.tau[i] >= 5.0 && r.tau[i] <= 500.0,
+                        "tau within [5, 500] exactly"
+                    );
+                }
+                assert_eq!(r.k, r.k.transpose(), "K symmetric to the bit");
+                // Statics: J^T tau = F.
+                let mut w = [0.0; 3];
+                let (s, c) = pose[2].sin_cos();
+                for i in 0..robot.n_active() {
+                    let a = robot.anchor(i);
+                    let bp = robot.attach(i);
+                    let b = [c * bp[0] - s * bp[1], s * bp[0] + c * bp[1]];
+                    let d = [pose[0] + b[0] - a[0], pose[1] + b[1] - a[1]];
+                    let l = d[0].hypot(d[1]);
+                    w[0] += r.tau[i] * d[0] / l;
+                    w[1] += r.tau[i] * d[1] / l;
+                    w[2] += r.tau[i] * (b[0] * d[1] - b[1] * d[0]) / l;
+                }
+                for p in 0..robot.kind().dof() {
+                    assert!(
+                        (w[p] - robot.load()[p]).abs() < 1e-8 * 500.0,
+                        "statics abs 5e-6"
+                    );
+                }
+            }
+            assert!(feasible > 30, "{policy:?}: {feasible}");
+        }
+    }
+}
+
+/// Mirroring the robot about the Y axis mirrors the pose and swaps nothing but signs.
+#[test]
+fn mirrored_robot_gives_mirrored_indices() {
+    let attach = attach_radial(&[225.0, 315.0, 45.0, 135.0]);
+    let robot = Robot::new(&def(Kind::R1T2, &RECT, &attach, 2.0, [3.0, 0.0, 0.5])).unwrap();
+    // Mirror x → −x: anchor i ↦ (−a_x, a_y), attachment likewise, F_x and M_z flip, φ flips.
+    let m_anchor: Vec<[f64; 2]> = RECT.iter().map(|a| [-a[0], a[1]]).collect();
+    let m_attach: Vec<[f64; 2]> = attach.iter().map(|b| [-b[0], b[1]]).collect();
+    let mirror = Robot::new(&def(
+        Kind::R1T2,
+        &m_anchor,
+        &m_attach,
+        2.0,
+        [-3.0, 0.0, -0.5],
+    ))
+    .unwrap();
+    let t2 = Robot::new(&def(
+        Kind::T2,
+        &circle(&[45.0, 165.0, 285.0]),
+        &[],
+        2.0,
+        [1.0, 0.0, 0.0],
+    ))
+    .unwrap();
+    let t2m = Robot::new(&def(
+        Kind::T2,
+        &circle(&[135.0, 15.0, 255.0]),
+        &[],
+        2.0,
+        [-1.0, 0.0, 0.0],
+    ))
+    .unwrap();
+    let mut seen = 0;
+    for (a, b) in [(&robot, &mirror), (&t2, &t2m)] {
+        for ix in -6..=6 {
+            for iy in -6..=6 {
+                let (x, y, phi) = (ix as f64 * 0.1, iy as f64 * 0.1, 0.1);
+                let ra = a.evaluate([x, y, phi], &Options::default());
+                let rb = b.evaluate([-x, y, -phi], &Options::default());
+                assert_eq!(ra.status, rb.status, "status at ({x}, {y})");
+                if ra.status != Status::Feasible {
+                    continue;
+                }
+                seen += 1;
+                for (u, v) in [
+                    (ra.idx.kx, rb.idx.kx),
+                    (ra.idx.ky, rb.idx.ky),
+                    (ra.idx.kappa, rb.idx.kappa),
+                    (ra.idx.ellipse_area, rb.idx.ellipse_area),
+                    (ra.idx.ke_x, rb.idx.ke_x),
+                ] {
+                    assert!(rel_close(u, v, 1e-9), "mirrored index {u} vs {v} rel 1e-9");
+                }
+                if a.kind() == Kind::R1T2 {
+                    assert!(rel_close(ra.idx.krz, rb.idx.krz, 1e-9), "krz rel 1e-9");
+                }
+                // K_xy flips sign under the mirror.
+                assert!(
+                    (ra.k[(0, 1)] + rb.k[(0, 1)]).abs() <= 1e-9 * ra.k[(0, 0)],
+                    "K_xy antisymmetric (rel 1e-9)"
+                );
+            }
+        }
+    }
+    assert!(seen > 50);
+}
+
+/// For r = 2 the max-stiffness choice beats a dense sampling of the feasible polygon.
+#[test]
+fn r2_policy_no_worse_than_dense_sampling() {
+    let mut rng = StdRng::seed_from_u64(11);
+    let t2 = Robot::new(&def(
+        Kind::T2,
+        &circle(&[45.0, 135.0, 225.0, 315.0]),
+        &[],
+        2.0,
+        [1.0, 1.0, 0.0],
+    ))
+    .unwrap();
+    let body = Robot::new(&def(
+        Kind::R1T2,
+        &[
+            [-1.0, -0.75],
+            [1.0, -0.75],
+            [1.0, 0.75],
+            [-1.0, 0.75],
+            [0.0, 0.9],
+        ],
+        &attach_radial(&[225.0, 315.0, 45.0, 135.0, 90.0]),
+        2.0,
+        [0.0; 3],
+    ))
+    .unwrap();
+    for robot in [t2, body] {
+        let n = robot.n_cables();
+        let mut checked = 0;
+        for _ in 0..60 {
+            let pose = [
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.4..0.4),
+                0.05,
+            ];
+            let best = robot.evaluate(pose, &Options::default());
+            if !best.status.has_tensions() {
+                continue;
+            }
+            checked += 1;
+            // Dense sampling of τ = τ_any + N h: sample tensions in the box and project onto
+            // the affine solution set by adding a null-space combination (via the kernel's
+            // own min-norm solution + random h over a grid of the two null directions).
+            let base = robot.evaluate(
+                pose,
+                &Options {
+                    policy: TensionPolicy::MinNorm,
+                    ..Options::default()
+                },
+            );
+            let cen = robot.evaluate(
+                pose,
+                &Options {
+                    policy: TensionPolicy::Centroid,
+                    ..Options::default()
+                },
+            );
+            // Two null directions from differences of feasible solutions.
+            let d1: Vec<f64> = (0..n).map(|i| best.tau[i] - base.tau[i]).collect();
+            let d2: Vec<f64> = (0..n).map(|i| cen.tau[i] - base.tau[i]).collect();
+            let geo_k = |tau: &[f64]| -> f64 { objective_for(&robot, pose, tau) };
+            let fbest = geo_k(&best.tau[..n]);
+            for a in -40..=40 {
+                for b in -40..=40 {
+                    let (sa, sb) = (a as f64 / 20.0, b as f64 / 20.0);
+                    let t: Vec<f64> = (0..n)
+                        .map(|i| base.tau[i] + sa * d1[i] + sb * d2[i])
+                        .collect();
+                    if t.iter().all(|v| (5.0..=500.0).contains(v)) {
+                        let f = geo_k(&t);
+                        assert!(
+                            f <= fbest * (1.0 + 1e-9),
+                            "sample beats policy: {f} > {fbest} (rel 1e-9)"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(checked > 10);
+    }
+}
+
+/// Ellipse-area objective (det K for 2T, det(G_f G_fᵀ) for 1R2T) for given tensions,
+/// from a spring-model K computed by finite differences (independent of the kernel).
+fn objective_for(robot: &Robot, pose: [f64; 3], tau: &[f64]) -> f64 {
+    let m = robot.kind().dof();
+    let res = robot.evaluate(pose, &Options::default());
+    let active = vec![true; robot.n_cables()];
+    let h = 1e-6;
+    let mut k = [[0.0; 3]; 3];
+    for q in 0..m {
+        let mut p1 = pose;
+        let mut p0 = pose;
+        p1[q] += h;
+        p0[q] -= h;
+        let wp = spring_wrench(robot, p1, tau, &res.lengths, &active);
+        let wm = spring_wrench(robot, p0, tau, &res.lengths, &active);
+        for p in 0..m {
+            k[p][q] = (wp[p] - wm[p]) / (2.0 * h);
+        }
+    }
+    if m == 2 {
+        k[0][0] * k[1][1] - k[0][1] * k[1][0]
+    } else {
+        let mut s = 0.0;
+        for a in 0..3 {
+            for b in a + 1..3 {
+                let d = k[0][a] * k[1][b] - k[0][b] * k[1][a];
+                s += d * d;
+            }
+        }
+        s
+    }
+}
+
+#[test]
+fn motor_failure_masks_per_pose() {
+    let anchors = circle(&[45.0, 165.0, 285.0]);
+    let robot = Robot::new(&def(Kind::T2, &anchors, &[], 2.0, [0.0; 3])).unwrap();
+    let jam = robot
+        .with_failure(Failure::Motor {
+            cable: 0,
+            length: 0.97,
+        })
+        .unwrap();
+    let broken = robot.with_failure(Failure::Cable(0)).unwrap();
+    let mut slack = 0;
+    let mut beyond = 0;
+    for ix in -8..=8 {
+        for iy in -8..=8 {
+            let pose = [ix as f64 * 0.1, iy as f64 * 0.1, 0.0];
+            let r = jam.evaluate(pose, &Options::default());
+            if r.lengths[0] > 0.97 {
+                assert_eq!(r.status, Status::Infeasible, "beyond l_f is unreachable");
+                beyond += 1;
+            } else {
+                // Slack cable: the same as the broken-cable robot.
+                let b = broken.evaluate(pose, &Options::default());
+                assert_eq!(r.status, b.status);
+                if r.status.has_tensions() {
+                    assert_eq!(r.tau[0], 0.0);
+                    assert!(
+                        (r.k - b.k).abs().max() <= 1e-12 * b.k.abs().max(),
+                        "same K (rel 1e-12)"
+                    );
+                }
+                slack += 1;
+            }
+        }
+    }
+    assert!(slack > 10 && beyond > 10);
+}
+
+#[test]
+fn conventional_form_drops_k_tau() {
+    let robot = Robot::new(&def(
+        Kind::R1T2,
+        &RECT,
+        &attach_radial(&[135.0, 45.0, 315.0, 225.0]),
+        2.0,
+        [0.0; 3],
+    ))
+    .unwrap();
+    let pose = [0.1, -0.1, 0.0];
+    let full = robot.evaluate(pose, &Options::default());
+    let conv = robot.evaluate(
+        pose,
+        &Options {
+            stiffness: StiffnessForm::Conventional,
+            ..Options::default()
+        },
+    );
+    assert_eq!(
+        full.tau, conv.tau,
+        "same tensions: the policy always uses the complete K"
+    );
+    // Conventional K = Σ k_i j_i j_iᵀ, assembled here independently.
+    let mut k = [[0.0; 3]; 3];
+    for i in 0..4 {
+        let a = robot.anchor(i);
+        let b = robot.attach(i);
+        let d = [pose[0] + b[0] - a[0], pose[1] + b[1] - a[1]];
+        let l = d[0].hypot(d[1]);
+        let j = [d[0] / l, d[1] / l, (b[0] * d[1] - b[1] * d[0]) / l];
+        let ki = robot.cable(i).ea / (l + 0.3);
+        for p in 0..3 {
+            for q in 0..3 {
+                k[p][q] += ki * j[p] * j[q];
+            }
+        }
+    }
+    for p in 0..3 {
+        for q in 0..3 {
+            assert!(
+                (conv.k[(p, q)] - k[p][q]).abs() <= 1e-12 * k[0][0],
+                "conventional K rel 1e-12"
+            );
+        }
+    }
+    assert!(
+        (full.k - conv.k).abs().max() > 1.0,
+        "K_tau is not negligible here"
+    );
+}
+
+#[test]
+fn constructors_reject_bad_input() {
+    let anchors = circle(&[45.0, 165.0, 285.0]);
+    let ok = def(Kind::T2, &anchors, &[], 2.0, [0.0; 3]);
+    assert!(Robot::new(&ok).is_ok());
+
+    let mut d = ok.clone();
+    d.cables[1].anchor[0] = f64::NAN;
+    let e = Robot::new(&d).unwrap_err();
+    assert!(matches!(e, ModelError::NotFinite { .. }));
+    assert!(e.to_string().contains("cable 2: anchor[0]"), "{e}");
+
+    let mut d = def(
+        Kind::R1T2,
+        &RECT,
+        &attach_radial(&[180.0, 0.0, 0.0, 180.0]),
+        0.0,
+        [0.0; 3],
+    );
+    d.cables[2].anchor = d.cables[2].attach;
+    let e = Robot::new(&d).unwrap_err();
+    assert_eq!(e, ModelError::CoincidentAnchor { cable: 3 });
+    assert!(e.to_string().contains("length 0"));
+
+    let e = Robot::new(&def(Kind::T2, &anchors[..2], &[], 0.0, [0.0; 3])).unwrap_err();
+    assert_eq!(
+        e,
+        ModelError::TooFewCables {
+            kind: "2t",
+            needed: 3,
+            got: 2
+        }
+    );
+    let e = Robot::new(&def(Kind::R1T2, &RECT[..3], &[], 0.0, [0.0; 3])).unwrap_err();
+    assert!(e.to_string().contains("at least 4 cables"), "{e}");
+
+    let mut d = ok.clone();
+    d.cables[0].cable.tau_min = 600.0;
+    let e = Robot::new(&d).unwrap_err();
+    assert!(matches!(e, ModelError::TensionBounds { cable: 1, .. }));
+    assert!(e.to_string().contains("tau_min = 600"), "{e}");
+
+    let mut d = ok.clone();
+    d.cables[2].cable.ea = 0.0;
+    let e = Robot::new(&d).unwrap_err();
+    assert!(e.to_string().contains("cable 3: EA"), "{e}");
+    assert!(e.to_string().contains("> 0"), "{e}");
+
+    let robot = Robot::new(&ok).unwrap();
+    let e = robot.with_failure(Failure::Cable(3)).unwrap_err();
+    assert_eq!(e, ModelError::FailureIndex { cable: 4, n: 3 });
+    assert!(e.to_string().contains("1..=3"), "{e}");
+    assert!(
+        robot
+            .with_failure(Failure::Motor {
+                cable: 5,
+                length: 1.0
+            })
+            .is_err()
+    );
+
+    let mut d = ok.clone();
+    d.cables[0].attach = [0.1, 0.0];
+    assert_eq!(
+        Robot::new(&d).unwrap_err(),
+        ModelError::AttachOn2T { cable: 1 }
+    );
+
+    let mut d = ok.clone();
+    d.mass = f64::INFINITY;
+    assert!(
+        Robot::new(&d)
+            .unwrap_err()
+            .to_string()
+            .contains("robot.mass")
+    );
+
+    assert!("cable:0".parse::<Failure>().is_err());
+    assert!("motor:1".parse::<Failure>().is_err());
+    assert_eq!(
+        "motor:2@1.75".parse::<Failure>().unwrap(),
+        Failure::Motor {
+            cable: 1,
+            length: 1.75
+        }
+    );
+    assert_eq!("cable:2".parse::<Failure>().unwrap().to_string(), "cable:2");
+}
+
+#[test]
+fn infeasible_and_singular_are_statuses() {
+    let robot = Robot::new(&def(
+        Kind::T2,
+        &circle(&[45.0, 165.0, 285.0]),
+        &[],
+        2.0,
+        [0.0; 3],
+    ))
+    .unwrap();
+    let out = robot.evaluate([5.0, 5.0, 0.0], &Options::default());
+    assert_eq!(out.status, Status::Infeasible);
+    assert!(out.tau[0].is_nan() && out.idx.kx.is_nan());
+    // On an anchor: a zero-length cable.
+    let a = robot.anchor(0);
+    assert_eq!(
+        robot
+            .evaluate([a[0], a[1], 0.0], &Options::default())
+            .status,
+        Status::Singular
+    );
+}
