@@ -36,7 +36,8 @@ pub enum Status {
     /// No tension distribution within bounds (or a jammed motor cannot reach).
     #[default]
     Infeasible,
-    /// The structure matrix has rank < M (or a cable has zero length).
+    /// The structure matrix has rank < M (or a cable has zero length). When the load
+    /// is still balanced, `tau` and `k` are filled in.
     Singular,
     /// Tensions feasible but K is not positive definite.
     NotPd,
@@ -256,7 +257,10 @@ impl Oriented {
         }
         stiffness(&geo, &ten.tau, opts.stiffness, &mut out.k);
         out.idx = indices::compute(r.kind, &out.k, &mut out.c);
-        out.status = if out.idx.positive_definite {
+        out.status = if !ten.full_rank {
+            // Jᵀτ = F is solvable but J lost rank: tensions and K are reported.
+            Status::Singular
+        } else if out.idx.positive_definite {
             Status::Feasible
         } else {
             Status::NotPd
