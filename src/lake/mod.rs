@@ -5,7 +5,9 @@
 //! poses/part-bNNNNNNNN.parquet}`. A jobs file is the commit marker of its batch; done
 //! jobs are read from the `job_id` column of every jobs file, so merged (compacted) part
 //! files keep working.
+pub mod compact;
 pub mod schema;
+pub mod status;
 
 pub use schema::{ColumnDef, TableSchema};
 
@@ -237,7 +239,8 @@ impl LakeDir {
             || !self.parts(&self.jobs_dir()).unwrap_or_default().is_empty()
             || !self.parts(&self.poses_dir()).unwrap_or_default().is_empty()
     }
-    /// The `*.parquet` files of a folder (not dot files), sorted by name; none if it is missing.
+    /// The `*.parquet` files of a folder (not dot files), sorted by name, without files
+    /// superseded by a compacted one (see [`compact`]); none if the folder is missing.
     pub fn parts(&self, dir: &Path) -> Result<Vec<PathBuf>, LakeError> {
         let rd = match fs::read_dir(dir) {
             Ok(rd) => rd,
@@ -253,7 +256,8 @@ impl LakeDir {
             }
         }
         out.sort();
-        Ok(out)
+        // Files superseded by a compacted file (an interrupted `cdpr compact`) are not read.
+        Ok(compact::effective(out))
     }
     /// The jobs part files.
     pub fn jobs_parts(&self) -> Result<Vec<PathBuf>, LakeError> {

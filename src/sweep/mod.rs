@@ -3,6 +3,7 @@
 pub mod eval;
 pub mod plan;
 pub mod run;
+pub mod shard;
 pub mod spec;
 pub mod tables;
 
