@@ -1,6 +1,8 @@
 //! Command-line surface: one module per subcommand, each with its clap args and handler.
 use clap::{Parser, Subcommand};
 
+pub mod sweep;
+
 /// Stiffness of cable-driven parallel robots over large parameter sweeps.
 #[derive(Debug, Parser)]
 #[command(name = "cdpr", version, about, long_about = None)]
@@ -10,9 +12,17 @@ pub struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Run a sweep spec and write its Parquet lake (OUT/<name>/).
+    Sweep(sweep::SweepArgs),
+    /// Validate a sweep spec and show its jobs, poses and output size without computing.
+    Plan(sweep::PlanArgs),
+}
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Command::Sweep(a) => sweep::sweep(a),
+        Command::Plan(a) => sweep::plan(a),
+    }
 }

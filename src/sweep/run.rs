@@ -127,9 +127,19 @@ pub struct Outcome {
     pub resumed: bool,
 }
 
-/// Progress callback: `(jobs finished, poses evaluated)` increments; called from worker
-/// threads.
-pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
+/// Progress reports of a run; `poses` is called from worker threads.
+pub trait Progress: Sync {
+    /// The run starts: jobs and poses this run will compute.
+    fn start(&self, _jobs: u64, _poses: u64) {}
+    /// `n` more poses evaluated.
+    fn poses(&self, _n: u64) {}
+    /// `n` more jobs finished (their batch handed to the writer).
+    fn jobs(&self, _n: u64) {}
+}
+
+/// No progress output.
+pub struct NoProgress;
+impl Progress for NoProgress {}
 
 /// Checks everything that can fail before computing: size limit, the lake's spec hash,
 /// that `--out` is writable. On success the lake folders and spec.toml exist and the
@@ -235,7 +245,7 @@ struct Prepared {
 }
 
 /// Runs this shard's pending batches into the lake (call inside a rayon pool to limit threads).
-pub fn run(plan: &Plan, cfg: &RunConfig, progress: Progress) -> Result<Outcome, SweepError> {
+pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outcome, SweepError> {
     let t0 = Instant::now();
     let (lake, done, resumed) = prepare(plan, cfg)?;
     let spec = plan.spec();
@@ -261,6 +271,13 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: Progress) -> Result<Outcome, 
         elapsed_s: 0.0,
         resumed,
     };
+    let mut pending = 0u64;
+    let mut b = shard.k;
+    while b < plan.n_batches() {
+        pending += plan.batch_range(b).filter(|id| !done.contains(*id)).count() as u64;
+        b += shard.n;
+    }
+    progress.start(pending, pending * grid.points());
     let (tx, rx) = mpsc::sync_channel::<Written>(1);
     let writer_lake = lake.clone();
     let result: Result<(), SweepError> = std::thread::scope(|s| {
@@ -335,7 +352,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: Progress) -> Result<Outcome, 
                             Acc::default()
                         }
                     };
-                    progress(0, n_poses);
+                    progress.poses(n_poses);
                     (acc, pr)
                 })
                 .collect();
@@ -385,7 +402,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: Progress) -> Result<Outcome, 
             out.jobs_computed += jobs.len() as u64;
             out.poses_computed += batch_poses;
             out.batches_written += 1;
-            progress(jobs.len() as u64, 0);
+            progress.jobs(jobs.len() as u64);
             b += shard.n;
         }
         drop(tx);

@@ -1,0 +1,278 @@
+//! `cdpr sweep` (run a spec into the lake) and `cdpr plan` (validate and preview a spec).
+use crate::sweep::run::{self, Mode, NoProgress, Progress, RunConfig, Shard};
+use crate::sweep::{Plan, Spec};
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `cdpr sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The sweep spec (TOML).
+    pub spec: PathBuf,
+    /// Lake root; the sweep goes to OUT/<name>/.
+    #[arg(long, default_value = "lake")]
+    pub out: PathBuf,
+    /// Worker threads (default: all cores, or RAYON_NUM_THREADS).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Run shard K of N (K from 0: 0/4 … 3/4); batch b belongs to shard b mod N.
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<Shard>,
+    /// Finish a previous run of the same spec (also the default when the lake exists).
+    #[arg(long, conflicts_with = "overwrite")]
+    pub resume: bool,
+    /// Delete this sweep's previous output (jobs/, poses/, spec.toml) first.
+    #[arg(long)]
+    pub overwrite: bool,
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Run even above 1e11 job-poses.
+    #[arg(long)]
+    pub force: bool,
+    /// Multiply the grid's x and y steps by K (quick runs of big specs).
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    pub coarsen: u32,
+}
+
+/// Arguments of `cdpr plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// The sweep spec (TOML).
+    pub spec: PathBuf,
+    /// Multiply the grid's x and y steps by K, as `cdpr sweep --coarsen K`.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    pub coarsen: u32,
+    /// How many of the first jobs to list.
+    #[arg(long, default_value_t = 5)]
+    pub show: u64,
+}
+
+fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
+    s.parse::<Shard>().map_err(|e| e.to_string())
+}
+
+fn load(path: &Path, coarsen: u32) -> Result<Plan> {
+    let mut spec = Spec::from_file(path)?;
+    spec.coarsen(coarsen)?;
+    Ok(Plan::new(&spec)?)
+}
+
+/// `1234567` → `1,234,567`.
+pub fn thousands(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+fn bytes(n: f64) -> String {
+    let units = ["B", "kB", "MB", "GB", "TB", "PB"];
+    let mut v = n;
+    let mut u = 0;
+    while v >= 1000.0 && u < units.len() - 1 {
+        v /= 1000.0;
+        u += 1;
+    }
+    format!("{v:.1} {}", units[u])
+}
+
+/// Handler of `cdpr plan`.
+pub fn plan(args: PlanArgs) -> Result<()> {
+    let plan = load(&args.spec, args.coarsen)?;
+    let s = plan.spec();
+    let g = s.grid;
+    println!(
+        "spec     {} (name {}, kind {}, {} cables, hash {})",
+        args.spec.display(),
+        s.name,
+        s.kind,
+        s.cables.len(),
+        s.hash()
+    );
+    println!(
+        "grid     {} x {} = {} poses per job; x from {} step {}, y from {} step {} (cell {:.4e} m^2)",
+        g.nx,
+        g.ny,
+        thousands(g.points()),
+        g.x0,
+        g.dx,
+        g.y0,
+        g.dy,
+        g.cell_area()
+    );
+    let dims: Vec<String> = plan
+        .dims()
+        .iter()
+        .map(|d| format!("{} {}", d.field, d.len))
+        .collect();
+    println!(
+        "jobs     {} = {}",
+        thousands(plan.n_jobs()),
+        dims.join(" x ")
+    );
+    println!("         (job_id odometer: the last field varies fastest)");
+    let poses = plan.n_poses();
+    println!("poses    {poses} ({:.3e})", poses as f64);
+    println!(
+        "batches  {} of {} jobs",
+        thousands(plan.n_batches()),
+        thousands(plan.batch_jobs())
+    );
+    let n = s.cables.len() as f64;
+    let jobs_b = plan.n_jobs() as f64 * (280.0 + 24.0 * n);
+    let mut out = format!("jobs ~{}", bytes(jobs_b));
+    if s.poses {
+        let poses_b = poses as f64 * (230.0 + 8.0 * n);
+        out.push_str(&format!(", poses ~{} (uncompressed)", bytes(poses_b)));
+    } else {
+        out.push_str(" (output.poses = false: no poses table)");
+    }
+    println!("output   {out}");
+    if let Some(e) = s.too_large(plan.n_jobs()) {
+        println!("note     {e}");
+    }
+    println!("first jobs:");
+    for id in 0..plan.n_jobs().min(args.show) {
+        println!("  {id:>8}  {}", plan.params(id).describe());
+    }
+    Ok(())
+}
+
+struct Bar {
+    pb: ProgressBar,
+    jobs_total: std::sync::atomic::AtomicU64,
+    jobs_done: std::sync::atomic::AtomicU64,
+}
+
+impl Progress for Bar {
+    fn start(&self, jobs: u64, poses: u64) {
+        self.jobs_total
+            .store(jobs, std::sync::atomic::Ordering::Relaxed);
+        self.pb.set_length(poses);
+        self.pb.set_message(format!("jobs 0/{}", thousands(jobs)));
+    }
+    fn poses(&self, n: u64) {
+        self.pb.inc(n);
+    }
+    fn jobs(&self, n: u64) {
+        use std::sync::atomic::Ordering::Relaxed;
+        let d = self.jobs_done.fetch_add(n, Relaxed) + n;
+        self.pb.set_message(format!(
+            "jobs {}/{}",
+            thousands(d),
+            thousands(self.jobs_total.load(Relaxed))
+        ));
+    }
+}
+
+/// Handler of `cdpr sweep`.
+pub fn sweep(args: SweepArgs) -> Result<()> {
+    let plan = load(&args.spec, args.coarsen)?;
+    let threads = match args.threads {
+        Some(0) => bail!("--threads 0: give at least 1 thread (or leave it out for all cores)"),
+        Some(t) => t,
+        None => rayon::current_num_threads(),
+    };
+    let cfg = RunConfig {
+        out: args.out.clone(),
+        shard: args.shard.unwrap_or_default(),
+        mode: if args.overwrite {
+            Mode::Overwrite
+        } else if args.resume {
+            Mode::Resume
+        } else {
+            Mode::Auto
+        },
+        force: args.force,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("starting the worker threads")?;
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    let outcome = if show {
+        let pb = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
+        pb.set_style(
+            ProgressStyle::with_template(
+                "{bar:30} {percent:>3}% {human_pos}/{human_len} poses  {per_sec}  ETA {eta}  {msg}",
+            )
+            .expect("valid template"),
+        );
+        let bar = Bar {
+            pb,
+            jobs_total: 0.into(),
+            jobs_done: 0.into(),
+        };
+        let r = pool.install(|| run::run(&plan, &cfg, &bar));
+        bar.pb.finish_and_clear();
+        r?
+    } else {
+        pool.install(|| run::run(&plan, &cfg, &NoProgress))?
+    };
+    if args.quiet {
+        return Ok(());
+    }
+    let s = plan.spec();
+    let o = &outcome;
+    println!(
+        "sweep {} (spec hash {}, shard {}){}",
+        s.name,
+        o.spec_hash,
+        cfg.shard,
+        if o.resumed { ", resumed" } else { "" }
+    );
+    println!(
+        "  jobs    {} computed, {} already in the lake; {} in this shard, {} in the sweep",
+        thousands(o.jobs_computed),
+        thousands(o.jobs_before),
+        thousands(o.jobs_shard),
+        thousands(o.jobs_total)
+    );
+    let rate = o.poses_computed as f64 / o.elapsed_s.max(1e-9);
+    println!(
+        "  poses   {} in {:.2} s = {:.3e} poses/s on {threads} threads",
+        thousands(o.poses_computed),
+        o.elapsed_s,
+        rate
+    );
+    if o.degenerate > 0 {
+        println!(
+            "  warning {} jobs had a degenerate layout (coincident anchors) and were written with an empty map",
+            thousands(o.degenerate)
+        );
+    }
+    let jp = o.lake.jobs_parts()?;
+    let pp = o.lake.poses_parts()?;
+    println!("  lake    {}", o.lake.root.display());
+    println!("          {}", o.lake.spec_path().display());
+    println!(
+        "          {}/ ({} files)",
+        o.lake.jobs_dir().display(),
+        jp.len()
+    );
+    if s.poses {
+        println!(
+            "          {}/ ({} files)",
+            o.lake.poses_dir().display(),
+            pp.len()
+        );
+    }
+    let top = o.lake.top_by_area(5)?;
+    if !top.is_empty() {
+        println!("  top {} jobs by area (whole lake):", top.len());
+        println!("    {:>10}  {:>12}  parameters", "job_id", "area m^2");
+        for (id, area) in top {
+            println!("    {id:>10}  {area:>12.6}  {}", plan.params(id).describe());
+        }
+    }
+    Ok(())
+}

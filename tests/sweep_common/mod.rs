@@ -1,0 +1,84 @@
+//! Helpers shared by the `sweep_*` integration tests: write specs, run the real binary,
+//! read the lake with polars.
+#![allow(dead_code)]
+use polars::prelude::*;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub const BIN: &str = env!("CARGO_BIN_EXE_cdpr");
+
+/// Writes `text` to `dir/name`.
+pub fn write_spec(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `cdpr ARGS` and returns its output.
+pub fn cdpr(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("run cdpr")
+}
+
+/// Runs `cdpr ARGS`, panicking with stderr unless it succeeds.
+pub fn cdpr_ok(args: &[&str]) -> String {
+    let o = cdpr(args);
+    assert!(
+        o.status.success(),
+        "cdpr {args:?} failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Reads `lake/<table>/*.parquet` sorted by `by`.
+pub fn read_table(lake: &Path, table: &str, by: &[&str]) -> DataFrame {
+    let glob = format!("{}/{table}/*.parquet", lake.display());
+    let by: Vec<PlSmallStr> = by.iter().map(|s| PlSmallStr::from(*s)).collect();
+    LazyFrame::scan_parquet(PlRefPath::new(glob.as_str()), ScanArgsParquet::default())
+        .unwrap()
+        .sort(by, SortMultipleOptions::default())
+        .collect()
+        .unwrap()
+}
+
+/// Files (not dot files) of a folder, sorted; empty when it is missing.
+pub fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| rd.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// A 2T robot on the thesis rectangle with cable 4 on the left rail, swept.
+pub const RECT_2T: &str = r#"
+name = "rect"
+[robot]
+kind = "2t"
+mass = 2.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+anchor = [-1.0, -0.75]
+[[cables]]
+anchor = [1.0, -0.75]
+[[cables]]
+anchor = [1.0, 0.75]
+[[cables]]
+rail = { segment = { from = [-1.0, -0.75], to = [-1.0, 0.75] } }
+at = [0.25, 0.5, 0.75]
+[wrench]
+fx = [0.0, 5.0]
+[failure]
+modes = ["none", "cable:2"]
+[grid]
+x = { start = -0.95, stop = 0.95, step = 0.1 }
+y = { start = -0.7, stop = 0.7, step = 0.1 }
+[output]
+poses = true
+"#;
