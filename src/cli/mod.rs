@@ -1,6 +1,9 @@
 //! Command-line surface: one module per subcommand, each with its clap args and handler.
 use clap::{Parser, Subcommand};
 
+pub mod compact;
+pub mod slurm;
+pub mod status;
 pub mod sweep;
 
 /// Stiffness of cable-driven parallel robots over large parameter sweeps.
@@ -17,6 +20,12 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Validate a sweep spec and show its jobs, poses and output size without computing.
     Plan(sweep::PlanArgs),
+    /// Write (and --submit) a Slurm job-array script that runs one sweep into one lake.
+    Slurm(slurm::SlurmArgs),
+    /// Show a lake's progress: jobs done per shard and overall, missing shards, throughput.
+    Status(status::StatusArgs),
+    /// Merge a lake's part files into few large ones, atomically; queries are unchanged.
+    Compact(compact::CompactArgs),
 }
 
 /// Runs one parsed command line.
@@ -24,5 +33,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Sweep(a) => sweep::sweep(a),
         Command::Plan(a) => sweep::plan(a),
+        Command::Slurm(a) => slurm::slurm(a),
+        Command::Status(a) => status::status(a),
+        Command::Compact(a) => compact::compact(a),
     }
 }

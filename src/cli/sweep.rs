@@ -15,10 +15,12 @@ pub struct SweepArgs {
     /// Lake root; the sweep goes to OUT/<name>/.
     #[arg(long, default_value = "lake")]
     pub out: PathBuf,
-    /// Worker threads (default: all cores, or RAYON_NUM_THREADS).
+    /// Worker threads (default: SLURM_CPUS_PER_TASK when set, else all cores or RAYON_NUM_THREADS).
     #[arg(long)]
     pub threads: Option<usize>,
     /// Run shard K of N (K from 0: 0/4 … 3/4); batch b belongs to shard b mod N.
+    /// `auto` takes K and N from a Slurm job array (SLURM_ARRAY_TASK_ID, _COUNT);
+    /// `auto/N` takes only K from it (resubmissions of some shards).
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<Shard>,
     /// Finish a previous run of the same spec (also the default when the lake exists).
@@ -52,7 +54,7 @@ pub struct PlanArgs {
 }
 
 fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
-    s.parse::<Shard>().map_err(|e| e.to_string())
+    crate::sweep::shard::parse_shard_arg(s).map_err(|e| e.to_string())
 }
 
 fn load(path: &Path, coarsen: u32) -> Result<Plan> {
@@ -180,7 +182,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     let threads = match args.threads {
         Some(0) => bail!("--threads 0: give at least 1 thread (or leave it out for all cores)"),
         Some(t) => t,
-        None => rayon::current_num_threads(),
+        None => crate::sweep::shard::default_threads(),
     };
     let cfg = RunConfig {
         out: args.out.clone(),

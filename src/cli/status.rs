@@ -1,0 +1,171 @@
+//! `cdpr status`: progress of a sweep's lake, per shard and overall, with throughput.
+use super::slurm::queue_states;
+use crate::lake::LakeDir;
+use crate::lake::status::{LakeStatus, ShardsFrom, SlurmRecord, read_status};
+use anyhow::Result;
+use clap::Args;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Arguments of `cdpr status`.
+#[derive(Debug, Args)]
+pub struct StatusArgs {
+    /// The sweep's lake folder, OUT/<name>.
+    pub lake: PathBuf,
+    /// Shard count to report against (default: the `cdpr slurm` record, else the files).
+    #[arg(long, value_name = "N")]
+    pub tasks: Option<u64>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn secs(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.1} s")
+    } else if s < 7200.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
+fn list(v: &[u64]) -> String {
+    if v.is_empty() {
+        "none".into()
+    } else {
+        v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",")
+    }
+}
+
+/// Prints `st` as text; `queue` maps shard → Slurm states of its queued or running tasks.
+pub fn print_status(st: &LakeStatus, queue: Option<&BTreeMap<u64, Vec<String>>>) {
+    let t = super::sweep::thousands;
+    let pct = |d: u64, n: u64| if n == 0 { 100.0 } else { 100.0 * d as f64 / n as f64 };
+    println!(
+        "lake        {} (sweep {}, spec hash {})",
+        st.lake.display(),
+        st.name,
+        st.spec_hash
+    );
+    println!(
+        "jobs        {} / {} done ({:.1} %){}",
+        t(st.jobs_done),
+        t(st.jobs_total),
+        pct(st.jobs_done, st.jobs_total),
+        if st.complete() { ", complete" } else { "" }
+    );
+    println!(
+        "batches     {} / {} complete, {} jobs each; {} poses per job",
+        t(st.batches_done),
+        t(st.batches_total),
+        t(st.batch_jobs),
+        t(st.poses_per_job)
+    );
+    let from = match st.shards_from {
+        ShardsFrom::Argument => "--tasks",
+        ShardsFrom::SlurmRecord => "slurm/array.toml",
+        ShardsFrom::Metadata => "file metadata",
+        ShardsFrom::Default => "unsharded",
+    };
+    println!("shards      {} (from {from})", st.shards);
+    println!("missing     {}", list(&st.missing));
+    println!("incomplete  {}", list(&st.incomplete));
+    match (st.poses_per_compute_s(), st.poses_per_wall_s()) {
+        (Some(c), Some(w)) => println!(
+            "throughput  {c:.3e} poses/s per task (compute {}); {w:.3e} poses/s overall over {} wall",
+            secs(st.compute_s),
+            secs(st.wall_s().unwrap_or(0.0))
+        ),
+        (Some(c), None) => println!(
+            "throughput  {c:.3e} poses/s per task (compute {})",
+            secs(st.compute_s)
+        ),
+        _ => println!("throughput  no batch written yet"),
+    }
+    if let Some(eta) = st.eta_s() {
+        println!("eta         {} at the overall rate so far", secs(eta));
+    }
+    println!(
+        "files       jobs {}, poses {}",
+        st.jobs_files, st.poses_files
+    );
+    if st.superseded_files > 0 {
+        println!(
+            "note        {} part files are superseded by compacted files (an interrupted compaction) and are ignored; `cdpr compact {}` removes them",
+            st.superseded_files,
+            st.lake.display()
+        );
+    }
+    if st.temp_files > 0 {
+        println!(
+            "note        {} temp files of killed writers are ignored (a resumed task or `cdpr compact` removes them)",
+            st.temp_files
+        );
+    }
+    println!(
+        "{:>7}  {:>12}  {:>12}  {:>7}  {:>10}  {:<10}{}",
+        "shard",
+        "jobs done",
+        "of",
+        "%",
+        "compute",
+        "state",
+        if queue.is_some() { "  slurm" } else { "" }
+    );
+    for s in &st.per_shard {
+        let q = queue.map(|q| {
+            q.get(&s.shard)
+                .map(|v| v.join(","))
+                .unwrap_or_else(|| "-".into())
+        });
+        println!(
+            "{:>7}  {:>12}  {:>12}  {:>7.1}  {:>10}  {:<10}{}",
+            s.shard,
+            t(s.jobs_done),
+            t(s.jobs_total),
+            pct(s.jobs_done, s.jobs_total),
+            if s.compute_s > 0.0 || s.jobs_done == 0 {
+                secs(s.compute_s)
+            } else {
+                "compacted".into()
+            },
+            s.state(),
+            q.map(|q| format!("  {q}")).unwrap_or_default()
+        );
+    }
+}
+
+/// Handler of `cdpr status`.
+pub fn status(args: StatusArgs) -> Result<()> {
+    let st = read_status(&args.lake, args.tasks)?;
+    let lake = LakeDir {
+        root: args.lake.clone(),
+    };
+    let queue: Option<BTreeMap<u64, Vec<String>>> = SlurmRecord::read(&lake)
+        .ok()
+        .flatten()
+        .and_then(|r| queue_states(&r.job_name))
+        .map(|q| {
+            let mut m: BTreeMap<u64, Vec<String>> = BTreeMap::new();
+            for (job, task, state) in q {
+                m.entry(task).or_default().push(format!("{job}_{task} {state}"));
+            }
+            m
+        });
+    if args.json {
+        let mut v = serde_json::to_value(&st)?;
+        v["complete"] = st.complete().into();
+        v["unfinished"] = serde_json::to_value(st.unfinished())?;
+        v["poses_per_compute_s"] = serde_json::to_value(st.poses_per_compute_s())?;
+        v["poses_per_wall_s"] = serde_json::to_value(st.poses_per_wall_s())?;
+        v["eta_s"] = serde_json::to_value(st.eta_s())?;
+        if let Some(q) = &queue {
+            v["slurm_queue"] = serde_json::to_value(q)?;
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        print_status(&st, queue.as_ref());
+    }
+    Ok(())
+}
