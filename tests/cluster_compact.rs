@@ -1,0 +1,234 @@
+//! `cdpr compact` on a lake written by 3 concurrent shards: query results are unchanged,
+//! schema and metadata are kept, and a compaction interrupted at any moment (stale temp
+//! file, stop between rename and removal, kill -9) leaves a valid lake in which every job
+//! appears exactly once — for readers, `cdpr status` and `cdpr sweep --resume`.
+mod cluster_common;
+mod sweep_common;
+
+use cdpr::lake::LakeDir;
+use cluster_common::*;
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+/// 8 at x 2 fx x 2 failures = 32 jobs of 39 x 29 poses, one job per batch, written by
+/// shards 0/3, 1/3, 2/3 running at the same time. Returns (spec path, lake folder).
+fn sharded_lake(dir: &Path) -> (PathBuf, PathBuf) {
+    let spec = dir.join("c.toml");
+    std::fs::write(&spec, cluster_common::spec("c", 0.45, 0.05, true, 1)).unwrap();
+    let out = dir.join("lake");
+    let kids: Vec<_> = (0..3)
+        .map(|k| {
+            Command::new(BIN)
+                .args(["sweep", spec.to_str().unwrap(), "--out", out.to_str().unwrap()])
+                .args(["--shard", &format!("{k}/3"), "--threads", "1", "--quiet"])
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for mut k in kids {
+        assert!(k.wait().unwrap().success());
+    }
+    (spec, out.join("c"))
+}
+
+fn meta(path: &Path) -> Vec<(String, String)> {
+    cdpr::lake::read_metadata(path).unwrap()
+}
+
+fn get<'a>(m: &'a [(String, String)], k: &str) -> Option<&'a str> {
+    m.iter().find(|(a, _)| a == k).map(|(_, v)| v.as_str())
+}
+
+fn row_groups(path: &Path) -> Vec<i64> {
+    let r = SerializedFileReader::new(std::fs::File::open(path).unwrap()).unwrap();
+    r.metadata().row_groups().iter().map(|g| g.num_rows()).collect()
+}
+
+fn lake_of(root: &Path) -> LakeDir {
+    LakeDir {
+        root: root.to_path_buf(),
+    }
+}
+
+/// The lake is valid: status reads it (it fails on a duplicate job id), every job is
+/// there once, and the query results equal `want`.
+fn assert_valid(root: &Path, want: &Summary, what: &str) {
+    let st = status_json(root, &[]);
+    assert_eq!(st["jobs_done"], 32, "{what}: {st}");
+    assert_eq!(st["complete"], true, "{what}: {st}");
+    let got = summary(root);
+    assert_eq!(got.job_ids, (0..32).collect::<Vec<u64>>(), "{what}");
+    assert_eq!(&got, want, "{what}");
+}
+
+#[test]
+fn compact_keeps_every_query_result_schema_and_metadata() {
+    let dir = tempfile::tempdir().unwrap();
+    let (spec, root) = sharded_lake(dir.path());
+    let lake = lake_of(&root);
+    let before = summary(&root);
+    assert_eq!(before.jobs_rows, 32);
+    assert_eq!(before.poses_rows, 32 * 39 * 29);
+    let jobs_before = sweep_common::read_table(&root, "jobs", &["job_id"]);
+    let poses_before = sweep_common::read_table(&root, "poses", &["job_id", "iy", "ix"]);
+    let part0 = lake.jobs_parts().unwrap()[0].clone();
+    let m0 = meta(&part0);
+    let poses_meta_sum: u64 = lake
+        .jobs_parts()
+        .unwrap()
+        .iter()
+        .map(|p| get(&meta(p), "cdpr.poses").unwrap().parse::<u64>().unwrap())
+        .sum();
+    assert_eq!(lake.jobs_parts().unwrap().len(), 32);
+
+    // Files of at most 20 rows with row groups of 5: batches 0-19 and 20-31.
+    let out = ok(
+        &[
+            "compact", root.to_str().unwrap(),
+            "--jobs-rows-per-file", "20", "--jobs-row-group", "5",
+            "--poses-row-group", "10000",
+        ],
+        &[],
+    );
+    assert!(out.contains("jobs  32 files -> 2 files (32 rows)"), "{out}");
+    assert!(out.contains("poses 32 files -> 1 files (36,192 rows)"), "{out}");
+    let files = lake.jobs_parts().unwrap();
+    let names: Vec<_> = files
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        ["part-b00000000-b00000019.parquet", "part-b00000020-b00000031.parquet"]
+    );
+    assert_eq!(row_groups(&files[0]), [5, 5, 5, 5]);
+    assert_eq!(row_groups(&files[1]), [5, 5, 2]);
+    let poses_files = lake.poses_parts().unwrap();
+    assert_eq!(poses_files.len(), 1);
+    assert_eq!(row_groups(&poses_files[0]), [10000, 10000, 10000, 6192]);
+    // Nothing else is left in the folders (no temp files, no old parts).
+    assert_eq!(sweep_common::files(&lake.jobs_dir()).len(), 2);
+    assert_eq!(sweep_common::files(&lake.poses_dir()).len(), 1);
+
+    // Same answers, through polars over the folder and through the parquet crate.
+    assert_eq!(summary(&root), before);
+    let jobs_after = sweep_common::read_table(&root, "jobs", &["job_id"]);
+    assert!(jobs_after.equals_missing(&jobs_before), "jobs table changed");
+    let poses_after = sweep_common::read_table(&root, "poses", &["job_id", "iy", "ix"]);
+    assert!(poses_after.equals_missing(&poses_before), "poses table changed");
+
+    // Schema and metadata kept; batch becomes the span, poses and compute time are sums.
+    let m = meta(&files[0]);
+    for k in ["cdpr.version", "cdpr.spec_hash", "cdpr.schema"] {
+        assert_eq!(get(&m, k), get(&m0, k), "{k}");
+    }
+    assert_eq!(get(&m, "cdpr.batch"), Some("0-19"));
+    assert_eq!(get(&m, "cdpr.shard"), Some("*/3"));
+    assert_eq!(get(&m, "cdpr.compacted_parts"), Some("20"));
+    let poses_sum: u64 = files
+        .iter()
+        .map(|p| get(&meta(p), "cdpr.poses").unwrap().parse::<u64>().unwrap())
+        .sum();
+    assert_eq!(poses_sum, poses_meta_sum);
+    let schema_of = |p: &Path| {
+        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
+            std::fs::File::open(p).unwrap(),
+        )
+        .unwrap()
+        .schema()
+        .clone()
+    };
+    assert_eq!(
+        schema_of(&files[0]).fields(),
+        cdpr::lake::TableSchema::jobs().arrow().fields()
+    );
+    assert_eq!(
+        schema_of(&poses_files[0]).fields(),
+        cdpr::lake::TableSchema::poses().arrow().fields()
+    );
+
+    // Resume sees every job; status too (throughput from the summed metadata).
+    let out = ok(&["sweep", spec.to_str().unwrap(), "--out", dir.path().join("lake").to_str().unwrap()], &[]);
+    assert!(out.contains("0 computed, 32 already in the lake"), "{out}");
+    let st = status_json(&root, &[]);
+    assert_eq!(st["complete"], true, "{st}");
+    assert_eq!(st["poses_done"], poses_meta_sum, "{st}");
+    assert!(st["poses_per_compute_s"].as_f64().unwrap() > 0.0, "{st}");
+
+    // Compacting compacted files: one jobs file, same answers.
+    let out = ok(&["compact", root.to_str().unwrap()], &[]);
+    assert!(out.contains("jobs  2 files -> 1 files (32 rows)"), "{out}");
+    assert_eq!(summary(&root), before);
+    let m = meta(&lake.jobs_parts().unwrap()[0]);
+    assert_eq!(get(&m, "cdpr.batch"), Some("0-31"));
+    assert_eq!(get(&m, "cdpr.compacted_parts"), Some("32"));
+}
+
+#[test]
+fn interrupted_compaction_leaves_a_valid_lake() {
+    let dir = tempfile::tempdir().unwrap();
+    let (spec, root) = sharded_lake(dir.path());
+    let lake = lake_of(&root);
+    let want = summary(&root);
+    let out_dir = dir.path().join("lake");
+
+    // (1) Killed while writing: a stale temp file is ignored, then removed.
+    std::fs::write(
+        lake.jobs_dir().join(".compact-1234-part-b00000000-b00000031.parquet.tmp"),
+        b"half a parquet file",
+    )
+    .unwrap();
+    assert_valid(&root, &want, "stale temp");
+    let st = status_json(&root, &[]);
+    assert_eq!(st["temp_files"], 1, "{st}");
+
+    // (2) Stopped after the first rename, before removing its inputs: the inputs are
+    // superseded, readers and resume ignore them, status says so.
+    let o = cdpr_env(
+        &["compact", root.to_str().unwrap(), "--jobs-rows-per-file", "10"],
+        &[("CDPR_COMPACT_STOP_AFTER_RENAMES", "1")],
+    );
+    assert!(!o.status.success());
+    let all = cdpr::lake::compact::all_parts(&lake.jobs_dir()).unwrap();
+    assert!(all.iter().any(|p| p.ends_with("part-b00000000-b00000009.parquet")));
+    assert!(all.iter().any(|p| p.ends_with("part-b00000003.parquet")), "inputs left");
+    // Each compaction starts by removing stale temp files.
+    assert!(cdpr::lake::compact::stale_temps(&lake.jobs_dir()).is_empty());
+    assert_valid(&root, &want, "stopped after rename");
+    let text = ok(&["status", root.to_str().unwrap()], &[]);
+    assert!(text.contains("10 part files are superseded"), "{text}");
+    let o = ok(&["sweep", spec.to_str().unwrap(), "--out", out_dir.to_str().unwrap()], &[]);
+    assert!(o.contains("0 computed, 32 already in the lake"), "{o}");
+    // The next compaction finishes the job.
+    let o = ok(&["compact", root.to_str().unwrap(), "--jobs-rows-per-file", "10"], &[]);
+    assert!(o.contains("removed 10 superseded files"), "{o}");
+    assert_valid(&root, &want, "after recovery");
+    assert_eq!(
+        cdpr::lake::compact::all_parts(&lake.jobs_dir()).unwrap().len(),
+        4,
+        "0-9, 10-19, 20-29, 30-31"
+    );
+
+    // (3) kill -9 at several moments of a full compaction: valid every time.
+    for delay_ms in [0u64, 40, 120, 300, 700] {
+        let mut child = Command::new(BIN)
+            .args(["compact", root.to_str().unwrap(), "--poses-row-group", "1000"])
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        let _ = child.kill();
+        let _ = child.wait();
+        assert_valid(&root, &want, &format!("kill -9 after {delay_ms} ms"));
+        // Dot temp files may be left; no reader ever sees them.
+        let o = ok(&["sweep", spec.to_str().unwrap(), "--out", out_dir.to_str().unwrap()], &[]);
+        assert!(o.contains("0 computed"), "{o}");
+    }
+    ok(&["compact", root.to_str().unwrap()], &[]);
+    assert_valid(&root, &want, "final");
+    assert_eq!(lake.jobs_parts().unwrap().len(), 1);
+    assert_eq!(lake.poses_parts().unwrap().len(), 1);
+    assert!(cdpr::lake::compact::stale_temps(&lake.jobs_dir()).is_empty());
+    assert!(cdpr::lake::compact::stale_temps(&lake.poses_dir()).is_empty());
+}
