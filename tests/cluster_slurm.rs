@@ -1,6 +1,7 @@
 //! A sweep as a real Slurm job array (single-node cluster from tests/slurm/cluster.sh):
 //! the array equals the unsharded run row for row; a cancelled task and a never-started
-//! one are completed by `cdpr slurm --resubmit-missing`; `cdpr status` reports each state.
+//! one are completed by `cdpr slurm --resubmit-missing`, a requeued task resumes;
+//! `cdpr status` reports each state.
 mod cluster_common;
 mod sweep_common;
 
@@ -92,7 +93,7 @@ fn array_of_four_tasks_equals_the_unsharded_run() {
 }
 
 #[test]
-fn cancelled_and_unstarted_tasks_are_completed_by_resubmit_missing() {
+fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
     let Some((cl, _serial)) = cluster() else { return };
     let env = cl.env();
     let dir = tempfile::tempdir().unwrap();
@@ -122,7 +123,17 @@ fn cancelled_and_unstarted_tasks_are_completed_by_resubmit_missing() {
         shard1 >= 1
     });
     cl.run("scancel", &[&format!("{id}_1")]);
+    // Task 0 is requeued mid-run (what Slurm does for a lost node; --requeue allows it)
+    // and released at once (a requeued job otherwise waits ~2 min): it resumes its shard.
+    cl.run("scontrol", &["requeue", &format!("{id}_0")]);
+    wait_for("task 0 to be pending again", WAIT, || {
+        cl.run("squeue", &["-h", "-j", &format!("{id}_0"), "-o", "%T"]).trim() == "PENDING"
+    });
+    cl.run("scontrol", &["update", &format!("jobid={id}_0"), "StartTime=now"]);
     cl.wait_done(&id, WAIT, &lake.join("slurm/logs"));
+    let logs = read_logs(&lake.join("slurm/logs"));
+    assert!(logs.contains(&format!("job {id}_0 on")) && logs.contains("restart 1"), "{logs}");
+    assert!(logs.contains("shard 0/4 done"), "{logs}");
 
     let st = status_json(&lake, &env);
     let per = st["per_shard"].as_array().unwrap();
