@@ -21,7 +21,12 @@ fn sharded_lake(dir: &Path) -> (PathBuf, PathBuf) {
     let kids: Vec<_> = (0..3)
         .map(|k| {
             Command::new(BIN)
-                .args(["sweep", spec.to_str().unwrap(), "--out", out.to_str().unwrap()])
+                .args([
+                    "sweep",
+                    spec.to_str().unwrap(),
+                    "--out",
+                    out.to_str().unwrap(),
+                ])
                 .args(["--shard", &format!("{k}/3"), "--threads", "1", "--quiet"])
                 .spawn()
                 .unwrap()
@@ -43,7 +48,11 @@ fn get<'a>(m: &'a [(String, String)], k: &str) -> Option<&'a str> {
 
 fn row_groups(path: &Path) -> Vec<i64> {
     let r = SerializedFileReader::new(std::fs::File::open(path).unwrap()).unwrap();
-    r.metadata().row_groups().iter().map(|g| g.num_rows()).collect()
+    r.metadata()
+        .row_groups()
+        .iter()
+        .map(|g| g.num_rows())
+        .collect()
 }
 
 fn lake_of(root: &Path) -> LakeDir {
@@ -86,14 +95,22 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     // Files of at most 20 rows with row groups of 5: batches 0-19 and 20-31.
     let out = ok(
         &[
-            "compact", root.to_str().unwrap(),
-            "--jobs-rows-per-file", "20", "--jobs-row-group", "5",
-            "--poses-row-group", "10000",
+            "compact",
+            root.to_str().unwrap(),
+            "--jobs-rows-per-file",
+            "20",
+            "--jobs-row-group",
+            "5",
+            "--poses-row-group",
+            "10000",
         ],
         &[],
     );
     assert!(out.contains("jobs  32 files -> 2 files (32 rows)"), "{out}");
-    assert!(out.contains("poses 32 files -> 1 files (36,192 rows)"), "{out}");
+    assert!(
+        out.contains("poses 32 files -> 1 files (36,192 rows)"),
+        "{out}"
+    );
     let files = lake.jobs_parts().unwrap();
     let names: Vec<_> = files
         .iter()
@@ -101,7 +118,10 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
         .collect();
     assert_eq!(
         names,
-        ["part-b00000000-b00000019.parquet", "part-b00000020-b00000031.parquet"]
+        [
+            "part-b00000000-b00000019.parquet",
+            "part-b00000020-b00000031.parquet"
+        ]
     );
     assert_eq!(row_groups(&files[0]), [5, 5, 5, 5]);
     assert_eq!(row_groups(&files[1]), [5, 5, 2]);
@@ -115,9 +135,15 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     // Same answers, through polars over the folder and through the parquet crate.
     assert_eq!(summary(&root), before);
     let jobs_after = sweep_common::read_table(&root, "jobs", &["job_id"]);
-    assert!(jobs_after.equals_missing(&jobs_before), "jobs table changed");
+    assert!(
+        jobs_after.equals_missing(&jobs_before),
+        "jobs table changed"
+    );
     let poses_after = sweep_common::read_table(&root, "poses", &["job_id", "iy", "ix"]);
-    assert!(poses_after.equals_missing(&poses_before), "poses table changed");
+    assert!(
+        poses_after.equals_missing(&poses_before),
+        "poses table changed"
+    );
 
     // Schema and metadata kept; batch becomes the span, poses and compute time are sums.
     let m = meta(&files[0]);
@@ -150,7 +176,15 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     );
 
     // Resume sees every job; status too (throughput from the summed metadata).
-    let out = ok(&["sweep", spec.to_str().unwrap(), "--out", dir.path().join("lake").to_str().unwrap()], &[]);
+    let out = ok(
+        &[
+            "sweep",
+            spec.to_str().unwrap(),
+            "--out",
+            dir.path().join("lake").to_str().unwrap(),
+        ],
+        &[],
+    );
     assert!(out.contains("0 computed, 32 already in the lake"), "{out}");
     let st = status_json(&root, &[]);
     assert_eq!(st["complete"], true, "{st}");
@@ -176,7 +210,8 @@ fn interrupted_compaction_leaves_a_valid_lake() {
 
     // (1) Killed while writing: a stale temp file is ignored, then removed.
     std::fs::write(
-        lake.jobs_dir().join(".compact-1234-part-b00000000-b00000031.parquet.tmp"),
+        lake.jobs_dir()
+            .join(".compact-1234-part-b00000000-b00000031.parquet.tmp"),
         b"half a parquet file",
     )
     .unwrap();
@@ -187,26 +222,55 @@ fn interrupted_compaction_leaves_a_valid_lake() {
     // (2) Stopped after the first rename, before removing its inputs: the inputs are
     // superseded, readers and resume ignore them, status says so.
     let o = cdpr_env(
-        &["compact", root.to_str().unwrap(), "--jobs-rows-per-file", "10"],
+        &[
+            "compact",
+            root.to_str().unwrap(),
+            "--jobs-rows-per-file",
+            "10",
+        ],
         &[("CDPR_COMPACT_STOP_AFTER_RENAMES", "1")],
     );
     assert!(!o.status.success());
     let all = cdpr::lake::compact::all_parts(&lake.jobs_dir()).unwrap();
-    assert!(all.iter().any(|p| p.ends_with("part-b00000000-b00000009.parquet")));
-    assert!(all.iter().any(|p| p.ends_with("part-b00000003.parquet")), "inputs left");
+    assert!(
+        all.iter()
+            .any(|p| p.ends_with("part-b00000000-b00000009.parquet"))
+    );
+    assert!(
+        all.iter().any(|p| p.ends_with("part-b00000003.parquet")),
+        "inputs left"
+    );
     // Each compaction starts by removing stale temp files.
     assert!(cdpr::lake::compact::stale_temps(&lake.jobs_dir()).is_empty());
     assert_valid(&root, &want, "stopped after rename");
     let text = ok(&["status", root.to_str().unwrap()], &[]);
     assert!(text.contains("10 part files are superseded"), "{text}");
-    let o = ok(&["sweep", spec.to_str().unwrap(), "--out", out_dir.to_str().unwrap()], &[]);
+    let o = ok(
+        &[
+            "sweep",
+            spec.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ],
+        &[],
+    );
     assert!(o.contains("0 computed, 32 already in the lake"), "{o}");
     // The next compaction finishes the job.
-    let o = ok(&["compact", root.to_str().unwrap(), "--jobs-rows-per-file", "10"], &[]);
+    let o = ok(
+        &[
+            "compact",
+            root.to_str().unwrap(),
+            "--jobs-rows-per-file",
+            "10",
+        ],
+        &[],
+    );
     assert!(o.contains("removed 10 superseded files"), "{o}");
     assert_valid(&root, &want, "after recovery");
     assert_eq!(
-        cdpr::lake::compact::all_parts(&lake.jobs_dir()).unwrap().len(),
+        cdpr::lake::compact::all_parts(&lake.jobs_dir())
+            .unwrap()
+            .len(),
         4,
         "0-9, 10-19, 20-29, 30-31"
     );
@@ -214,7 +278,12 @@ fn interrupted_compaction_leaves_a_valid_lake() {
     // (3) kill -9 at several moments of a full compaction: valid every time.
     for delay_ms in [0u64, 40, 120, 300, 700] {
         let mut child = Command::new(BIN)
-            .args(["compact", root.to_str().unwrap(), "--poses-row-group", "1000"])
+            .args([
+                "compact",
+                root.to_str().unwrap(),
+                "--poses-row-group",
+                "1000",
+            ])
             .spawn()
             .unwrap();
         std::thread::sleep(Duration::from_millis(delay_ms));
@@ -222,7 +291,15 @@ fn interrupted_compaction_leaves_a_valid_lake() {
         let _ = child.wait();
         assert_valid(&root, &want, &format!("kill -9 after {delay_ms} ms"));
         // Dot temp files may be left; no reader ever sees them.
-        let o = ok(&["sweep", spec.to_str().unwrap(), "--out", out_dir.to_str().unwrap()], &[]);
+        let o = ok(
+            &[
+                "sweep",
+                spec.to_str().unwrap(),
+                "--out",
+                out_dir.to_str().unwrap(),
+            ],
+            &[],
+        );
         assert!(o.contains("0 computed"), "{o}");
     }
     ok(&["compact", root.to_str().unwrap()], &[]);

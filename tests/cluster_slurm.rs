@@ -27,13 +27,18 @@ fn assert_same_lake(a: &Path, b: &Path, poses: bool) {
 /// The job id printed last by `cdpr slurm --submit`.
 fn job_id(stdout: &str) -> String {
     let id = stdout.lines().last().unwrap().trim().to_string();
-    assert!(id.chars().all(|c| c.is_ascii_digit()), "job id from {stdout:?}");
+    assert!(
+        id.chars().all(|c| c.is_ascii_digit()),
+        "job id from {stdout:?}"
+    );
     id
 }
 
 #[test]
 fn array_of_four_tasks_equals_the_unsharded_run() {
-    let Some((cl, _serial)) = cluster() else { return };
+    let Some((cl, _serial)) = cluster() else {
+        return;
+    };
     let env = cl.env();
     let dir = tempfile::tempdir().unwrap();
     let bin = private_bin(dir.path());
@@ -42,13 +47,27 @@ fn array_of_four_tasks_equals_the_unsharded_run() {
     std::fs::write(&spec, cluster_common::spec("tiny", 0.45, 0.05, true, 2)).unwrap();
     let s = spec.to_str().unwrap();
     let reference = dir.path().join("ref");
-    ok(&["sweep", s, "--out", reference.to_str().unwrap(), "--quiet"], &[]);
+    ok(
+        &["sweep", s, "--out", reference.to_str().unwrap(), "--quiet"],
+        &[],
+    );
 
     let out = dir.path().join("arr");
     let o = ok(
         &[
-            "slurm", s, "--tasks", "4", "--out", out.to_str().unwrap(),
-            "--cpus-per-task", "1", "--time", "10:00", "--submit", "--cdpr", &bin,
+            "slurm",
+            s,
+            "--tasks",
+            "4",
+            "--out",
+            out.to_str().unwrap(),
+            "--cpus-per-task",
+            "1",
+            "--time",
+            "10:00",
+            "--submit",
+            "--cdpr",
+            &bin,
         ],
         &env,
     );
@@ -57,7 +76,10 @@ fn array_of_four_tasks_equals_the_unsharded_run() {
     let script = std::fs::read_to_string(lake.join("slurm/tiny.sbatch")).unwrap();
     assert!(script.contains("#SBATCH --array=0-3\n"), "{script}");
     assert!(script.contains("#SBATCH --requeue\n"), "{script}");
-    assert!(script.contains("--shard auto/4 --resume --quiet"), "{script}");
+    assert!(
+        script.contains("--shard auto/4 --resume --quiet"),
+        "{script}"
+    );
     cl.wait_done(&id, WAIT, &lake.join("slurm/logs"));
 
     let logs = read_logs(&lake.join("slurm/logs"));
@@ -88,13 +110,21 @@ fn array_of_four_tasks_equals_the_unsharded_run() {
     }
     assert_same_lake(&reference.join("tiny"), &lake, true);
     let text = ok(&["status", lake.to_str().unwrap()], &env);
-    assert!(text.contains("jobs        32 / 32 done (100.0 %), complete"), "{text}");
-    assert!(text.contains("missing     none") && text.contains("incomplete  none"), "{text}");
+    assert!(
+        text.contains("jobs        32 / 32 done (100.0 %), complete"),
+        "{text}"
+    );
+    assert!(
+        text.contains("missing     none") && text.contains("incomplete  none"),
+        "{text}"
+    );
 }
 
 #[test]
 fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
-    let Some((cl, _serial)) = cluster() else { return };
+    let Some((cl, _serial)) = cluster() else {
+        return;
+    };
     let env = cl.env();
     let dir = tempfile::tempdir().unwrap();
     let bin = private_bin(dir.path());
@@ -106,8 +136,17 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
     let out = dir.path().join("arr");
     let o = ok(
         &[
-            "slurm", s, "--tasks", "4", "--out", out.to_str().unwrap(),
-            "--cpus-per-task", "1", "--submit", "--cdpr", &bin,
+            "slurm",
+            s,
+            "--tasks",
+            "4",
+            "--out",
+            out.to_str().unwrap(),
+            "--cpus-per-task",
+            "1",
+            "--submit",
+            "--cdpr",
+            &bin,
         ],
         &env,
     );
@@ -127,12 +166,20 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
     // and released at once (a requeued job otherwise waits ~2 min): it resumes its shard.
     cl.run("scontrol", &["requeue", &format!("{id}_0")]);
     wait_for("task 0 to be pending again", WAIT, || {
-        cl.run("squeue", &["-h", "-j", &format!("{id}_0"), "-o", "%T"]).trim() == "PENDING"
+        cl.run("squeue", &["-h", "-j", &format!("{id}_0"), "-o", "%T"])
+            .trim()
+            == "PENDING"
     });
-    cl.run("scontrol", &["update", &format!("jobid={id}_0"), "StartTime=now"]);
+    cl.run(
+        "scontrol",
+        &["update", &format!("jobid={id}_0"), "StartTime=now"],
+    );
     cl.wait_done(&id, WAIT, &lake.join("slurm/logs"));
     let logs = read_logs(&lake.join("slurm/logs"));
-    assert!(logs.contains(&format!("job {id}_0 on")) && logs.contains("restart 1"), "{logs}");
+    assert!(
+        logs.contains(&format!("job {id}_0 on")) && logs.contains("restart 1"),
+        "{logs}"
+    );
     assert!(logs.contains("shard 0/4 done"), "{logs}");
 
     let st = status_json(&lake, &env);
@@ -140,18 +187,35 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
     assert_eq!(per[0]["jobs_done"], 12, "{st}");
     assert_eq!(per[2]["jobs_done"], 12, "{st}");
     let done1 = per[1]["jobs_done"].as_u64().unwrap();
-    assert!((1..12).contains(&done1), "shard 1 was cancelled mid-run: {st}");
+    assert!(
+        (1..12).contains(&done1),
+        "shard 1 was cancelled mid-run: {st}"
+    );
     assert_eq!(per[3]["jobs_done"], 0, "{st}");
     assert_eq!(st["missing"], serde_json::json!([3]), "{st}");
     assert_eq!(st["incomplete"], serde_json::json!([1]), "{st}");
     assert_eq!(st["complete"], false, "{st}");
     let text = ok(&["status", lake.to_str().unwrap()], &env);
-    assert!(text.contains(&format!("jobs        {} / 48 done", 24 + done1)), "{text}");
-    assert!(text.contains("missing     3\n") && text.contains("incomplete  1\n"), "{text}");
+    assert!(
+        text.contains(&format!("jobs        {} / 48 done", 24 + done1)),
+        "{text}"
+    );
+    assert!(
+        text.contains("missing     3\n") && text.contains("incomplete  1\n"),
+        "{text}"
+    );
 
     // The shard count must stay 4.
     let bad = cdpr_env(
-        &["slurm", s, "--out", out.to_str().unwrap(), "--tasks", "3", "--resubmit-missing"],
+        &[
+            "slurm",
+            s,
+            "--out",
+            out.to_str().unwrap(),
+            "--tasks",
+            "3",
+            "--resubmit-missing",
+        ],
         &env,
     );
     assert!(!bad.status.success());
@@ -161,7 +225,15 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
         String::from_utf8_lossy(&bad.stderr)
     );
     let o = ok(
-        &["slurm", s, "--out", out.to_str().unwrap(), "--resubmit-missing", "--cdpr", &bin],
+        &[
+            "slurm",
+            s,
+            "--out",
+            out.to_str().unwrap(),
+            "--resubmit-missing",
+            "--cdpr",
+            &bin,
+        ],
         &env,
     );
     assert!(o.contains("shards 1,3 of 4"), "{o}");
@@ -171,15 +243,32 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
     assert!(log.contains(&format!("job {id2} array 1,3 of 4")), "{log}");
 
     let st = status_json(&lake, &env);
-    assert_eq!(st["complete"], true, "{st}\n{}", read_logs(&lake.join("slurm/logs")));
+    assert_eq!(
+        st["complete"],
+        true,
+        "{st}\n{}",
+        read_logs(&lake.join("slurm/logs"))
+    );
     assert_eq!(st["jobs_done"], 48, "{st}");
     // Exactly once: status fails on a duplicate job id; the ids are 0..48.
     let sum = summary(&lake);
     assert_eq!(sum.job_ids, (0..48).collect::<Vec<u64>>());
     // Equal to the unsharded run, row for row.
     let reference = dir.path().join("ref");
-    ok(&["sweep", s, "--out", reference.to_str().unwrap(), "--quiet"], &[]);
+    ok(
+        &["sweep", s, "--out", reference.to_str().unwrap(), "--quiet"],
+        &[],
+    );
     assert_same_lake(&reference.join("slow"), &lake, false);
-    let o = ok(&["slurm", s, "--out", out.to_str().unwrap(), "--resubmit-missing"], &env);
+    let o = ok(
+        &[
+            "slurm",
+            s,
+            "--out",
+            out.to_str().unwrap(),
+            "--resubmit-missing",
+        ],
+        &env,
+    );
     assert!(o.contains("nothing to resubmit"), "{o}");
 }

@@ -32,7 +32,10 @@ fn line(table: &str, r: &TableReport) {
         r.files_after,
         super::sweep::thousands(r.rows),
         if r.removed_superseded > 0 {
-            format!("; removed {} superseded files of an interrupted compaction", r.removed_superseded)
+            format!(
+                "; removed {} superseded files of an interrupted compaction",
+                r.removed_superseded
+            )
         } else {
             String::new()
         },

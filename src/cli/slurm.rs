@@ -145,8 +145,17 @@ pub fn script(p: &ScriptParams) -> String {
         "# Task K runs shard K/N of the sweep into the shared lake and resumes whatever is there,\n\
          # so a requeued or resubmitted task finishes its shard and no job is written twice.\n",
     );
-    s.push_str(&format!("#   submit:    sbatch {}\n", p.lake.join("slurm").join(format!("{}.sbatch", p.name)).display()));
-    s.push_str(&format!("#   progress:  cdpr status {}\n", p.lake.display()));
+    s.push_str(&format!(
+        "#   submit:    sbatch {}\n",
+        p.lake
+            .join("slurm")
+            .join(format!("{}.sbatch", p.name))
+            .display()
+    ));
+    s.push_str(&format!(
+        "#   progress:  cdpr status {}\n",
+        p.lake.display()
+    ));
     s.push_str(&format!(
         "#   recover:   cdpr slurm {} --out {} --tasks {n} --resubmit-missing\n",
         p.user_spec.display(),
@@ -154,7 +163,10 @@ pub fn script(p: &ScriptParams) -> String {
     ));
     s.push_str(&format!("#SBATCH --job-name={}\n", p.job_name));
     s.push_str(&format!("#SBATCH --array=0-{}\n", n - 1));
-    s.push_str(&format!("#SBATCH --output={}/%x_%A_%a.out\n", p.logs.display()));
+    s.push_str(&format!(
+        "#SBATCH --output={}/%x_%A_%a.out\n",
+        p.logs.display()
+    ));
     s.push_str("#SBATCH --open-mode=append\n");
     s.push_str("#SBATCH --requeue\n");
     s.push_str("#SBATCH --ntasks=1\n");
@@ -246,7 +258,8 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
     let lake = LakeDir::new(&out, &spec.name);
     let hash = spec.hash();
     if let Ok(old) = std::fs::read_to_string(lake.spec_path()) {
-        let old = hash_text(&old).map_err(|m| anyhow::anyhow!("{}: {m}", lake.spec_path().display()))?;
+        let old =
+            hash_text(&old).map_err(|m| anyhow::anyhow!("{}: {m}", lake.spec_path().display()))?;
         if old != hash {
             bail!(
                 "{} holds a sweep of a different spec (hash {old}; {} has {hash}); choose another --out or name, or remove the old lake",
@@ -257,14 +270,18 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
     }
     let record = SlurmRecord::read(&lake)?;
     let tasks = match (args.tasks, &record) {
-        (Some(n), Some(r)) if args.resubmit_missing && r.spec_hash == hash && n != r.tasks => bail!(
-            "--tasks {n}: this lake's array has {} shards; a resubmission must keep the shard count (--tasks {})",
-            r.tasks,
-            r.tasks
-        ),
+        (Some(n), Some(r)) if args.resubmit_missing && r.spec_hash == hash && n != r.tasks => {
+            bail!(
+                "--tasks {n}: this lake's array has {} shards; a resubmission must keep the shard count (--tasks {})",
+                r.tasks,
+                r.tasks
+            )
+        }
         (Some(n), _) => n,
         (None, Some(r)) if args.resubmit_missing => r.tasks,
-        (None, _) => bail!("--tasks N is required: the number of array tasks (shards) to split the sweep into"),
+        (None, _) => bail!(
+            "--tasks N is required: the number of array tasks (shards) to split the sweep into"
+        ),
     };
     if tasks == 0 {
         bail!("--tasks 0: give at least 1 task");
@@ -284,9 +301,8 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
     };
     let slurm_dir = lake.root.join("slurm");
     let logs = slurm_dir.join("logs");
-    std::fs::create_dir_all(&logs).with_context(|| {
-        format!("--out {}: cannot create {}", out.display(), logs.display())
-    })?;
+    std::fs::create_dir_all(&logs)
+        .with_context(|| format!("--out {}: cannot create {}", out.display(), logs.display()))?;
     // The tasks run a frozen copy of the spec, so editing SPEC later cannot mix sweeps.
     let frozen = slurm_dir.join("spec.toml");
     lake::write_bytes_atomic(&frozen, text.as_bytes())?;

@@ -34,14 +34,23 @@ fn list(v: &[u64]) -> String {
     if v.is_empty() {
         "none".into()
     } else {
-        v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",")
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
     }
 }
 
 /// Prints `st` as text; `queue` maps shard → Slurm states of its queued or running tasks.
 pub fn print_status(st: &LakeStatus, queue: Option<&BTreeMap<u64, Vec<String>>>) {
     let t = super::sweep::thousands;
-    let pct = |d: u64, n: u64| if n == 0 { 100.0 } else { 100.0 * d as f64 / n as f64 };
+    let pct = |d: u64, n: u64| {
+        if n == 0 {
+            100.0
+        } else {
+            100.0 * d as f64 / n as f64
+        }
+    };
     println!(
         "lake        {} (sweep {}, spec hash {})",
         st.lake.display(),
@@ -149,7 +158,9 @@ pub fn status(args: StatusArgs) -> Result<()> {
         .map(|q| {
             let mut m: BTreeMap<u64, Vec<String>> = BTreeMap::new();
             for (job, task, state) in q {
-                m.entry(task).or_default().push(format!("{job}_{task} {state}"));
+                m.entry(task)
+                    .or_default()
+                    .push(format!("{job}_{task} {state}"));
             }
             m
         });

@@ -301,7 +301,15 @@ fn merged_metadata(inputs: &[Input], span: (u64, u64)) -> Result<Vec<(String, St
             ));
         }
     }
-    let special = [META_BATCH, META_SHARD, META_ELAPSED, META_POSES, META_COMPACTED_PARTS, META_STARTED, META_WRITTEN];
+    let special = [
+        META_BATCH,
+        META_SHARD,
+        META_ELAPSED,
+        META_POSES,
+        META_COMPACTED_PARTS,
+        META_STARTED,
+        META_WRITTEN,
+    ];
     let mut keys: BTreeMap<String, Option<String>> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();
     for i in inputs {
@@ -326,7 +334,10 @@ fn merged_metadata(inputs: &[Input], span: (u64, u64)) -> Result<Vec<(String, St
         .into_iter()
         .filter_map(|k| {
             let v = keys.get(&k).cloned().flatten()?;
-            inputs.iter().all(|i| get(&i.meta, &k).is_some()).then_some((k, v))
+            inputs
+                .iter()
+                .all(|i| get(&i.meta, &k).is_some())
+                .then_some((k, v))
         })
         .collect();
     let mut elapsed = 0.0;
@@ -336,15 +347,27 @@ fn merged_metadata(inputs: &[Input], span: (u64, u64)) -> Result<Vec<(String, St
     let mut written: f64 = 0.0;
     let mut n_shards: Option<Option<String>> = None;
     for i in inputs {
-        let e: f64 = get(&i.meta, META_ELAPSED).and_then(|v| v.parse().ok()).unwrap_or(0.0);
+        let e: f64 = get(&i.meta, META_ELAPSED)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0.0);
         elapsed += e;
-        poses += get(&i.meta, META_POSES).and_then(|v| v.parse().ok()).unwrap_or(0);
-        parts += get(&i.meta, META_COMPACTED_PARTS).and_then(|v| v.parse().ok()).unwrap_or(1);
-        let s = get(&i.meta, META_STARTED).and_then(|v| v.parse().ok()).unwrap_or(i.mtime - e);
-        let w = get(&i.meta, META_WRITTEN).and_then(|v| v.parse().ok()).unwrap_or(i.mtime);
+        poses += get(&i.meta, META_POSES)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0);
+        parts += get(&i.meta, META_COMPACTED_PARTS)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(1);
+        let s = get(&i.meta, META_STARTED)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(i.mtime - e);
+        let w = get(&i.meta, META_WRITTEN)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(i.mtime);
         started = started.min(s);
         written = written.max(w);
-        let n = get(&i.meta, META_SHARD).and_then(|s| s.split_once('/')).map(|(_, n)| n.to_string());
+        let n = get(&i.meta, META_SHARD)
+            .and_then(|s| s.split_once('/'))
+            .map(|(_, n)| n.to_string());
         n_shards = Some(match n_shards {
             None => n,
             Some(prev) if prev == n => prev,
@@ -404,7 +427,9 @@ fn covered(spans: &[(u64, u64)], s: (u64, u64)) -> bool {
 }
 
 fn sync_dir(dir: &Path) -> Result<(), LakeError> {
-    fs::File::open(dir).and_then(|d| d.sync_all()).map_err(|e| io(dir, e))
+    fs::File::open(dir)
+        .and_then(|d| d.sync_all())
+        .map_err(|e| io(dir, e))
 }
 
 fn compact_table(
@@ -492,7 +517,8 @@ fn merge_group(dir: &Path, g: &[Input], row_group_rows: usize) -> Result<(), Lak
             .set_max_row_group_row_count(Some(row_group_rows.max(1)))
             .set_key_value_metadata(Some(kv))
             .build();
-        let mut w = ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| pq(&tmp, e))?;
+        let mut w =
+            ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| pq(&tmp, e))?;
         for i in g {
             let f = fs::File::open(&i.path).map_err(|e| io(&i.path, e))?;
             let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| pq(&i.path, e))?;
@@ -505,7 +531,10 @@ fn merge_group(dir: &Path, g: &[Input], row_group_rows: usize) -> Result<(), Lak
                     ),
                 ));
             }
-            let reader = b.with_batch_size(65536).build().map_err(|e| pq(&i.path, e))?;
+            let reader = b
+                .with_batch_size(65536)
+                .build()
+                .map_err(|e| pq(&i.path, e))?;
             for rb in reader {
                 let rb = rb.map_err(|source| LakeError::Arrow {
                     path: i.path.clone(),

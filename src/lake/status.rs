@@ -147,7 +147,12 @@ impl LakeStatus {
     }
     /// Shards not complete (missing or incomplete), ascending.
     pub fn unfinished(&self) -> Vec<u64> {
-        let mut v: Vec<u64> = self.missing.iter().chain(&self.incomplete).copied().collect();
+        let mut v: Vec<u64> = self
+            .missing
+            .iter()
+            .chain(&self.incomplete)
+            .copied()
+            .collect();
         v.sort();
         v
     }

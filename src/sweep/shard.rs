@@ -39,9 +39,11 @@ pub fn parse_shard_with(s: &str, env: Env) -> Result<Shard, SweepError> {
         match env(name) {
             None => Ok(None),
             Some(v) if v.trim().is_empty() => Ok(None),
-            Some(v) => v.trim().parse::<u64>().map(Some).map_err(|_| {
-                bad(format!("{name}={v} is not a whole number"))
-            }),
+            Some(v) => v
+                .trim()
+                .parse::<u64>()
+                .map(Some)
+                .map_err(|_| bad(format!("{name}={v} is not a whole number"))),
         }
     };
     let k = var("SLURM_ARRAY_TASK_ID")?.ok_or_else(|| {

@@ -61,7 +61,9 @@ fn read_u64_f64(path: &Path, cols: &[&str], mut f: impl FnMut(u64, Option<f64>))
     for rb in b.build().unwrap() {
         let rb = rb.unwrap();
         let ids = rb.column(idx[0]).as_primitive::<UInt64Type>();
-        let vals = idx.get(1).map(|i| rb.column(*i).as_primitive::<Float64Type>());
+        let vals = idx
+            .get(1)
+            .map(|i| rb.column(*i).as_primitive::<Float64Type>());
         for r in 0..rb.num_rows() {
             f(ids.value(r), vals.map(|v| v.value(r)));
         }
@@ -146,7 +148,11 @@ pub fn read_logs(dir: &Path) -> String {
         let mut v: Vec<PathBuf> = rd.flatten().map(|e| e.path()).collect();
         v.sort();
         for p in v {
-            s.push_str(&format!("== {}\n{}\n", p.display(), std::fs::read_to_string(&p).unwrap_or_default()));
+            s.push_str(&format!(
+                "== {}\n{}\n",
+                p.display(),
+                std::fs::read_to_string(&p).unwrap_or_default()
+            ));
         }
     }
     s
@@ -177,7 +183,9 @@ extern "C" fn stop_cluster() {
 fn free_port_pair() -> u16 {
     use std::net::TcpListener;
     for _ in 0..200 {
-        let Ok(l) = TcpListener::bind("127.0.0.1:0") else { continue };
+        let Ok(l) = TcpListener::bind("127.0.0.1:0") else {
+            continue;
+        };
         let p = l.local_addr().unwrap().port();
         if p < 65535 && TcpListener::bind(("127.0.0.1", p + 1)).is_ok() {
             return p;
