@@ -59,7 +59,7 @@ pub fn span_name(first: u64, last: u64) -> String {
 
 /// Splits `files` into (effective, superseded): a file is superseded when another file's
 /// batch span strictly contains its span (or equals it and sorts first). Files whose
-/// names carry no span are kept. Both lists stay sorted by name.
+/// names carry no span are kept. Both lists keep the input order.
 pub fn split_superseded(files: Vec<PathBuf>) -> (Vec<PathBuf>, Vec<PathBuf>) {
     let mut spans: Vec<(u64, u64, usize)> = Vec::new();
     for (i, f) in files.iter().enumerate() {
@@ -614,10 +614,10 @@ mod tests {
         assert_eq!(
             names(&keep),
             [
-                "notes.parquet",
                 "part-b00000000-b00000002.parquet",
                 "part-b00000003-b00000004.parquet",
-                "part-b00000005.parquet"
+                "part-b00000005.parquet",
+                "notes.parquet"
             ]
         );
         assert_eq!(drop.len(), 5);
