@@ -112,14 +112,23 @@ pub fn plan(args: PlanArgs) -> Result<()> {
     let dims: Vec<String> = plan
         .dims()
         .iter()
+        .filter(|d| d.len > 1)
         .map(|d| format!("{} {}", d.field, d.len))
         .collect();
-    println!(
-        "jobs     {} = {}",
-        thousands(plan.n_jobs()),
+    let dims = if dims.is_empty() {
+        "one job (nothing swept)".to_string()
+    } else {
         dims.join(" x ")
+    };
+    println!("jobs     {} = {dims}", thousands(plan.n_jobs()));
+    println!(
+        "         (job_id odometer over {}; the last varies fastest)",
+        plan.dims()
+            .iter()
+            .map(|d| d.field.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
-    println!("         (job_id odometer: the last field varies fastest)");
     let poses = plan.n_poses();
     println!("poses    {poses} ({:.3e})", poses as f64);
     println!(

@@ -219,10 +219,13 @@ impl LakeDir {
     pub fn poses_part(&self, batch: u64) -> PathBuf {
         self.poses_dir().join(part_name(batch))
     }
-    /// Creates `jobs/` and `poses/` and checks they are writable (probe file).
-    pub fn create(&self) -> Result<(), LakeError> {
-        for d in [self.jobs_dir(), self.poses_dir()] {
-            fs::create_dir_all(&d).map_err(io_err(&d))?;
+    /// Creates `jobs/` (and `poses/` if `poses`) and checks they are writable (probe file).
+    pub fn create(&self, poses: bool) -> Result<(), LakeError> {
+        let jobs = self.jobs_dir();
+        fs::create_dir_all(&jobs).map_err(io_err(&jobs))?;
+        if poses {
+            let p = self.poses_dir();
+            fs::create_dir_all(&p).map_err(io_err(&p))?;
         }
         let probe = self
             .jobs_dir()
@@ -439,7 +442,7 @@ mod tests {
     fn write_read_done_and_top() {
         let dir = tempfile::tempdir().unwrap();
         let lake = LakeDir::new(dir.path(), "t");
-        lake.create().unwrap();
+        lake.create(false).unwrap();
         let meta = vec![(META_SPEC_HASH.to_string(), "h1".to_string())];
         let (s, b) = batch(&[0, 2, 5], &[1.0, 3.0, 2.0]);
         write_parquet_atomic(&lake.jobs_part(0), s.clone(), &[b], &meta).unwrap();
@@ -465,7 +468,7 @@ mod tests {
     fn duplicate_ids_are_reported() {
         let dir = tempfile::tempdir().unwrap();
         let lake = LakeDir::new(dir.path(), "t");
-        lake.create().unwrap();
+        lake.create(false).unwrap();
         let meta = vec![(META_SPEC_HASH.to_string(), "h".to_string())];
         for b in 0..2 {
             let (s, rb) = batch(&[3], &[1.0]);

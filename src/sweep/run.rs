@@ -193,7 +193,7 @@ pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), 
         }
         let _ = std::fs::remove_file(lake.spec_path());
     }
-    lake.create().map_err(|e| match e {
+    lake.create(spec.poses).map_err(|e| match e {
         LakeError::Io { source, .. } => unwritable(&cfg.out, &source),
         e => unwritable(&cfg.out, &e),
     })?;

@@ -5,7 +5,29 @@ use polars::prelude::*;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-pub const BIN: &str = env!("CARGO_BIN_EXE_cdpr");
+/// A private copy of the cdpr binary, made once per test process: a shared target dir
+/// may get another build of `target/debug/cdpr` while the tests run.
+pub fn bin() -> &'static Path {
+    static BIN: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    BIN.get_or_init(|| {
+        let src = Path::new(env!("CARGO_BIN_EXE_cdpr"));
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+        let exe = std::env::current_exe().unwrap();
+        let tag = exe.file_stem().unwrap().to_string_lossy().into_owned();
+        // Remove copies left by earlier runs of this test binary.
+        for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            if n.starts_with(&format!("cdpr-{tag}-")) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+        let dst = dir.join(format!("cdpr-{tag}-{}", std::process::id()));
+        let tmp = dst.with_extension("tmp");
+        std::fs::copy(src, &tmp).expect("copy the cdpr binary");
+        std::fs::rename(&tmp, &dst).unwrap();
+        dst
+    })
+}
 
 /// Writes `text` to `dir/name`.
 pub fn write_spec(dir: &Path, name: &str, text: &str) -> PathBuf {
@@ -16,7 +38,7 @@ pub fn write_spec(dir: &Path, name: &str, text: &str) -> PathBuf {
 
 /// Runs `cdpr ARGS` and returns its output.
 pub fn cdpr(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run cdpr")
+    Command::new(bin()).args(args).output().expect("run cdpr")
 }
 
 /// Runs `cdpr ARGS`, panicking with stderr unless it succeeds.

@@ -1,0 +1,270 @@
+//! Reliability: kill -9 and resume, shards, reruns into an existing lake.
+mod sweep_common;
+use polars::prelude::*;
+use std::collections::HashSet;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+use sweep_common::*;
+
+/// RECT_2T with more jobs and one job per batch: many small commits.
+fn many_batches(jobs_per_batch: u32) -> String {
+    RECT_2T
+        .replace(
+            "at = [0.25, 0.5, 0.75]",
+            "at = { start = 0.05, stop = 0.95, step = 0.05 }",
+        )
+        .replace(
+            "poses = true",
+            &format!("poses = true\nbatch_jobs = {jobs_per_batch}"),
+        )
+}
+
+fn assert_same(a: &DataFrame, b: &DataFrame, what: &str) {
+    assert_eq!(a.shape(), b.shape(), "{what}: shapes");
+    assert!(a.equals_missing(b), "{what}: tables differ\n{a}\n{b}");
+}
+
+/// Every job id 0..n exactly once; every (job, iy, ix) pose exactly once.
+fn assert_complete(lake: &std::path::Path, n_jobs: usize, poses_per_job: usize) {
+    let jobs = read_table(lake, "jobs", &["job_id"]);
+    let ids: Vec<u64> = jobs
+        .column("job_id")
+        .unwrap()
+        .u64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    assert_eq!(
+        ids,
+        (0..n_jobs as u64).collect::<Vec<_>>(),
+        "each job exactly once"
+    );
+    let poses = read_table(lake, "poses", &["job_id", "iy", "ix"]);
+    assert_eq!(poses.height(), n_jobs * poses_per_job);
+    let j = poses.column("job_id").unwrap().u64().unwrap();
+    let x = poses.column("ix").unwrap().u32().unwrap();
+    let y = poses.column("iy").unwrap().u32().unwrap();
+    let set: HashSet<(u64, u32, u32)> = (0..poses.height())
+        .map(|i| (j.get(i).unwrap(), y.get(i).unwrap(), x.get(i).unwrap()))
+        .collect();
+    assert_eq!(set.len(), poses.height(), "each pose exactly once");
+    for d in ["jobs", "poses"] {
+        let stray: Vec<_> = files(&lake.join(d))
+            .into_iter()
+            .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with('.'))
+            .collect();
+        assert!(stray.is_empty(), "temp files left: {stray:?}");
+    }
+}
+
+#[test]
+fn kill_9_then_rerun_finishes_every_job_exactly_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "rect.toml", &many_batches(1));
+    let spec = spec.to_str().unwrap();
+    let n_jobs = 19 * 2 * 2;
+    // Reference: one uninterrupted run.
+    let ref_out = dir.path().join("ref");
+    cdpr_ok(&["sweep", spec, "--out", ref_out.to_str().unwrap(), "--quiet"]);
+    let reference = read_table(&ref_out.join("rect"), "jobs", &["job_id"]);
+    assert_eq!(reference.height(), n_jobs);
+
+    let out = dir.path().join("lake");
+    let jobs_dir = out.join("rect").join("jobs");
+    let mut killed_mid_run = false;
+    // Kill at a few different moments; each rerun continues where the last one stopped.
+    for wait_for in [2usize, 20] {
+        let mut child = Command::new(bin())
+            .args([
+                "sweep",
+                spec,
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+                "--threads",
+                "1",
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let t0 = Instant::now();
+        while files(&jobs_dir).len() < wait_for && t0.elapsed() < Duration::from_secs(60) {
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        child.kill().unwrap(); // SIGKILL
+        let status = child.wait().unwrap();
+        let done = files(&jobs_dir)
+            .iter()
+            .filter(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.'))
+            .count();
+        if !status.success() && done < n_jobs {
+            killed_mid_run = true;
+        }
+    }
+    assert!(
+        killed_mid_run,
+        "the sweep always finished before the kill; make it bigger"
+    );
+    // Rerun with the same command: finishes the rest.
+    let s = cdpr_ok(&["sweep", spec, "--out", out.to_str().unwrap()]);
+    assert!(s.contains("already in the lake"), "{s}");
+    assert!(s.contains(", resumed"), "{s}");
+    assert_complete(&out.join("rect"), n_jobs, 300);
+    assert_same(
+        &read_table(&out.join("rect"), "jobs", &["job_id"]),
+        &reference,
+        "jobs after resume",
+    );
+    assert_same(
+        &read_table(&out.join("rect"), "poses", &["job_id", "iy", "ix"]),
+        &read_table(&ref_out.join("rect"), "poses", &["job_id", "iy", "ix"]),
+        "poses after resume",
+    );
+    // A further rerun (explicit --resume) has nothing left to do.
+    let s = cdpr_ok(&["sweep", spec, "--out", out.to_str().unwrap(), "--resume"]);
+    assert!(s.contains("jobs    0 computed"), "{s}");
+}
+
+#[test]
+fn three_shards_together_equal_the_unsharded_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "rect.toml", &many_batches(7));
+    let spec = spec.to_str().unwrap();
+    let n_jobs = 19 * 2 * 2;
+    let full = dir.path().join("full");
+    cdpr_ok(&["sweep", spec, "--out", full.to_str().unwrap(), "--quiet"]);
+    // The three shards run at the same time into one lake.
+    let sharded = dir.path().join("sharded");
+    let children: Vec<_> = (0..3)
+        .map(|k| {
+            Command::new(bin())
+                .args([
+                    "sweep",
+                    spec,
+                    "--out",
+                    sharded.to_str().unwrap(),
+                    "--quiet",
+                    "--threads",
+                    "1",
+                    "--shard",
+                    &format!("{k}/3"),
+                ])
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for mut c in children {
+        assert!(c.wait().unwrap().success());
+    }
+    let lake = sharded.join("rect");
+    assert_complete(&lake, n_jobs, 300);
+    assert_same(
+        &read_table(&lake, "jobs", &["job_id"]),
+        &read_table(&full.join("rect"), "jobs", &["job_id"]),
+        "jobs",
+    );
+    assert_same(
+        &read_table(&lake, "poses", &["job_id", "iy", "ix"]),
+        &read_table(&full.join("rect"), "poses", &["job_id", "iy", "ix"]),
+        "poses",
+    );
+    // Batch b belongs to shard b mod 3.
+    let n_batches = (n_jobs as u64).div_ceil(7);
+    assert_eq!(files(&lake.join("jobs")).len() as u64, n_batches);
+    for b in [0u64, 1, 2, 5] {
+        let p = lake.join("jobs").join(format!("part-b{b:08}.parquet"));
+        let meta = cdpr::lake::read_metadata(&p).unwrap();
+        let shard = meta.iter().find(|(k, _)| k == "cdpr.shard").unwrap();
+        assert_eq!(shard.1, format!("{}/3", b % 3));
+    }
+}
+
+#[test]
+fn a_different_spec_is_refused_unless_overwrite() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "rect.toml", RECT_2T);
+    let out = dir.path().join("lake");
+    let (spec, out_s) = (spec.to_str().unwrap(), out.to_str().unwrap());
+    cdpr_ok(&["sweep", spec, "--out", out_s, "--quiet"]);
+    // A comment or a [[plots]] table changes nothing: same hash, nothing to do.
+    let same = write_spec(
+        dir.path(),
+        "rect.toml",
+        &format!("# a comment\n{RECT_2T}\n[[plots]]\nkind = \"map\"\n"),
+    );
+    let s = cdpr_ok(&["sweep", same.to_str().unwrap(), "--out", out_s]);
+    assert!(
+        s.contains("jobs    0 computed, 12 already in the lake"),
+        "{s}"
+    );
+    // A changed mass is a different sweep.
+    write_spec(
+        dir.path(),
+        "rect.toml",
+        &RECT_2T.replace("mass = 2.0", "mass = 1.0"),
+    );
+    let before = files(&out.join("rect").join("jobs"));
+    let o = cdpr(&["sweep", spec, "--out", out_s]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        err.contains("holds a sweep of a different spec") && err.contains("--overwrite"),
+        "{err}"
+    );
+    assert_eq!(
+        files(&out.join("rect").join("jobs")),
+        before,
+        "nothing touched"
+    );
+    // --overwrite replaces it.
+    cdpr_ok(&["sweep", spec, "--out", out_s, "--overwrite", "--quiet"]);
+    let spec_toml = std::fs::read_to_string(out.join("rect").join("spec.toml")).unwrap();
+    assert!(spec_toml.contains("mass = 1.0"));
+    assert_eq!(
+        read_table(&out.join("rect"), "jobs", &["job_id"]).height(),
+        12
+    );
+}
+
+#[test]
+fn coarsen_multiplies_the_grid_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "rect.toml", RECT_2T);
+    let out = dir.path().join("lake");
+    let p = cdpr_ok(&["plan", spec.to_str().unwrap(), "--coarsen", "2"]);
+    // x: -0.95..0.95 by 0.2 -> 10 points; y: -0.7..0.7 by 0.2 -> 8 points.
+    assert!(p.contains("10 x 8 = 80 poses per job"), "{p}");
+    cdpr_ok(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--coarsen",
+        "2",
+        "--quiet",
+    ]);
+    let jobs = read_table(&out.join("rect"), "jobs", &["job_id"]);
+    let g = jobs.column("grid_points").unwrap().u64().unwrap();
+    assert_eq!(g.get(0), Some(80));
+    let cell = jobs
+        .column("cell_area")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .get(0)
+        .unwrap();
+    assert!((cell - 0.04).abs() < 1e-15, "cell {cell}");
+    // The lake's spec.toml is the coarsened spec: rerunning it resumes (same hash).
+    let lake_spec = out.join("rect").join("spec.toml");
+    let s = cdpr_ok(&[
+        "sweep",
+        lake_spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(s.contains("jobs    0 computed"), "{s}");
+}
