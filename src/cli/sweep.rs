@@ -4,7 +4,7 @@ use crate::sweep::{Plan, Spec};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cdpr sweep`.
@@ -66,7 +66,7 @@ pub fn thousands(n: u64) -> String {
     let s = n.to_string();
     let mut out = String::new();
     for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
             out.push(',');
         }
         out.push(c);
@@ -87,18 +87,21 @@ fn bytes(n: f64) -> String {
 
 /// Handler of `cdpr plan`.
 pub fn plan(args: PlanArgs) -> Result<()> {
+    let mut o = std::io::stdout().lock();
     let plan = load(&args.spec, args.coarsen)?;
     let s = plan.spec();
     let g = s.grid;
-    println!(
+    writeln!(
+        o,
         "spec     {} (name {}, kind {}, {} cables, hash {})",
         args.spec.display(),
         s.name,
         s.kind,
         s.cables.len(),
         s.hash()
-    );
-    println!(
+    )?;
+    writeln!(
+        o,
         "grid     {} x {} = {} poses per job; x from {} step {}, y from {} step {} (cell {:.4e} m^2)",
         g.nx,
         g.ny,
@@ -108,7 +111,7 @@ pub fn plan(args: PlanArgs) -> Result<()> {
         g.y0,
         g.dy,
         g.cell_area()
-    );
+    )?;
     let dims: Vec<String> = plan
         .dims()
         .iter()
@@ -120,22 +123,24 @@ pub fn plan(args: PlanArgs) -> Result<()> {
     } else {
         dims.join(" x ")
     };
-    println!("jobs     {} = {dims}", thousands(plan.n_jobs()));
-    println!(
+    writeln!(o, "jobs     {} = {dims}", thousands(plan.n_jobs()))?;
+    writeln!(
+        o,
         "         (job_id odometer over {}; the last varies fastest)",
         plan.dims()
             .iter()
             .map(|d| d.field.as_str())
             .collect::<Vec<_>>()
             .join(", ")
-    );
+    )?;
     let poses = plan.n_poses();
-    println!("poses    {poses} ({:.3e})", poses as f64);
-    println!(
+    writeln!(o, "poses    {poses} ({:.3e})", poses as f64)?;
+    writeln!(
+        o,
         "batches  {} of {} jobs",
         thousands(plan.n_batches()),
         thousands(plan.batch_jobs())
-    );
+    )?;
     let n = s.cables.len() as f64;
     let jobs_b = plan.n_jobs() as f64 * (280.0 + 24.0 * n);
     let mut out = format!("jobs ~{}", bytes(jobs_b));
@@ -145,13 +150,13 @@ pub fn plan(args: PlanArgs) -> Result<()> {
     } else {
         out.push_str(" (output.poses = false: no poses table)");
     }
-    println!("output   {out}");
+    writeln!(o, "output   {out}")?;
     if let Some(e) = s.too_large(plan.n_jobs()) {
-        println!("note     {e}");
+        writeln!(o, "note     {e}")?;
     }
-    println!("first jobs:");
+    writeln!(o, "first jobs:")?;
     for id in 0..plan.n_jobs().min(args.show) {
-        println!("  {id:>8}  {}", plan.params(id).describe());
+        writeln!(o, "  {id:>8}  {}", plan.params(id).describe())?;
     }
     Ok(())
 }
@@ -230,57 +235,68 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     if args.quiet {
         return Ok(());
     }
+    let mut o = std::io::stdout().lock();
     let s = plan.spec();
-    let o = &outcome;
-    println!(
+    let oc = &outcome;
+    writeln!(
+        o,
         "sweep {} (spec hash {}, shard {}){}",
         s.name,
-        o.spec_hash,
+        oc.spec_hash,
         cfg.shard,
-        if o.resumed { ", resumed" } else { "" }
-    );
-    println!(
+        if oc.resumed { ", resumed" } else { "" }
+    )?;
+    writeln!(
+        o,
         "  jobs    {} computed, {} already in the lake; {} in this shard, {} in the sweep",
-        thousands(o.jobs_computed),
-        thousands(o.jobs_before),
-        thousands(o.jobs_shard),
-        thousands(o.jobs_total)
-    );
-    let rate = o.poses_computed as f64 / o.elapsed_s.max(1e-9);
-    println!(
+        thousands(oc.jobs_computed),
+        thousands(oc.jobs_before),
+        thousands(oc.jobs_shard),
+        thousands(oc.jobs_total)
+    )?;
+    let rate = oc.poses_computed as f64 / oc.elapsed_s.max(1e-9);
+    writeln!(
+        o,
         "  poses   {} in {:.2} s = {:.3e} poses/s on {threads} threads",
-        thousands(o.poses_computed),
-        o.elapsed_s,
+        thousands(oc.poses_computed),
+        oc.elapsed_s,
         rate
-    );
-    if o.degenerate > 0 {
-        println!(
+    )?;
+    if oc.degenerate > 0 {
+        writeln!(
+            o,
             "  warning {} jobs had a degenerate layout (coincident anchors) and were written with an empty map",
-            thousands(o.degenerate)
-        );
+            thousands(oc.degenerate)
+        )?;
     }
-    let jp = o.lake.jobs_parts()?;
-    let pp = o.lake.poses_parts()?;
-    println!("  lake    {}", o.lake.root.display());
-    println!("          {}", o.lake.spec_path().display());
-    println!(
+    let jp = oc.lake.jobs_parts()?;
+    let pp = oc.lake.poses_parts()?;
+    writeln!(o, "  lake    {}", oc.lake.root.display())?;
+    writeln!(o, "          {}", oc.lake.spec_path().display())?;
+    writeln!(
+        o,
         "          {}/ ({} files)",
-        o.lake.jobs_dir().display(),
+        oc.lake.jobs_dir().display(),
         jp.len()
-    );
+    )?;
     if s.poses {
-        println!(
+        writeln!(
+            o,
             "          {}/ ({} files)",
-            o.lake.poses_dir().display(),
+            oc.lake.poses_dir().display(),
             pp.len()
-        );
+        )?;
     }
-    let top = o.lake.top_by_area(5)?;
+    let top = oc.lake.top_by_area(5)?;
     if !top.is_empty() {
-        println!("  top {} jobs by area (whole lake):", top.len());
-        println!("    {:>10}  {:>12}  parameters", "job_id", "area m^2");
+        writeln!(o, "  top {} jobs by area (whole lake):", top.len())?;
+        writeln!(o, "    {:>10}  {:>12}  parameters", "job_id", "area m^2")?;
         for (id, area) in top {
-            println!("    {id:>10}  {area:>12.6}  {}", plan.params(id).describe());
+            writeln!(
+                o,
+                "    {id:>10}  {area:>12.6}  {}",
+                plan.params(id).describe()
+            )?;
         }
     }
     Ok(())

@@ -10,7 +10,7 @@ pub const BATCH_POSES_JOBS_ONLY: u64 = 1 << 24;
 /// Poses per batch aimed at when the poses table is written (bounds the rows in memory).
 pub const BATCH_POSES_WITH_POSES: u64 = 1 << 18;
 /// Most jobs in one batch.
-pub const BATCH_MAX_JOBS: u64 = 1 << 16;
+pub const BATCH_MAX_JOBS: u64 = 1 << 14;
 
 /// One odometer digit.
 #[derive(Clone, Debug, PartialEq)]

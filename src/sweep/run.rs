@@ -332,19 +332,21 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                 .collect();
             out.degenerate += jobs.iter().filter(|j| j.oriented.is_none()).count() as u64;
             let want_poses = spec.poses;
-            let parts: Vec<(Acc, Option<PoseRows>)> = (0..jobs.len() * n_ch)
+            let parts: Vec<(Acc, Option<Box<PoseRows>>)> = (0..jobs.len() * n_ch)
                 .into_par_iter()
                 .map_init(Scratch::default, |scratch, w| {
                     let job = &jobs[w / n_ch];
                     let rows = chunk_range(&grid, (w % n_ch) as u32);
                     let n_poses = (rows.end - rows.start) as u64 * grid.nx as u64;
                     let mut pr = want_poses.then(|| {
-                        let mut p = PoseRows::with_capacity(n_cables, n_poses as usize);
+                        let mut p = Box::new(PoseRows::with_capacity(n_cables, n_poses as usize));
                         p.job = job.id;
                         p
                     });
                     let acc = match &job.oriented {
-                        Some(or) => evaluate_rows(or, &grid, &analysis, rows, scratch, pr.as_mut()),
+                        Some(or) => {
+                            evaluate_rows(or, &grid, &analysis, rows, scratch, pr.as_deref_mut())
+                        }
                         None => {
                             if let Some(p) = pr.as_mut() {
                                 p.push_degenerate(&grid, rows);

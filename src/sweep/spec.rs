@@ -776,9 +776,10 @@ impl Spec {
                     let rf = format!("{f}.rail");
                     let rail = match r.get_ref() {
                         RawRail::Circle { center, radius } => {
-                            if !(radius.is_finite() && *radius > 0.0)
-                                || !center.0.iter().all(|x| x.is_finite())
-                            {
+                            let ok = radius.is_finite()
+                                && *radius > 0.0
+                                && center.0.iter().all(|x| x.is_finite());
+                            if !ok {
                                 return Err(cx.err(
                                     format!("{rf}.circle"),
                                     Some(r.span()),
