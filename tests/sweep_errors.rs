@@ -316,3 +316,12 @@ fn zero_threads_and_zero_coarsen() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--coarsen: must be >= 1"));
     assert!(!out.exists());
 }
+
+#[test]
+fn rail_fraction_off_the_segment() {
+    fails(
+        "rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }\nat = { start = 120, stop = 210, step = 30 }",
+        "rail = { segment = { from = [-1.0, -0.75], to = [-1.0, 0.75] } }\nat = [0.5, 1.5]",
+        &["bad.toml:15: cables[1].at: 1.5 is off the segment"],
+    );
+}

@@ -311,3 +311,127 @@ fn duckdb_reads_the_lake_like_polars() {
     assert_eq!(v[1], "12");
     assert_eq!(v[2], "12");
 }
+
+#[test]
+fn rigid_body_sweep_matches_the_library_and_min_stiffness() {
+    // sweeps/rail-1r2t.toml with a 5x coarser grid: 9 rail positions x 5 phi x 2 modes.
+    let dir = tempfile::tempdir().unwrap();
+    let spec_path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/rail-1r2t.toml");
+    let out = dir.path().join("lake");
+    cdpr_ok(&[
+        "sweep",
+        spec_path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--coarsen",
+        "5",
+        "--quiet",
+    ]);
+    let jobs = read_table(&out.join("rail-1r2t"), "jobs", &["job_id"]);
+    assert_eq!(jobs.height(), 90);
+    let mut spec = cdpr::sweep::Spec::from_file(&spec_path).unwrap();
+    spec.coarsen(5).unwrap();
+    let plan = cdpr::sweep::Plan::new(&spec).unwrap();
+    let col = |n: &str| jobs.column(n).unwrap().f64().unwrap().clone();
+    let (area, area_req, max_krz, mean_kappa) = (
+        col("area"),
+        col("area_req"),
+        col("max_krz"),
+        col("mean_kappa"),
+    );
+    let req = jobs.column("req_count").unwrap().u64().unwrap();
+    let mut scratch = cdpr::sweep::Scratch::default();
+    let mut nonempty = 0;
+    for j in 0..90u64 {
+        let p = plan.params(j);
+        let robot = spec.robot(&p).unwrap();
+        let s = cdpr::sweep::evaluate_map(
+            &robot,
+            p.phi_deg.to_radians(),
+            &spec.grid,
+            &spec.analysis,
+            &mut scratch,
+            None,
+        );
+        let i = j as usize;
+        // The library call is bit-identical to the lake (tolerance 0), nulls as NaN.
+        assert_eq!(area.get(i), Some(s.area), "job {j}");
+        assert_eq!(area_req.get(i), Some(s.area_req), "job {j}");
+        assert_eq!(
+            max_krz.get(i).unwrap_or(f64::NAN).to_bits(),
+            s.max_krz.to_bits(),
+            "job {j}"
+        );
+        assert_eq!(
+            mean_kappa.get(i).unwrap_or(f64::NAN).to_bits(),
+            s.mean_kappa.to_bits(),
+            "job {j}"
+        );
+        if s.map_count > 0 {
+            nonempty += 1;
+            assert!(max_krz.get(i).is_some(), "1r2t: krz present");
+        }
+        // area_req independently: map poses with k_x >= 150 kN/m, pose by pose.
+        let g = spec.grid;
+        let mut n = 0;
+        for iy in 0..g.ny {
+            for ix in 0..g.nx {
+                let r = robot.evaluate(
+                    [g.x(ix), g.y(iy), p.phi_deg.to_radians()],
+                    &spec.analysis.options,
+                );
+                if r.status == Status::Feasible && r.idx.kx >= 150e3 {
+                    n += 1;
+                }
+            }
+        }
+        assert_eq!(req.get(i), Some(n), "job {j} req_count");
+        assert!(s.area_req <= s.area);
+    }
+    assert!(nonempty > 10, "only {nonempty} jobs have a map");
+}
+
+#[test]
+fn coincident_rail_anchors_give_an_empty_map_not_an_error() {
+    // Cables 2 and 3 on one circle: at (165, 165) and (285, 285) they coincide.
+    let dir = tempfile::tempdir().unwrap();
+    let text = r#"
+name = "coincide"
+[robot]
+kind = "2t"
+mass = 0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+anchor = [0.7071067811865476, 0.7071067811865476]
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = [165, 285]
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = [165, 285]
+[grid]
+x = { start = -1.0, stop = 1.0, step = 0.1 }
+y = { start = -1.0, stop = 1.0, step = 0.1 }
+"#;
+    let spec = write_spec(dir.path(), "c.toml", text);
+    let out = dir.path().join("lake");
+    let s = cdpr_ok(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(s.contains("warning 2 jobs had a degenerate layout"), "{s}");
+    let jobs = read_table(&out.join("coincide"), "jobs", &["job_id"]);
+    let area = jobs.column("area").unwrap().f64().unwrap();
+    let max_kx = jobs.column("max_kx").unwrap().f64().unwrap();
+    // Jobs 0 = (165, 165) and 3 = (285, 285) are degenerate; 1 and 2 are the thesis layout.
+    for (j, degenerate) in [(0, true), (1, false), (2, false), (3, true)] {
+        assert_eq!(area.get(j) == Some(0.0), degenerate, "job {j}");
+        assert_eq!(max_kx.get(j).is_none(), degenerate, "job {j}");
+    }
+}

@@ -135,6 +135,7 @@ impl Plan {
             s.mz[d[k + 3] as usize],
             s.failures[d[k + 4] as usize],
         )
+        .expect("values from a validated spec")
     }
 }
 

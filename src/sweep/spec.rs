@@ -329,6 +329,18 @@ pub enum Rail {
 }
 
 impl Rail {
+    /// Why `at` is not a position on this rail (None if it is).
+    pub fn check(&self, at: f64) -> Option<String> {
+        if !at.is_finite() {
+            return Some(format!("{at} is not a finite number"));
+        }
+        match self {
+            Rail::Segment { .. } if !(-1e-9..=1.0 + 1e-9).contains(&at) => Some(format!(
+                "{at} is off the segment: a segment position is a fraction in [0, 1]"
+            )),
+            _ => None,
+        }
+    }
     /// The anchor position at rail coordinate `at` (degrees on a circle, fraction on a segment).
     pub fn point(&self, at: f64) -> [f64; 2] {
         match *self {
@@ -814,7 +826,11 @@ impl Spec {
                             "a cable on a rail needs at = its position(s): degrees on a circle, fraction on a segment",
                         ));
                     };
+                    let at_span = Some(at.span());
                     let at = cx.swept(&format!("{f}.at"), at)?;
+                    if let Some(m) = at.iter().find_map(|v| rail.check(*v)) {
+                        return Err(cx.err(format!("{f}.at"), at_span, m));
+                    }
                     Mount::Rail { rail, at }
                 }
             };
@@ -1149,7 +1165,7 @@ impl Spec {
             self.fy[0],
             self.mz[0],
             Failure::None,
-        );
+        )?;
         let has_rails = !at.is_empty();
         match self
             .robot_def(&p)
@@ -1173,7 +1189,8 @@ impl Spec {
     }
 
     /// A job from concrete values: `rail_at` holds one value per rail cable (see
-    /// [`Spec::rail_cables`]), continuous (degrees on a circle, fraction on a segment).
+    /// [`Spec::rail_cables`]), continuous (degrees on a circle, fraction in [0, 1] on a
+    /// segment). Fails on a wrong count, a non-finite value or a fraction off the segment.
     pub fn params_from_values(
         &self,
         rail_at: &[f64],
@@ -1182,24 +1199,50 @@ impl Spec {
         fy: f64,
         mz: f64,
         failure: Failure,
-    ) -> JobParams {
+    ) -> Result<JobParams, SpecError> {
+        let bad = |field: String, message: String| SpecError::Invalid {
+            file: self.file.display().to_string(),
+            field,
+            line: None,
+            message,
+        };
+        let rails = self.rail_cables();
+        if rail_at.len() != rails.len() {
+            return Err(bad(
+                "rail_at".into(),
+                format!(
+                    "{} values given, the spec has {} cables on rails ({:?}, 0-based)",
+                    rail_at.len(),
+                    rails.len(),
+                    rails
+                ),
+            ));
+        }
+        for (v, name) in [(phi_deg, "phi_deg"), (fx, "fx"), (fy, "fy"), (mz, "mz")] {
+            if !v.is_finite() {
+                return Err(bad(name.into(), format!("{v} is not a finite number")));
+            }
+        }
         let mut it = rail_at.iter();
         let mut at = Vec::with_capacity(self.cables.len());
         let mut anchors = Vec::with_capacity(self.cables.len());
-        for c in &self.cables {
+        for (i, c) in self.cables.iter().enumerate() {
             match &c.mount {
                 Mount::Fixed(p) => {
                     at.push(None);
                     anchors.push(*p);
                 }
                 Mount::Rail { rail, .. } => {
-                    let v = *it.next().expect("rail_at has one value per rail cable");
+                    let v = *it.next().unwrap();
+                    if let Some(m) = rail.check(v) {
+                        return Err(bad(format!("cables[{i}].at"), m));
+                    }
                     at.push(Some(v));
                     anchors.push(rail.point(v));
                 }
             }
         }
-        JobParams {
+        Ok(JobParams {
             rail_at: at,
             anchors,
             phi_deg,
@@ -1207,7 +1250,7 @@ impl Spec {
             fy,
             mz,
             failure,
-        }
+        })
     }
 
     fn robot_def(&self, p: &JobParams) -> Result<RobotDef, (ModelError, bool)> {
