@@ -79,13 +79,31 @@ fn pq_err(path: &Path) -> impl FnOnce(parquet::errors::ParquetError) -> LakeErro
 }
 
 /// The temporary name a file is written under before its rename: a dot file in the same
-/// folder (ignored by [`LakeDir::parts`]), unique per process.
+/// folder (ignored by [`LakeDir::parts`]), unique per process and host (tasks on different
+/// nodes of a cluster share the lake and may have equal PIDs).
 pub fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+    path.with_file_name(format!(".{name}.tmp-{}{}", std::process::id(), host_tag()))
+}
+
+/// `-<hostname>` (from /proc; empty where unavailable), for [`temp_path`].
+fn host_tag() -> &'static str {
+    static TAG: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TAG.get_or_init(|| {
+        std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .map(|h| {
+                let h: String = h
+                    .trim()
+                    .chars()
+                    .filter(|c| c.is_ascii_alphanumeric() || *c == '-' || *c == '.')
+                    .collect();
+                if h.is_empty() { h } else { format!("-{h}") }
+            })
+            .unwrap_or_default()
+    })
 }
 
 /// Writes `bytes` to `path` atomically (temp file, fsync, rename).
@@ -221,10 +239,13 @@ impl LakeDir {
     pub fn poses_part(&self, batch: u64) -> PathBuf {
         self.poses_dir().join(part_name(batch))
     }
-    /// Creates `jobs/` and `poses/` and checks they are writable (probe file).
-    pub fn create(&self) -> Result<(), LakeError> {
-        for d in [self.jobs_dir(), self.poses_dir()] {
-            fs::create_dir_all(&d).map_err(io_err(&d))?;
+    /// Creates `jobs/` (and `poses/` if `poses`) and checks they are writable (probe file).
+    pub fn create(&self, poses: bool) -> Result<(), LakeError> {
+        let jobs = self.jobs_dir();
+        fs::create_dir_all(&jobs).map_err(io_err(&jobs))?;
+        if poses {
+            let p = self.poses_dir();
+            fs::create_dir_all(&p).map_err(io_err(&p))?;
         }
         let probe = self
             .jobs_dir()
@@ -443,7 +464,7 @@ mod tests {
     fn write_read_done_and_top() {
         let dir = tempfile::tempdir().unwrap();
         let lake = LakeDir::new(dir.path(), "t");
-        lake.create().unwrap();
+        lake.create(false).unwrap();
         let meta = vec![(META_SPEC_HASH.to_string(), "h1".to_string())];
         let (s, b) = batch(&[0, 2, 5], &[1.0, 3.0, 2.0]);
         write_parquet_atomic(&lake.jobs_part(0), s.clone(), &[b], &meta).unwrap();
@@ -469,7 +490,7 @@ mod tests {
     fn duplicate_ids_are_reported() {
         let dir = tempfile::tempdir().unwrap();
         let lake = LakeDir::new(dir.path(), "t");
-        lake.create().unwrap();
+        lake.create(false).unwrap();
         let meta = vec![(META_SPEC_HASH.to_string(), "h".to_string())];
         for b in 0..2 {
             let (s, rb) = batch(&[3], &[1.0]);
