@@ -162,18 +162,10 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
         shard1 >= 1
     });
     cl.run("scancel", &[&format!("{id}_1")]);
-    // Task 0 is requeued mid-run (what Slurm does for a lost node; --requeue allows it)
-    // and released at once (a requeued job otherwise waits ~2 min): it resumes its shard.
+    // Task 0 is requeued mid-run (what Slurm does after a node failure; the script has
+    // --requeue). It restarts once the job credential expires (cred_expire=5 in the test
+    // cluster) and resumes its shard.
     cl.run("scontrol", &["requeue", &format!("{id}_0")]);
-    wait_for("task 0 to be pending again", WAIT, || {
-        cl.run("squeue", &["-h", "-j", &format!("{id}_0"), "-o", "%T"])
-            .trim()
-            == "PENDING"
-    });
-    cl.run(
-        "scontrol",
-        &["update", &format!("jobid={id}_0"), "StartTime=now"],
-    );
     cl.wait_done(&id, WAIT, &lake.join("slurm/logs"));
     let logs = read_logs(&lake.join("slurm/logs"));
     assert!(
