@@ -189,7 +189,24 @@ fn meta_f64(meta: &[(String, String)], key: &str) -> Option<f64> {
 
 /// Reads the progress of the lake folder `root` (`OUT/<name>`). The shard count is
 /// `tasks` when given, else the `cdpr slurm` record, else the files' metadata, else 1.
+/// A part file that vanishes while it is read (a compaction swapping files in) makes it
+/// list the folder again.
 pub fn read_status(root: &Path, tasks: Option<u64>) -> Result<LakeStatus, StatusError> {
+    let mut attempt = 0;
+    loop {
+        match read_status_once(root, tasks) {
+            Err(StatusError::Lake(LakeError::Io { source, .. }))
+                if source.kind() == std::io::ErrorKind::NotFound && attempt < 5 =>
+            {
+                attempt += 1;
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+            r => return r,
+        }
+    }
+}
+
+fn read_status_once(root: &Path, tasks: Option<u64>) -> Result<LakeStatus, StatusError> {
     let lake = LakeDir {
         root: root.to_path_buf(),
     };
