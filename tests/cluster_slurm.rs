@@ -161,6 +161,12 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
         shard1 = st["per_shard"][1]["jobs_done"].as_u64().unwrap();
         shard1 >= 1
     });
+    // While the array runs, status shows the running tasks next to their shards.
+    let running = ok(&["status", lake.to_str().unwrap()], &env);
+    assert!(
+        running.contains(&format!("{id}_1 RUNNING")) && running.contains("incomplete"),
+        "{running}"
+    );
     cl.run("scancel", &[&format!("{id}_1")]);
     // Task 0 is requeued mid-run (what Slurm does after a node failure; the script has
     // --requeue). It restarts once the job credential expires (cred_expire=5 in the test
