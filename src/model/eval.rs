@@ -163,10 +163,14 @@ pub(crate) struct Geometry {
     /// Rows of G: `[−u_y, u_x, b·u]`.
     pub gr: [[f64; 3]; MAX_CABLES],
     pub l: [f64; MAX_CABLES],
+    /// `1 / l_i`.
+    pub il: [f64; MAX_CABLES],
     /// Cable stiffness `k_i = EA/(l_i + l_c)`.
     pub k: [f64; MAX_CABLES],
     pub lo: [f64; MAX_CABLES],
     pub hi: [f64; MAX_CABLES],
+    /// Round-off tolerance on the bounds (see [`Robot`]'s `tol`).
+    pub tol: [f64; MAX_CABLES],
 }
 
 impl Oriented {
@@ -178,7 +182,16 @@ impl Oriented {
     }
 
     /// Evaluates the pose `(x, y)` into `out`. Allocation-free.
+    #[inline]
     pub fn evaluate(&self, x: f64, y: f64, opts: &Options, out: &mut PoseResult) {
+        match self.robot.kind {
+            Kind::T2 => self.evaluate_m::<2>(x, y, opts, out),
+            Kind::R1T2 => self.evaluate_m::<3>(x, y, opts, out),
+        }
+    }
+
+    /// The kernel for M degrees of freedom (const, so the small loops unroll).
+    fn evaluate_m<const M: usize>(&self, x: f64, y: f64, opts: &Options, out: &mut PoseResult) {
         let r = &self.robot;
         out.idx = Indices::default();
         out.k = Matrix3::zeros();
@@ -188,20 +201,22 @@ impl Oriented {
         }
         // Geometry of every modelled cable.
         let mut geo = Geometry {
-            m: r.kind.dof(),
+            m: M,
             n: 0,
             j: [[0.0; 3]; MAX_CABLES],
             gr: [[0.0; 3]; MAX_CABLES],
             l: [0.0; MAX_CABLES],
+            il: [0.0; MAX_CABLES],
             k: [0.0; MAX_CABLES],
             lo: [0.0; MAX_CABLES],
             hi: [0.0; MAX_CABLES],
+            tol: [0.0; MAX_CABLES],
         };
         // Map from kernel slot to intact-robot index.
         let mut slot = [0usize; MAX_CABLES];
         let mut singular = false;
         let mut unreachable = false;
-        for i in 0..r.n {
+        for i in 0..r.n.min(MAX_CABLES) {
             let b = self.b[i];
             let a = r.anchor[i];
             let dx = x + b[0] - a[0];
@@ -231,10 +246,12 @@ impl Oriented {
             geo.j[s] = [ux, uy, b[0] * uy - b[1] * ux];
             geo.gr[s] = [-uy, ux, b[0] * ux + b[1] * uy];
             geo.l[s] = l;
+            geo.il[s] = inv;
             let c = &r.cable[i];
             geo.k[s] = c.ea / (l + c.lc);
             geo.lo[s] = c.tau_min;
             geo.hi[s] = c.tau_max;
+            geo.tol[s] = r.tol[i];
             slot[s] = r.orig[i];
             geo.n += 1;
         }
@@ -247,15 +264,15 @@ impl Oriented {
             return;
         }
         let mut ten = Tensions::default();
-        let st = tension::distribute(&geo, &r.load, opts.policy, &mut ten);
+        let st = tension::distribute::<M>(&geo, &r.load, opts.policy, &mut ten);
         if st != Status::Feasible {
             out.status = st;
             return;
         }
-        for s in 0..geo.n {
-            out.tau[slot[s]] = ten.tau[s];
+        for s in 0..geo.n.min(MAX_CABLES) {
+            out.tau[slot[s] % MAX_CABLES] = ten.tau[s];
         }
-        stiffness(&geo, &ten.tau, opts.stiffness, &mut out.k);
+        stiffness::<M>(&geo, &ten.tau, opts.stiffness, &mut out.k);
         out.idx = indices::compute(r.kind, &out.k, &mut out.c);
         out.status = if !ten.full_rank {
             // Jᵀτ = F is solvable but J lost rank: tensions and K are reported.
@@ -269,20 +286,20 @@ impl Oriented {
 }
 
 /// K for tensions `tau` (MODEL §4). Writes the M×M block of `k`; the rest stays zero.
-pub(crate) fn stiffness(
+pub(crate) fn stiffness<const M: usize>(
     geo: &Geometry,
     tau: &[f64; MAX_CABLES],
     form: StiffnessForm,
     k: &mut Matrix3<f64>,
 ) {
-    let m = geo.m;
+    let m = M;
     let complete = form == StiffnessForm::Complete;
     let mut a = [[0.0f64; 3]; 3];
-    for s in 0..geo.n {
+    for s in 0..geo.n.min(MAX_CABLES) {
         let jr = &geo.j[s];
         let gr = &geo.gr[s];
         let kq = geo.k[s];
-        let kt = if complete { tau[s] / geo.l[s] } else { 0.0 };
+        let kt = if complete { tau[s] * geo.il[s] } else { 0.0 };
         for p in 0..m {
             for q in p..m {
                 a[p][q] += kq * jr[p] * jr[q] + kt * gr[p] * gr[q];
@@ -297,5 +314,43 @@ pub(crate) fn stiffness(
             k[(p, q)] = a[p][q];
             k[(q, p)] = a[p][q];
         }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests_support {
+    use super::*;
+
+    /// Geometry of every cable of an intact robot at `(x, y)` (no failure handling).
+    pub(crate) fn geometry(o: &Oriented, x: f64, y: f64) -> Geometry {
+        let r = &o.robot;
+        let mut geo = Geometry {
+            m: r.kind.dof(),
+            n: r.n,
+            j: [[0.0; 3]; MAX_CABLES],
+            gr: [[0.0; 3]; MAX_CABLES],
+            l: [0.0; MAX_CABLES],
+            il: [0.0; MAX_CABLES],
+            k: [0.0; MAX_CABLES],
+            lo: [0.0; MAX_CABLES],
+            hi: [0.0; MAX_CABLES],
+            tol: [0.0; MAX_CABLES],
+        };
+        for i in 0..r.n {
+            let b = o.b[i];
+            let a = r.anchor[i];
+            let (dx, dy) = (x + b[0] - a[0], y + b[1] - a[1]);
+            let l = dx.hypot(dy);
+            let (ux, uy) = (dx / l, dy / l);
+            geo.j[i] = [ux, uy, b[0] * uy - b[1] * ux];
+            geo.gr[i] = [-uy, ux, b[0] * ux + b[1] * uy];
+            geo.l[i] = l;
+            geo.il[i] = 1.0 / l;
+            geo.k[i] = r.cable[i].ea / (l + r.cable[i].lc);
+            geo.lo[i] = r.cable[i].tau_min;
+            geo.hi[i] = r.cable[i].tau_max;
+            geo.tol[i] = r.tol[i];
+        }
+        geo
     }
 }

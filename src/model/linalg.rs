@@ -21,7 +21,8 @@ pub(crate) fn axpy(a: &mut Col, f: f64, b: &Col, n: usize) {
     }
 }
 
-/// Solves the SPD system `a x = b` of size `m ≤ 3` by Cholesky; `None` if not SPD.
+/// Solves the SPD system `a x = b` of size `m ≤ 3` by Cholesky; `None` if not SPD or if
+/// a pivot falls below 1e-20 of its diagonal entry (rank lost to round-off).
 pub(crate) fn cholesky_solve(a: &[[f64; 3]; 3], b: &[f64; 3], m: usize) -> Option<[f64; 3]> {
     let mut l = [[0.0f64; 3]; 3];
     for i in 0..m {
@@ -31,7 +32,7 @@ pub(crate) fn cholesky_solve(a: &[[f64; 3]; 3], b: &[f64; 3], m: usize) -> Optio
                 s -= l[i][k] * l[j][k];
             }
             if i == j {
-                if s <= 0.0 {
+                if s <= 1e-20 * a[i][i].abs() {
                     return None;
                 }
                 l[i][i] = s.sqrt();

@@ -162,6 +162,8 @@ pub struct Robot {
     pub(crate) anchor: [[f64; 2]; MAX_CABLES],
     pub(crate) attach: [[f64; 2]; MAX_CABLES],
     pub(crate) cable: [Cable; MAX_CABLES],
+    /// Round-off tolerance on each cable's tension bounds: 1e-12 of the larger bound.
+    pub(crate) tol: [f64; MAX_CABLES],
     /// `F = [F_x, F_y − m g, M_z]`, the wrench the cables must balance (MODEL §3).
     pub(crate) load: [f64; 3],
     pub(crate) mass: f64,
@@ -220,6 +222,7 @@ impl Robot {
             anchor: [[0.0; 2]; MAX_CABLES],
             attach: [[0.0; 2]; MAX_CABLES],
             cable: [Cable::thesis(); MAX_CABLES],
+            tol: [0.0; MAX_CABLES],
             load: [def.wrench[0], def.wrench[1] - mass * g, def.wrench[2]],
             mass,
             g,
@@ -281,6 +284,7 @@ impl Robot {
             robot.anchor[i] = c.anchor;
             robot.attach[i] = c.attach;
             robot.cable[i] = cb;
+            robot.tol[i] = 1e-12 * cb.tau_max.abs().max(cb.tau_min.abs()).max(1.0);
         }
         Ok(robot)
     }
@@ -318,6 +322,7 @@ impl Robot {
                         r.anchor[k] = self.anchor[j];
                         r.attach[k] = self.attach[j];
                         r.cable[k] = self.cable[j];
+                        r.tol[k] = self.tol[j];
                         k += 1;
                     }
                 }

@@ -62,6 +62,7 @@ struct Affine {
     nb: [Col; MAX_CABLES],
     lo: Col,
     hi: Col,
+    tol: Col,
 }
 
 impl Affine {
@@ -75,10 +76,10 @@ impl Affine {
             out[s] = t;
         }
     }
-    /// Slack tolerance on a tension bound.
+    /// Slack tolerance on a tension bound (round-off, not physics).
     #[inline]
     fn eps(&self, s: usize) -> f64 {
-        1e-9 * self.hi[s].abs().max(self.lo[s].abs()).max(1.0)
+        self.tol[s]
     }
 }
 
@@ -88,16 +89,37 @@ impl Affine {
 /// `Infeasible` when none lies within bounds, and `Singular` when `Jᵀτ = F` has no
 /// solution because J lost rank. A rank-deficient but consistent pose yields tensions
 /// with `full_rank = false`.
-pub(crate) fn distribute(
+pub(crate) fn distribute<const M: usize>(
     geo: &Geometry,
     load: &[f64; 3],
     policy: TensionPolicy,
     out: &mut Tensions,
 ) -> Status {
-    let (n, m) = (geo.n, geo.m);
+    let n = geo.n;
     if n == 0 {
         return Status::Singular;
     }
+    if n == M + 1
+        && let Some(st) = fast_r1::<M>(geo, load, policy, out)
+    {
+        if st == Status::Feasible {
+            for s in 0..n {
+                out.tau[s] = out.tau[s].clamp(geo.lo[s], geo.hi[s]);
+            }
+        }
+        return st;
+    }
+    distribute_general::<M>(geo, load, policy, out)
+}
+
+/// Any n, any rank: the rank-revealing route.
+fn distribute_general<const M: usize>(
+    geo: &Geometry,
+    load: &[f64; 3],
+    policy: TensionPolicy,
+    out: &mut Tensions,
+) -> Status {
+    let (n, m) = (geo.n, M);
     // Rank-revealing modified Gram–Schmidt on the m columns of J (n-vectors).
     let mut q = [[0.0f64; MAX_CABLES]; 3];
     let mut rr = [[0.0f64; 3]; 3]; // rr[t][p]: R is rho × m
@@ -168,6 +190,7 @@ pub(crate) fn distribute(
         nb: [[0.0; MAX_CABLES]; MAX_CABLES],
         lo: geo.lo,
         hi: geo.hi,
+        tol: geo.tol,
     };
     for t in 0..rho {
         for s in 0..n {
@@ -211,7 +234,7 @@ pub(crate) fn distribute(
                 aff.tau0[s] >= aff.lo[s] - e && aff.tau0[s] <= aff.hi[s] + e
             })
         }
-        1 => solve_r1(geo, &aff, policy, &mut out.tau),
+        1 => solve_r1::<M>(geo, &aff.tau0, &aff.nb[0], policy, &mut out.tau),
         2 => solve_r2(geo, &aff, policy, &mut out.tau),
         _ => solve_polytope(geo, &aff, policy, &mut out.tau),
     };
@@ -227,59 +250,164 @@ pub(crate) fn distribute(
 
 /// `d tr(K) / d τ_s` for the complete K (MODEL §4): `|g|²/l − [M = 3] b·u`.
 #[inline]
-fn trace_weight(geo: &Geometry, s: usize) -> f64 {
+fn trace_weight<const M: usize>(geo: &Geometry, s: usize) -> f64 {
     let g = &geo.gr[s];
-    let mut w = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) / geo.l[s];
-    if geo.m == 3 {
+    let mut w = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) * geo.il[s];
+    if M == 3 {
         w -= g[2];
     }
     w
 }
 
-fn solve_r1(
+/// r = 1: the feasible interval of h for `τ = τ_p + h v` (any particular solution τ_p and
+/// any non-zero null vector v), then the policy's point of it. The bounds are widened by
+/// the round-off tolerance; the caller clamps τ back onto them.
+fn solve_r1<const M: usize>(
     geo: &Geometry,
-    aff: &Affine,
+    tau_p: &Col,
+    v: &Col,
     policy: TensionPolicy,
     tau: &mut [f64; MAX_CABLES],
 ) -> bool {
-    let nv = &aff.nb[0];
+    // (The min lets the compiler drop bounds checks.)
+    let n = geo.n.min(MAX_CABLES);
+    let mut vmax = 0.0f64;
+    for s in 0..n {
+        vmax = vmax.max(v[s].abs());
+    }
     let (mut hmin, mut hmax) = (f64::NEG_INFINITY, f64::INFINITY);
-    for s in 0..aff.n {
-        let e = aff.eps(s);
-        let (lo, hi) = (aff.lo[s] - aff.tau0[s], aff.hi[s] - aff.tau0[s]);
-        if nv[s].abs() < 1e-12 {
-            if lo > e || hi < -e {
+    for s in 0..n {
+        let e = geo.tol[s];
+        let (lo, hi) = (geo.lo[s] - e - tau_p[s], geo.hi[s] + e - tau_p[s]);
+        if v[s].abs() <= 1e-12 * vmax {
+            if lo > 0.0 || hi < 0.0 {
                 return false;
             }
             continue;
         }
-        let (a, b) = (lo / nv[s], hi / nv[s]);
-        let (a, b) = if nv[s] > 0.0 { (a, b) } else { (b, a) };
+        let inv = 1.0 / v[s];
+        let (a, b) = if inv > 0.0 {
+            (lo * inv, hi * inv)
+        } else {
+            (hi * inv, lo * inv)
+        };
         hmin = hmin.max(a);
         hmax = hmax.min(b);
     }
-    let slack = 1e-12 * hmin.abs().max(hmax.abs()).max(1.0);
-    if hmin > hmax + slack {
+    if hmin > hmax {
         return false;
-    }
-    if hmax < hmin {
-        let mid = 0.5 * (hmin + hmax);
-        hmin = mid;
-        hmax = mid;
     }
     let h = match policy {
         TensionPolicy::MaxStiffness => {
             let mut slope = 0.0;
-            for s in 0..aff.n {
-                slope += nv[s] * trace_weight(geo, s);
+            for s in 0..n {
+                slope += v[s] * trace_weight::<M>(geo, s);
             }
             if slope >= 0.0 { hmax } else { hmin }
         }
-        TensionPolicy::MinNorm => 0.0f64.clamp(hmin, hmax),
+        TensionPolicy::MinNorm => {
+            let (mut pv, mut vv) = (0.0, 0.0);
+            for s in 0..n {
+                pv += tau_p[s] * v[s];
+                vv += v[s] * v[s];
+            }
+            (-pv / vv).clamp(hmin, hmax)
+        }
         TensionPolicy::Centroid => 0.5 * (hmin + hmax),
     };
-    aff.tau_at(&[h], tau);
+    for s in 0..n {
+        tau[s] = tau_p[s] + h * v[s];
+    }
     true
+}
+
+/// Solves the SPD normal equations `a w = F` (m = 2 or 3) by the adjugate; `None` when
+/// the determinant falls below 1e-20 of its Hadamard bound (J lost rank).
+#[inline]
+fn solve_normal(a: &[[f64; 3]; 3], f: &[f64; 3], m: usize) -> Option<[f64; 3]> {
+    if m == 2 {
+        let det = a[0][0] * a[1][1] - a[0][1] * a[0][1];
+        if det <= 1e-20 * a[0][0] * a[1][1] {
+            return None;
+        }
+        let inv = 1.0 / det;
+        return Some([
+            (a[1][1] * f[0] - a[0][1] * f[1]) * inv,
+            (a[0][0] * f[1] - a[0][1] * f[0]) * inv,
+            0.0,
+        ]);
+    }
+    let c00 = a[1][1] * a[2][2] - a[1][2] * a[1][2];
+    let c01 = a[0][2] * a[1][2] - a[0][1] * a[2][2];
+    let c02 = a[0][1] * a[1][2] - a[1][1] * a[0][2];
+    let c11 = a[0][0] * a[2][2] - a[0][2] * a[0][2];
+    let c12 = a[0][1] * a[0][2] - a[0][0] * a[1][2];
+    let c22 = a[0][0] * a[1][1] - a[0][1] * a[0][1];
+    let det = a[0][0] * c00 + a[0][1] * c01 + a[0][2] * c02;
+    if det <= 1e-20 * a[0][0] * a[1][1] * a[2][2] {
+        return None;
+    }
+    let inv = 1.0 / det;
+    Some([
+        (c00 * f[0] + c01 * f[1] + c02 * f[2]) * inv,
+        (c01 * f[0] + c11 * f[1] + c12 * f[2]) * inv,
+        (c02 * f[0] + c12 * f[1] + c22 * f[2]) * inv,
+    ])
+}
+
+/// The common case n = M + 1 with J of full rank: τ_p from the normal equations and the
+/// null vector from cofactors, with no orthogonalisation. `None` hands over to the general
+/// rank-revealing path.
+fn fast_r1<const M: usize>(
+    geo: &Geometry,
+    load: &[f64; 3],
+    policy: TensionPolicy,
+    out: &mut Tensions,
+) -> Option<Status> {
+    let (n, m) = (geo.n.min(MAX_CABLES), M);
+    let mut a = [[0.0f64; 3]; 3];
+    for s in 0..n {
+        let j = &geo.j[s];
+        for p in 0..m {
+            for q in p..m {
+                a[p][q] += j[p] * j[q];
+            }
+        }
+    }
+    for p in 0..m {
+        for q in 0..p {
+            a[p][q] = a[q][p];
+        }
+    }
+    let w = solve_normal(&a, load, m)?;
+    let mut tau_p = [0.0f64; MAX_CABLES];
+    let mut v = [0.0f64; MAX_CABLES];
+    for s in 0..n {
+        let j = &geo.j[s];
+        tau_p[s] = j[0] * w[0] + j[1] * w[1] + if m == 3 { j[2] * w[2] } else { 0.0 };
+    }
+    let j = &geo.j;
+    if m == 2 {
+        // Null vector of the 2×3 Jᵀ: cross product of J's two columns.
+        v[0] = j[1][0] * j[2][1] - j[2][0] * j[1][1];
+        v[1] = j[2][0] * j[0][1] - j[0][0] * j[2][1];
+        v[2] = j[0][0] * j[1][1] - j[1][0] * j[0][1];
+    } else {
+        // Null vector of the 3×4 Jᵀ: signed 3×3 minors of J.
+        let det3 = |r0: &[f64; 3], r1: &[f64; 3], r2: &[f64; 3]| {
+            r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0])
+                + r0[2] * (r1[0] * r2[1] - r1[1] * r2[0])
+        };
+        v[0] = det3(&j[1], &j[2], &j[3]);
+        v[1] = -det3(&j[0], &j[2], &j[3]);
+        v[2] = det3(&j[0], &j[1], &j[3]);
+        v[3] = -det3(&j[0], &j[1], &j[2]);
+    }
+    out.full_rank = true;
+    if !solve_r1::<M>(geo, &tau_p, &v, policy, &mut out.tau) {
+        return Some(Status::Infeasible);
+    }
+    Some(Status::Feasible)
 }
 
 /// Convex polygon in the (h₁, h₂) plane.
@@ -374,7 +502,7 @@ impl AffineK {
             let jr = &geo.j[s];
             let g = &geo.gr[s];
             let kq = geo.k[s];
-            let il = 1.0 / geo.l[s];
+            let il = geo.il[s];
             // Per-unit-tension matrix T_s = g gᵀ / l − [M = 3] (b·u) e₃e₃ᵀ.
             let mut t = [[0.0f64; 3]; 3];
             for p in 0..m {
@@ -760,4 +888,90 @@ fn solve_polytope(
     };
     aff.tau_at(&h[..r], tau);
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Cable, CableDef, Kind, Robot, RobotDef};
+
+    /// The cofactor fast path and the rank-revealing path give the same tensions.
+    #[test]
+    fn fast_r1_matches_general_path() {
+        let cable = Cable::thesis();
+        let rect = [[-1.0, -0.75], [1.0, -0.75], [1.0, 0.75], [-1.0, 0.75]];
+        let body = Robot::new(&RobotDef {
+            kind: Kind::R1T2,
+            cables: rect
+                .iter()
+                .enumerate()
+                .map(|(i, a)| {
+                    let ang = (225.0 + 90.0 * i as f64).to_radians();
+                    CableDef {
+                        anchor: *a,
+                        attach: [0.125 * ang.cos(), 0.125 * ang.sin()],
+                        cable,
+                    }
+                })
+                .collect(),
+            mass: 2.0,
+            g: 9.81,
+            wrench: [1.0, 0.0, 0.5],
+        })
+        .unwrap();
+        let point = Robot::new(&RobotDef {
+            kind: Kind::T2,
+            cables: [0.3f64, 2.4, 4.5]
+                .iter()
+                .map(|a| CableDef {
+                    anchor: [a.cos(), a.sin()],
+                    attach: [0.0; 2],
+                    cable,
+                })
+                .collect(),
+            mass: 2.0,
+            g: 9.81,
+            wrench: [0.0; 3],
+        })
+        .unwrap();
+        let mut compared = 0;
+        for robot in [body, point] {
+            for policy in [
+                TensionPolicy::MaxStiffness,
+                TensionPolicy::MinNorm,
+                TensionPolicy::Centroid,
+            ] {
+                for i in 0..400 {
+                    let (x, y) = ((i % 20) as f64 * 0.08 - 0.76, (i / 20) as f64 * 0.07 - 0.66);
+                    let o = robot.at_phi(0.1);
+                    let mut geo = crate::model::eval::tests_support::geometry(&o, x, y);
+                    geo.n = robot.n_active();
+                    let load = robot.load();
+                    let (mut a, mut b) = (Tensions::default(), Tensions::default());
+                    let (sa, sb) = if robot.kind() == Kind::T2 {
+                        (
+                            distribute::<2>(&geo, &load, policy, &mut a),
+                            distribute_general::<2>(&geo, &load, policy, &mut b),
+                        )
+                    } else {
+                        (
+                            distribute::<3>(&geo, &load, policy, &mut a),
+                            distribute_general::<3>(&geo, &load, policy, &mut b),
+                        )
+                    };
+                    assert_eq!(sa, sb, "status at ({x}, {y})");
+                    if sa == Status::Feasible {
+                        for s in 0..geo.n {
+                            assert!(
+                                (a.tau[s] - b.tau[s]).abs() <= 1e-9 * 500.0,
+                                "tau abs 5e-7 N"
+                            );
+                        }
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert!(compared > 300, "{compared}");
+    }
 }
