@@ -110,6 +110,17 @@ pub fn write_parquet_atomic(
     batches: &[RecordBatch],
     metadata: &[(String, String)],
 ) -> Result<(), LakeError> {
+    write_parquet_atomic_iter(path, schema, batches.iter().cloned().map(Ok), metadata)
+}
+
+/// [`write_parquet_atomic`] from a stream of batches, converted one at a time (the whole
+/// table is never in memory twice).
+pub fn write_parquet_atomic_iter(
+    path: &Path,
+    schema: arrow::datatypes::SchemaRef,
+    batches: impl IntoIterator<Item = Result<RecordBatch, arrow::error::ArrowError>>,
+    metadata: &[(String, String)],
+) -> Result<(), LakeError> {
     let tmp = temp_path(path);
     let res = (|| {
         let file = fs::File::create(&tmp).map_err(io_err(&tmp))?;
@@ -124,7 +135,11 @@ pub fn write_parquet_atomic(
             .build();
         let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err(&tmp))?;
         for b in batches {
-            w.write(b).map_err(pq_err(&tmp))?;
+            let b = b.map_err(|source| LakeError::Arrow {
+                path: tmp.clone(),
+                source,
+            })?;
+            w.write(&b).map_err(pq_err(&tmp))?;
         }
         let file = w.into_inner().map_err(pq_err(&tmp))?;
         file.sync_all().map_err(io_err(&tmp))?;

@@ -8,7 +8,7 @@ use super::spec::{JobParams, Mount, Spec, SpecError};
 /// Poses per batch aimed at when only the jobs table is written.
 pub const BATCH_POSES_JOBS_ONLY: u64 = 1 << 24;
 /// Poses per batch aimed at when the poses table is written (bounds the rows in memory).
-pub const BATCH_POSES_WITH_POSES: u64 = 1 << 18;
+pub const BATCH_POSES_WITH_POSES: u64 = 1 << 17;
 /// Most jobs in one batch.
 pub const BATCH_MAX_JOBS: u64 = 1 << 14;
 

@@ -213,7 +213,7 @@ pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), 
 struct Written {
     batch: u64,
     jobs: arrow::array::RecordBatch,
-    poses: Option<Vec<arrow::array::RecordBatch>>,
+    poses: Option<Vec<Box<PoseRows>>>,
     meta: Vec<(String, String)>,
     poses_meta: Vec<(String, String)>,
 }
@@ -283,12 +283,12 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
     let result: Result<(), SweepError> = std::thread::scope(|s| {
         let writer = s.spawn(move || -> Result<(), SweepError> {
             for w in rx {
-                if let Some(p) = &w.poses {
-                    let schema = TableSchema::poses().arrow();
-                    lake::write_parquet_atomic(
+                if let Some(p) = w.poses {
+                    // Converted here, one chunk at a time, while the next batch computes.
+                    lake::write_parquet_atomic_iter(
                         &writer_lake.poses_part(w.batch),
-                        schema,
-                        p,
+                        TableSchema::poses().arrow(),
+                        p.into_iter().map(|rows| poses_batch(*rows)),
                         &w.poses_meta,
                     )?;
                 }
@@ -376,18 +376,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                 })
                 .collect();
             let jobs_rb = jobs_batch(spec.kind, &rows)?;
-            let poses_rb = if want_poses {
-                let mut v = Vec::with_capacity(parts.len());
-                for (_, p) in &parts {
-                    if let Some(p) = p {
-                        v.push(poses_batch(p)?);
-                    }
-                }
-                Some(v)
-            } else {
-                None
-            };
-            drop(parts);
+            let poses_rb = want_poses.then(|| parts.into_iter().filter_map(|(_, p)| p).collect());
             let batch_poses = jobs.len() as u64 * grid.points();
             let elapsed = tb.elapsed().as_secs_f64();
             let w = Written {

@@ -7,6 +7,7 @@ use arrow::array::{
     ArrayRef, Float64Array, Float64Builder, ListBuilder, RecordBatch, StringArray, UInt32Array,
     UInt64Array,
 };
+use arrow::buffer::{NullBuffer, ScalarBuffer};
 use std::sync::Arc;
 
 fn opt(v: f64) -> Option<f64> {
@@ -92,24 +93,32 @@ pub fn jobs_batch(kind: Kind, rows: &[JobRow]) -> Result<RecordBatch, arrow::err
     RecordBatch::try_new(TableSchema::jobs().arrow(), cols)
 }
 
-/// The poses table for `rows`.
-pub fn poses_batch(rows: &PoseRows) -> Result<RecordBatch, arrow::error::ArrowError> {
+/// A nullable Float64 column from values (NaN = null), without copying the values.
+fn nullable_vec(v: Vec<f64>) -> ArrayRef {
+    let valid: Vec<bool> = v.iter().map(|x| !x.is_nan()).collect();
+    let nulls = NullBuffer::from(valid);
+    let nulls = (nulls.null_count() > 0).then_some(nulls);
+    Arc::new(Float64Array::new(ScalarBuffer::from(v), nulls))
+}
+
+/// The poses table for `rows` (consumed: the columns are moved, not copied).
+pub fn poses_batch(rows: PoseRows) -> Result<RecordBatch, arrow::error::ArrowError> {
+    let n = rows.n_cables;
+    let len = rows.len();
     let mut cols: Vec<ArrayRef> = vec![
-        Arc::new(UInt64Array::from(rows.job_id.clone())),
-        Arc::new(UInt32Array::from(rows.ix.clone())),
-        Arc::new(UInt32Array::from(rows.iy.clone())),
-        Arc::new(Float64Array::from(rows.x.clone())),
-        Arc::new(Float64Array::from(rows.y.clone())),
+        Arc::new(UInt64Array::from(rows.job_id)),
+        Arc::new(UInt32Array::from(rows.ix)),
+        Arc::new(UInt32Array::from(rows.iy)),
+        Arc::new(Float64Array::from(rows.x)),
+        Arc::new(Float64Array::from(rows.y)),
         Arc::new(StringArray::from_iter_values(
             rows.status.iter().map(|s| s.as_str()),
         )),
     ];
-    for v in &rows.vals {
-        cols.push(nullable(v.iter().copied()));
+    for v in rows.vals {
+        cols.push(nullable_vec(v));
     }
-    let n = rows.n_cables;
-    let mut b =
-        ListBuilder::with_capacity(Float64Builder::with_capacity(rows.tau.len()), rows.len());
+    let mut b = ListBuilder::with_capacity(Float64Builder::with_capacity(rows.tau.len()), len);
     for (i, ok) in rows.tau_valid.iter().enumerate() {
         if *ok {
             for t in &rows.tau[i * n..(i + 1) * n] {
