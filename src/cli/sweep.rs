@@ -217,9 +217,15 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         let pb = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
         pb.set_style(
             ProgressStyle::with_template(
-                "{bar:30} {percent:>3}% {human_pos}/{human_len} poses  {per_sec}  ETA {eta}  {msg}",
+                "{bar:30} {percent:>3}% {human_pos}/{human_len} poses  {rate}  ETA {eta}  {msg}",
             )
-            .expect("valid template"),
+            .expect("valid template")
+            .with_key(
+                "rate",
+                |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(w, "{:.2e} poses/s", st.per_sec());
+                },
+            ),
         );
         let bar = Bar {
             pb,

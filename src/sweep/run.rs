@@ -213,7 +213,7 @@ pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), 
 struct Written {
     batch: u64,
     jobs: arrow::array::RecordBatch,
-    poses: Option<Vec<Box<PoseRows>>>,
+    poses: Option<Vec<PoseRows>>,
     meta: Vec<(String, String)>,
     poses_meta: Vec<(String, String)>,
 }
@@ -288,7 +288,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                     lake::write_parquet_atomic_iter(
                         &writer_lake.poses_part(w.batch),
                         TableSchema::poses().arrow(),
-                        p.into_iter().map(|rows| poses_batch(*rows)),
+                        p.into_iter().map(poses_batch),
                         &w.poses_meta,
                     )?;
                 }
@@ -376,7 +376,12 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                 })
                 .collect();
             let jobs_rb = jobs_batch(spec.kind, &rows)?;
-            let poses_rb = want_poses.then(|| parts.into_iter().filter_map(|(_, p)| p).collect());
+            let poses_rb = want_poses.then(|| {
+                parts
+                    .into_iter()
+                    .filter_map(|(_, p)| p.map(|b| *b))
+                    .collect()
+            });
             let batch_poses = jobs.len() as u64 * grid.points();
             let elapsed = tb.elapsed().as_secs_f64();
             let w = Written {
