@@ -268,3 +268,42 @@ fn coarsen_multiplies_the_grid_steps() {
     ]);
     assert!(s.contains("jobs    0 computed"), "{s}");
 }
+
+#[test]
+fn output_does_not_depend_on_threads_and_stderr_is_quiet_off_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "rect.toml", RECT_2T);
+    let mut tables = Vec::new();
+    for t in ["1", "2", "3"] {
+        let out = dir.path().join(format!("lake{t}"));
+        let o = cdpr(&[
+            "sweep",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            t,
+        ]);
+        assert!(o.status.success());
+        // Not a terminal: no progress bar, nothing on stderr; the summary on stdout.
+        assert!(
+            o.stderr.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let s = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            s.contains(&format!("on {t} threads")) && s.contains("top 5 jobs by area"),
+            "{s}"
+        );
+        tables.push((
+            read_table(&out.join("rect"), "jobs", &["job_id"]),
+            read_table(&out.join("rect"), "poses", &["job_id", "iy", "ix"]),
+        ));
+    }
+    // Bit for bit (means included), whatever the thread count.
+    for (j, p) in &tables[1..] {
+        assert_same(j, &tables[0].0, "jobs");
+        assert_same(p, &tables[0].1, "poses");
+    }
+}
