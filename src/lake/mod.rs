@@ -249,6 +249,17 @@ impl LakeDir {
         fs::remove_file(&probe).map_err(io_err(&probe))?;
         Ok(())
     }
+    /// The spec hash of the lake's `spec.toml` (None if there is none); see `Spec::hash`.
+    pub fn spec_hash(&self) -> Result<Option<String>, LakeError> {
+        let p = self.spec_path();
+        match fs::read_to_string(&p) {
+            Ok(t) => crate::sweep::spec::hash_text(&t)
+                .map(Some)
+                .map_err(|message| LakeError::Format { path: p, message }),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(io_err(&p)(e)),
+        }
+    }
     /// Whether anything of a previous run is here (spec.toml or part files).
     pub fn exists(&self) -> bool {
         self.spec_path().exists()

@@ -155,16 +155,11 @@ pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), 
     let hash = spec.hash();
     let existed = lake.exists();
     if existed && cfg.mode != Mode::Overwrite {
-        let sp = lake.spec_path();
-        let old = match std::fs::read_to_string(&sp) {
-            Ok(t) => Some(super::spec::hash_text(&t).map_err(|m| {
-                SweepError::Refused(format!(
-                    "{}: cannot read the lake's spec ({m}); rerun with --overwrite to start over",
-                    sp.display()
-                ))
-            })?),
-            Err(_) => None,
-        };
+        let old = lake.spec_hash().map_err(|e| {
+            SweepError::Refused(format!(
+                "cannot read the lake's spec ({e}); rerun with --overwrite to start over"
+            ))
+        })?;
         match old {
             Some(h) if h == hash => {}
             Some(h) => {

@@ -1447,12 +1447,26 @@ y = { start = -1.0, stop = 1.0, step = 0.1 }
     #[test]
     fn hash_ignores_comments_and_plots() {
         let a = parse(BASE).unwrap().hash();
-        let b = parse(&format!("# comment\n{BASE}\n[[plots]]\nkind = \"map\"\n"))
-            .unwrap()
-            .hash();
+        let b = parse(&format!(
+            "# comment\n{BASE}\n[[plots]]\nkind = \"map\"\n[optimize]\npopulation = 20\n"
+        ))
+        .unwrap()
+        .hash();
         assert_eq!(a, b);
         let c = parse(&BASE.replace("mass = 0", "mass = 1")).unwrap().hash();
         assert_ne!(a, c);
+    }
+
+    #[test]
+    fn plots_and_optimize_pass_through() {
+        let s = parse(&format!(
+            "{BASE}\n[[plots]]\nkind = \"map\"\nanything = [1, 2]\n[[plots]]\nkind = \"x\"\n[optimize]\nmethod = \"ga\"\n"
+        ))
+        .unwrap();
+        assert_eq!(s.plots.len(), 2);
+        assert_eq!(s.plots[0]["kind"].as_str(), Some("map"));
+        assert_eq!(s.optimize.unwrap()["method"].as_str(), Some("ga"));
+        assert!(parse(BASE).unwrap().optimize.is_none());
     }
 
     #[test]
