@@ -155,16 +155,11 @@ pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), 
     let hash = spec.hash();
     let existed = lake.exists();
     if existed && cfg.mode != Mode::Overwrite {
-        let sp = lake.spec_path();
-        let old = match std::fs::read_to_string(&sp) {
-            Ok(t) => Some(super::spec::hash_text(&t).map_err(|m| {
-                SweepError::Refused(format!(
-                    "{}: cannot read the lake's spec ({m}); rerun with --overwrite to start over",
-                    sp.display()
-                ))
-            })?),
-            Err(_) => None,
-        };
+        let old = lake.spec_hash().map_err(|e| {
+            SweepError::Refused(format!(
+                "cannot read the lake's spec ({e}); rerun with --overwrite to start over"
+            ))
+        })?;
         match old {
             Some(h) if h == hash => {}
             Some(h) => {
@@ -213,7 +208,7 @@ pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), 
 struct Written {
     batch: u64,
     jobs: arrow::array::RecordBatch,
-    poses: Option<Vec<arrow::array::RecordBatch>>,
+    poses: Option<Vec<PoseRows>>,
     meta: Vec<(String, String)>,
     poses_meta: Vec<(String, String)>,
 }
@@ -283,12 +278,12 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
     let result: Result<(), SweepError> = std::thread::scope(|s| {
         let writer = s.spawn(move || -> Result<(), SweepError> {
             for w in rx {
-                if let Some(p) = &w.poses {
-                    let schema = TableSchema::poses().arrow();
-                    lake::write_parquet_atomic(
+                if let Some(p) = w.poses {
+                    // Converted here, one chunk at a time, while the next batch computes.
+                    lake::write_parquet_atomic_iter(
                         &writer_lake.poses_part(w.batch),
-                        schema,
-                        p,
+                        TableSchema::poses().arrow(),
+                        p.into_iter().map(poses_batch),
                         &w.poses_meta,
                     )?;
                 }
@@ -376,18 +371,12 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                 })
                 .collect();
             let jobs_rb = jobs_batch(spec.kind, &rows)?;
-            let poses_rb = if want_poses {
-                let mut v = Vec::with_capacity(parts.len());
-                for (_, p) in &parts {
-                    if let Some(p) = p {
-                        v.push(poses_batch(p)?);
-                    }
-                }
-                Some(v)
-            } else {
-                None
-            };
-            drop(parts);
+            let poses_rb = want_poses.then(|| {
+                parts
+                    .into_iter()
+                    .filter_map(|(_, p)| p.map(|b| *b))
+                    .collect()
+            });
             let batch_poses = jobs.len() as u64 * grid.points();
             let elapsed = tb.elapsed().as_secs_f64();
             let w = Written {
