@@ -23,7 +23,14 @@ pub fn bin() -> &'static Path {
         }
         let dst = dir.join(format!("cdpr-{tag}-{}", std::process::id()));
         let tmp = dst.with_extension("tmp");
-        std::fs::copy(src, &tmp).expect("copy the cdpr binary");
+        // Copied by a child process, so no write handle to the new executable is ever
+        // inherited by the cdpr processes other test threads fork (ETXTBSY).
+        let ok = Command::new("cp")
+            .arg(src)
+            .arg(&tmp)
+            .status()
+            .expect("run cp");
+        assert!(ok.success(), "copy the cdpr binary");
         std::fs::rename(&tmp, &dst).unwrap();
         dst
     })
@@ -38,7 +45,18 @@ pub fn write_spec(dir: &Path, name: &str, text: &str) -> PathBuf {
 
 /// Runs `cdpr ARGS` and returns its output.
 pub fn cdpr(args: &[&str]) -> Output {
-    Command::new(bin()).args(args).output().expect("run cdpr")
+    let mut tries = 0;
+    loop {
+        match Command::new(bin()).args(args).output() {
+            Ok(o) => return o,
+            // ETXTBSY: another test thread forked while the copy was still open for writing.
+            Err(e) if e.raw_os_error() == Some(26) && tries < 100 => {
+                tries += 1;
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            Err(e) => panic!("run cdpr: {e}"),
+        }
+    }
 }
 
 /// Runs `cdpr ARGS`, panicking with stderr unless it succeeds.
