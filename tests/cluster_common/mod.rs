@@ -240,7 +240,14 @@ pub fn cluster() -> Option<(&'static Cluster, MutexGuard<'static, ()>)> {
 /// swap it), as a string path.
 pub fn private_bin(dir: &Path) -> String {
     let p = dir.join("cdpr-bin");
-    std::fs::copy(BIN, &p).unwrap();
+    // Copied by a child process, so no write handle to the new executable is ever
+    // inherited by processes other test threads fork (ETXTBSY when a task execs it).
+    let ok = Command::new("cp")
+        .arg(BIN)
+        .arg(&p)
+        .status()
+        .expect("run cp");
+    assert!(ok.success(), "copy the cdpr binary");
     p.to_string_lossy().into_owned()
 }
 
