@@ -89,6 +89,60 @@ fn slurm_writes_a_ready_script_with_absolute_paths() {
     assert_eq!(st["jobs_done"], 0, "{st}");
     assert_eq!(st["missing"], serde_json::json!([0, 1, 2, 3]), "{st}");
     assert_eq!(st["shards_from"], "slurm-record", "{st}");
+    // A resubmission without sbatch options reuses the script (its partition, time ...)
+    // and passes the unfinished shards as --array. Fake sbatch / squeue record the call.
+    let fake = dir.path().join("fakebin");
+    std::fs::create_dir_all(&fake).unwrap();
+    let calls = dir.path().join("sbatch-args");
+    for (prog, body) in [
+        (
+            "sbatch",
+            format!(
+                "#!/bin/sh\necho \"$@\" > '{}'\necho 4242\n",
+                calls.display()
+            ),
+        ),
+        ("squeue", "#!/bin/sh\nexit 0\n".to_string()),
+    ] {
+        let p = fake.join(prog);
+        std::fs::write(&p, body).unwrap();
+        assert!(
+            std::process::Command::new("chmod")
+                .arg("+x")
+                .arg(&p)
+                .status()
+                .unwrap()
+                .success()
+        );
+    }
+    let path = format!(
+        "{}:{}",
+        fake.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let o = std::process::Command::new(BIN)
+        .current_dir(dir.path())
+        .args(["slurm", &spec, "--out", "lake", "--resubmit-missing"])
+        .env("PATH", &path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{o:?}");
+    assert!(
+        stdout.contains(&format!("using {}", script_path.display())),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("submitted job 4242: shards 0-3 of 4"),
+        "{stdout}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(&calls).unwrap().trim(),
+        format!("--parsable --array=0-3 {}", script_path.display())
+    );
+    let log = std::fs::read_to_string(lake.join("slurm/submissions.log")).unwrap();
+    assert!(log.contains("job 4242 array 0-3 of 4"), "{log}");
+    assert_eq!(std::fs::read_to_string(&script_path).unwrap(), s);
 }
 
 #[test]

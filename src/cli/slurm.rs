@@ -305,16 +305,64 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
         .with_context(|| format!("--out {}: cannot create {}", out.display(), logs.display()))?;
     // The tasks run a frozen copy of the spec, so editing SPEC later cannot mix sweeps.
     let frozen = slurm_dir.join("spec.toml");
-    lake::write_bytes_atomic(&frozen, text.as_bytes())?;
     let name = job_name(&spec.name, &lake.root);
     let script_path = slurm_dir.join(format!("{}.sbatch", spec.name));
+    // A resubmission without new sbatch options reuses the script as written (partition,
+    // time, memory ... of the first submission).
+    let shaping = args.partition.is_some()
+        || args.time.is_some()
+        || args.cpus_per_task.is_some()
+        || args.mem.is_some()
+        || !args.sbatch_opt.is_empty()
+        || args.cdpr.is_some()
+        || args.force;
+    let reuse = args.resubmit_missing
+        && !shaping
+        && script_path.exists()
+        && frozen.exists()
+        && record
+            .as_ref()
+            .is_some_and(|r| r.tasks == tasks && r.spec_hash == hash && r.job_name == name);
+    if !reuse {
+        write_script(&args, &spec, &text, tasks, &cdpr, &out, &lake, &name)?;
+    }
+    let array = resubmit_array(&args, &lake, tasks, &name)?;
+    if args.resubmit_missing && array.is_none() {
+        return Ok(());
+    }
+    println!(
+        "{} {}",
+        if reuse { "using" } else { "wrote" },
+        script_path.display()
+    );
+    submit_or_explain(&args, &plan, &lake, &script_path, tasks, array)
+}
+
+/// Writes the frozen spec, the sbatch script and the record of a lake's array.
+#[allow(clippy::too_many_arguments)]
+fn write_script(
+    args: &SlurmArgs,
+    spec: &Spec,
+    text: &str,
+    tasks: u64,
+    cdpr: &Path,
+    out: &Path,
+    lake: &LakeDir,
+    name: &str,
+) -> Result<()> {
+    let slurm_dir = lake.root.join("slurm");
+    let logs = slurm_dir.join("logs");
+    let frozen = slurm_dir.join("spec.toml");
+    let script_path = slurm_dir.join(format!("{}.sbatch", spec.name));
+    lake::write_bytes_atomic(&frozen, text.as_bytes())?;
+    let spec_path = abs(&args.spec)?;
     let body = script(&ScriptParams {
         name: &spec.name,
-        job_name: &name,
+        job_name: name,
         tasks,
-        cdpr: &cdpr,
+        cdpr,
         spec: &frozen,
-        out: &out,
+        out,
         lake: &lake.root,
         logs: &logs,
         partition: args.partition.as_deref(),
@@ -328,12 +376,22 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
     lake::write_bytes_atomic(&script_path, body.as_bytes())?;
     SlurmRecord {
         tasks,
-        job_name: name.clone(),
-        spec_hash: hash.clone(),
+        job_name: name.to_string(),
+        spec_hash: spec.hash(),
     }
-    .write(&lake)?;
+    .write(lake)?;
+    Ok(())
+}
 
-    let array = if args.resubmit_missing {
+/// With --resubmit-missing: the `--array` list of unfinished shards (None, after saying
+/// so, when every shard is complete). Refuses shards Slurm still runs or holds.
+fn resubmit_array(
+    args: &SlurmArgs,
+    lake: &LakeDir,
+    tasks: u64,
+    name: &str,
+) -> Result<Option<String>> {
+    Ok(if args.resubmit_missing {
         let st = read_status(&lake.root, Some(tasks))?;
         let todo = st.unfinished();
         if todo.is_empty() {
@@ -342,10 +400,10 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
                 lake.root.display(),
                 st.jobs_done
             );
-            return Ok(());
+            return Ok(None);
         }
         if !args.ignore_queue
-            && let Some(q) = queue_states(&name)
+            && let Some(q) = queue_states(name)
         {
             let busy: Vec<String> = q
                 .iter()
@@ -362,8 +420,19 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
         Some(array_spec(&todo))
     } else {
         None
-    };
-    println!("wrote {}", script_path.display());
+    })
+}
+
+/// Prints what was written and, with --submit / --resubmit-missing, submits it.
+fn submit_or_explain(
+    args: &SlurmArgs,
+    plan: &Plan,
+    lake: &LakeDir,
+    script_path: &Path,
+    tasks: u64,
+    array: Option<String>,
+) -> Result<()> {
+    let slurm_dir = lake.root.join("slurm");
     println!(
         "  {tasks} tasks, {} jobs in {} batches; lake {}",
         plan.n_jobs(),
@@ -375,7 +444,7 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
         println!("watch with:   cdpr status {}", lake.root.display());
         return Ok(());
     }
-    let id = sbatch(&script_path, array.as_deref())?;
+    let id = sbatch(script_path, array.as_deref())?;
     let shards = array.clone().unwrap_or_else(|| format!("0-{}", tasks - 1));
     let log = slurm_dir.join("submissions.log");
     let line = format!(
