@@ -169,8 +169,8 @@ pub(crate) struct Geometry {
     pub k: [f64; MAX_CABLES],
     pub lo: [f64; MAX_CABLES],
     pub hi: [f64; MAX_CABLES],
-    /// Round-off tolerance on the bounds (see [`Robot`]'s `tol`).
-    pub tol: [f64; MAX_CABLES],
+    /// Round-off tolerance on the lower and upper bounds (see [`Robot`]'s `tol`).
+    pub tol: [[f64; 2]; MAX_CABLES],
 }
 
 impl Oriented {
@@ -210,7 +210,7 @@ impl Oriented {
             k: [0.0; MAX_CABLES],
             lo: [0.0; MAX_CABLES],
             hi: [0.0; MAX_CABLES],
-            tol: [0.0; MAX_CABLES],
+            tol: [[0.0; 2]; MAX_CABLES],
         };
         // Map from kernel slot to intact-robot index.
         let mut slot = [0usize; MAX_CABLES];
@@ -334,7 +334,7 @@ pub(crate) mod tests_support {
             k: [0.0; MAX_CABLES],
             lo: [0.0; MAX_CABLES],
             hi: [0.0; MAX_CABLES],
-            tol: [0.0; MAX_CABLES],
+            tol: [[0.0; 2]; MAX_CABLES],
         };
         for i in 0..r.n {
             let b = o.b[i];

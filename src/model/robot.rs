@@ -162,8 +162,9 @@ pub struct Robot {
     pub(crate) anchor: [[f64; 2]; MAX_CABLES],
     pub(crate) attach: [[f64; 2]; MAX_CABLES],
     pub(crate) cable: [Cable; MAX_CABLES],
-    /// Round-off tolerance on each cable's tension bounds: 1e-12 of the larger bound.
-    pub(crate) tol: [f64; MAX_CABLES],
+    /// Round-off tolerance on each cable's lower and upper tension bound: 1e-12 of that
+    /// bound (at least 1e-12 N), so a huge τ_max never loosens τ_min.
+    pub(crate) tol: [[f64; 2]; MAX_CABLES],
     /// `F = [F_x, F_y − m g, M_z]`, the wrench the cables must balance (MODEL §3).
     pub(crate) load: [f64; 3],
     pub(crate) mass: f64,
@@ -222,7 +223,7 @@ impl Robot {
             anchor: [[0.0; 2]; MAX_CABLES],
             attach: [[0.0; 2]; MAX_CABLES],
             cable: [Cable::thesis(); MAX_CABLES],
-            tol: [0.0; MAX_CABLES],
+            tol: [[0.0; 2]; MAX_CABLES],
             load: [def.wrench[0], def.wrench[1] - mass * g, def.wrench[2]],
             mass,
             g,
@@ -284,7 +285,10 @@ impl Robot {
             robot.anchor[i] = c.anchor;
             robot.attach[i] = c.attach;
             robot.cable[i] = cb;
-            robot.tol[i] = 1e-12 * cb.tau_max.abs().max(cb.tau_min.abs()).max(1.0);
+            robot.tol[i] = [
+                1e-12 * cb.tau_min.abs().max(1.0),
+                1e-12 * cb.tau_max.abs().max(1.0),
+            ];
         }
         Ok(robot)
     }

@@ -62,7 +62,7 @@ struct Affine {
     nb: [Col; MAX_CABLES],
     lo: Col,
     hi: Col,
-    tol: Col,
+    tol: [[f64; 2]; MAX_CABLES],
 }
 
 impl Affine {
@@ -76,10 +76,10 @@ impl Affine {
             out[s] = t;
         }
     }
-    /// Slack tolerance on a tension bound (round-off, not physics).
+    /// Round-off slack on cable s's lower and upper bounds (not physics).
     #[inline]
-    fn eps(&self, s: usize) -> f64 {
-        self.tol[s]
+    fn eps(&self, s: usize) -> (f64, f64) {
+        (self.tol[s][0], self.tol[s][1])
     }
 }
 
@@ -230,8 +230,8 @@ fn distribute_general<const M: usize>(
         0 => {
             out.tau = aff.tau0;
             (0..n).all(|s| {
-                let e = aff.eps(s);
-                aff.tau0[s] >= aff.lo[s] - e && aff.tau0[s] <= aff.hi[s] + e
+                let (el, eh) = aff.eps(s);
+                aff.tau0[s] >= aff.lo[s] - el && aff.tau0[s] <= aff.hi[s] + eh
             })
         }
         1 => solve_r1::<M>(geo, &aff.tau0, &aff.nb[0], policy, &mut out.tau),
@@ -277,8 +277,8 @@ fn solve_r1<const M: usize>(
     }
     let (mut hmin, mut hmax) = (f64::NEG_INFINITY, f64::INFINITY);
     for s in 0..n {
-        let e = geo.tol[s];
-        let (lo, hi) = (geo.lo[s] - e - tau_p[s], geo.hi[s] + e - tau_p[s]);
+        let [el, eh] = geo.tol[s];
+        let (lo, hi) = (geo.lo[s] - el - tau_p[s], geo.hi[s] + eh - tau_p[s]);
         if v[s].abs() <= 1e-12 * vmax {
             if lo > 0.0 || hi < 0.0 {
                 return false;
@@ -578,9 +578,9 @@ fn solve_r2(
     poly.v[3] = [-bound, bound];
     for s in 0..aff.n {
         let a = [aff.nb[0][s], aff.nb[1][s]];
-        let e = aff.eps(s);
-        poly.clip(a, aff.hi[s] - aff.tau0[s], e);
-        poly.clip([-a[0], -a[1]], aff.tau0[s] - aff.lo[s], e);
+        let (el, eh) = aff.eps(s);
+        poly.clip(a, aff.hi[s] - aff.tau0[s], eh);
+        poly.clip([-a[0], -a[1]], aff.tau0[s] - aff.lo[s], el);
         if poly.len == 0 {
             return false;
         }
@@ -821,8 +821,8 @@ fn within_bounds(aff: &Affine, h: &[f64; MAX_CABLES]) -> bool {
     let mut t = [0.0f64; MAX_CABLES];
     aff.tau_at(&h[..aff.r], &mut t);
     (0..aff.n).all(|s| {
-        let e = aff.eps(s);
-        t[s] >= aff.lo[s] - e && t[s] <= aff.hi[s] + e
+        let (el, eh) = aff.eps(s);
+        t[s] >= aff.lo[s] - el && t[s] <= aff.hi[s] + eh
     })
 }
 

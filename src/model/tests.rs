@@ -934,3 +934,21 @@ fn infeasible_and_singular_are_statuses() {
         Status::Singular
     );
 }
+
+/// A huge τ_max must not loosen τ_min: outside the anchor triangle with no load the only
+/// balanced tensions are zero, which τ_min = 1 N excludes.
+#[test]
+fn bound_tolerance_is_per_bound() {
+    let mut d = def(Kind::T2, &circle(&[45.0, 165.0, 285.0]), &[], 0.0, [0.0; 3]);
+    for c in &mut d.cables {
+        c.cable.tau_min = 1.0;
+        c.cable.tau_max = 1e12;
+    }
+    let robot = Robot::new(&d).unwrap();
+    assert_eq!(
+        robot.evaluate([0.9, -0.9, 0.0], &Options::default()).status,
+        Status::Infeasible
+    );
+    let inside = robot.evaluate([0.0, 0.0, 0.0], &Options::default());
+    assert_eq!(inside.status, Status::Feasible);
+}
