@@ -129,10 +129,10 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
     let dir = tempfile::tempdir().unwrap();
     let bin = private_bin(dir.path());
     let spec = dir.path().join("slow.toml");
-    // 12 at x 2 fx x 2 failures = 48 jobs of ~476 x 351 poses, one job per batch: each of
+    // 12 at x 2 fx x 2 failures = 48 jobs of ~317 x 234 poses, one job per batch: each of
     // the 4 shards has 12 batches and runs for seconds even on an idle machine, so the
     // cancel below lands mid-shard.
-    std::fs::write(&spec, cluster_common::spec("slow", 0.65, 0.004, false, 1)).unwrap();
+    std::fs::write(&spec, cluster_common::spec("slow", 0.65, 0.006, false, 1)).unwrap();
     let s = spec.to_str().unwrap();
     let out = dir.path().join("arr");
     let o = ok(
