@@ -1,1 +1,590 @@
-//! query (to be written).
+//! Queries over a lake: lazy polars scans of `jobs/*.parquet` and `poses/*.parquet`
+//! with predicate and column pushdown, SQL over both tables, and CSV export.
+//!
+//! A lake here is the folder `cdpr sweep` writes for one spec: `<out>/<name>/` with
+//! `spec.toml`, `jobs/` and (when `output.poses`) `poses/`. The poses table is only
+//! scanned when a query asks for it.
+pub mod columns;
+pub mod export;
+pub mod format;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use polars::prelude::*;
+
+pub use format::{OutputFormat, write_frame};
+
+/// A table of the lake.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Table {
+    /// One row per job: parameters, map areas, index statistics.
+    #[default]
+    Jobs,
+    /// One row per grid pose of every job.
+    Poses,
+}
+
+impl Table {
+    /// The folder and SQL name of the table.
+    pub fn name(self) -> &'static str {
+        match self {
+            Table::Jobs => "jobs",
+            Table::Poses => "poses",
+        }
+    }
+}
+
+impl fmt::Display for Table {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Table {
+    type Err = QueryError;
+    fn from_str(s: &str) -> Result<Self, QueryError> {
+        match s {
+            "jobs" => Ok(Table::Jobs),
+            "poses" => Ok(Table::Poses),
+            other => Err(QueryError::UnknownTable {
+                name: other.to_string(),
+                available: "jobs, poses".to_string(),
+            }),
+        }
+    }
+}
+
+/// Errors of queries and exports; each says how to fix the problem.
+#[derive(Debug, thiserror::Error)]
+pub enum QueryError {
+    /// The folder is not a lake.
+    #[error(
+        "{path}: not a lake (no jobs/*.parquet inside). Pass the folder `cdpr sweep` wrote, \
+         <out>/<name> (it holds spec.toml and jobs/)"
+    )]
+    NotALake { path: String },
+    /// The poses table was asked for but the sweep did not write it.
+    #[error(
+        "the lake {path} has no poses table (no poses/*.parquet); rerun the sweep with \
+         `[output] poses = true` in its spec"
+    )]
+    NoPoses { path: String },
+    /// A column that the table does not have.
+    #[error("unknown column `{name}` in {context}; the {table} table has: {available}")]
+    UnknownColumn {
+        name: String,
+        context: String,
+        table: Table,
+        available: String,
+    },
+    /// A table that the lake does not have.
+    #[error("unknown table `{name}`; the lake has the tables: {available}")]
+    UnknownTable { name: String, available: String },
+    /// A `--where` expression that polars SQL cannot parse.
+    #[error("cannot parse the filter `{expr}` as an SQL WHERE expression: {msg}")]
+    BadWhere { expr: String, msg: String },
+    /// Any other bad argument.
+    #[error("{0}")]
+    Invalid(String),
+    /// A failure inside polars while running the query.
+    #[error("query failed: {0}")]
+    Polars(#[from] PolarsError),
+    /// A failure of the arrow-rs Parquet reader.
+    #[error("reading {path}: {msg}")]
+    Parquet { path: String, msg: String },
+    /// An I/O failure, with the path involved.
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Shorthand for query results.
+pub type Result<T, E = QueryError> = std::result::Result<T, E>;
+
+/// An opened lake folder `<out>/<name>/`.
+#[derive(Debug, Clone)]
+pub struct Lake {
+    dir: PathBuf,
+}
+
+impl Lake {
+    /// Opens `dir` and checks that it holds `jobs/*.parquet`.
+    pub fn open(dir: impl AsRef<Path>) -> Result<Lake> {
+        let lake = Lake {
+            dir: dir.as_ref().to_path_buf(),
+        };
+        if lake.files(Table::Jobs)?.is_empty() {
+            return Err(QueryError::NotALake {
+                path: lake.dir.display().to_string(),
+            });
+        }
+        Ok(lake)
+    }
+
+    /// The lake folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The lake's name: the last component of its folder.
+    pub fn name(&self) -> String {
+        self.dir
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| self.dir.display().to_string())
+    }
+
+    /// The table's Parquet files in name order, skipping hidden and temporary files.
+    /// Empty when the table's folder does not exist.
+    pub fn files(&self, table: Table) -> Result<Vec<PathBuf>> {
+        let d = self.dir.join(table.name());
+        let rd = match std::fs::read_dir(&d) {
+            Ok(rd) => rd,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+            Err(e) if e.kind() == std::io::ErrorKind::NotADirectory => return Ok(Vec::new()),
+            Err(source) => {
+                return Err(QueryError::Io {
+                    path: d.display().to_string(),
+                    source,
+                });
+            }
+        };
+        let mut files = Vec::new();
+        for entry in rd {
+            let entry = entry.map_err(|source| QueryError::Io {
+                path: d.display().to_string(),
+                source,
+            })?;
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if !name.starts_with('.') && name.ends_with(".parquet") && entry.path().is_file() {
+                files.push(entry.path());
+            }
+        }
+        files.sort();
+        Ok(files)
+    }
+
+    /// Whether the lake has the table.
+    pub fn has(&self, table: Table) -> Result<bool> {
+        Ok(!self.files(table)?.is_empty())
+    }
+
+    /// The tables the lake has, comma-separated (for error messages).
+    pub fn available_tables(&self) -> String {
+        let mut t = vec!["jobs"];
+        if self.has(Table::Poses).unwrap_or(false) {
+            t.push("poses");
+        }
+        t.join(", ")
+    }
+
+    /// A lazy scan of the table's files (nothing is read until collected).
+    pub fn scan(&self, table: Table) -> Result<LazyFrame> {
+        let files = self.files(table)?;
+        if files.is_empty() {
+            return Err(match table {
+                Table::Poses => QueryError::NoPoses {
+                    path: self.dir.display().to_string(),
+                },
+                Table::Jobs => QueryError::NotALake {
+                    path: self.dir.display().to_string(),
+                },
+            });
+        }
+        let paths = files
+            .iter()
+            .map(|p| PlRefPath::new(p.to_string_lossy().as_ref()))
+            .collect();
+        let args = ScanArgsParquet {
+            glob: false,
+            ..Default::default()
+        };
+        Ok(LazyFrame::scan_parquet_files(paths, args)?)
+    }
+
+    /// The table's schema, read from the Parquet footer of its first file.
+    pub fn schema(&self, table: Table) -> Result<SchemaRef> {
+        Ok(self.scan(table)?.collect_schema()?)
+    }
+
+    /// The spec the lake was written from (`spec.toml`), if present.
+    pub fn spec(&self) -> Result<Option<toml::Table>> {
+        let p = self.dir.join("spec.toml");
+        let text = match std::fs::read_to_string(&p) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(source) => {
+                return Err(QueryError::Io {
+                    path: p.display().to_string(),
+                    source,
+                });
+            }
+        };
+        toml::from_str(&text)
+            .map(Some)
+            .map_err(|e| QueryError::Invalid(format!("{}: {e}", p.display())))
+    }
+}
+
+/// Comma-separated column names of a schema (for error messages).
+pub fn column_list(schema: &Schema) -> String {
+    schema
+        .iter_names()
+        .map(|n| n.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn unknown(name: &str, context: &str, table: Table, schema: &Schema) -> QueryError {
+    QueryError::UnknownColumn {
+        name: name.to_string(),
+        context: context.to_string(),
+        table,
+        available: column_list(schema),
+    }
+}
+
+/// Resolves a column reference to an expression named `name`. Besides plain
+/// columns it accepts one element of a list column, cables numbered from 1:
+/// `anchor3_x`, `anchor3_y`, `rail3_at`, `tau3` or `rail_at[3]`.
+pub fn resolve(schema: &Schema, table: Table, name: &str, context: &str) -> Result<Expr> {
+    if schema.contains(name) {
+        return Ok(col(name));
+    }
+    if let Some((base, i)) = columns::list_element(name)
+        && let Some(dt) = schema.get(&base)
+    {
+        if !matches!(dt, DataType::List(_)) {
+            return Err(QueryError::Invalid(format!(
+                "`{name}` in {context}: column `{base}` is not a list"
+            )));
+        }
+        return Ok(col(base.as_str())
+            .list()
+            .get(lit(i as i64), true)
+            .alias(name));
+    }
+    Err(unknown(name, context, table, schema))
+}
+
+/// Parses an SQL `WHERE` expression (e.g. `failure = 'none' AND area > 0.5`) and
+/// checks that every column it names exists in the table.
+pub fn parse_where(expr: &str, schema: &Schema, table: Table) -> Result<Expr> {
+    let e = polars::sql::sql_expr(expr).map_err(|e| QueryError::BadWhere {
+        expr: expr.to_string(),
+        msg: e.to_string(),
+    })?;
+    for n in e.clone().meta().root_names() {
+        if !schema.contains(n.as_str()) {
+            return Err(unknown(n.as_str(), "--where", table, schema));
+        }
+    }
+    Ok(e)
+}
+
+/// The columns a jobs query shows by default: the parameters, then the areas.
+pub const DEFAULT_JOB_COLUMNS: &[&str] = &[
+    "job_id", "anchor_x", "anchor_y", "rail_at", "phi_deg", "fx", "fy", "mz", "failure",
+    "area", "area_req",
+];
+
+/// The columns a poses query shows by default.
+pub const DEFAULT_POSE_COLUMNS: &[&str] = &[
+    "job_id", "ix", "iy", "x", "y", "status", "kx", "ky", "krz", "kappa",
+];
+
+/// A query over one table: filter, sort, best rows (per group), columns.
+#[derive(Debug, Clone, Default)]
+pub struct Query {
+    /// The table to query (the poses table is never scanned otherwise).
+    pub table: Table,
+    /// SQL `WHERE` expression.
+    pub filter: Option<String>,
+    /// Sort column (descending unless `ascending`); list elements such as `rail4_at` work.
+    pub by: Option<String>,
+    /// Sort ascending (smallest first) instead of descending.
+    pub ascending: bool,
+    /// Rows to keep: in total, or per group with `group_by`. `None` keeps all.
+    pub top: Option<usize>,
+    /// Columns whose distinct values form groups; `top` applies within each group.
+    pub group_by: Vec<String>,
+    /// Columns to show; `None` gives the table's default set.
+    pub columns: Option<Vec<String>>,
+}
+
+/// The answer of [`run`]: the rows and how many rows matched the filter.
+#[derive(Debug, Clone)]
+pub struct Answer {
+    /// The rows, in display order.
+    pub frame: DataFrame,
+    /// Rows that matched the filter (before `top`).
+    pub matched: u64,
+}
+
+/// Runs a [`Query`] lazily: only the needed columns are read, and the filter is pushed
+/// into the Parquet scan.
+pub fn run(lake: &Lake, q: &Query) -> Result<Answer> {
+    let lf = lake.scan(q.table)?;
+    let schema = lake.schema(q.table)?;
+    let filtered = match &q.filter {
+        Some(w) => lf.filter(parse_where(w, &schema, q.table)?),
+        None => lf,
+    };
+
+    // Output columns: group keys, then the requested (or default) columns, then `by`.
+    let mut names: Vec<String> = Vec::new();
+    let push = |n: &str, names: &mut Vec<String>| {
+        if !names.iter().any(|m| m == n) {
+            names.push(n.to_string());
+        }
+    };
+    for g in &q.group_by {
+        push(g, &mut names);
+    }
+    match &q.columns {
+        Some(cols) => {
+            for c in cols {
+                push(c, &mut names);
+            }
+        }
+        None => {
+            let defaults = match q.table {
+                Table::Jobs => DEFAULT_JOB_COLUMNS,
+                Table::Poses => DEFAULT_POSE_COLUMNS,
+            };
+            for c in defaults.iter().filter(|c| schema.contains(c)) {
+                push(c, &mut names);
+            }
+        }
+    }
+    if let Some(by) = &q.by {
+        push(by, &mut names);
+    }
+    let mut exprs = Vec::with_capacity(names.len());
+    for n in &names {
+        let context = if q.group_by.contains(n) {
+            "--group-by"
+        } else if q.by.as_deref() == Some(n.as_str()) {
+            "--by"
+        } else {
+            "--columns"
+        };
+        exprs.push(resolve(&schema, q.table, n, context)?);
+    }
+    if let Some(by) = &q.by
+        && let Some(DataType::List(_)) = schema.get(by.as_str())
+    {
+        return Err(QueryError::Invalid(format!(
+            "--by {by}: cannot sort by a list column; pick one element, e.g. `{by}[1]`"
+        )));
+    }
+
+    let matched = {
+        let df = filtered.clone().select([len().alias("n")]).collect()?;
+        let c = df.column("n")?.cast(&DataType::UInt64)?;
+        c.u64()?.get(0).unwrap_or(0)
+    };
+
+    let mut lf = filtered.select(exprs);
+    if let Some(by) = &q.by {
+        let opts = SortMultipleOptions::default()
+            .with_order_descending(!q.ascending)
+            .with_nulls_last(true)
+            .with_maintain_order(true);
+        lf = lf.sort([by.as_str()], opts);
+    }
+    if q.group_by.is_empty() {
+        if let Some(n) = q.top {
+            lf = lf.limit(n as IdxSize);
+        }
+    } else {
+        let keys: Vec<Expr> = q.group_by.iter().map(|g| col(g.as_str())).collect();
+        lf = lf.group_by_stable(keys).head(q.top);
+        let order: Vec<Expr> = names.iter().map(|n| col(n.as_str())).collect();
+        lf = lf.select(order);
+    }
+    Ok(Answer {
+        frame: lf.collect()?,
+        matched,
+    })
+}
+
+/// Whether `sql` names `table` as a word (outside quotes).
+fn mentions(sql: &str, table: &str) -> bool {
+    let mut in_quote = false;
+    let mut word = String::new();
+    let mut hit = false;
+    for ch in sql.chars().chain(std::iter::once(' ')) {
+        if ch == '\'' {
+            in_quote = !in_quote;
+            word.clear();
+            continue;
+        }
+        if in_quote {
+            continue;
+        }
+        if ch.is_alphanumeric() || ch == '_' || ch == '"' {
+            if ch != '"' {
+                word.push(ch);
+            }
+        } else {
+            if word.eq_ignore_ascii_case(table) {
+                hit = true;
+            }
+            word.clear();
+        }
+    }
+    hit
+}
+
+/// Runs an SQL query over the lake's `jobs` and `poses` tables (polars SQL). The poses
+/// table is registered only when the query names it.
+pub fn sql(lake: &Lake, query: &str) -> Result<DataFrame> {
+    let mut ctx = polars::sql::SQLContext::new();
+    ctx.register("jobs", lake.scan(Table::Jobs)?);
+    if mentions(query, "poses") {
+        ctx.register("poses", lake.scan(Table::Poses)?);
+    }
+    let lf = ctx.execute(query).map_err(|e| map_sql_error(lake, e))?;
+    lf.collect().map_err(|e| map_sql_error(lake, e))
+}
+
+fn map_sql_error(lake: &Lake, e: PolarsError) -> QueryError {
+    let msg = e.to_string();
+    // polars: "relation 'foo' was not found"
+    if let Some(rest) = msg.split("relation '").nth(1)
+        && let Some(name) = rest.split('\'').next()
+        && msg.contains("not found")
+    {
+        return QueryError::UnknownTable {
+            name: name.to_string(),
+            available: lake.available_tables(),
+        };
+    }
+    QueryError::Polars(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &Path, table: &str, file: &str, mut df: DataFrame) {
+        let d = dir.join(table);
+        std::fs::create_dir_all(&d).unwrap();
+        let f = std::fs::File::create(d.join(file)).unwrap();
+        ParquetWriter::new(f).finish(&mut df).unwrap();
+    }
+
+    fn lake() -> (tempfile::TempDir, Lake) {
+        let t = tempfile::tempdir().unwrap();
+        let dir = t.path().join("demo");
+        let a = df!(
+            "job_id" => [0u64, 1, 2],
+            "failure" => ["none", "cable:1", "none"],
+            "area" => [1.0f64, 3.0, 2.0],
+        )
+        .unwrap();
+        let b = df!(
+            "job_id" => [3u64, 4],
+            "failure" => ["cable:1", "cable:1"],
+            "area" => [0.5f64, 4.0],
+        )
+        .unwrap();
+        write(&dir, "jobs", "part-00001.parquet", b);
+        write(&dir, "jobs", "part-00000.parquet", a);
+        // A temporary file of an unfinished write is ignored.
+        std::fs::write(dir.join("jobs/.part-00002.parquet.tmp"), b"junk").unwrap();
+        let lake = Lake::open(&dir).unwrap();
+        (t, lake)
+    }
+
+    fn ids(df: &DataFrame) -> Vec<u64> {
+        df.column("job_id").unwrap().u64().unwrap().into_no_null_iter().collect()
+    }
+
+    #[test]
+    fn top_by_sorts_descending_over_all_files() {
+        let (_t, lake) = lake();
+        let q = Query {
+            by: Some("area".into()),
+            top: Some(3),
+            columns: Some(vec!["job_id".into()]),
+            ..Default::default()
+        };
+        let a = run(&lake, &q).unwrap();
+        assert_eq!(ids(&a.frame), vec![4, 1, 2]);
+        assert_eq!(a.matched, 5);
+        assert_eq!(a.frame.get_column_names(), ["job_id", "area"]);
+    }
+
+    #[test]
+    fn group_by_keeps_best_per_group() {
+        let (_t, lake) = lake();
+        let q = Query {
+            by: Some("area".into()),
+            top: Some(1),
+            group_by: vec!["failure".into()],
+            columns: Some(vec!["job_id".into()]),
+            ..Default::default()
+        };
+        let a = run(&lake, &q).unwrap();
+        assert_eq!(a.frame.get_column_names(), ["failure", "job_id", "area"]);
+        assert_eq!(ids(&a.frame), vec![4, 2]);
+    }
+
+    #[test]
+    fn where_filters_and_unknown_columns_are_named() {
+        let (_t, lake) = lake();
+        let q = Query {
+            filter: Some("failure = 'none' AND area > 1.5".into()),
+            columns: Some(vec!["job_id".into()]),
+            ..Default::default()
+        };
+        assert_eq!(ids(&run(&lake, &q).unwrap().frame), vec![2]);
+        let q = Query {
+            filter: Some("aera > 1".into()),
+            ..Default::default()
+        };
+        let e = run(&lake, &q).unwrap_err().to_string();
+        assert!(e.contains("unknown column `aera`"), "{e}");
+        assert!(e.contains("job_id, failure, area"), "{e}");
+        let q = Query {
+            by: Some("nope".into()),
+            ..Default::default()
+        };
+        let e = run(&lake, &q).unwrap_err().to_string();
+        assert!(e.contains("`nope` in --by"), "{e}");
+    }
+
+    #[test]
+    fn sql_over_jobs_and_unknown_table() {
+        let (_t, lake) = lake();
+        let df = sql(&lake, "SELECT failure, MAX(area) AS best FROM jobs GROUP BY failure ORDER BY best DESC").unwrap();
+        let best: Vec<f64> = df.column("best").unwrap().f64().unwrap().into_no_null_iter().collect();
+        assert_eq!(best, vec![4.0, 2.0]);
+        let e = sql(&lake, "SELECT * FROM poses").unwrap_err().to_string();
+        assert!(e.contains("no poses table"), "{e}");
+        let e = sql(&lake, "SELECT * FROM jbos").unwrap_err().to_string();
+        assert!(e.contains("unknown table `jbos`") && e.contains("jobs"), "{e}");
+    }
+
+    #[test]
+    fn mentions_ignores_strings_and_parts_of_words() {
+        assert!(mentions("select * from poses p", "poses"));
+        assert!(mentions("SELECT * FROM \"poses\"", "poses"));
+        assert!(!mentions("select * from jobs where failure = 'poses'", "poses"));
+        assert!(!mentions("select n_poses from jobs", "poses"));
+    }
+
+    #[test]
+    fn not_a_lake_is_explained() {
+        let t = tempfile::tempdir().unwrap();
+        let e = Lake::open(t.path()).unwrap_err().to_string();
+        assert!(e.contains("not a lake"), "{e}");
+    }
+}
