@@ -1,6 +1,10 @@
 //! Command-line surface: one module per subcommand, each with its clap args and handler.
 use clap::{Parser, Subcommand};
 
+pub mod export;
+pub mod plot;
+pub mod query;
+
 /// Stiffness of cable-driven parallel robots over large parameter sweeps.
 #[derive(Debug, Parser)]
 #[command(name = "cdpr", version, about, long_about = None)]
@@ -11,9 +15,19 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Best jobs of a lake (filter, sort, group) or SQL over its tables.
+    Query(query::QueryArgs),
+    /// Exports a lake table as CSV (streamed; lists flattened; headers with units).
+    Export(export::ExportArgs),
+    /// Draws PNG maps, curves and surfaces from a lake.
+    Plot(plot::PlotArgs),
 }
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Command::Query(a) => query::run(a),
+        Command::Export(a) => export::run(a),
+        Command::Plot(a) => plot::run(a),
+    }
 }

@@ -20,9 +20,7 @@ use arrow::array::{
 };
 use arrow::datatypes::{DataType as ADataType, Schema as ASchema};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use polars::prelude::{
-    Column, DataFrame, DataType as PDataType, IntoLazy, NamedFrom, Series, col,
-};
+use polars::prelude::{Column, DataFrame, DataType as PDataType, IntoLazy, NamedFrom, Series, col};
 
 use super::format::{csv_quote, exact_f64};
 use super::{Lake, QueryError, Result, Table, columns, parse_where};
@@ -103,7 +101,11 @@ fn to_polars(name: &str, a: &ArrayRef) -> Result<Column> {
 }
 
 /// Evaluates the filter on a batch; null counts as false.
-fn mask(batch: &RecordBatch, names: &[String], expr: &polars::prelude::Expr) -> Result<BooleanArray> {
+fn mask(
+    batch: &RecordBatch,
+    names: &[String],
+    expr: &polars::prelude::Expr,
+) -> Result<BooleanArray> {
     let mut cols = Vec::with_capacity(names.len());
     for n in names {
         let a = batch
@@ -159,7 +161,10 @@ fn push_field(line: &mut Vec<String>, a: &dyn Array, row: usize, width: usize) -
             } else if let Some(l) = a.as_any().downcast_ref::<ListArray>() {
                 Some(l.value(row))
             } else {
-                let l = a.as_any().downcast_ref::<LargeListArray>().expect("type checked");
+                let l = a
+                    .as_any()
+                    .downcast_ref::<LargeListArray>()
+                    .expect("type checked");
                 Some(l.value(row))
             };
             match inner {

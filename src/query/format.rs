@@ -209,7 +209,11 @@ pub fn write_frame(
             Some((base, _)) if columns::doc(t, n).is_none() => columns::unit(t, &base),
             _ => columns::unit(t, n),
         };
-        if u == "1" { String::new() } else { u.to_string() }
+        if u == "1" {
+            String::new()
+        } else {
+            u.to_string()
+        }
     };
     match format {
         OutputFormat::Table => {
@@ -307,7 +311,11 @@ pub fn write_frame(
             writeln!(
                 w,
                 "{}",
-                header.iter().map(|h| csv_quote(h)).collect::<Vec<_>>().join(",")
+                header
+                    .iter()
+                    .map(|h| csv_quote(h))
+                    .collect::<Vec<_>>()
+                    .join(",")
             )
             .map_err(io)?;
             for i in 0..rows {

@@ -289,8 +289,8 @@ pub fn parse_where(expr: &str, schema: &Schema, table: Table) -> Result<Expr> {
 
 /// The columns a jobs query shows by default: the parameters, then the areas.
 pub const DEFAULT_JOB_COLUMNS: &[&str] = &[
-    "job_id", "anchor_x", "anchor_y", "rail_at", "phi_deg", "fx", "fy", "mz", "failure",
-    "area", "area_req",
+    "job_id", "anchor_x", "anchor_y", "rail_at", "phi_deg", "fx", "fy", "mz", "failure", "area",
+    "area_req",
 ];
 
 /// The columns a poses query shows by default.
@@ -504,7 +504,12 @@ mod tests {
     }
 
     fn ids(df: &DataFrame) -> Vec<u64> {
-        df.column("job_id").unwrap().u64().unwrap().into_no_null_iter().collect()
+        df.column("job_id")
+            .unwrap()
+            .u64()
+            .unwrap()
+            .into_no_null_iter()
+            .collect()
     }
 
     #[test]
@@ -564,20 +569,36 @@ mod tests {
     #[test]
     fn sql_over_jobs_and_unknown_table() {
         let (_t, lake) = lake();
-        let df = sql(&lake, "SELECT failure, MAX(area) AS best FROM jobs GROUP BY failure ORDER BY best DESC").unwrap();
-        let best: Vec<f64> = df.column("best").unwrap().f64().unwrap().into_no_null_iter().collect();
+        let df = sql(
+            &lake,
+            "SELECT failure, MAX(area) AS best FROM jobs GROUP BY failure ORDER BY best DESC",
+        )
+        .unwrap();
+        let best: Vec<f64> = df
+            .column("best")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .into_no_null_iter()
+            .collect();
         assert_eq!(best, vec![4.0, 2.0]);
         let e = sql(&lake, "SELECT * FROM poses").unwrap_err().to_string();
         assert!(e.contains("no poses table"), "{e}");
         let e = sql(&lake, "SELECT * FROM jbos").unwrap_err().to_string();
-        assert!(e.contains("unknown table `jbos`") && e.contains("jobs"), "{e}");
+        assert!(
+            e.contains("unknown table `jbos`") && e.contains("jobs"),
+            "{e}"
+        );
     }
 
     #[test]
     fn mentions_ignores_strings_and_parts_of_words() {
         assert!(mentions("select * from poses p", "poses"));
         assert!(mentions("SELECT * FROM \"poses\"", "poses"));
-        assert!(!mentions("select * from jobs where failure = 'poses'", "poses"));
+        assert!(!mentions(
+            "select * from jobs where failure = 'poses'",
+            "poses"
+        ));
         assert!(!mentions("select n_poses from jobs", "poses"));
     }
 

@@ -1,0 +1,256 @@
+//! `cdpr plot`: PNG stiffness maps, curves and surfaces from a lake.
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::{Args, Subcommand};
+
+use crate::plot::curve::{CurveOptions, draw_curve};
+use crate::plot::map::{MapOptions, draw_map};
+use crate::plot::surface::{SurfaceOptions, draw_surface};
+use crate::plot::{Agg, Size, draw_spec_plots};
+use crate::query::{Lake, Table};
+
+/// Arguments of `cdpr plot`.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    #[command(subcommand)]
+    pub kind: PlotKind,
+}
+
+/// The plot kinds.
+#[derive(Debug, Subcommand)]
+pub enum PlotKind {
+    /// A stiffness map of one job over the workspace (needs the poses table).
+    #[command(
+        after_help = "Indices: kx ky krz ke_x ke_y kappa ellipse_area energy_x energy_y \
+energy_rz defl_x defl_y defl_rz (defl_j = |translational part of column j of C|).\n\n\
+Example:\n  cdpr plot map lake/fig4_11 --job 0 --index kx -o kx.png"
+    )]
+    Map {
+        /// The lake folder `<out>/<name>`.
+        lake: PathBuf,
+        /// The job to draw.
+        #[arg(long)]
+        job: u64,
+        /// The index to colour the map by.
+        #[arg(long, default_value = "kx")]
+        index: String,
+        /// Logarithmic colour scale.
+        #[arg(long)]
+        log: bool,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// One column against another, one line per value of --series.
+    #[command(after_help = "Example (thesis Fig. 5.12):\n  \
+cdpr plot curve lake/fig5_12 --x rail4_at --y area --series failure -o area_vs_anchor4.png")]
+    Curve {
+        /// The lake folder `<out>/<name>`.
+        lake: PathBuf,
+        /// X column (list elements: rail4_at, anchor2_x, …).
+        #[arg(long)]
+        x: String,
+        /// Y column.
+        #[arg(long)]
+        y: String,
+        /// One line per distinct value of this column.
+        #[arg(long)]
+        series: Option<String>,
+        #[command(flatten)]
+        rows: Rows,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// A heat map of --z over --x × --y.
+    #[command(after_help = "Example (thesis Fig. 5.19):\n  \
+cdpr plot surface lake/fig5_19 --x phi_deg --y rail4_at --z area -o area_phi_anchor.png")]
+    Surface {
+        /// The lake folder `<out>/<name>`.
+        lake: PathBuf,
+        /// Horizontal axis column.
+        #[arg(long)]
+        x: String,
+        /// Vertical axis column.
+        #[arg(long)]
+        y: String,
+        /// Coloured column.
+        #[arg(long)]
+        z: String,
+        /// Logarithmic colour scale.
+        #[arg(long)]
+        log: bool,
+        #[command(flatten)]
+        rows: Rows,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Redraws the `[[plots]]` of the lake's spec.toml into `<lake>/plots/`.
+    Spec {
+        /// The lake folder `<out>/<name>`.
+        lake: PathBuf,
+    },
+}
+
+/// Row selection of curves and surfaces.
+#[derive(Debug, Args)]
+pub struct Rows {
+    /// Table the columns come from: jobs or poses.
+    #[arg(long, default_value = "jobs")]
+    pub table: String,
+    /// SQL WHERE filter.
+    #[arg(long = "where", value_name = "EXPR")]
+    pub filter: Option<String>,
+    /// Rows sharing a point are combined with: max, min or mean.
+    #[arg(long, default_value = "max")]
+    pub agg: String,
+}
+
+/// Output options of every plot.
+#[derive(Debug, Args)]
+pub struct Common {
+    /// Output PNG file.
+    #[arg(short = 'o', long = "out", value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Image width in pixels.
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Replaces the first title line.
+    #[arg(long)]
+    pub title: Option<String>,
+}
+
+impl Common {
+    fn size(&self, w: u32, h: u32) -> Size {
+        Size {
+            width: self.width.unwrap_or(w),
+            height: self.height.unwrap_or(h),
+        }
+    }
+}
+
+/// Runs `cdpr plot`.
+pub fn run(a: PlotArgs) -> anyhow::Result<()> {
+    match a.kind {
+        PlotKind::Map {
+            lake,
+            job,
+            index,
+            log,
+            common,
+        } => {
+            let l = Lake::open(&lake)?;
+            let o = MapOptions {
+                job,
+                index,
+                size: common.size(900, 780),
+                log,
+                title: common.title.clone(),
+            };
+            let s = draw_map(&l, &o, &common.out)?;
+            eprintln!(
+                "wrote {}: {} of {} poses in the map{}",
+                common.out.display(),
+                s.coloured,
+                s.poses,
+                s.range
+                    .map(|(a, b)| format!(
+                        ", {} from {} to {}",
+                        o.index,
+                        crate::query::format::human_f64(a),
+                        crate::query::format::human_f64(b)
+                    ))
+                    .unwrap_or_default()
+            );
+        }
+        PlotKind::Curve {
+            lake,
+            x,
+            y,
+            series,
+            rows,
+            common,
+        } => {
+            let l = Lake::open(&lake)?;
+            let o = CurveOptions {
+                table: rows.table.parse::<Table>()?,
+                x,
+                y,
+                series,
+                filter: rows.filter,
+                agg: rows.agg.parse::<Agg>()?,
+                size: common.size(960, 620),
+                title: common.title.clone(),
+            };
+            let lines = draw_curve(&l, &o, &common.out)?;
+            eprintln!(
+                "wrote {}: {} line(s), {} points",
+                common.out.display(),
+                lines.len(),
+                lines.iter().map(|l| l.points.len()).sum::<usize>()
+            );
+        }
+        PlotKind::Surface {
+            lake,
+            x,
+            y,
+            z,
+            log,
+            rows,
+            common,
+        } => {
+            let l = Lake::open(&lake)?;
+            let o = SurfaceOptions {
+                table: rows.table.parse::<Table>()?,
+                x,
+                y,
+                z,
+                filter: rows.filter,
+                agg: rows.agg.parse::<Agg>()?,
+                log,
+                size: common.size(960, 700),
+                title: common.title.clone(),
+            };
+            let g = draw_surface(&l, &o, &common.out)?;
+            eprintln!(
+                "wrote {}: {} × {} cells",
+                common.out.display(),
+                g.xs.len(),
+                g.ys.len()
+            );
+        }
+        PlotKind::Spec { lake } => {
+            let l = Lake::open(&lake)?;
+            let spec = l
+                .spec()?
+                .with_context(|| format!("{} has no spec.toml", lake.display()))?;
+            let plots = spec_plots(&spec)?;
+            if plots.is_empty() {
+                anyhow::bail!("{}/spec.toml has no [[plots]] entries", lake.display());
+            }
+            for p in draw_spec_plots(&lake, &plots)? {
+                eprintln!("wrote {}", p.display());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The `[[plots]]` tables of a spec.
+pub fn spec_plots(spec: &toml::Table) -> anyhow::Result<Vec<toml::Table>> {
+    match spec.get("plots") {
+        None => Ok(Vec::new()),
+        Some(toml::Value::Array(a)) => a
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                v.as_table()
+                    .cloned()
+                    .with_context(|| format!("[[plots]] entry {} is not a table", i + 1))
+            })
+            .collect(),
+        Some(_) => anyhow::bail!("`plots` must be an array of tables ([[plots]])"),
+    }
+}

@@ -1,0 +1,308 @@
+//! Line plots of one column against another (jobs table by default), one line per
+//! value of an optional series column: e.g. the map area against anchor 4's rail
+//! position for each failure mode (thesis Fig. 5.12) or against φ (Fig. 5.17).
+//!
+//! Rows that share an x within a series (other swept parameters) are combined with the
+//! aggregation (`max` by default: the best value over the other parameters), and the
+//! title says so.
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use plotters::prelude::*;
+use polars::prelude::*;
+
+use super::map::column_label;
+use super::util::{FONT, centred_text, draw_err, palette, tick, write_png};
+use super::{Agg, PlotError, Result, Size};
+use crate::query::{Lake, Table, parse_where, resolve};
+
+/// Options of [`draw_curve`].
+#[derive(Debug, Clone)]
+pub struct CurveOptions {
+    /// Table the columns come from.
+    pub table: Table,
+    /// X column (list elements such as `rail4_at` work).
+    pub x: String,
+    /// Y column.
+    pub y: String,
+    /// One line per distinct value of this column.
+    pub series: Option<String>,
+    /// SQL `WHERE` filter.
+    pub filter: Option<String>,
+    /// How rows with the same x (within a series) are combined.
+    pub agg: Agg,
+    /// Image size.
+    pub size: Size,
+    /// Replaces the first title line.
+    pub title: Option<String>,
+}
+
+/// One line of a curve plot: its label and points sorted by x.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Line {
+    /// Legend text.
+    pub label: String,
+    /// Points, sorted by x.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Reads `(x, y[, series])` from the lake (filtered) as f64/f64/string columns.
+pub(crate) fn read_xyz(
+    lake: &Lake,
+    table: Table,
+    names: &[(&str, &str)],
+    filter: Option<&str>,
+) -> Result<DataFrame> {
+    let schema = lake.schema(table)?;
+    let mut lf = lake.scan(table)?;
+    if let Some(f) = filter {
+        lf = lf.filter(parse_where(f, &schema, table)?);
+    }
+    let mut exprs = Vec::new();
+    for (i, (name, context)) in names.iter().enumerate() {
+        let e = resolve(&schema, table, name, context)?;
+        let alias = format!("c{i}");
+        // The last column may be a series label: keep text as text.
+        let dt = lake.scan(table)?.select([e.clone()]).collect_schema()?;
+        let is_text = matches!(dt.get_at_index(0).map(|(_, d)| d), Some(DataType::String));
+        if matches!(dt.get_at_index(0).map(|(_, d)| d), Some(DataType::List(_))) {
+            return Err(PlotError::Invalid(format!(
+                "{context} {name}: `{name}` is a list column; pick one element, e.g. `{name}[1]`"
+            )));
+        }
+        exprs.push(if is_text {
+            e.alias(alias.as_str())
+        } else {
+            e.cast(DataType::Float64).alias(alias.as_str())
+        });
+    }
+    Ok(lf.select(exprs).collect()?)
+}
+
+fn f64s(df: &DataFrame, c: &str) -> Result<Vec<f64>> {
+    let col = df.column(c)?;
+    if let Ok(ca) = col.f64() {
+        return Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect());
+    }
+    Err(PlotError::Invalid(format!(
+        "column `{c}` is text; curves and surfaces need numeric x, y and z"
+    )))
+}
+
+fn labels(df: &DataFrame, c: &str) -> Result<Vec<String>> {
+    let col = df.column(c)?;
+    if let Ok(s) = col.str() {
+        return Ok(s.iter().map(|v| v.unwrap_or("null").to_string()).collect());
+    }
+    let v = f64s(df, c)?;
+    Ok(v.iter()
+        .map(|x| crate::query::format::human_f64(*x))
+        .collect())
+}
+
+/// The lines of a curve plot, and whether several rows shared an x somewhere.
+pub fn curve_lines(lake: &Lake, o: &CurveOptions) -> Result<(Vec<Line>, bool)> {
+    let mut names = vec![(o.x.as_str(), "--x"), (o.y.as_str(), "--y")];
+    if let Some(s) = &o.series {
+        names.push((s.as_str(), "--series"));
+    }
+    let df = read_xyz(lake, o.table, &names, o.filter.as_deref())?;
+    if df.height() == 0 {
+        return Err(PlotError::Empty(match &o.filter {
+            Some(f) => format!("no row of the {} table matches `{f}`", o.table),
+            None => format!("the {} table is empty", o.table),
+        }));
+    }
+    let xs = f64s(&df, "c0")?;
+    let ys = f64s(&df, "c1")?;
+    let series: Vec<String> = match &o.series {
+        Some(_) => labels(&df, "c2")?,
+        None => vec![String::new(); xs.len()],
+    };
+    // Groups in order of first appearance (the lake's job order), numeric series sorted.
+    let mut order: Vec<String> = Vec::new();
+    let mut groups: BTreeMap<String, BTreeMap<u64, (f64, Vec<f64>)>> = BTreeMap::new();
+    for k in 0..xs.len() {
+        if !(xs[k].is_finite() && ys[k].is_finite()) {
+            continue;
+        }
+        let g = groups.entry(series[k].clone()).or_insert_with(|| {
+            order.push(series[k].clone());
+            BTreeMap::new()
+        });
+        // Key on the exact bits of x (totally ordered for finite values after the map).
+        let key = ordered_bits(xs[k]);
+        g.entry(key)
+            .or_insert_with(|| (xs[k], Vec::new()))
+            .1
+            .push(ys[k]);
+    }
+    if order.iter().all(|s| s.parse::<f64>().is_ok()) {
+        order.sort_by(|a, b| {
+            a.parse::<f64>()
+                .unwrap()
+                .total_cmp(&b.parse::<f64>().unwrap())
+        });
+    }
+    let mut shared = false;
+    let lines = order
+        .iter()
+        .map(|s| {
+            let g = &groups[s];
+            let points = g
+                .values()
+                .map(|(x, v)| {
+                    shared |= v.len() > 1;
+                    (*x, o.agg.apply(v))
+                })
+                .collect();
+            let label = match &o.series {
+                Some(c) => format!("{c} = {s}"),
+                None => o.y.clone(),
+            };
+            Line { label, points }
+        })
+        .collect::<Vec<_>>();
+    if lines.iter().all(|l| l.points.is_empty()) {
+        return Err(PlotError::Empty(format!(
+            "no finite ({}, {}) pair to plot",
+            o.x, o.y
+        )));
+    }
+    Ok((lines, shared))
+}
+
+/// Maps an f64 to a u64 whose order is the numeric order.
+pub(crate) fn ordered_bits(x: f64) -> u64 {
+    let b = x.to_bits();
+    if b >> 63 == 1 { !b } else { b | (1 << 63) }
+}
+
+/// Draws the curve plot into the PNG `out`; returns the lines drawn.
+pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>> {
+    let (lines, shared) = curve_lines(lake, o)?;
+    let spec = lake.spec()?;
+    let xl = column_label(spec.as_ref(), o.table, &o.x);
+    let yl = column_label(spec.as_ref(), o.table, &o.y);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for (x, y) in lines.iter().flat_map(|l| l.points.iter()) {
+        x0 = x0.min(*x);
+        x1 = x1.max(*x);
+        y0 = y0.min(*y);
+        y1 = y1.max(*y);
+    }
+    if x1 - x0 <= 0.0 {
+        x0 -= 0.5_f64.max(x0.abs() * 0.05);
+        x1 += 0.5_f64.max(x1.abs() * 0.05);
+    }
+    if y0 >= 0.0 && y0 < 0.3 * y1 {
+        y0 = 0.0;
+    }
+    if y1 - y0 <= 0.0 {
+        let d = (y1.abs() * 0.05).max(1e-9);
+        y0 -= d;
+        y1 += d;
+    }
+    let (xp, yp) = ((x1 - x0) * 0.03, (y1 - y0) * 0.06);
+    let (x0, x1, y0, y1) = (
+        x0 - xp,
+        x1 + xp,
+        if y0 == 0.0 { 0.0 } else { y0 - yp },
+        y1 + yp,
+    );
+
+    let title = o.title.clone().unwrap_or_else(|| format!("{yl} vs {xl}"));
+    let mut sub = lake.name();
+    if let Some(f) = &o.filter {
+        sub.push_str(&format!(", where {f}"));
+    }
+    if shared {
+        sub.push_str(&format!(
+            ", {} over the other swept parameters",
+            o.agg.name()
+        ));
+    }
+    let size = o.size.check()?;
+    let n_lines = lines.len();
+    write_png(out, size, |root| {
+        let w = size.width as i32;
+        let (head, body) = root.split_vertically(62);
+        centred_text(
+            &head,
+            &title,
+            (w / 2, 20),
+            20,
+            (w - 20) as u32,
+            &RGBColor(0, 0, 0),
+            out,
+        )?;
+        centred_text(
+            &head,
+            &sub,
+            (w / 2, 46),
+            15,
+            (w - 20) as u32,
+            &RGBColor(70, 70, 70),
+            out,
+        )?;
+        let mut chart = ChartBuilder::on(&body)
+            .margin(16)
+            .x_label_area_size(52)
+            .y_label_area_size(84)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(draw_err(out))?;
+        let (xr, yr) = (x1 - x0, y1 - y0);
+        chart
+            .configure_mesh()
+            .x_desc(xl.as_str())
+            .y_desc(yl.as_str())
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 16))
+            .x_labels(10)
+            .y_labels(8)
+            .x_label_formatter(&|v| tick(*v, xr))
+            .y_label_formatter(&|v| tick(*v, yr))
+            .bold_line_style(RGBColor(225, 225, 225))
+            .light_line_style(RGBColor(245, 245, 245))
+            .draw()
+            .map_err(draw_err(out))?;
+        for (i, l) in lines.iter().enumerate() {
+            let c = palette(i);
+            let style = c.stroke_width(2);
+            let drawn = chart
+                .draw_series(LineSeries::new(l.points.iter().copied(), style))
+                .map_err(draw_err(out))?;
+            if n_lines > 1 {
+                drawn.label(l.label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(3))
+                });
+            }
+            if l.points.len() <= 80 {
+                chart
+                    .draw_series(
+                        l.points
+                            .iter()
+                            .map(|&(x, y)| Circle::new((x, y), 3, c.filled())),
+                    )
+                    .map_err(draw_err(out))?;
+            }
+        }
+        if n_lines > 1 {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .label_font((FONT, 14))
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(150, 150, 150))
+                .draw()
+                .map_err(draw_err(out))?;
+        }
+        Ok(())
+    })?;
+    Ok(lines)
+}
