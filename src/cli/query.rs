@@ -112,7 +112,7 @@ pub fn run(a: QueryArgs) -> anyhow::Result<()> {
             String::new()
         };
         eprintln!(
-            "{} of {} matching {} rows shown{per}{what}",
+            "{} of {} matching {} shown{per}{what}",
             ans.frame.height(),
             ans.matched,
             table

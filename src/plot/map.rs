@@ -40,16 +40,16 @@ pub const INDICES: &[&str] = &[
 /// What an index is called, its unit, and whether it needs a rotating platform (1R2T).
 pub fn index_doc(index: &str) -> Option<(&'static str, &'static str, bool)> {
     Some(match index {
-        "kx" => ("directional stiffness along X, k_x", "N/m", false),
-        "ky" => ("directional stiffness along Y, k_y", "N/m", false),
-        "krz" => ("rotational stiffness about Z, k_rz", "N*m/rad", true),
-        "ke_x" => ("single-dimensional stiffness along X, k_e(x)", "N/m", false),
-        "ke_y" => ("single-dimensional stiffness along Y, k_e(y)", "N/m", false),
-        "kappa" => ("inverse condition number κ = λmin/λmax", "1", false),
+        "kx" => ("directional stiffness along X", "N/m", false),
+        "ky" => ("directional stiffness along Y", "N/m", false),
+        "krz" => ("rotational stiffness about Z", "N*m/rad", true),
+        "ke_x" => ("single-dimensional stiffness along X", "N/m", false),
+        "ke_y" => ("single-dimensional stiffness along Y", "N/m", false),
+        "kappa" => ("inverse condition number λmin/λmax", "1", false),
         "ellipse_area" => ("stiffness-ellipse area", "N^2/m^2", false),
-        "energy_x" => ("energy of a unit deflection along X, ½K_xx", "J", false),
-        "energy_y" => ("energy of a unit deflection along Y, ½K_yy", "J", false),
-        "energy_rz" => ("energy of a unit rotation about Z, ½K_rzrz", "J", true),
+        "energy_x" => ("energy of a unit deflection along X (½K_xx)", "J", false),
+        "energy_y" => ("energy of a unit deflection along Y (½K_yy)", "J", false),
+        "energy_rz" => ("energy of a unit rotation about Z (½K_rzrz)", "J", true),
         "defl_x" => (
             "deflection under a unit force along X, |C e_x|",
             "m/N",
@@ -469,7 +469,7 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
         let l1 = o
             .title
             .clone()
-            .unwrap_or_else(|| format!("{} map: {label}", o.index));
+            .unwrap_or_else(|| format!("Map of {}: {label}", o.index));
         let mut robot = format!("{} robot, {} cables", job.kind.to_uppercase(), job.n_cables);
         if let Some(m) = mass_text(spec.as_ref()) {
             robot.push_str(&format!(", {m}"));
@@ -608,10 +608,25 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
                     (1.0, 0.0)
                 }
             };
-            let tw = (text.chars().count() as f64 * 8.5) as i32;
+            let (tw, th) = main
+                .estimate_text_size(&text, &TextStyle::from((FONT, 16).into_font()))
+                .map_err(draw_err(out))?;
+            let (tw, th) = (tw as i32, th as i32);
             let off = (
-                (ux * 22.0).round() as i32 - tw / 2,
-                (-uy * 20.0).round() as i32 - 8,
+                if ux < -0.3 {
+                    -12 - tw
+                } else if ux > 0.3 {
+                    12
+                } else {
+                    -tw / 2
+                },
+                if uy > 0.3 {
+                    -12 - th
+                } else if uy < -0.3 {
+                    12
+                } else {
+                    -th / 2
+                },
             );
             let style = TextStyle::from((FONT, 16).into_font()).color(&color);
             chart
