@@ -74,7 +74,7 @@ poses = true
 "#;
 
 /// A 2T 3-cable robot on a circular rail (thesis Fig. 4.10) with anchor 3 swept and
-/// two failure modes: 2 × 7 = 14 jobs, jobs table only.
+/// two external forces: 7 × 2 = 14 jobs, with poses.
 pub const CIRCLE_SPEC: &str = r#"
 name = "circle"
 [robot]
@@ -100,6 +100,8 @@ fx = [0.0, 10.0]
 [grid]
 x = { start = -1.0, stop = 1.0, step = 0.05 }
 y = { start = -1.0, stop = 1.0, step = 0.05 }
+[output]
+poses = true
 "#;
 
 /// Writes `spec` into `dir` and runs it into `dir/lake`; returns the lake folder
@@ -130,7 +132,12 @@ pub fn sweep(dir: &Path, spec: &str) -> PathBuf {
 pub fn png_size(path: &Path) -> (u32, u32) {
     let b = std::fs::read(path).unwrap();
     assert!(b.len() > 33, "{} is too short for a PNG", path.display());
-    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
     assert_eq!(&b[12..16], b"IHDR");
     let w = u32::from_be_bytes(b[16..20].try_into().unwrap());
     let h = u32::from_be_bytes(b[20..24].try_into().unwrap());

@@ -1,0 +1,239 @@
+//! `cdpr plot`: valid PNGs of the requested size on small real lakes, and clear errors.
+mod common;
+
+use common::{CIRCLE_SPEC, RECT_SPEC, fails, ok, png_size, sweep};
+
+#[test]
+fn every_map_index_draws_a_png_of_the_requested_size() {
+    let t = tempfile::tempdir().unwrap();
+    let lake = sweep(t.path(), RECT_SPEC);
+    let l = lake.to_str().unwrap();
+    for index in [
+        "kx",
+        "ky",
+        "krz",
+        "ke_x",
+        "ke_y",
+        "kappa",
+        "ellipse_area",
+        "energy_x",
+        "energy_y",
+        "energy_rz",
+        "defl_x",
+        "defl_y",
+        "defl_rz",
+    ] {
+        let out = t.path().join(format!("{index}.png"));
+        let o = out.to_str().unwrap();
+        let msg = ok(&[
+            "plot", "map", l, "--job", "1", "--index", index, "--width", "640", "--height", "480",
+            "-o", o,
+        ]);
+        let _ = msg;
+        assert_eq!(png_size(&out), (640, 480), "{index}");
+        assert!(
+            std::fs::metadata(&out).unwrap().len() > 5_000,
+            "{index}: not blank"
+        );
+    }
+    // Log scale and default size.
+    let out = t.path().join("log.png");
+    ok(&[
+        "plot",
+        "map",
+        l,
+        "--job",
+        "0",
+        "--index",
+        "ellipse_area",
+        "--log",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(png_size(&out), (900, 780));
+}
+
+#[test]
+fn map_errors_are_clear() {
+    let t = tempfile::tempdir().unwrap();
+    let lake = sweep(t.path(), RECT_SPEC);
+    let l = lake.to_str().unwrap();
+    let out = t.path().join("m.png");
+    let o = out.to_str().unwrap();
+    let e = fails(&["plot", "map", l, "--job", "99", "-o", o]);
+    assert!(
+        e.contains("no job with job_id = 99") && e.contains("4 jobs with ids 0..=3"),
+        "{e}"
+    );
+    let e = fails(&["plot", "map", l, "--job", "0", "--index", "kz", "-o", o]);
+    assert!(
+        e.contains("unknown map index `kz`") && e.contains("defl_x"),
+        "{e}"
+    );
+    let e = fails(&[
+        "plot",
+        "map",
+        l,
+        "--job",
+        "0",
+        "-o",
+        t.path().join("m.jpg").to_str().unwrap(),
+    ]);
+    assert!(e.contains(".png"), "{e}");
+    let e = fails(&["plot", "map", l, "--job", "0", "--width", "10", "-o", o]);
+    assert!(e.contains("out of range"), "{e}");
+    let e = fails(&[
+        "plot",
+        "map",
+        l,
+        "--job",
+        "0",
+        "-o",
+        t.path().join("no/dir/m.png").to_str().unwrap(),
+    ]);
+    assert!(e.contains("does not exist"), "{e}");
+
+    // 2T: no rotation indices.
+    let circle = sweep(t.path(), CIRCLE_SPEC);
+    let c = circle.to_str().unwrap();
+    let e = fails(&["plot", "map", c, "--job", "0", "--index", "krz", "-o", o]);
+    assert!(e.contains("2T") && e.contains("kx"), "{e}");
+    ok(&["plot", "map", c, "--job", "3", "--index", "kappa", "-o", o]);
+
+    // No poses table.
+    std::fs::remove_dir_all(lake.join("poses")).unwrap();
+    let e = fails(&["plot", "map", l, "--job", "0", "-o", o]);
+    assert!(
+        e.contains("no poses table") && e.contains("poses = true"),
+        "{e}"
+    );
+    assert!(!out.exists() || png_size(&out).0 > 0);
+    let stray: Vec<_> = std::fs::read_dir(t.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(stray.is_empty(), "no temporary files left: {stray:?}");
+}
+
+#[test]
+fn curves_and_surfaces() {
+    let t = tempfile::tempdir().unwrap();
+    let lake = sweep(t.path(), CIRCLE_SPEC);
+    let l = lake.to_str().unwrap();
+    let out = t.path().join("c.png");
+    let o = out.to_str().unwrap();
+    let msg = String::from_utf8(
+        common::run(&[
+            "plot", "curve", l, "--x", "rail3_at", "--y", "area", "--series", "fx", "--width",
+            "800", "--height", "500", "-o", o,
+        ])
+        .stderr,
+    )
+    .unwrap();
+    assert!(msg.contains("2 line(s), 14 points"), "{msg}");
+    assert_eq!(png_size(&out), (800, 500));
+    // Without a series, rows sharing an x are combined (max over fx): 7 points.
+    let msg = String::from_utf8(
+        common::run(&[
+            "plot",
+            "curve",
+            l,
+            "--x",
+            "rail_at[3]",
+            "--y",
+            "max_kx",
+            "-o",
+            o,
+        ])
+        .stderr,
+    )
+    .unwrap();
+    assert!(msg.contains("1 line(s), 7 points"), "{msg}");
+
+    let s = t.path().join("s.png");
+    ok(&[
+        "plot",
+        "surface",
+        l,
+        "--x",
+        "rail3_at",
+        "--y",
+        "fx",
+        "--z",
+        "area",
+        "--width",
+        "700",
+        "--height",
+        "520",
+        "-o",
+        s.to_str().unwrap(),
+    ]);
+    assert_eq!(png_size(&s), (700, 520));
+
+    let e = fails(&[
+        "plot", "curve", l, "--x", "rail9_at", "--y", "area", "-o", o,
+    ]);
+    assert!(e.contains("rail9_at") || e.contains("no finite"), "{e}");
+    let e = fails(&["plot", "curve", l, "--x", "phi", "--y", "area", "-o", o]);
+    assert!(
+        e.contains("unknown column `phi` in --x") && e.contains("phi_deg"),
+        "{e}"
+    );
+    let e = fails(&[
+        "plot", "surface", l, "--x", "fx", "--y", "area", "--z", "failure", "-o", o,
+    ]);
+    assert!(e.contains("numeric"), "{e}");
+    let e = fails(&[
+        "plot", "curve", l, "--x", "fx", "--y", "area", "--where", "fx > 100", "-o", o,
+    ]);
+    assert!(e.contains("no row"), "{e}");
+}
+
+#[test]
+fn spec_plots_are_drawn_into_the_lake() {
+    let t = tempfile::tempdir().unwrap();
+    let spec = format!(
+        "{CIRCLE_SPEC}\n{}",
+        r#"
+[[plots]]
+kind = "map"
+index = ["kx", "kappa"]
+jobs = [0, 7]
+file = "fig_{index}_job{job}.png"
+[[plots]]
+kind = "curve"
+x = "rail3_at"
+y = "area"
+series = "fx"
+[[plots]]
+kind = "surface"
+x = "rail3_at"
+y = "fx"
+z = "area"
+width = 640
+"#
+    );
+    let lake = sweep(t.path(), &spec);
+    let l = lake.to_str().unwrap();
+    let o = common::run(&["plot", "spec", l]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plots = lake.join("plots");
+    for f in [
+        "fig_kx_job0.png",
+        "fig_kx_job7.png",
+        "fig_kappa_job0.png",
+        "fig_kappa_job7.png",
+        "curve_area_vs_rail3_at.png",
+        "surface_area_rail3_at_fx.png",
+    ] {
+        let p = plots.join(f);
+        assert!(p.exists(), "{f} drawn");
+        let (w, _) = png_size(&p);
+        assert!(w == 900 || w == 960 || w == 640, "{f}: width {w}");
+    }
+    assert_eq!(
+        png_size(&plots.join("surface_area_rail3_at_fx.png")),
+        (640, 700)
+    );
+}
