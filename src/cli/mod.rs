@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 pub mod export;
 pub mod plot;
 pub mod query;
+pub mod sweep;
 
 /// Stiffness of cable-driven parallel robots over large parameter sweeps.
 #[derive(Debug, Parser)]
@@ -15,6 +16,10 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run a sweep spec and write its Parquet lake (OUT/<name>/).
+    Sweep(sweep::SweepArgs),
+    /// Validate a sweep spec and show its jobs, poses and output size without computing.
+    Plan(sweep::PlanArgs),
     /// Best jobs of a lake (filter, sort, group) or SQL over its tables.
     Query(query::QueryArgs),
     /// Exports a lake table as CSV (streamed; lists flattened; headers with units).
@@ -26,6 +31,8 @@ pub enum Command {
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Sweep(a) => sweep::sweep(a),
+        Command::Plan(a) => sweep::plan(a),
         Command::Query(a) => query::run(a),
         Command::Export(a) => export::run(a),
         Command::Plot(a) => plot::run(a),
