@@ -212,14 +212,25 @@ x = "rail3_at"
 y = "fx"
 z = "area"
 width = 640
+[[plots]]
+kind = "map"
+index = "kx"
+best = "area"
+min = 150e3
+file = "best.png"
 "#
     );
+    // `cdpr sweep` draws the figures after the run ...
     let lake = sweep(t.path(), &spec);
     let l = lake.to_str().unwrap();
+    let plots = lake.join("plots");
+    assert!(plots.join("best.png").exists(), "cdpr sweep drew [[plots]]");
+    // ... and `cdpr plot spec` redraws them.
+    std::fs::remove_dir_all(&plots).unwrap();
     let o = common::run(&["plot", "spec", l]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let plots = lake.join("plots");
     for f in [
+        "best.png",
         "fig_kx_job0.png",
         "fig_kx_job7.png",
         "fig_kappa_job0.png",
@@ -236,4 +247,21 @@ width = 640
         png_size(&plots.join("surface_area_rail3_at_fx.png")),
         (640, 700)
     );
+}
+
+#[test]
+fn bad_plots_fail_plan_before_any_work() {
+    let t = tempfile::tempdir().unwrap();
+    let spec = format!("{CIRCLE_SPEC}\n[[plots]]\nkind = \"map\"\nindex = \"kz\"\n");
+    let p = t.path().join("bad.toml");
+    std::fs::write(&p, spec).unwrap();
+    let e = fails(&["plan", p.to_str().unwrap()]);
+    assert!(
+        e.contains("[[plots]] entry 1: field `index`") && e.contains("kz"),
+        "{e}"
+    );
+    let out = t.path().join("lake");
+    let e = fails(&["sweep", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(e.contains("unknown index `kz`"), "{e}");
+    assert!(!out.join("circle").exists(), "nothing written");
 }

@@ -8,6 +8,7 @@ use crate::plot::curve::{CurveOptions, draw_curve};
 use crate::plot::map::{MapOptions, draw_map};
 use crate::plot::surface::{SurfaceOptions, draw_surface};
 use crate::plot::{Agg, Size, draw_spec_plots};
+
 use crate::query::{Lake, Table};
 
 /// Arguments of `cdpr plot`.
@@ -30,8 +31,14 @@ Example:\n  cdpr plot map lake/fig4_11 --job 0 --index kx -o kx.png"
         /// The lake folder `<out>/<name>`.
         lake: PathBuf,
         /// The job to draw.
+        #[arg(long, required_unless_present = "best", conflicts_with = "best")]
+        job: Option<u64>,
+        /// Draw the job with the largest value of this jobs column (e.g. area_req).
+        #[arg(long, value_name = "COL")]
+        best: Option<String>,
+        /// Leave poses whose index is below this value blank (e.g. 150e3 for kx ≥ 150 kN/m).
         #[arg(long)]
-        job: u64,
+        min: Option<f64>,
         /// The index to colour the map by.
         #[arg(long, default_value = "kx")]
         index: String,
@@ -137,12 +144,20 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
         PlotKind::Map {
             lake,
             job,
+            best,
+            min,
             index,
             log,
             common,
         } => {
             let l = Lake::open(&lake)?;
+            let job = match (job, best) {
+                (Some(j), _) => j,
+                (None, Some(c)) => crate::plot::best_job(&l, &c)?,
+                (None, None) => anyhow::bail!("give --job ID or --best COL"),
+            };
             let o = MapOptions {
+                min,
                 job,
                 index,
                 size: common.size(900, 780),

@@ -58,6 +58,8 @@ fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
 fn load(path: &Path, coarsen: u32) -> Result<Plan> {
     let mut spec = Spec::from_file(path)?;
     spec.coarsen(coarsen)?;
+    crate::plot::validate_plot_specs(&spec.plots)
+        .with_context(|| format!("{}: [[plots]]", path.display()))?;
     Ok(Plan::new(&spec)?)
 }
 
@@ -218,6 +220,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     } else {
         pool.install(|| run::run(&plan, &cfg, &NoProgress))?
     };
+    let figures = draw_plots(&plan, &cfg, &outcome)?;
     if args.quiet {
         return Ok(());
     }
@@ -266,6 +269,13 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             pp.len()
         );
     }
+    if let Some(f) = &figures {
+        println!(
+            "  plots   {} in {}/",
+            f.len(),
+            crate::plot::plots_dir(&o.lake.root).display()
+        );
+    }
     let top = o.lake.top_by_area(5)?;
     if !top.is_empty() {
         println!("  top {} jobs by area (whole lake):", top.len());
@@ -275,4 +285,23 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Draws the spec's `[[plots]]` into `<lake>/plots/` once the lake is complete (an
+/// unsharded run; after a sharded run, `cdpr plot spec LAKE` draws them).
+fn draw_plots(plan: &Plan, cfg: &RunConfig, o: &run::Outcome) -> Result<Option<Vec<PathBuf>>> {
+    let plots = &plan.spec().plots;
+    if plots.is_empty() {
+        return Ok(None);
+    }
+    if cfg.shard.n > 1 {
+        eprintln!(
+            "note: [[plots]] not drawn by a shard; after all shards run `cdpr plot spec {}`",
+            o.lake.root.display()
+        );
+        return Ok(None);
+    }
+    let files = crate::plot::draw_spec_plots(&o.lake.root, plots)
+        .with_context(|| format!("drawing the [[plots]] of {}", o.lake.root.display()))?;
+    Ok(Some(files))
 }

@@ -101,6 +101,8 @@ pub struct MapOptions {
     pub log: bool,
     /// Replaces the first title line.
     pub title: Option<String>,
+    /// Leaves poses whose index is below this value blank (e.g. kx ≥ 150 kN/m, §4.1.2).
+    pub min: Option<f64>,
 }
 
 /// What [`draw_map`] drew.
@@ -401,7 +403,12 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
     let dy = sy.or(sx).unwrap_or(0.01).abs();
 
     let cells: Vec<(f64, f64, f64)> = (0..xs.len())
-        .filter(|&k| status[k] && vals[k].is_finite() && (!o.log || vals[k] > 0.0))
+        .filter(|&k| {
+            status[k]
+                && vals[k].is_finite()
+                && (!o.log || vals[k] > 0.0)
+                && o.min.is_none_or(|m| vals[k] >= m)
+        })
         .map(|k| (xs[k], ys[k], vals[k]))
         .collect();
     let scale = Scale::spanning(cells.iter().map(|c| c.2), o.log);
@@ -470,6 +477,13 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
             .title
             .clone()
             .unwrap_or_else(|| format!("Map of {}: {label}", o.index));
+        let l1 = match o.min {
+            Some(m) => {
+                let (div, u) = super::util::scaled_unit(unit, m.abs());
+                format!("{l1}, where {} ≥ {} {u}", o.index, h(m / div))
+            }
+            None => l1,
+        };
         let mut robot = format!("{} robot, {} cables", job.kind.to_uppercase(), job.n_cables);
         if let Some(m) = mass_text(spec.as_ref()) {
             robot.push_str(&format!(", {m}"));
@@ -484,6 +498,10 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
         );
         if let Some(a) = job.area {
             l3.push_str(&format!(", map area {} m²", h(a)));
+            if o.min.is_some() {
+                let shown = cells.len() as f64 * dx * dy;
+                l3.push_str(&format!(" ({} m² shown)", h(shown)));
+            }
         }
         l3.push_str(&format!("  ({} job {})", lake.name(), job.job_id));
         [l1, robot, l3]
@@ -558,7 +576,11 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
                 }))
                 .map_err(draw_err(out))?;
         } else {
-            let msg = "no pose of this job is in the stiffness map";
+            let msg = if o.min.is_some() {
+                "no pose of this job meets the minimum"
+            } else {
+                "no pose of this job is in the stiffness map"
+            };
             let (cx, cy) = chart.backend_coord(&((x0 + x1) / 2.0, (y0 + y1) / 2.0));
             let (ox, oy) = main.get_base_pixel();
             centred_text(

@@ -15,7 +15,7 @@ mod util;
 
 use std::path::Path;
 
-pub use spec::{draw_spec_plots, validate_plot_specs};
+pub use spec::{best_job, draw_spec_plots, validate_plot_specs};
 
 use crate::query::QueryError;
 

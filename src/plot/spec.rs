@@ -5,8 +5,10 @@
 //! [[plots]]
 //! kind = "map"                  # map | curve | surface
 //! index = ["kx", "ky"]          # map: one index or a list (one PNG each)
-//! job = 0                       # map: a job id, or jobs = [0, 3], or where = "SQL";
+//! job = 0                       # map: a job id, or jobs = [0, 3], or where = "SQL",
+//!                               #      or best = "area_req" (the job with the largest);
 //!                               #      none of them: every job (at most 64)
+//! min = 150e3                   # map: leave poses with the index below this blank
 //! file = "fig4_3_{index}_job{job}.png"   # optional; {index} {job} are filled in
 //! log = false                   # map/surface: logarithmic colour scale
 //! width = 900                   # optional image size in pixels
@@ -43,6 +45,7 @@ const MAX_MAPS: usize = 64;
 #[derive(Debug, Clone)]
 enum JobSel {
     All,
+    Best(String),
     Ids(Vec<u64>),
     Where(String),
 }
@@ -53,6 +56,7 @@ enum Kind {
         indices: Vec<String>,
         jobs: JobSel,
         log: bool,
+        min: Option<f64>,
     },
     Curve {
         x: String,
@@ -128,7 +132,7 @@ fn agg(t: &toml::Table, n: usize) -> Result<Agg> {
 fn parse_entry(n: usize, t: &toml::Table) -> Result<Entry> {
     let kind = required(t, n, "kind")?;
     let allowed: &[&str] = match kind.as_str() {
-        "map" => &["index", "job", "jobs", "where", "log"],
+        "map" => &["index", "job", "jobs", "where", "best", "log", "min"],
         "curve" => &["x", "y", "series", "where", "agg"],
         "surface" => &["x", "y", "z", "where", "agg", "log"],
         other => {
@@ -183,9 +187,10 @@ fn parse_entry(n: usize, t: &toml::Table) -> Result<Entry> {
                 t.contains_key("job"),
                 t.contains_key("jobs"),
                 filter.is_some(),
+                t.contains_key("best"),
             ];
             if sel.iter().filter(|b| **b).count() > 1 {
-                return Err(err(n, "job", "give only one of job, jobs and where"));
+                return Err(err(n, "job", "give only one of job, jobs, where and best"));
             }
             let id = |v: &toml::Value, f: &str| -> Result<u64> {
                 match v {
@@ -201,6 +206,8 @@ fn parse_entry(n: usize, t: &toml::Table) -> Result<Entry> {
                     .filter(|a| !a.is_empty())
                     .ok_or_else(|| err(n, "jobs", "expected a non-empty list of job ids"))?;
                 JobSel::Ids(a.iter().map(|v| id(v, "jobs")).collect::<Result<_>>()?)
+            } else if let Some(b) = string(t, n, "best")? {
+                JobSel::Best(b)
             } else if let Some(f) = filter {
                 let _ = polars::sql::sql_expr(&f)
                     .map_err(|e| err(n, "where", format!("not an SQL expression: {e}")))?;
@@ -208,10 +215,20 @@ fn parse_entry(n: usize, t: &toml::Table) -> Result<Entry> {
             } else {
                 JobSel::All
             };
+            let min = match t.get("min") {
+                None => None,
+                Some(v) => Some(
+                    v.as_float()
+                        .or_else(|| v.as_integer().map(|i| i as f64))
+                        .filter(|m| m.is_finite())
+                        .ok_or_else(|| err(n, "min", "expected a number"))?,
+                ),
+            };
             Kind::Map {
                 indices,
                 jobs,
                 log: boolean(t, n, "log")?,
+                min,
             }
         }
         "curve" => Kind::Curve {
@@ -326,6 +343,11 @@ fn job_ids(lake: &Lake, n: usize, sel: &JobSel) -> Result<Vec<u64>> {
     let lf = lake.scan(Table::Jobs)?;
     let lf = match sel {
         JobSel::Ids(v) => return Ok(v.clone()),
+        JobSel::Best(c) => {
+            return best_job(lake, c)
+                .map(|j| vec![j])
+                .map_err(|e| err(n, "best", e.to_string()));
+        }
         JobSel::All => lf,
         JobSel::Where(f) => {
             let schema = lake.schema(Table::Jobs)?;
@@ -355,6 +377,30 @@ fn job_ids(lake: &Lake, n: usize, sel: &JobSel) -> Result<Vec<u64>> {
     Ok(ids)
 }
 
+/// The job with the largest `column` (ties: the smallest job id).
+pub fn best_job(lake: &Lake, column: &str) -> Result<u64> {
+    let schema = lake.schema(Table::Jobs)?;
+    let e = crate::query::resolve(&schema, Table::Jobs, column, "best")?;
+    let df = lake
+        .scan(Table::Jobs)?
+        .select([
+            col("job_id").cast(DataType::UInt64),
+            e.cast(DataType::Float64).alias("v"),
+        ])
+        .sort_by_exprs(
+            [col("v"), col("job_id")],
+            SortMultipleOptions::default()
+                .with_order_descending_multi([true, false])
+                .with_nulls_last(true),
+        )
+        .limit(1)
+        .collect()?;
+    df.column("job_id")?
+        .u64()?
+        .get(0)
+        .ok_or_else(|| PlotError::Empty("the jobs table is empty".into()))
+}
+
 /// Draws every `[[plots]]` entry for the lake at `lake_dir` (`<out>/<name>`) into
 /// `<lake_dir>/plots/`, returning the files written in order.
 pub fn draw_spec_plots(lake_dir: &Path, plots: &[toml::Table]) -> Result<Vec<PathBuf>> {
@@ -380,7 +426,12 @@ pub fn draw_spec_plots(lake_dir: &Path, plots: &[toml::Table]) -> Result<Vec<Pat
             other => err(e.n, "kind", other.to_string()),
         };
         match &e.kind {
-            Kind::Map { indices, jobs, log } => {
+            Kind::Map {
+                indices,
+                jobs,
+                log,
+                min,
+            } => {
                 let ids = job_ids(&lake, e.n, jobs)?;
                 let many = ids.len() * indices.len() > 1;
                 for index in indices {
@@ -407,6 +458,7 @@ pub fn draw_spec_plots(lake_dir: &Path, plots: &[toml::Table]) -> Result<Vec<Pat
                             size,
                             log: *log,
                             title: e.title.clone(),
+                            min: *min,
                         };
                         draw_map(&lake, &o, &path).map_err(wrap)?;
                         written.push(path);

@@ -185,8 +185,12 @@ impl Scale {
 /// A unit with a prefix that keeps tick labels short: returns `(divide by, unit text)`.
 /// `N/m` at 2e5 → `(1e3, "kN/m")`; `m/N` at 3e-6 → `(1e-6, "µm/N")`; others → `×10ⁿ`.
 pub fn scaled_unit(unit: &str, max_abs: f64) -> (f64, String) {
+    let unit = if unit == "1" { "" } else { unit };
     let pretty = crate::query::columns::pretty_unit(unit);
     if !(max_abs.is_finite() && max_abs > 0.0) {
+        return (1.0, pretty);
+    }
+    if unit.is_empty() && (1e-2..1e4).contains(&max_abs) {
         return (1.0, pretty);
     }
     let e3 = ((max_abs.log10() / 3.0).floor() as i32).clamp(-3, 3);
@@ -214,10 +218,10 @@ pub fn scaled_unit(unit: &str, max_abs: f64) -> (f64, String) {
             return (10f64.powi(6 * e6), format!("{p}{pretty}"));
         }
     }
-    if lead("N") || lead("J") || lead("m") || lead("rad") {
-        if let Some(p) = prefix(e3) {
-            return (10f64.powi(3 * e3), format!("{p}{pretty}"));
-        }
+    if (lead("N") || lead("J") || lead("m") || lead("rad"))
+        && let Some(p) = prefix(e3)
+    {
+        return (10f64.powi(3 * e3), format!("{p}{pretty}"));
     }
     let e = 3 * e3;
     let text = if pretty.is_empty() {
@@ -394,7 +398,7 @@ pub fn colour_bar(
 
 /// About `n` round tick values covering [lo, hi].
 pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return vec![lo];
     }
     let raw = (hi - lo) / n.max(1) as f64;

@@ -357,7 +357,7 @@ mod tests {
 
     #[test]
     fn human_numbers_are_short() {
-        assert_eq!(human_f64(0.70710678), "0.707107");
+        assert_eq!(human_f64(0.123456789), "0.123457");
         assert_eq!(human_f64(1.75), "1.75");
         assert_eq!(human_f64(123456.7), "123457");
         assert_eq!(human_f64(2.5e6), "2.5e6");

@@ -104,7 +104,7 @@ y = { start = -1.0, stop = 1.0, step = 0.05 }
 poses = true
 "#;
 
-/// Writes `spec` into `dir` and runs it into `dir/lake`; returns the lake folder
+/// Writes `spec` into `dir` and runs `cdpr sweep` on it into `dir/lake`; returns the lake folder
 /// `dir/lake/<name>`.
 pub fn sweep(dir: &Path, spec: &str) -> PathBuf {
     let name = spec
@@ -116,15 +116,13 @@ pub fn sweep(dir: &Path, spec: &str) -> PathBuf {
     let spec_path = dir.join(format!("{name}.toml"));
     std::fs::write(&spec_path, spec).unwrap();
     let out = dir.join("lake");
-    let spec = cdpr::sweep::Spec::from_file(&spec_path).expect("test spec parses");
-    let plan = cdpr::sweep::Plan::new(&spec).expect("test spec plans");
-    let cfg = cdpr::sweep::RunConfig {
-        out: out.clone(),
-        shard: Default::default(),
-        mode: cdpr::sweep::Mode::Auto,
-        force: false,
-    };
-    cdpr::sweep::run::run(&plan, &cfg, &|_, _| {}).expect("test sweep runs");
+    ok(&[
+        "sweep",
+        spec_path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
     out.join(name)
 }
 
