@@ -24,7 +24,8 @@ pub struct QueryArgs {
     /// (1 per group), all for csv/json (1 per group).
     #[arg(long)]
     pub top: Option<usize>,
-    /// Sort by this column, largest first. List elements: rail4_at, anchor2_x, tau1.
+    /// Sort by this column, largest first (jobs default: area). List elements: rail4_at,
+    /// anchor2_x, tau1.
     #[arg(long)]
     pub by: Option<String>,
     /// Sort smallest first.
@@ -84,10 +85,16 @@ pub fn run(a: QueryArgs) -> anyhow::Result<()> {
         None if format == OutputFormat::Table => Some(10),
         None => None,
     };
+    // "The best jobs": by map area unless told otherwise.
+    let by = match (&a.by, table) {
+        (Some(b), _) => Some(b.clone()),
+        (None, Table::Jobs) if lake.schema(table)?.contains("area") => Some("area".to_string()),
+        (None, _) => None,
+    };
     let q = Query {
         table,
         filter: a.filter.clone(),
-        by: a.by.clone(),
+        by,
         ascending: a.asc,
         top,
         group_by: a.group_by.clone(),

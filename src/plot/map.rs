@@ -450,9 +450,6 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
             }
         }
     }
-    let pad = 0.06 * (x1 - x0).max(y1 - y0).max(1e-6);
-    let (mut x0, mut x1, mut y0, mut y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-
     // Layout: title band, then the chart (equal axis scales) and the colour bar.
     let size = o.size.check()?;
     let (w, hgt) = (size.width as i32, size.height as i32);
@@ -461,6 +458,10 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
     let (margin, xlab, ylab) = (14, 48, 72);
     let pw = (w - bar_w - 2 * margin - ylab).max(10) as f64;
     let ph = (hgt - title_h - 2 * margin - xlab).max(10) as f64;
+    // Room around the extent for the anchor labels: 6 % of it, and at least ~34 px.
+    let reach = (x1 - x0).max(y1 - y0).max(1e-6);
+    let pad = (0.06 * reach).max(34.0 * reach / (pw.min(ph) - 68.0).max(10.0));
+    let (mut x0, mut x1, mut y0, mut y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
     let (dw, dh) = (x1 - x0, y1 - y0);
     if dw / dh < pw / ph {
         let nw = dh * pw / ph;
@@ -617,9 +618,12 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
                 continue;
             }
             let n = i + 1;
-            let (color, text) = match failed {
-                Some((f, what)) if f == n => (RGBColor(200, 0, 0), format!("{n} ({what})")),
-                _ => (RGBColor(0, 0, 0), n.to_string()),
+            // A failed (or jammed) cable's anchor: red and crossed; the title says which.
+            let is_failed = matches!(failed, Some((f, _)) if f == n);
+            let (color, text) = if is_failed {
+                (RGBColor(200, 0, 0), n.to_string())
+            } else {
+                (RGBColor(0, 0, 0), n.to_string())
             };
             let (ux, uy) = {
                 let (vx, vy) = (ax - gx, ay - gy);
@@ -659,6 +663,15 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
                         + Text::new(text, off, style),
                 ))
                 .map_err(draw_err(out))?;
+            if is_failed {
+                chart
+                    .draw_series(std::iter::once(Cross::new(
+                        (ax, ay),
+                        11,
+                        color.stroke_width(2),
+                    )))
+                    .map_err(draw_err(out))?;
+            }
         }
         if let Some(s) = scale {
             let (_, py) = chart.plotting_area().get_pixel_range();

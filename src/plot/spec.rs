@@ -327,6 +327,21 @@ fn fill(template: &str, index: &str, job: u64) -> String {
         .replace("{job}", &job.to_string())
 }
 
+/// The file of one map from a template: placeholders filled in, and the missing ones
+/// appended when one entry draws several indices or jobs (so files never collide).
+fn map_file(template: &str, index: &str, job: u64, many_index: bool, many_jobs: bool) -> String {
+    let f = fill(template, index, job);
+    let stem = f.strip_suffix(".png").unwrap_or(&f).to_string();
+    let mut stem = stem;
+    if many_index && !template.contains("{index}") {
+        stem.push_str(&format!("_{index}"));
+    }
+    if many_jobs && !template.contains("{job}") {
+        stem.push_str(&format!("_job{job}"));
+    }
+    format!("{stem}.png")
+}
+
 fn sanitize(s: &str) -> String {
     s.chars()
         .map(|c| {
@@ -433,22 +448,10 @@ pub fn draw_spec_plots(lake_dir: &Path, plots: &[toml::Table]) -> Result<Vec<Pat
                 min,
             } => {
                 let ids = job_ids(&lake, e.n, jobs)?;
-                let many = ids.len() * indices.len() > 1;
                 for index in indices {
                     for &job in &ids {
                         let name = match &e.file {
-                            Some(t) => {
-                                let mut f = fill(t, index, job);
-                                // Several files from one template without placeholders.
-                                if many
-                                    && !(t.contains("{job}")
-                                        && (indices.len() == 1 || t.contains("{index}")))
-                                {
-                                    let stem = f.trim_end_matches(".png").to_string();
-                                    f = format!("{stem}_{index}_job{job}.png");
-                                }
-                                f
-                            }
+                            Some(t) => map_file(t, index, job, indices.len() > 1, ids.len() > 1),
                             None => format!("map_{index}_job{job}.png"),
                         };
                         let path = dir.join(name);
@@ -586,6 +589,10 @@ mod tests {
     #[test]
     fn file_templates() {
         assert_eq!(fill("f_{index}_{job}.png", "kx", 3), "f_kx_3.png");
+        assert_eq!(map_file("f_{index}.png", "kx", 0, true, false), "f_kx.png");
+        assert_eq!(map_file("f.png", "kx", 2, true, true), "f_kx_job2.png");
+        assert_eq!(map_file("f_{job}.png", "ky", 2, true, true), "f_2_ky.png");
+        assert_eq!(map_file("f.png", "ky", 2, false, false), "f.png");
         assert_eq!(sanitize("rail_at[4]"), "rail_at_4_");
     }
 }

@@ -414,21 +414,24 @@ pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 }
 
 fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
-    let mut v = Vec::new();
     let e0 = lo.log10().floor() as i32;
     let e1 = hi.log10().ceil() as i32;
-    let mults: &[f64] = if e1 - e0 <= 2 {
-        &[1.0, 2.0, 5.0]
-    } else {
-        &[1.0]
-    };
-    for e in e0..=e1 {
-        for m in mults {
-            let t = m * 10f64.powi(e);
-            if t >= lo * (1.0 - 1e-9) && t <= hi * (1.0 + 1e-9) {
-                v.push(t);
+    let pick = |mults: &[f64]| -> Vec<f64> {
+        let mut v = Vec::new();
+        for e in e0..=e1 {
+            for m in mults {
+                let t = m * 10f64.powi(e);
+                if t >= lo * (1.0 - 1e-9) && t <= hi * (1.0 + 1e-9) {
+                    v.push(t);
+                }
             }
         }
+        v
+    };
+    // Decades; with 2 and 5 added when decades alone give fewer than 4 ticks.
+    let mut v = pick(&[1.0]);
+    if v.len() < 4 {
+        v = pick(&[1.0, 2.0, 5.0]);
     }
     if v.len() < 2 {
         v = vec![lo, hi];
