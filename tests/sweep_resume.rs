@@ -194,7 +194,7 @@ fn a_different_spec_is_refused_unless_overwrite() {
     let same = write_spec(
         dir.path(),
         "rect.toml",
-        &format!("# a comment\n{RECT_2T}\n[[plots]]\nkind = \"map\"\n"),
+        &format!("# a comment\n{RECT_2T}\n[[plots]]\nkind = \"curve\"\nx = \"fx\"\ny = \"area\"\n"),
     );
     let s = cdpr_ok(&["sweep", same.to_str().unwrap(), "--out", out_s]);
     assert!(

@@ -390,7 +390,25 @@ pub fn run(lake: &Lake, q: &Query) -> Result<Answer> {
         c.u64()?.get(0).unwrap_or(0)
     };
 
-    let mut lf = filtered.select(exprs);
+    // Sort and cut on a narrow frame (job id, group keys, sort key) first; the wide
+    // rows (lists, parameters) are then read only for the jobs kept. On the jobs table,
+    // whose job ids are unique, this keeps a top-N over 10^6 jobs cheap.
+    let two_phase = q.table == Table::Jobs && schema.contains("job_id") && q.top.is_some();
+    let sel_exprs = if two_phase {
+        let mut n: Vec<String> = q.group_by.clone();
+        if let Some(by) = &q.by {
+            push(by, &mut n);
+        }
+        push("job_id", &mut n);
+        let e: Vec<Expr> = n
+            .iter()
+            .map(|c| exprs[names.iter().position(|m| m == c).unwrap_or(usize::MAX)].clone())
+            .collect::<Vec<_>>();
+        e
+    } else {
+        exprs.clone()
+    };
+    let mut lf = filtered.select(sel_exprs);
     if let Some(by) = &q.by {
         let opts = SortMultipleOptions::default()
             .with_order_descending(!q.ascending)
@@ -405,13 +423,56 @@ pub fn run(lake: &Lake, q: &Query) -> Result<Answer> {
     } else {
         let keys: Vec<Expr> = q.group_by.iter().map(|g| col(g.as_str())).collect();
         lf = lf.group_by_stable(keys).head(q.top);
-        let order: Vec<Expr> = names.iter().map(|n| col(n.as_str())).collect();
-        lf = lf.select(order);
     }
-    Ok(Answer {
-        frame: lf.collect()?,
-        matched,
-    })
+    if !two_phase {
+        let order: Vec<Expr> = names.iter().map(|n| col(n.as_str())).collect();
+        return Ok(Answer {
+            frame: lf.select(order).collect()?,
+            matched,
+        });
+    }
+    let kept = lf
+        .select([col("job_id").cast(DataType::UInt64)])
+        .collect()?;
+    let ids: Vec<u64> = kept.column("job_id")?.u64()?.into_no_null_iter().collect();
+    let mut wide_exprs = exprs.clone();
+    wide_exprs.push(col("job_id").cast(DataType::UInt64).alias("__job"));
+    let wide = lake
+        .scan(q.table)?
+        .filter(id_filter(&ids))
+        .select(wide_exprs)
+        .collect()?;
+    let pos: std::collections::HashMap<u64, IdxSize> = wide
+        .column("__job")?
+        .u64()?
+        .into_no_null_iter()
+        .enumerate()
+        .rev()
+        .map(|(i, id)| (id, i as IdxSize))
+        .collect();
+    let idx: Vec<IdxSize> = ids.iter().filter_map(|id| pos.get(id).copied()).collect();
+    let mut frame = wide.take(&IdxCa::from_vec("idx".into(), idx))?;
+    frame = frame.drop("__job")?;
+    Ok(Answer { frame, matched })
+}
+
+/// A filter keeping the given job ids. For a few ids it is an OR of equalities, which
+/// the Parquet scan can match against row-group statistics (skipping row groups).
+fn id_filter(ids: &[u64]) -> Expr {
+    if ids.is_empty() {
+        return lit(false);
+    }
+    if ids.len() <= 64 {
+        let mut e = col("job_id").eq(lit(ids[0]));
+        for &id in &ids[1..] {
+            e = e.or(col("job_id").eq(lit(id)));
+        }
+        return e;
+    }
+    col("job_id").cast(DataType::UInt64).is_in(
+        lit(Series::new("ids".into(), ids.to_vec())).implode(true),
+        false,
+    )
 }
 
 /// Whether `sql` names `table` as a word (outside quotes).
