@@ -132,29 +132,43 @@ fn mask(
     Ok(BooleanArray::from(keep))
 }
 
-/// Appends one row of `array` (at `row`) to `line`, `width` fields for lists.
-fn push_field(line: &mut Vec<String>, a: &dyn Array, row: usize, width: usize) -> Result<()> {
+/// Appends `,value` for one row of `a` (at `row`) to `buf`; `width` fields for lists.
+fn push_field(buf: &mut String, a: &dyn Array, row: usize, width: usize) -> Result<()> {
+    use std::fmt::Write as _;
     macro_rules! num {
-        ($t:ty, $f:expr) => {{
+        ($t:ty, |$v:ident| $f:expr) => {{
             let a = a.as_any().downcast_ref::<$t>().expect("type checked");
-            line.push(if a.is_null(row) {
-                String::new()
+            buf.push(',');
+            if !a.is_null(row) {
+                let $v = a.value(row);
+                $f;
+            }
+        }};
+    }
+    macro_rules! text {
+        ($t:ty) => {{
+            num!($t, |v| if v.contains([',', '"', '\n', '\r']) {
+                buf.push_str(&csv_quote(v))
             } else {
-                $f(a.value(row))
-            });
+                buf.push_str(v)
+            })
         }};
     }
     match a.data_type() {
-        ADataType::UInt64 => num!(UInt64Array, |v: u64| v.to_string()),
-        ADataType::UInt32 => num!(UInt32Array, |v: u32| v.to_string()),
-        ADataType::Int64 => num!(Int64Array, |v: i64| v.to_string()),
-        ADataType::Int32 => num!(Int32Array, |v: i32| v.to_string()),
-        ADataType::Float64 => num!(Float64Array, exact_f64),
-        ADataType::Float32 => num!(Float32Array, |v: f32| exact_f64(v as f64)),
-        ADataType::Boolean => num!(BooleanArray, |v: bool| v.to_string()),
-        ADataType::Utf8 => num!(StringArray, csv_quote),
-        ADataType::LargeUtf8 => num!(LargeStringArray, csv_quote),
-        ADataType::Utf8View => num!(StringViewArray, csv_quote),
+        ADataType::UInt64 => num!(UInt64Array, |v| write!(buf, "{v}").expect("to a String")),
+        ADataType::UInt32 => num!(UInt32Array, |v| write!(buf, "{v}").expect("to a String")),
+        ADataType::Int64 => num!(Int64Array, |v| write!(buf, "{v}").expect("to a String")),
+        ADataType::Int32 => num!(Int32Array, |v| write!(buf, "{v}").expect("to a String")),
+        ADataType::Float64 => num!(Float64Array, |v| push_f64(buf, v)),
+        ADataType::Float32 => num!(Float32Array, |v| push_f64(buf, v as f64)),
+        ADataType::Boolean => num!(BooleanArray, |v| buf.push_str(if v {
+            "true"
+        } else {
+            "false"
+        })),
+        ADataType::Utf8 => text!(StringArray),
+        ADataType::LargeUtf8 => text!(LargeStringArray),
+        ADataType::Utf8View => text!(StringViewArray),
         ADataType::List(_) | ADataType::LargeList(_) => {
             let inner: Option<ArrayRef> = if a.is_null(row) {
                 None
@@ -167,20 +181,19 @@ fn push_field(line: &mut Vec<String>, a: &dyn Array, row: usize, width: usize) -
                     .expect("type checked");
                 Some(l.value(row))
             };
-            match inner {
-                None => line.extend(std::iter::repeat_n(String::new(), width)),
-                Some(v) => {
-                    if v.len() > width {
-                        return Err(QueryError::Invalid(format!(
-                            "a list of {} elements is longer than the lake's n_cables ({width})",
-                            v.len()
-                        )));
-                    }
-                    for i in 0..v.len() {
-                        push_field(line, v.as_ref(), i, 0)?;
-                    }
-                    line.extend(std::iter::repeat_n(String::new(), width - v.len()));
+            let n = inner.as_ref().map_or(0, |v| v.len());
+            if n > width {
+                return Err(QueryError::Invalid(format!(
+                    "a list of {n} elements is longer than the lake's n_cables ({width})"
+                )));
+            }
+            if let Some(v) = inner {
+                for i in 0..n {
+                    push_field(buf, v.as_ref(), i, 0)?;
                 }
+            }
+            for _ in n..width {
+                buf.push(',');
             }
         }
         other => {
@@ -190,6 +203,16 @@ fn push_field(line: &mut Vec<String>, a: &dyn Array, row: usize, width: usize) -
         }
     }
     Ok(())
+}
+
+/// Appends a float exactly (as [`exact_f64`]) without allocating.
+fn push_f64(buf: &mut String, x: f64) {
+    use std::fmt::Write as _;
+    if x.is_finite() {
+        write!(buf, "{x:?}").expect("to a String");
+    } else {
+        buf.push_str(&exact_f64(x));
+    }
 }
 
 /// Streams `table` (filtered by the SQL `WHERE` expression `filter`) as CSV into `w`.
@@ -231,7 +254,6 @@ pub fn export_csv(
         scanned: 0,
         columns: 0,
     };
-    let mut line: Vec<String> = Vec::new();
     let mut text = String::new();
     for path in &files {
         let f = File::open(path).map_err(|source| QueryError::Io {
@@ -278,19 +300,13 @@ pub fn export_csv(
             };
             let cols = batch.columns();
             for row in 0..batch.num_rows() {
-                line.clear();
-                for c in cols {
-                    push_field(&mut line, c.as_ref(), row, width)?;
-                }
                 text.clear();
-                for (i, s) in line.iter().enumerate() {
-                    if i > 0 {
-                        text.push(',');
-                    }
-                    text.push_str(s);
+                for c in cols {
+                    push_field(&mut text, c.as_ref(), row, width)?;
                 }
                 text.push('\n');
-                w.write_all(text.as_bytes()).map_err(io)?;
+                // Each field was written as `,value`: drop the first comma.
+                w.write_all(&text.as_bytes()[1..]).map_err(io)?;
             }
             stats.rows += batch.num_rows() as u64;
         }
