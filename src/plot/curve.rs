@@ -178,6 +178,42 @@ pub(crate) fn ordered_bits(x: f64) -> u64 {
     if b >> 63 == 1 { !b } else { b | (1 << 63) }
 }
 
+/// The plot corner whose box (40 % × 35 % of the axes) holds the fewest points,
+/// for the legend.
+fn legend_corner(
+    lines: &[Line],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> SeriesLabelPosition {
+    let (bw, bh) = (0.4 * (x1 - x0), 0.35 * (y1 - y0));
+    let count = |left: bool, top: bool| -> usize {
+        let (xa, xb) = if left { (x0, x0 + bw) } else { (x1 - bw, x1) };
+        let (ya, yb) = if top { (y1 - bh, y1) } else { (y0, y0 + bh) };
+        // Points and the segments' midpoints, so a line crossing the box counts too.
+        lines
+            .iter()
+            .flat_map(|l| {
+                let mids = l
+                    .points
+                    .windows(2)
+                    .map(|w| ((w[0].0 + w[1].0) / 2.0, (w[0].1 + w[1].1) / 2.0));
+                l.points.iter().copied().chain(mids).collect::<Vec<_>>()
+            })
+            .filter(|&(x, y)| x >= xa && x <= xb && y >= ya && y <= yb)
+            .count()
+    };
+    [
+        (SeriesLabelPosition::UpperRight, count(false, true)),
+        (SeriesLabelPosition::UpperLeft, count(true, true)),
+        (SeriesLabelPosition::LowerRight, count(false, false)),
+        (SeriesLabelPosition::LowerLeft, count(true, false)),
+    ]
+    .into_iter()
+    .min_by_key(|(_, n)| *n)
+    .map(|(p, _)| p)
+    .unwrap_or(SeriesLabelPosition::UpperRight)
+}
+
 /// Draws the curve plot into the PNG `out`; returns the lines drawn.
 pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>> {
     let (lines, shared) = curve_lines(lake, o)?;
@@ -295,7 +331,7 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>
         if n_lines > 1 {
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(legend_corner(&lines, (x0, x1), (y0, y1)))
                 .label_font((FONT, 14))
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(150, 150, 150))

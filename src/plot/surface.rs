@@ -176,6 +176,7 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
     let size = o.size.check()?;
     let (w, hgt) = (size.width as i32, size.height as i32);
     let bar_w = 140.min(w / 4);
+    let (few_x, few_y) = (g.xs.len() <= 24, g.ys.len() <= 24);
     write_png(out, size, |root| {
         let (head, body) = root.split_vertically(62.min(hgt / 4));
         centred_text(
@@ -211,12 +212,37 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
             .y_desc(yl.as_str())
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 16))
-            .x_labels(10)
-            .y_labels(8)
+            // Few distinct values: label the cells themselves (drawn below), not the edges.
+            .x_labels(if few_x { 0 } else { 10 })
+            .y_labels(if few_y { 0 } else { 8 })
             .x_label_formatter(&|v| tick(*v, xr))
             .y_label_formatter(&|v| tick(*v, yr))
             .draw()
             .map_err(draw_err(out))?;
+        let label = TextStyle::from((FONT, 15).into_font());
+        use plotters::style::text_anchor::{HPos, Pos, VPos};
+        if few_x {
+            let step = g.xs.len().div_ceil(12).max(1);
+            for &x in g.xs.iter().step_by(step) {
+                let (px, py) = chart.backend_coord(&(x, y0));
+                root.draw(&PathElement::new(vec![(px, py), (px, py + 5)], BLACK))
+                    .map_err(draw_err(out))?;
+                let st = label.pos(Pos::new(HPos::Center, VPos::Top));
+                root.draw_text(&crate::query::format::human_f64(x), &st, (px, py + 8))
+                    .map_err(draw_err(out))?;
+            }
+        }
+        if few_y {
+            let step = g.ys.len().div_ceil(12).max(1);
+            for &y in g.ys.iter().step_by(step) {
+                let (px, py) = chart.backend_coord(&(x0, y));
+                root.draw(&PathElement::new(vec![(px - 5, py), (px, py)], BLACK))
+                    .map_err(draw_err(out))?;
+                let st = label.pos(Pos::new(HPos::Right, VPos::Center));
+                root.draw_text(&crate::query::format::human_f64(y), &st, (px - 8, py))
+                    .map_err(draw_err(out))?;
+            }
+        }
         let mut rects = Vec::new();
         for (j, row) in g.z.iter().enumerate() {
             for (i, v) in row.iter().enumerate() {

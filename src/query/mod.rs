@@ -62,9 +62,9 @@ pub enum QueryError {
     /// The folder is not a lake.
     #[error(
         "{path}: not a lake (no jobs/*.parquet inside). Pass the folder `cdpr sweep` wrote, \
-         <out>/<name> (it holds spec.toml and jobs/)"
+         <out>/<name> (it holds spec.toml and jobs/){hint}"
     )]
-    NotALake { path: String },
+    NotALake { path: String, hint: String },
     /// The poses table was asked for but the sweep did not write it.
     #[error(
         "the lake {path} has no poses table (no poses/*.parquet); rerun the sweep with \
@@ -119,8 +119,23 @@ impl Lake {
             dir: dir.as_ref().to_path_buf(),
         };
         if lake.files(Table::Jobs)?.is_empty() {
+            // Pointed at <out>? Name the lakes inside.
+            let mut inside: Vec<String> = std::fs::read_dir(&lake.dir)
+                .into_iter()
+                .flatten()
+                .flatten()
+                .filter(|e| e.path().join("jobs").is_dir())
+                .map(|e| e.path().display().to_string())
+                .collect();
+            inside.sort();
+            let hint = if inside.is_empty() {
+                String::new()
+            } else {
+                format!("; lakes in this folder: {}", inside.join(", "))
+            };
             return Err(QueryError::NotALake {
                 path: lake.dir.display().to_string(),
+                hint,
             });
         }
         Ok(lake)
@@ -193,6 +208,7 @@ impl Lake {
                 },
                 Table::Jobs => QueryError::NotALake {
                     path: self.dir.display().to_string(),
+                    hint: String::new(),
                 },
             });
         }
