@@ -30,6 +30,14 @@ fn duckdb(sql: &str) -> Vec<Vec<serde_json::Value>> {
     serde_json::from_slice(&o.stdout).unwrap()
 }
 
+fn duckdb_max_kx(lake: &Path) -> f64 {
+    let r = duckdb(&format!(
+        "SELECT MAX(kx) FROM read_parquet('{}/poses/*.parquet') WHERE status = 'feasible'",
+        lake.display()
+    ));
+    r[0][0].as_f64().unwrap()
+}
+
 fn json(out: &str) -> Vec<serde_json::Value> {
     serde_json::from_str::<serde_json::Value>(out)
         .unwrap()
@@ -282,6 +290,40 @@ fn table_output_is_readable_and_errors_name_columns() {
         "{header}"
     );
     assert!(header.contains("area_m2"), "{header}");
+
+    // The poses table, on request: the stiffest feasible poses, by kx.
+    let out = ok(&[
+        "query",
+        l,
+        "--table",
+        "poses",
+        "--where",
+        "status = 'feasible'",
+        "--by",
+        "kx",
+        "--top",
+        "3",
+        "--format",
+        "csv",
+        "--columns",
+        "job_id,x,y",
+    ]);
+    let rows: Vec<f64> = out
+        .lines()
+        .skip(1)
+        .map(|r| r.rsplit(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(out.lines().next(), Some("job_id,x_m,y_m,kx_N_per_m"));
+    assert_eq!(rows.len(), 3);
+    assert!(
+        rows.windows(2).all(|w| w[0] >= w[1]),
+        "sorted by kx: {rows:?}"
+    );
+    let best = duckdb_max_kx(&lake);
+    assert!(
+        (rows[0] - best).abs() <= 1e-9 * best,
+        "top kx within 1e-9 of DuckDB's max"
+    );
 
     let e = fails(&["query", l, "--by", "aera"]);
     assert!(
