@@ -155,16 +155,11 @@ pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), 
     let hash = spec.hash();
     let existed = lake.exists();
     if existed && cfg.mode != Mode::Overwrite {
-        let sp = lake.spec_path();
-        let old = match std::fs::read_to_string(&sp) {
-            Ok(t) => Some(super::spec::hash_text(&t).map_err(|m| {
-                SweepError::Refused(format!(
-                    "{}: cannot read the lake's spec ({m}); rerun with --overwrite to start over",
-                    sp.display()
-                ))
-            })?),
-            Err(_) => None,
-        };
+        let old = lake.spec_hash().map_err(|e| {
+            SweepError::Refused(format!(
+                "cannot read the lake's spec ({e}); rerun with --overwrite to start over"
+            ))
+        })?;
         match old {
             Some(h) if h == hash => {}
             Some(h) => {
@@ -213,7 +208,7 @@ pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), 
 struct Written {
     batch: u64,
     jobs: arrow::array::RecordBatch,
-    poses: Option<Vec<arrow::array::RecordBatch>>,
+    poses: Option<Vec<PoseRows>>,
     meta: Vec<(String, String)>,
     poses_meta: Vec<(String, String)>,
 }
@@ -283,12 +278,12 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
     let result: Result<(), SweepError> = std::thread::scope(|s| {
         let writer = s.spawn(move || -> Result<(), SweepError> {
             for w in rx {
-                if let Some(p) = &w.poses {
-                    let schema = TableSchema::poses().arrow();
-                    lake::write_parquet_atomic(
+                if let Some(p) = w.poses {
+                    // Converted here, one chunk at a time, while the next batch computes.
+                    lake::write_parquet_atomic_iter(
                         &writer_lake.poses_part(w.batch),
-                        schema,
-                        p,
+                        TableSchema::poses().arrow(),
+                        p.into_iter().map(poses_batch),
                         &w.poses_meta,
                     )?;
                 }
@@ -332,19 +327,21 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                 .collect();
             out.degenerate += jobs.iter().filter(|j| j.oriented.is_none()).count() as u64;
             let want_poses = spec.poses;
-            let parts: Vec<(Acc, Option<PoseRows>)> = (0..jobs.len() * n_ch)
+            let parts: Vec<(Acc, Option<Box<PoseRows>>)> = (0..jobs.len() * n_ch)
                 .into_par_iter()
                 .map_init(Scratch::default, |scratch, w| {
                     let job = &jobs[w / n_ch];
                     let rows = chunk_range(&grid, (w % n_ch) as u32);
                     let n_poses = (rows.end - rows.start) as u64 * grid.nx as u64;
                     let mut pr = want_poses.then(|| {
-                        let mut p = PoseRows::with_capacity(n_cables, n_poses as usize);
+                        let mut p = Box::new(PoseRows::with_capacity(n_cables, n_poses as usize));
                         p.job = job.id;
                         p
                     });
                     let acc = match &job.oriented {
-                        Some(or) => evaluate_rows(or, &grid, &analysis, rows, scratch, pr.as_mut()),
+                        Some(or) => {
+                            evaluate_rows(or, &grid, &analysis, rows, scratch, pr.as_deref_mut())
+                        }
                         None => {
                             if let Some(p) = pr.as_mut() {
                                 p.push_degenerate(&grid, rows);
@@ -374,18 +371,12 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                 })
                 .collect();
             let jobs_rb = jobs_batch(spec.kind, &rows)?;
-            let poses_rb = if want_poses {
-                let mut v = Vec::with_capacity(parts.len());
-                for (_, p) in &parts {
-                    if let Some(p) = p {
-                        v.push(poses_batch(p)?);
-                    }
-                }
-                Some(v)
-            } else {
-                None
-            };
-            drop(parts);
+            let poses_rb = want_poses.then(|| {
+                parts
+                    .into_iter()
+                    .filter_map(|(_, p)| p.map(|b| *b))
+                    .collect()
+            });
             let batch_poses = jobs.len() as u64 * grid.points();
             let elapsed = tb.elapsed().as_secs_f64();
             let w = Written {
