@@ -342,3 +342,26 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>
     })?;
     Ok(lines)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn legend_goes_where_the_lines_are_not() {
+        // A line rising to the upper right: the legend goes to the upper left.
+        let l = Line {
+            label: "a".into(),
+            points: (0..=10).map(|i| (i as f64, (i * i) as f64)).collect(),
+        };
+        let p = legend_corner(&[l], (0.0, 10.0), (0.0, 100.0));
+        assert!(matches!(p, SeriesLabelPosition::UpperLeft), "{p:?}");
+    }
+
+    #[test]
+    fn ordered_bits_sort_like_numbers() {
+        let mut v = [3.5, -1.0, 0.0, -0.0, 2.0, -7.25];
+        v.sort_by_key(|x| ordered_bits(*x));
+        assert_eq!(v, [-7.25, -1.0, -0.0, 0.0, 2.0, 3.5]);
+    }
+}
