@@ -2,6 +2,9 @@
 use clap::{Parser, Subcommand};
 
 pub mod compact;
+pub mod export;
+pub mod plot;
+pub mod query;
 pub mod slurm;
 pub mod status;
 pub mod sweep;
@@ -20,6 +23,12 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Validate a sweep spec and show its jobs, poses and output size without computing.
     Plan(sweep::PlanArgs),
+    /// Best jobs of a lake (filter, sort, group) or SQL over its tables.
+    Query(query::QueryArgs),
+    /// Exports a lake table as CSV (streamed; lists flattened; headers with units).
+    Export(export::ExportArgs),
+    /// Draws PNG maps, curves and surfaces from a lake.
+    Plot(plot::PlotArgs),
     /// Write (and --submit) a Slurm job-array script that runs one sweep into one lake.
     Slurm(slurm::SlurmArgs),
     /// Show a lake's progress: jobs done per shard and overall, missing shards, throughput.
@@ -33,6 +42,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Sweep(a) => sweep::sweep(a),
         Command::Plan(a) => sweep::plan(a),
+        Command::Query(a) => query::run(a),
+        Command::Export(a) => export::run(a),
+        Command::Plot(a) => plot::run(a),
         Command::Slurm(a) => slurm::slurm(a),
         Command::Status(a) => status::status(a),
         Command::Compact(a) => compact::compact(a),
