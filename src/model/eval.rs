@@ -269,6 +269,10 @@ impl Oriented {
             out.status = st;
             return;
         }
+        // A failed (removed) or slack cable carries no tension.
+        for t in out.tau.iter_mut().take(r.n_def) {
+            *t = 0.0;
+        }
         for s in 0..geo.n.min(MAX_CABLES) {
             out.tau[slot[s] % MAX_CABLES] = ten.tau[s];
         }

@@ -759,6 +759,7 @@ fn motor_failure_masks_per_pose() {
                 assert_eq!(r.status, b.status);
                 if r.status.has_tensions() {
                     assert_eq!(r.tau[0], 0.0);
+                    assert_eq!(b.tau[0], 0.0, "a broken cable reports tension 0");
                     assert!(
                         (r.k - b.k).abs().max() <= 1e-12 * b.k.abs().max(),
                         "same K (rel 1e-12)"
