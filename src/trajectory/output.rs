@@ -1,0 +1,480 @@
+//! `trajectory.parquet` (schema `schemas/trajectory.v1.json`): one row per step.
+//!
+//! Written to a temporary name in the target folder and renamed, so a failed run leaves
+//! no partial file. The file's key-value metadata holds `cdpr.version`,
+//! `cdpr.schema = trajectory.v1` and `cdpr.spec` (the spec's TOML).
+use super::TrajectoryError;
+use super::plan::StepStatus;
+use arrow::array::{
+    Array, ArrayRef, Float64Array, Float64Builder, ListArray, ListBuilder, StringArray,
+    StringBuilder, UInt32Array, UInt32Builder, UInt64Array, UInt64Builder,
+};
+use arrow::datatypes::{DataType, Field, Schema};
+use arrow::record_batch::RecordBatch;
+use parquet::arrow::ArrowWriter;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::basic::Compression;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use std::path::Path;
+use std::sync::Arc;
+
+/// The schema name stored in `cdpr.schema`.
+pub const SCHEMA: &str = "trajectory.v1";
+
+/// One step of a planned trajectory (one row of the file).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryRow {
+    pub step: u32,
+    pub t: f64,
+    pub path_t: f64,
+    pub x: f64,
+    pub y: f64,
+    pub status: StepStatus,
+    pub anchor_deg: Vec<f64>,
+    pub anchor_x: Vec<f64>,
+    pub anchor_y: Vec<f64>,
+    pub tau: Option<Vec<f64>>,
+    pub kappa: f64,
+    pub ellipse_area: Option<f64>,
+    pub kx: Option<f64>,
+    pub ky: Option<f64>,
+    pub objective: Option<f64>,
+    pub failed_cable: Option<u32>,
+    pub fx: f64,
+    pub fy: f64,
+    pub evals: u64,
+}
+
+/// Columns: name, type, nullable, unit, description (the JSON schema file mirrors this).
+pub const COLUMNS: [(&str, &str, bool, &str, &str); 19] = [
+    ("step", "uint32", false, "", "Row number, from 0."),
+    (
+        "t",
+        "float64",
+        false,
+        "s",
+        "Clock time of the row (exceeds the path duration after emergency stops).",
+    ),
+    (
+        "path_t",
+        "float64",
+        false,
+        "s",
+        "Path time the platform is at (paused during emergency stops).",
+    ),
+    ("x", "float64", false, "m", "Platform x."),
+    ("y", "float64", false, "m", "Platform y."),
+    (
+        "status",
+        "utf8",
+        false,
+        "",
+        "tracking, emergency_stop (platform holds, anchors recover) or infeasible (no configuration on the rail holds the pose; the last row).",
+    ),
+    (
+        "anchor_deg",
+        "list<float64>",
+        false,
+        "deg",
+        "Rail angle of each anchor, in cable order, unwrapped (continuous in time, not reduced to [0, 360)).",
+    ),
+    (
+        "anchor_x",
+        "list<float64>",
+        false,
+        "m",
+        "Anchor x of each cable: centre_x + R cos(angle).",
+    ),
+    (
+        "anchor_y",
+        "list<float64>",
+        false,
+        "m",
+        "Anchor y of each cable: centre_y + R sin(angle).",
+    ),
+    (
+        "tau",
+        "list<float64>",
+        true,
+        "N",
+        "Cable tensions in cable order (0 for a failed cable); null unless tracking.",
+    ),
+    (
+        "kappa",
+        "float64",
+        false,
+        "1",
+        "Inverse condition number lambda_min/lambda_max of K; 0 unless tracking.",
+    ),
+    (
+        "ellipse_area",
+        "float64",
+        true,
+        "N^2/m^2",
+        "Stiffness-ellipse area pi*lambda_1*lambda_2; null unless tracking.",
+    ),
+    (
+        "kx",
+        "float64",
+        true,
+        "N/m",
+        "Directional stiffness along X, 1/C_xx; null unless tracking.",
+    ),
+    (
+        "ky",
+        "float64",
+        true,
+        "N/m",
+        "Directional stiffness along Y, 1/C_yy; null unless tracking.",
+    ),
+    (
+        "objective",
+        "float64",
+        true,
+        "",
+        "Value of the spec's objective (kappa, directional stiffness or ellipse area); null unless tracking.",
+    ),
+    (
+        "failed_cable",
+        "uint32",
+        true,
+        "",
+        "The failed cable (from 1) once the failure is active; null before.",
+    ),
+    (
+        "fx",
+        "float64",
+        false,
+        "N",
+        "Centrifugal force m v^2/r_c along X added to the load (0 when off or not tracking).",
+    ),
+    (
+        "fy",
+        "float64",
+        false,
+        "N",
+        "Centrifugal force along Y added to the load.",
+    ),
+    (
+        "evals",
+        "uint64",
+        false,
+        "",
+        "Pose evaluations the planner spent on this row.",
+    ),
+];
+
+fn data_type(t: &str) -> DataType {
+    match t {
+        "uint32" => DataType::UInt32,
+        "uint64" => DataType::UInt64,
+        "float64" => DataType::Float64,
+        "utf8" => DataType::Utf8,
+        "list<float64>" => DataType::List(Arc::new(Field::new_list_field(DataType::Float64, true))),
+        other => unreachable!("unknown column type {other}"),
+    }
+}
+
+/// The Arrow schema of `trajectory.v1`.
+pub fn schema() -> Schema {
+    Schema::new(
+        COLUMNS
+            .iter()
+            .map(|(name, t, nullable, _, _)| Field::new(*name, data_type(t), *nullable))
+            .collect::<Vec<_>>(),
+    )
+}
+
+/// The JSON text of `schemas/trajectory.v1.json` (same shape and key order as `jobs.v1.json`).
+pub fn schema_json() -> String {
+    let q = |s: &str| serde_json::to_string(s).expect("json string");
+    let mut out = String::from("{\n");
+    out += " \"table\": \"trajectory\",\n \"version\": 1,\n";
+    out += &format!(
+        " \"description\": {},\n \"columns\": [\n",
+        q("One row per step of a planned trajectory with moving anchors (cdpr trajectory).")
+    );
+    for (k, (name, t, nullable, unit, desc)) in COLUMNS.iter().enumerate() {
+        out += &format!(
+            "  {{\n   \"name\": {},\n   \"type\": {},\n   \"nullable\": {nullable},\n   \"unit\": {},\n   \"description\": {}\n  }}{}\n",
+            q(name),
+            q(t),
+            q(unit),
+            q(desc),
+            if k + 1 < COLUMNS.len() { "," } else { "" }
+        );
+    }
+    out += " ]\n}";
+    out
+}
+
+fn list(rows: &[TrajectoryRow], get: impl Fn(&TrajectoryRow) -> Option<&Vec<f64>>) -> ArrayRef {
+    let mut b = ListBuilder::new(Float64Builder::new());
+    for r in rows {
+        match get(r) {
+            Some(v) => {
+                for x in v {
+                    b.values().append_value(*x);
+                }
+                b.append(true);
+            }
+            None => b.append(false),
+        }
+    }
+    Arc::new(b.finish())
+}
+
+fn f64s(rows: &[TrajectoryRow], get: impl Fn(&TrajectoryRow) -> Option<f64>) -> ArrayRef {
+    let mut b = Float64Builder::with_capacity(rows.len());
+    for r in rows {
+        b.append_option(get(r));
+    }
+    Arc::new(b.finish())
+}
+
+/// Builds the record batch of `rows`.
+pub fn to_batch(rows: &[TrajectoryRow]) -> RecordBatch {
+    let mut step = UInt32Builder::new();
+    let mut status = StringBuilder::new();
+    let mut failed = UInt32Builder::new();
+    let mut evals = UInt64Builder::new();
+    for r in rows {
+        step.append_value(r.step);
+        status.append_value(r.status.as_str());
+        failed.append_option(r.failed_cable);
+        evals.append_value(r.evals);
+    }
+    let cols: Vec<ArrayRef> = vec![
+        Arc::new(step.finish()),
+        f64s(rows, |r| Some(r.t)),
+        f64s(rows, |r| Some(r.path_t)),
+        f64s(rows, |r| Some(r.x)),
+        f64s(rows, |r| Some(r.y)),
+        Arc::new(status.finish()),
+        list(rows, |r| Some(&r.anchor_deg)),
+        list(rows, |r| Some(&r.anchor_x)),
+        list(rows, |r| Some(&r.anchor_y)),
+        list(rows, |r| r.tau.as_ref()),
+        f64s(rows, |r| Some(r.kappa)),
+        f64s(rows, |r| r.ellipse_area),
+        f64s(rows, |r| r.kx),
+        f64s(rows, |r| r.ky),
+        f64s(rows, |r| r.objective),
+        Arc::new(failed.finish()),
+        f64s(rows, |r| Some(r.fx)),
+        f64s(rows, |r| Some(r.fy)),
+        Arc::new(evals.finish()),
+    ];
+    RecordBatch::try_new(Arc::new(schema()), cols).expect("columns match the schema")
+}
+
+/// Writes `rows` to `path` atomically (temporary file in the same folder, then rename).
+pub fn write_trajectory(
+    path: &Path,
+    rows: &[TrajectoryRow],
+    spec_text: &str,
+) -> Result<(), TrajectoryError> {
+    let err = |m: String| TrajectoryError::Write {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| err(e.to_string()))?;
+    let file_name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "trajectory.parquet".into());
+    let tmp = dir.join(format!(".{file_name}.{}.tmp", std::process::id()));
+    let result = (|| -> Result<(), String> {
+        let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
+        let props = WriterProperties::builder()
+            .set_compression(Compression::SNAPPY)
+            .set_key_value_metadata(Some(vec![
+                KeyValue::new("cdpr.version".into(), env!("CARGO_PKG_VERSION").to_string()),
+                KeyValue::new("cdpr.schema".into(), SCHEMA.to_string()),
+                KeyValue::new("cdpr.spec".into(), spec_text.to_string()),
+            ]))
+            .build();
+        let batch = to_batch(rows);
+        let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props))
+            .map_err(|e| e.to_string())?;
+        w.write(&batch).map_err(|e| e.to_string())?;
+        w.close().map_err(|e| e.to_string())?;
+        std::fs::rename(&tmp, path).map_err(|e| e.to_string())
+    })();
+    if let Err(m) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(err(m));
+    }
+    Ok(())
+}
+
+/// Reads a `trajectory.v1` file back (checks `cdpr.schema`).
+pub fn read_trajectory(path: &Path) -> Result<Vec<TrajectoryRow>, TrajectoryError> {
+    let err = |m: String| TrajectoryError::ReadOutput {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| err(e.to_string()))?;
+    let kv = builder
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .and_then(|kv| kv.iter().find(|k| k.key == "cdpr.schema"))
+        .and_then(|k| k.value.clone());
+    if kv.as_deref() != Some(SCHEMA) {
+        return Err(err(format!(
+            "cdpr.schema is {kv:?}, expected \"{SCHEMA}\": this is not a cdpr trajectory file"
+        )));
+    }
+    let reader = builder.build().map_err(|e| err(e.to_string()))?;
+    let mut rows = Vec::new();
+    for batch in reader {
+        let b = batch.map_err(|e| err(e.to_string()))?;
+        let col = |name: &str| -> Result<&ArrayRef, TrajectoryError> {
+            b.column_by_name(name)
+                .ok_or_else(|| err(format!("column {name} is missing")))
+        };
+        macro_rules! typed {
+            ($name:expr, $t:ty) => {
+                col($name)?
+                    .as_any()
+                    .downcast_ref::<$t>()
+                    .ok_or_else(|| err(format!("column {} has the wrong type", $name)))?
+            };
+        }
+        let step = typed!("step", UInt32Array);
+        let t = typed!("t", Float64Array);
+        let path_t = typed!("path_t", Float64Array);
+        let x = typed!("x", Float64Array);
+        let y = typed!("y", Float64Array);
+        let status = typed!("status", StringArray);
+        let adeg = typed!("anchor_deg", ListArray);
+        let ax = typed!("anchor_x", ListArray);
+        let ay = typed!("anchor_y", ListArray);
+        let tau = typed!("tau", ListArray);
+        let kappa = typed!("kappa", Float64Array);
+        let area = typed!("ellipse_area", Float64Array);
+        let kx = typed!("kx", Float64Array);
+        let ky = typed!("ky", Float64Array);
+        let obj = typed!("objective", Float64Array);
+        let failed = typed!("failed_cable", UInt32Array);
+        let fx = typed!("fx", Float64Array);
+        let fy = typed!("fy", Float64Array);
+        let evals = typed!("evals", UInt64Array);
+        let lst = |a: &ListArray, i: usize| -> Option<Vec<f64>> {
+            if a.is_null(i) {
+                return None;
+            }
+            let v = a.value(i);
+            let f = v.as_any().downcast_ref::<Float64Array>()?;
+            Some(f.values().to_vec())
+        };
+        let opt = |a: &Float64Array, i: usize| (!a.is_null(i)).then(|| a.value(i));
+        for i in 0..b.num_rows() {
+            rows.push(TrajectoryRow {
+                step: step.value(i),
+                t: t.value(i),
+                path_t: path_t.value(i),
+                x: x.value(i),
+                y: y.value(i),
+                status: StepStatus::parse(status.value(i))
+                    .ok_or_else(|| err(format!("unknown status {}", status.value(i))))?,
+                anchor_deg: lst(adeg, i).unwrap_or_default(),
+                anchor_x: lst(ax, i).unwrap_or_default(),
+                anchor_y: lst(ay, i).unwrap_or_default(),
+                tau: lst(tau, i),
+                kappa: kappa.value(i),
+                ellipse_area: opt(area, i),
+                kx: opt(kx, i),
+                ky: opt(ky, i),
+                objective: opt(obj, i),
+                failed_cable: (!failed.is_null(i)).then(|| failed.value(i)),
+                fx: fx.value(i),
+                fy: fy.value(i),
+                evals: evals.value(i),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(i: u32, status: StepStatus) -> TrajectoryRow {
+        let tracking = status == StepStatus::Tracking;
+        TrajectoryRow {
+            step: i,
+            t: i as f64,
+            path_t: i as f64 * 0.5,
+            x: 0.1 * i as f64,
+            y: -0.2,
+            status,
+            anchor_deg: vec![45.0, 165.0 + i as f64, 285.0],
+            anchor_x: vec![0.1, 0.2, 0.3],
+            anchor_y: vec![0.4, 0.5, 0.6],
+            tau: tracking.then(|| vec![500.0, 250.0, 0.0]),
+            kappa: if tracking { 0.97 } else { 0.0 },
+            ellipse_area: tracking.then_some(1.5e10),
+            kx: tracking.then_some(1.2e5),
+            ky: tracking.then_some(1.1e5),
+            objective: tracking.then_some(0.97),
+            failed_cable: (i > 0).then_some(3),
+            fx: 0.001,
+            fy: -0.002,
+            evals: 77,
+        }
+    }
+
+    #[test]
+    fn round_trip_with_metadata_and_no_temp_file_left() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("sub").join("trajectory.parquet");
+        let rows = vec![
+            row(0, StepStatus::Tracking),
+            row(1, StepStatus::EmergencyStop),
+            row(2, StepStatus::Infeasible),
+        ];
+        write_trajectory(&p, &rows, "name = \"x\"").unwrap();
+        assert_eq!(read_trajectory(&p).unwrap(), rows);
+        let names: Vec<_> = std::fs::read_dir(p.parent().unwrap())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+            .collect();
+        assert_eq!(names, vec!["trajectory.parquet".to_string()]);
+    }
+
+    #[test]
+    fn schema_file_matches_the_writer() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/schemas/trajectory.v1.json");
+        let text = std::fs::read_to_string(path).expect("schemas/trajectory.v1.json exists");
+        let file: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let ours: serde_json::Value = serde_json::from_str(&schema_json()).unwrap();
+        assert_eq!(file, ours, "regenerate the file from output::schema_json()");
+        // And the Arrow schema has the same names in the same order.
+        let s = schema();
+        let names: Vec<&str> = s.fields().iter().map(|f| f.name().as_str()).collect();
+        let json_names: Vec<&str> = file["columns"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(names, json_names);
+    }
+}
+
+#[cfg(test)]
+mod regenerate {
+    /// `cargo test regenerate_schema_file -- --ignored` rewrites the schema file.
+    #[test]
+    #[ignore]
+    fn regenerate_schema_file() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/schemas/trajectory.v1.json");
+        std::fs::write(path, super::schema_json() + "\n").unwrap();
+    }
+}

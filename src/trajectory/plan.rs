@@ -1,0 +1,640 @@
+//! The planner: per-step anchor optimisation inside the rate-limited box, cable failure,
+//! emergency stop and recovery (MODEL §7, last item).
+//!
+//! Row semantics: row k reports the state at clock time `t_k`. Between rows the anchors
+//! move by at most `rate_limit_deg_s · (t_k − t_{k−1})` each. A cable failure at `t_f`
+//! is active from the first row with `t_k ≥ t_f`; the failed anchor keeps the angle of
+//! the previous row for ever after. When no configuration of the box holds the next
+//! path pose, the platform holds its last position (`emergency_stop`, κ recorded 0,
+//! path time paused) and the free anchors move at the rate limit towards the nearest
+//! configuration (smallest largest angle change) whose workspace contains that pose;
+//! tracking resumes as soon as it does. When no configuration on the whole rail
+//! contains it, the row is `infeasible` and planning ends.
+use super::output::TrajectoryRow;
+use super::search::{Counted, candidates, maximize};
+use super::spec::{Objective, Start, TrajectorySpec, circ_dist};
+use super::{TrajectoryError, spec::SearchConfig};
+use crate::model::{
+    CableDef, Failure, Kind, Options, PoseResult, Robot, RobotDef, Status, TensionPolicy,
+};
+
+/// What happened at a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepStatus {
+    /// The platform is on the path with feasible tensions.
+    Tracking,
+    /// The platform holds while the anchors move to recover the workspace; κ recorded 0.
+    EmergencyStop,
+    /// No anchor configuration on the rail holds the pose: planning ends here.
+    Infeasible,
+}
+
+impl StepStatus {
+    /// The file spelling: `tracking`, `emergency_stop`, `infeasible`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StepStatus::Tracking => "tracking",
+            StepStatus::EmergencyStop => "emergency_stop",
+            StepStatus::Infeasible => "infeasible",
+        }
+    }
+    pub fn parse(s: &str) -> Option<StepStatus> {
+        match s {
+            "tracking" => Some(StepStatus::Tracking),
+            "emergency_stop" => Some(StepStatus::EmergencyStop),
+            "infeasible" => Some(StepStatus::Infeasible),
+            _ => None,
+        }
+    }
+}
+
+/// A planned trajectory: one row per step, and why it ended early (if it did).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    pub rows: Vec<TrajectoryRow>,
+    /// `None` when the whole path was followed.
+    pub stopped: Option<String>,
+}
+
+/// Evaluates anchor configurations for one spec, reusing one robot definition.
+struct Evaluator<'a> {
+    spec: &'a TrajectorySpec,
+    def: RobotDef,
+    opts: Options,
+    /// Cyclic order (indices) of the anchors and the gap offsets, with `keep_order`.
+    order: Vec<usize>,
+    gap_offset: Vec<f64>,
+}
+
+impl<'a> Evaluator<'a> {
+    fn new(spec: &'a TrajectorySpec) -> Evaluator<'a> {
+        let cables = (0..spec.n)
+            .map(|i| CableDef {
+                anchor: spec.anchor_at(360.0 * i as f64 / spec.n as f64),
+                attach: [0.0, 0.0],
+                cable: spec.cable,
+            })
+            .collect();
+        Evaluator {
+            spec,
+            def: RobotDef {
+                kind: Kind::T2,
+                cables,
+                mass: spec.mass,
+                g: spec.g,
+                wrench: [0.0; 3],
+            },
+            opts: Options {
+                policy: TensionPolicy::MaxStiffness,
+                ..Options::default()
+            },
+            order: Vec::new(),
+            gap_offset: Vec::new(),
+        }
+    }
+
+    /// Fixes the cyclic order of the anchors from the start angles (for `keep_order`).
+    fn set_order(&mut self, theta: &[f64]) {
+        let n = theta.len();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| {
+            theta[a]
+                .rem_euclid(360.0)
+                .total_cmp(&theta[b].rem_euclid(360.0))
+                .then(a.cmp(&b))
+        });
+        // gap_k(θ) = θ[order[k+1]] − θ[order[k]] + offset_k equals the start gap at the start.
+        let mut off = Vec::with_capacity(n);
+        for k in 0..n {
+            let (a, b) = (order[k], order[(k + 1) % n]);
+            let start_gap = (theta[b] - theta[a]).rem_euclid(360.0);
+            let start_gap = if n == 1 { 360.0 } else { start_gap };
+            off.push(start_gap - (theta[b] - theta[a]));
+        }
+        self.order = order;
+        self.gap_offset = off;
+    }
+
+    /// Ordering and gap constraints of the spec.
+    fn constraints_ok(&self, theta: &[f64]) -> bool {
+        let c = &self.spec.constraints;
+        let n = theta.len();
+        if c.keep_order && !self.order.is_empty() {
+            let min = c.min_gap_deg.max(1e-9);
+            for k in 0..n {
+                let (a, b) = (self.order[k], self.order[(k + 1) % n]);
+                if theta[b] - theta[a] + self.gap_offset[k] < min {
+                    return false;
+                }
+            }
+        } else if c.min_gap_deg > 0.0 {
+            for i in 0..n {
+                for j in 0..i {
+                    if circ_dist(theta[i], theta[j]) < c.min_gap_deg {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// The robot at anchor angles `theta` (degrees), failed and loaded as asked.
+    fn robot(
+        &mut self,
+        theta: &[f64],
+        failed: Option<usize>,
+        force: [f64; 2],
+    ) -> Result<Robot, crate::model::ModelError> {
+        for (c, &a) in self.def.cables.iter_mut().zip(theta) {
+            c.anchor = self.spec.anchor_at(a);
+        }
+        let mut r = Robot::new(&self.def)?;
+        if let Some(i) = failed {
+            r = r.with_failure(Failure::Cable(i))?;
+        }
+        if force != [0.0, 0.0] {
+            r = r.with_extra_load([force[0], force[1], 0.0]);
+        }
+        Ok(r)
+    }
+
+    /// The pose result when `q` is feasible (tensions in bounds, K positive definite).
+    fn eval(
+        &mut self,
+        theta: &[f64],
+        q: [f64; 2],
+        failed: Option<usize>,
+        force: [f64; 2],
+    ) -> Option<PoseResult> {
+        if !self.constraints_ok(theta) {
+            return None;
+        }
+        let robot = self.robot(theta, failed, force).ok()?;
+        let r = robot.evaluate([q[0], q[1], 0.0], &self.opts);
+        (r.status == Status::Feasible).then_some(r)
+    }
+
+    fn objective(&self, r: &PoseResult) -> f64 {
+        match self.spec.objective {
+            Objective::Kappa => r.idx.kappa,
+            Objective::EllipseArea => r.idx.ellipse_area,
+            Objective::Directional(u) => directional(r, u),
+        }
+    }
+
+    /// Objective at `theta`, or `None` when infeasible.
+    fn score(
+        &mut self,
+        theta: &[f64],
+        q: [f64; 2],
+        failed: Option<usize>,
+        force: [f64; 2],
+    ) -> Option<f64> {
+        let r = self.eval(theta, q, failed, force)?;
+        let v = self.objective(&r);
+        v.is_finite().then_some(v)
+    }
+}
+
+/// Directional stiffness `1/(uᵀCu)` of a 2T pose along the unit vector `u`.
+pub fn directional(r: &PoseResult, u: [f64; 2]) -> f64 {
+    let c = &r.c;
+    let q = u[0] * u[0] * c[(0, 0)] + 2.0 * u[0] * u[1] * c[(0, 1)] + u[1] * u[1] * c[(1, 1)];
+    1.0 / q
+}
+
+/// Indices of the anchors that may move (all but the failed one).
+fn free_of(n: usize, failed: Option<usize>) -> Vec<usize> {
+    (0..n).filter(|&i| Some(i) != failed).collect()
+}
+
+/// Optimises the free anchors inside `[θ_i − w, θ_i + w]`; returns the full angle vector.
+#[allow(clippy::too_many_arguments)]
+fn best_in_box(
+    ev: &mut Evaluator,
+    theta: &[f64],
+    free: &[usize],
+    w: f64,
+    q: [f64; 2],
+    failed: Option<usize>,
+    force: [f64; 2],
+    cfg: &SearchConfig,
+    evals: &mut u64,
+) -> Option<(Vec<f64>, f64)> {
+    let lo: Vec<f64> = free.iter().map(|&i| theta[i] - w).collect();
+    let hi: Vec<f64> = free.iter().map(|&i| theta[i] + w).collect();
+    let mut full = theta.to_vec();
+    let mut f = Counted {
+        f: |x: &[f64]| {
+            for (k, &i) in free.iter().enumerate() {
+                full[i] = x[k];
+            }
+            ev.score(&full, q, failed, force)
+        },
+        evals: 0,
+    };
+    let best = maximize(&mut f, &lo, &hi, cfg);
+    *evals += f.evals;
+    best.map(|b| {
+        let mut out = theta.to_vec();
+        for (k, &i) in free.iter().enumerate() {
+            out[i] = b.x[k];
+        }
+        (out, b.f)
+    })
+}
+
+/// The nearest configuration (smallest largest angle change of the free anchors) whose
+/// workspace contains `q`: boxes of half-width w, 2w, 4w, … up to 180° are sampled
+/// (3^m grid + Halton points) and the closest feasible sample of the first box with
+/// any is returned (ties: the better objective).
+#[allow(clippy::too_many_arguments)]
+fn nearest_containing(
+    ev: &mut Evaluator,
+    theta: &[f64],
+    free: &[usize],
+    w0: f64,
+    q: [f64; 2],
+    failed: Option<usize>,
+    force: [f64; 2],
+    cfg: &SearchConfig,
+    evals: &mut u64,
+) -> Option<Vec<f64>> {
+    let mut w = w0.min(180.0);
+    let samples = (cfg.samples * 2).max(32 * free.len());
+    loop {
+        let lo: Vec<f64> = free.iter().map(|&i| theta[i] - w).collect();
+        let hi: Vec<f64> = free.iter().map(|&i| theta[i] + w).collect();
+        let mut best: Option<(f64, f64, Vec<f64>)> = None;
+        let mut full = theta.to_vec();
+        for c in candidates(&lo, &hi, samples) {
+            for (k, &i) in free.iter().enumerate() {
+                full[i] = c[k];
+            }
+            *evals += 1;
+            if let Some(v) = ev.score(&full, q, failed, force) {
+                let d = free
+                    .iter()
+                    .map(|&i| (full[i] - theta[i]).abs())
+                    .fold(0.0, f64::max);
+                let better = match &best {
+                    None => true,
+                    Some((bd, bv, _)) => d < *bd - 1e-12 || ((d - *bd).abs() <= 1e-12 && v > *bv),
+                };
+                if better {
+                    best = Some((d, v, full.clone()));
+                }
+            }
+        }
+        if let Some((_, _, x)) = best {
+            return Some(x);
+        }
+        if w >= 180.0 {
+            return None;
+        }
+        w = (2.0 * w).min(180.0);
+    }
+}
+
+/// Moves the free anchors straight towards `target`, the farthest at `w` degrees.
+fn move_toward(theta: &mut [f64], target: &[f64], free: &[usize], w: f64) {
+    let far = free
+        .iter()
+        .map(|&i| (target[i] - theta[i]).abs())
+        .fold(0.0, f64::max);
+    if far <= w {
+        for &i in free {
+            theta[i] = target[i];
+        }
+    } else {
+        let s = w / far;
+        for &i in free {
+            theta[i] += s * (target[i] - theta[i]);
+        }
+    }
+}
+
+/// Plans the whole trajectory of a validated spec.
+pub fn plan(spec: &TrajectorySpec) -> Result<Plan, TrajectoryError> {
+    let mut ev = Evaluator::new(spec);
+    // Validate the robot once (cable properties, mass, g) before any work.
+    Robot::new(&ev.def)?;
+    let n = spec.n;
+    let times = spec.path.step_times(spec.dt);
+    let force_at = |t: f64| -> [f64; 2] {
+        if spec.centrifugal {
+            let a = spec.path.at(t).centrifugal;
+            [spec.mass * a[0], spec.mass * a[1]]
+        } else {
+            [0.0, 0.0]
+        }
+    };
+    let cfg = spec.search;
+    let all: Vec<usize> = (0..n).collect();
+    let q0 = spec.path.at(0.0).pos;
+    let f0 = force_at(0.0);
+    let mut evals = 0u64;
+
+    // Start configuration.
+    let mut theta = match &spec.start {
+        Start::Angles(a) => a.clone(),
+        Start::Optimal => {
+            let global = SearchConfig {
+                samples: (cfg.samples * 16).max(256 * n),
+                polish: cfg.polish.max(8),
+                tol_deg: cfg.tol_deg,
+            };
+            let mid = vec![180.0; n];
+            match best_in_box(
+                &mut ev,
+                &mid,
+                &all,
+                180.0,
+                q0,
+                None,
+                f0,
+                &global,
+                &mut evals,
+            ) {
+                Some((x, _)) => x.iter().map(|a| a.rem_euclid(360.0)).collect(),
+                None => {
+                    return Err(TrajectoryError::invalid(
+                        "anchors.start",
+                        format!(
+                            "no anchor configuration on the rail holds the first pose ({:.4}, {:.4}) with tensions in bounds; \
+                             check the cable's tau_min/tau_max and the load",
+                            q0[0], q0[1]
+                        ),
+                    ));
+                }
+            }
+        }
+    };
+    ev.set_order(&theta);
+
+    let mut rows: Vec<TrajectoryRow> = Vec::new();
+    let mut clock = 0.0;
+    let mut held = q0;
+    let mut held_t = 0.0;
+    let mut failed: Option<usize> = None;
+    let mut estop: Option<Vec<f64>> = None;
+    let mut stopped: Option<String> = None;
+    let max_rows = 20 * times.len() + 10_000;
+
+    let make_row = |clock: f64,
+                    path_t: f64,
+                    pos: [f64; 2],
+                    status: StepStatus,
+                    theta: &[f64],
+                    res: Option<(&PoseResult, f64)>,
+                    failed: Option<usize>,
+                    force: [f64; 2],
+                    evals: u64,
+                    step: usize| {
+        let anchors: Vec<[f64; 2]> = theta.iter().map(|&a| spec.anchor_at(a)).collect();
+        TrajectoryRow {
+            step: step as u32,
+            t: clock,
+            path_t,
+            x: pos[0],
+            y: pos[1],
+            status,
+            anchor_deg: theta.to_vec(),
+            anchor_x: anchors.iter().map(|a| a[0]).collect(),
+            anchor_y: anchors.iter().map(|a| a[1]).collect(),
+            tau: res.map(|(r, _)| r.tau[..n].to_vec()),
+            kappa: res.map_or(0.0, |(r, _)| r.idx.kappa),
+            ellipse_area: res.map(|(r, _)| r.idx.ellipse_area),
+            kx: res.map(|(r, _)| r.idx.kx),
+            ky: res.map(|(r, _)| r.idx.ky),
+            objective: res.map(|(_, o)| o),
+            failed_cable: failed.map(|i| i as u32 + 1),
+            fx: force[0],
+            fy: force[1],
+            evals,
+        }
+    };
+
+    // Row 0: the start configuration at the first pose.
+    let mut j;
+    match ev.eval(&theta, q0, None, f0) {
+        Some(r) => {
+            let o = ev.objective(&r);
+            rows.push(make_row(
+                0.0,
+                0.0,
+                q0,
+                StepStatus::Tracking,
+                &theta,
+                Some((&r, o)),
+                None,
+                f0,
+                evals,
+                0,
+            ));
+            j = 1;
+        }
+        None => {
+            j = 0;
+            let w = spec.rate_limit_deg_s * spec.dt;
+            match nearest_containing(
+                &mut ev, &theta, &all, w, q0, None, f0, &cfg, &mut evals,
+            ) {
+                Some(tg) => {
+                    rows.push(make_row(
+                        0.0,
+                        0.0,
+                        q0,
+                        StepStatus::EmergencyStop,
+                        &theta,
+                        None,
+                        None,
+                        [0.0, 0.0],
+                        evals,
+                        0,
+                    ));
+                    estop = Some(tg);
+                }
+                None => {
+                    rows.push(make_row(
+                        0.0,
+                        0.0,
+                        q0,
+                        StepStatus::Infeasible,
+                        &theta,
+                        None,
+                        None,
+                        [0.0, 0.0],
+                        evals,
+                        0,
+                    ));
+                    return Ok(Plan {
+                        rows,
+                        stopped: Some(format!(
+                            "no anchor configuration on the rail holds the first pose ({:.4}, {:.4})",
+                            q0[0], q0[1]
+                        )),
+                    });
+                }
+            }
+        }
+    }
+
+    while j < times.len() {
+        if rows.len() >= max_rows {
+            stopped = Some(format!(
+                "gave up after {} rows: the emergency stops do not let the platform finish the path",
+                rows.len()
+            ));
+            break;
+        }
+        let step = rows.len();
+        let mut evals = 0u64;
+        let dt_row = if estop.is_some() || j == 0 {
+            spec.dt
+        } else {
+            times[j] - times[j - 1]
+        };
+        let clock_new = clock + dt_row;
+        let w = spec.rate_limit_deg_s * dt_row;
+        let mut newly_failed = false;
+        if let Some((i, tf)) = spec.failure
+            && failed.is_none()
+            && clock_new >= tf - 1e-9 * tf.max(1.0)
+        {
+            failed = Some(i);
+            newly_failed = true;
+        }
+        let free = free_of(n, failed);
+        let q = spec.path.at(times[j]).pos;
+        let force = force_at(times[j]);
+
+        if estop.is_none() {
+            if let Some((x, o)) = best_in_box(
+                &mut ev, &theta, &free, w, q, failed, force, &cfg, &mut evals,
+            ) {
+                theta = x;
+                let r = ev.eval(&theta, q, failed, force).expect("optimum is feasible");
+                rows.push(make_row(
+                    clock_new,
+                    times[j],
+                    q,
+                    StepStatus::Tracking,
+                    &theta,
+                    Some((&r, o)),
+                    failed,
+                    force,
+                    evals,
+                    step,
+                ));
+                held = q;
+                held_t = times[j];
+                j += 1;
+                clock = clock_new;
+                continue;
+            }
+        }
+        // Emergency stop: (re)compute the target when entering or when the failure changed
+        // which anchors may move.
+        if estop.is_none() || newly_failed {
+            match nearest_containing(
+                &mut ev, &theta, &free, w, q, failed, force, &cfg, &mut evals,
+            ) {
+                Some(tg) => estop = Some(tg),
+                None => {
+                    rows.push(make_row(
+                        clock_new,
+                        held_t,
+                        held,
+                        StepStatus::Infeasible,
+                        &theta,
+                        None,
+                        failed,
+                        [0.0, 0.0],
+                        evals,
+                        step,
+                    ));
+                    stopped = Some(format!(
+                        "at t = {clock_new} s no anchor configuration on the rail{} holds the pose ({:.4}, {:.4}) \
+                         with tensions in [{}, {}] N: recovery is impossible",
+                        match failed {
+                            Some(i) => format!(" (cable {} failed, its anchor fixed)", i + 1),
+                            None => String::new(),
+                        },
+                        q[0],
+                        q[1],
+                        spec.cable.tau_min,
+                        spec.cable.tau_max
+                    ));
+                    break;
+                }
+            }
+        }
+        let target = estop.clone().expect("target set above");
+        move_toward(&mut theta, &target, &free, w);
+        evals += 1;
+        let recovered = theta == target || ev.eval(&theta, q, failed, force).is_some();
+        rows.push(make_row(
+            clock_new,
+            held_t,
+            held,
+            StepStatus::EmergencyStop,
+            &theta,
+            None,
+            failed,
+            [0.0, 0.0],
+            evals,
+            step,
+        ));
+        if recovered {
+            estop = None;
+        }
+        clock = clock_new;
+    }
+    Ok(Plan { rows, stopped })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn move_toward_caps_the_largest_change() {
+        let mut th = vec![0.0, 10.0, 20.0];
+        move_toward(&mut th, &[9.0, 13.0, 20.0], &[0, 1], 3.0);
+        // Anchor 0 is the farthest (9°): it moves exactly 3°, anchor 1 a third of its 3°.
+        assert!((th[0] - 3.0).abs() < 1e-12 && (th[1] - 11.0).abs() < 1e-12);
+        assert_eq!(th[2], 20.0);
+        move_toward(&mut th, &[4.0, 11.5, 99.0], &[0, 1], 3.0);
+        assert_eq!(th, vec![4.0, 11.5, 20.0]);
+    }
+
+    #[test]
+    fn keep_order_rejects_passing_anchors() {
+        let text = r#"
+name = "t"
+[robot]
+g = 0.0
+[rail]
+circle = { center = [0.0, 0.0], radius = 1.0 }
+[anchors]
+start_deg = [350, 100, 200]
+[path]
+line = { from = [0.0, 0.0], to = [0.1, 0.0], duration = 2 }
+[constraints]
+keep_order = true
+min_gap_deg = 5
+"#;
+        let spec = TrajectorySpec::from_toml(text).unwrap();
+        let mut ev = Evaluator::new(&spec);
+        ev.set_order(&[350.0, 100.0, 200.0]);
+        assert!(ev.constraints_ok(&[350.0, 100.0, 200.0]));
+        // Anchor 1 wraps forward past 360: still in order.
+        assert!(ev.constraints_ok(&[362.0, 100.0, 200.0]));
+        // Anchor 1 passes anchor 2 (at 100 + 360): rejected; and a gap of 4° < 5°.
+        assert!(!ev.constraints_ok(&[470.0, 100.0, 200.0]));
+        assert!(!ev.constraints_ok(&[350.0, 100.0, 104.0]));
+        assert!(ev.constraints_ok(&[350.0, 100.0, 106.0]));
+    }
+}
