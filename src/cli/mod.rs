@@ -1,6 +1,8 @@
 //! Command-line surface: one module per subcommand, each with its clap args and handler.
 use clap::{Parser, Subcommand};
 
+pub mod trajectory;
+
 /// Stiffness of cable-driven parallel robots over large parameter sweeps.
 #[derive(Debug, Parser)]
 #[command(name = "cdpr", version, about, long_about = None)]
@@ -10,9 +12,14 @@ pub struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Plan a trajectory with anchors moving on a circular rail (thesis chapter 6).
+    Trajectory(trajectory::TrajectoryArgs),
+}
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Command::Trajectory(args) => trajectory::run(args),
+    }
 }

@@ -1,1 +1,2 @@
-//! plot (to be written).
+//! PNG plots.
+pub mod trajectory;
