@@ -1,12 +1,438 @@
-//! Trajectory plots (thesis Figs 6.3–6.21).
-use crate::trajectory::{TrajectoryError, TrajectoryRow, TrajectorySpec};
+//! Trajectory plots (thesis Figs 6.3–6.21): κ(t), ellipse area(t), anchor angles(t) and
+//! configuration snapshots (rail, anchors, cables, path) at chosen times.
+//!
+//! Emergency stops are shaded red, the failure time is a vertical line. Every PNG is
+//! written to a temporary name and renamed.
+use crate::trajectory::{StepStatus, TrajectoryError, TrajectoryRow, TrajectorySpec};
+use plotters::prelude::*;
+use plotters::style::FontStyle;
 use std::path::{Path, PathBuf};
+use std::sync::Once;
 
-/// Draws every trajectory plot into `dir`; returns the files written.
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        // The bundled DejaVu Sans is valid; a failure here would be a build defect.
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+            .map_err(|_| ())
+            .expect("assets/DejaVuSans.ttf is a valid font");
+    });
+}
+
+type DrawResult<T> = Result<T, String>;
+
+fn err(path: &Path) -> impl Fn(String) -> TrajectoryError + '_ {
+    move |m| TrajectoryError::Write {
+        path: path.display().to_string(),
+        message: m,
+    }
+}
+
+/// Renders with `draw` into a temporary PNG next to `path`, then renames it.
+fn atomic_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend, plotters::coord::Shift>) -> DrawResult<()>,
+) -> Result<(), TrajectoryError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path.file_name().unwrap().to_string_lossy().to_string();
+    let tmp = dir.join(format!(".{}.tmp.png", name.trim_end_matches(".png")));
+    let res = (|| -> DrawResult<()> {
+        {
+            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| e.to_string())?;
+            draw(&root)?;
+            root.present().map_err(|e| e.to_string())?;
+        }
+        std::fs::rename(&tmp, path).map_err(|e| e.to_string())
+    })();
+    if let Err(m) = res {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(err(path)(m));
+    }
+    Ok(())
+}
+
+/// The `[t0, t1]` intervals of consecutive emergency-stop rows.
+fn estop_intervals(rows: &[TrajectoryRow]) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut start: Option<f64> = None;
+    for (k, r) in rows.iter().enumerate() {
+        let stop = r.status != StepStatus::Tracking;
+        match (stop, start) {
+            (true, None) => start = Some(r.t),
+            (false, Some(s)) => {
+                out.push((s, rows[k - 1].t));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let (Some(s), Some(last)) = (start, rows.last()) {
+        out.push((s, last.t));
+    }
+    out
+}
+
+struct Series {
+    label: String,
+    points: Vec<(f64, f64)>,
+    color: RGBColor,
+}
+
+/// A time plot of one or more series with e-stop shading and the failure line.
+fn time_plot(
+    path: &Path,
+    title: &str,
+    y_desc: &str,
+    series: &[Series],
+    y_range: (f64, f64),
+    rows: &[TrajectoryRow],
+    failure_t: Option<f64>,
+) -> Result<(), TrajectoryError> {
+    let t_max = rows.last().map_or(1.0, |r| r.t).max(1e-9);
+    let (y0, y1) = y_range;
+    atomic_png(path, (900, 500), |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d(0.0..t_max, y0..y1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc(y_desc)
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (a, b) in estop_intervals(rows) {
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(a, y0), (b.max(a + 0.004 * t_max), y1)],
+                    RED.mix(0.15).filled(),
+                )))
+                .map_err(|e| e.to_string())?;
+        }
+        if let Some(tf) = failure_t {
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(tf, y0), (tf, y1)],
+                    BLACK.mix(0.6).stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?
+                .label(format!("failure at {tf} s"))
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
+        }
+        for s in series {
+            let c = s.color;
+            chart
+                .draw_series(LineSeries::new(s.points.clone(), c.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(s.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        Ok(())
+    })
+}
+
+fn color(i: usize) -> RGBColor {
+    const C: [RGBColor; 8] = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(23, 190, 207),
+    ];
+    C[i % C.len()]
+}
+
+fn series(label: impl Into<String>, points: Vec<(f64, f64)>, c: RGBColor) -> Series {
+    Series {
+        label: label.into(),
+        points,
+        color: c,
+    }
+}
+
+/// Draws κ(t), ellipse area(t), anchor angles(t) and the snapshots into `dir`.
 pub fn draw_all(
-    _rows: &[TrajectoryRow],
-    _spec: &TrajectorySpec,
-    _dir: &Path,
+    rows: &[TrajectoryRow],
+    spec: &TrajectorySpec,
+    dir: &Path,
 ) -> Result<Vec<PathBuf>, TrajectoryError> {
-    Ok(vec![])
+    register_font();
+    std::fs::create_dir_all(dir).map_err(|e| err(dir)(e.to_string()))?;
+    if rows.is_empty() {
+        return Ok(vec![]);
+    }
+    let mut out = Vec::new();
+    let failure_t = spec.failure.map(|(_, t)| t);
+    let n = spec.n;
+    let name = &spec.name;
+
+    let p = dir.join("kappa.png");
+    let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.t, r.kappa)).collect();
+    let mean = rows.iter().map(|r| r.kappa).sum::<f64>() / rows.len() as f64;
+    time_plot(
+        &p,
+        &format!("{name}: condition number κ (mean {mean:.4})"),
+        "κ = λmin/λmax",
+        &[series("κ", pts, color(0))],
+        (0.0, 1.05),
+        rows,
+        failure_t,
+    )?;
+    out.push(p);
+
+    let p = dir.join("ellipse_area.png");
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (r.t, r.ellipse_area.unwrap_or(0.0)))
+        .collect();
+    let top = pts.iter().map(|p| p.1).fold(0.0, f64::max).max(1.0);
+    // Label in units of 10^e (e a multiple of 3) so tick labels stay short.
+    let e = ((top.log10() / 3.0).floor() * 3.0).max(0.0) as i32;
+    let scale = 10f64.powi(e);
+    let pts: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1 / scale)).collect();
+    let unit = if e == 0 {
+        "area π λ1 λ2 (N²/m²)".to_string()
+    } else {
+        format!("area π λ1 λ2 (10^{e} N²/m²)")
+    };
+    let top = 1.1 * top / scale;
+    time_plot(
+        &p,
+        &format!("{name}: stiffness-ellipse area"),
+        &unit,
+        &[series("ellipse area", pts, color(1))],
+        (0.0, top),
+        rows,
+        failure_t,
+    )?;
+    out.push(p);
+
+    let p = dir.join("anchors.png");
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    let ser: Vec<Series> = (0..n)
+        .map(|i| {
+            let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.t, r.anchor_deg[i])).collect();
+            for q in &pts {
+                lo = lo.min(q.1);
+                hi = hi.max(q.1);
+            }
+            let failed = spec.failure.is_some_and(|(c, _)| c == i);
+            series(
+                format!("anchor {}{}", i + 1, if failed { " (fails)" } else { "" }),
+                pts,
+                color(i),
+            )
+        })
+        .collect();
+    let pad = ((hi - lo) * 0.05).max(5.0);
+    time_plot(
+        &p,
+        &format!(
+            "{name}: anchor angles (rate limit {} °/s)",
+            spec.rate_limit_deg_s
+        ),
+        "angle on the rail (°)",
+        &ser,
+        (lo - pad, hi + pad),
+        rows,
+        failure_t,
+    )?;
+    out.push(p);
+
+    let mut seen = std::collections::BTreeSet::new();
+    for &ts in &spec.snapshots {
+        let k = rows
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1.t - ts).abs().total_cmp(&(b.1.t - ts).abs()))
+            .map(|(k, _)| k)
+            .unwrap();
+        if !seen.insert(k) {
+            continue;
+        }
+        let p = dir.join(format!("snapshot_t{:06.1}.png", rows[k].t));
+        snapshot(&p, rows, k, spec)?;
+        out.push(p);
+    }
+    Ok(out)
+}
+
+/// One configuration: rail, path, anchors, cables and platform at row `k`.
+pub fn snapshot(
+    path: &Path,
+    rows: &[TrajectoryRow],
+    k: usize,
+    spec: &TrajectorySpec,
+) -> Result<(), TrajectoryError> {
+    register_font();
+    let r = &rows[k];
+    let c = spec.rail_center;
+    let rad = spec.rail_radius;
+    let m = 1.2 * rad;
+    let failed = r.failed_cable.map(|i| i as usize - 1);
+    let title = format!(
+        "{}: t = {:.1} s, κ = {:.3}, {}",
+        spec.name,
+        r.t,
+        r.kappa,
+        r.status.as_str()
+    );
+    atomic_png(path, (700, 740), |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(55)
+            .build_cartesian_2d((c[0] - m)..(c[0] + m), (c[1] - m)..(c[1] + m))
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        // Rail.
+        let rail: Vec<(f64, f64)> = (0..=360)
+            .map(|d| {
+                let a = (d as f64).to_radians();
+                (c[0] + rad * a.cos(), c[1] + rad * a.sin())
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(rail, BLACK.mix(0.5).stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label("rail")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
+        // Path, and the part already travelled.
+        let pl: Vec<(f64, f64)> = spec.path.polyline(240).iter().map(|p| (p[0], p[1])).collect();
+        chart
+            .draw_series(LineSeries::new(pl, RGBColor(120, 120, 220).stroke_width(1)))
+            .map_err(|e| e.to_string())?
+            .label("path")
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(120, 120, 220))
+            });
+        let done: Vec<(f64, f64)> = rows[..=k].iter().map(|q| (q.x, q.y)).collect();
+        chart
+            .draw_series(LineSeries::new(done, BLUE.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label("travelled")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+        // Cables and anchors.
+        for i in 0..spec.n {
+            let a = (r.anchor_x[i], r.anchor_y[i]);
+            let col = color(i);
+            if Some(i) == failed {
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        vec![a, (r.x, r.y)],
+                        6,
+                        6,
+                        RGBColor(170, 170, 170).stroke_width(1),
+                    ))
+                    .map_err(|e| e.to_string())?;
+            } else {
+                chart
+                    .draw_series(LineSeries::new(vec![a, (r.x, r.y)], col.stroke_width(2)))
+                    .map_err(|e| e.to_string())?;
+            }
+            chart
+                .draw_series(std::iter::once(Circle::new(a, 7, col.filled())))
+                .map_err(|e| e.to_string())?;
+            let (dx, dy) = (r.anchor_x[i] - c[0], r.anchor_y[i] - c[1]);
+            let lbl = (c[0] + dx * 1.09 - 0.03, c[1] + dy * 1.09 + 0.03);
+            let text = if Some(i) == failed {
+                format!("{} ✕", i + 1)
+            } else {
+                format!("{}", i + 1)
+            };
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    text,
+                    lbl,
+                    ("sans-serif", 16).into_font().color(&col),
+                )))
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (r.x, r.y),
+                6,
+                BLACK.filled(),
+            )))
+            .map_err(|e| e.to_string())?
+            .label("platform")
+            .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.filled()));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        Ok(())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn estop_intervals_join_consecutive_rows() {
+        let mk = |t: f64, s: StepStatus| TrajectoryRow {
+            step: 0,
+            t,
+            path_t: t,
+            x: 0.0,
+            y: 0.0,
+            status: s,
+            anchor_deg: vec![],
+            anchor_x: vec![],
+            anchor_y: vec![],
+            tau: None,
+            kappa: 0.0,
+            ellipse_area: None,
+            kx: None,
+            ky: None,
+            objective: None,
+            failed_cable: None,
+            fx: 0.0,
+            fy: 0.0,
+            evals: 0,
+        };
+        use StepStatus::*;
+        let rows: Vec<_> = [Tracking, Tracking, EmergencyStop, EmergencyStop, Tracking, Infeasible]
+            .iter()
+            .enumerate()
+            .map(|(i, s)| mk(i as f64, *s))
+            .collect();
+        assert_eq!(estop_intervals(&rows), vec![(2.0, 3.0), (5.0, 5.0)]);
+    }
 }
