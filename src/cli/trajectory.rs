@@ -32,7 +32,12 @@ pub fn run(args: TrajectoryArgs) -> anyhow::Result<()> {
     }
     let s = summarize(&planned.rows, spec.rate_limit_deg_s);
     if !args.quiet {
-        println!("{}: {} rows -> {}", spec.name, planned.rows.len(), file.display());
+        println!(
+            "{}: {} rows -> {}",
+            spec.name,
+            planned.rows.len(),
+            file.display()
+        );
         println!(
             "  tracking {}, emergency_stop {}, infeasible {}",
             s.tracking, s.estop, s.infeasible

@@ -135,7 +135,9 @@ fn time_plot(
                 .draw_series(LineSeries::new(s.points.clone(), c.stroke_width(2)))
                 .map_err(|e| e.to_string())?
                 .label(s.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
         }
         chart
             .configure_series_labels()
@@ -279,6 +281,21 @@ pub fn draw_all(
     Ok(out)
 }
 
+/// Redraws the plots of a `trajectory.parquet` into `dir` from the file alone (rows and
+/// the spec stored in its metadata); `snapshots` overrides the spec's snapshot times.
+pub fn draw_from_file(
+    file: &Path,
+    dir: &Path,
+    snapshots: Option<Vec<f64>>,
+) -> Result<Vec<PathBuf>, TrajectoryError> {
+    let rows = crate::trajectory::read_trajectory(file)?;
+    let mut spec = TrajectorySpec::from_toml(&crate::trajectory::output::read_spec_text(file)?)?;
+    if let Some(s) = snapshots {
+        spec.snapshots = s;
+    }
+    draw_all(&rows, &spec, dir)
+}
+
 /// One configuration: rail, path, anchors, cables and platform at row `k`.
 pub fn snapshot(
     path: &Path,
@@ -329,14 +346,17 @@ pub fn snapshot(
             .label("rail")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
         // Path, and the part already travelled.
-        let pl: Vec<(f64, f64)> = spec.path.polyline(240).iter().map(|p| (p[0], p[1])).collect();
+        let pl: Vec<(f64, f64)> = spec
+            .path
+            .polyline(240)
+            .iter()
+            .map(|p| (p[0], p[1]))
+            .collect();
         chart
             .draw_series(LineSeries::new(pl, RGBColor(120, 120, 220).stroke_width(1)))
             .map_err(|e| e.to_string())?
             .label("path")
-            .legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(120, 120, 220))
-            });
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(120, 120, 220)));
         let done: Vec<(f64, f64)> = rows[..=k].iter().map(|q| (q.x, q.y)).collect();
         chart
             .draw_series(LineSeries::new(done, BLUE.stroke_width(2)))
@@ -380,11 +400,7 @@ pub fn snapshot(
                 .map_err(|e| e.to_string())?;
         }
         chart
-            .draw_series(std::iter::once(Circle::new(
-                (r.x, r.y),
-                6,
-                BLACK.filled(),
-            )))
+            .draw_series(std::iter::once(Circle::new((r.x, r.y), 6, BLACK.filled())))
             .map_err(|e| e.to_string())?
             .label("platform")
             .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.filled()));
@@ -428,11 +444,56 @@ mod tests {
             evals: 0,
         };
         use StepStatus::*;
-        let rows: Vec<_> = [Tracking, Tracking, EmergencyStop, EmergencyStop, Tracking, Infeasible]
-            .iter()
-            .enumerate()
-            .map(|(i, s)| mk(i as f64, *s))
-            .collect();
+        let rows: Vec<_> = [
+            Tracking,
+            Tracking,
+            EmergencyStop,
+            EmergencyStop,
+            Tracking,
+            Infeasible,
+        ]
+        .iter()
+        .enumerate()
+        .map(|(i, s)| mk(i as f64, *s))
+        .collect();
         assert_eq!(estop_intervals(&rows), vec![(2.0, 3.0), (5.0, 5.0)]);
+    }
+
+    #[test]
+    fn redraws_from_the_file_alone() {
+        let text = r#"
+name = "redraw"
+[robot]
+g = 0.0
+[rail]
+circle = { center = [0.0, 0.0], radius = 1.0 }
+[anchors]
+start_deg = [45.0, 165.0, 285.0]
+[path]
+line = { from = [0.0, 0.0], to = [0.1, 0.0], duration = 2 }
+"#;
+        let spec = TrajectorySpec::from_toml(text).unwrap();
+        let p = crate::trajectory::plan(&spec).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("trajectory.parquet");
+        crate::trajectory::write_trajectory(&file, &p.rows, &spec.text).unwrap();
+        let out = draw_from_file(&file, &dir.path().join("plots"), Some(vec![1.0])).unwrap();
+        let names: Vec<String> = out
+            .iter()
+            .map(|p| p.file_name().unwrap().to_string_lossy().to_string())
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "kappa.png",
+                "ellipse_area.png",
+                "anchors.png",
+                "snapshot_t0001.0.png"
+            ]
+        );
+        for p in &out {
+            let b = std::fs::read(p).unwrap();
+            assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n");
+        }
     }
 }

@@ -297,8 +297,8 @@ pub fn write_trajectory(
             ]))
             .build();
         let batch = to_batch(rows);
-        let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props))
-            .map_err(|e| e.to_string())?;
+        let mut w =
+            ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(|e| e.to_string())?;
         w.write(&batch).map_err(|e| e.to_string())?;
         w.close().map_err(|e| e.to_string())?;
         std::fs::rename(&tmp, path).map_err(|e| e.to_string())
@@ -308,6 +308,23 @@ pub fn write_trajectory(
         return Err(err(m));
     }
     Ok(())
+}
+
+/// The spec TOML stored in a trajectory file's `cdpr.spec` metadata.
+pub fn read_spec_text(path: &Path) -> Result<String, TrajectoryError> {
+    let err = |m: String| TrajectoryError::ReadOutput {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| err(e.to_string()))?;
+    builder
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .and_then(|kv| kv.iter().find(|k| k.key == "cdpr.spec"))
+        .and_then(|k| k.value.clone())
+        .ok_or_else(|| err("no cdpr.spec metadata: write the file with cdpr trajectory".into()))
 }
 
 /// Reads a `trajectory.v1` file back (checks `cdpr.schema`).

@@ -200,7 +200,11 @@ mod tests {
         // |a| = v²/r, outward (same direction as the position).
         let v = s.vel[0].hypot(s.vel[1]);
         let a = s.centrifugal[0].hypot(s.centrifugal[1]);
-        assert!((a - v * v / 0.5).abs() < 1e-15, "a = {a}, v²/r = {}", v * v / 0.5);
+        assert!(
+            (a - v * v / 0.5).abs() < 1e-15,
+            "a = {a}, v²/r = {}",
+            v * v / 0.5
+        );
         assert!(s.centrifugal[1] < 0.0);
         // A quarter of the way round: at (0.5, 0) to 1e-12.
         let q = p.at(45.0).pos;

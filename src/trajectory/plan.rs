@@ -347,15 +347,7 @@ pub fn plan(spec: &TrajectorySpec) -> Result<Plan, TrajectoryError> {
             };
             let mid = vec![180.0; n];
             match best_in_box(
-                &mut ev,
-                &mid,
-                &all,
-                180.0,
-                q0,
-                None,
-                f0,
-                &global,
-                &mut evals,
+                &mut ev, &mid, &all, 180.0, q0, None, f0, &global, &mut evals,
             ) {
                 Some((x, _)) => x.iter().map(|a| a.rem_euclid(360.0)).collect(),
                 None => {
@@ -403,7 +395,12 @@ pub fn plan(spec: &TrajectorySpec) -> Result<Plan, TrajectoryError> {
             anchor_deg: theta.to_vec(),
             anchor_x: anchors.iter().map(|a| a[0]).collect(),
             anchor_y: anchors.iter().map(|a| a[1]).collect(),
-            tau: res.map(|(r, _)| r.tau[..n].to_vec()),
+            // The model leaves a removed cable's entry NaN: the file records 0 N for it.
+            tau: res.map(|(r, _)| {
+                (0..n)
+                    .map(|i| if Some(i) == failed { 0.0 } else { r.tau[i] })
+                    .collect()
+            }),
             kappa: res.map_or(0.0, |(r, _)| r.idx.kappa),
             ellipse_area: res.map(|(r, _)| r.idx.ellipse_area),
             kx: res.map(|(r, _)| r.idx.kx),
@@ -438,9 +435,7 @@ pub fn plan(spec: &TrajectorySpec) -> Result<Plan, TrajectoryError> {
         None => {
             j = 0;
             let w = spec.rate_limit_deg_s * spec.dt;
-            match nearest_containing(
-                &mut ev, &theta, &all, w, q0, None, f0, &cfg, &mut evals,
-            ) {
+            match nearest_containing(&mut ev, &theta, &all, w, q0, None, f0, &cfg, &mut evals) {
                 Some(tg) => {
                     rows.push(make_row(
                         0.0,
@@ -510,30 +505,32 @@ pub fn plan(spec: &TrajectorySpec) -> Result<Plan, TrajectoryError> {
         let q = spec.path.at(times[j]).pos;
         let force = force_at(times[j]);
 
-        if estop.is_none() {
-            if let Some((x, o)) = best_in_box(
+        if estop.is_none()
+            && let Some((x, o)) = best_in_box(
                 &mut ev, &theta, &free, w, q, failed, force, &cfg, &mut evals,
-            ) {
-                theta = x;
-                let r = ev.eval(&theta, q, failed, force).expect("optimum is feasible");
-                rows.push(make_row(
-                    clock_new,
-                    times[j],
-                    q,
-                    StepStatus::Tracking,
-                    &theta,
-                    Some((&r, o)),
-                    failed,
-                    force,
-                    evals,
-                    step,
-                ));
-                held = q;
-                held_t = times[j];
-                j += 1;
-                clock = clock_new;
-                continue;
-            }
+            )
+        {
+            theta = x;
+            let r = ev
+                .eval(&theta, q, failed, force)
+                .expect("optimum is feasible");
+            rows.push(make_row(
+                clock_new,
+                times[j],
+                q,
+                StepStatus::Tracking,
+                &theta,
+                Some((&r, o)),
+                failed,
+                force,
+                evals,
+                step,
+            ));
+            held = q;
+            held_t = times[j];
+            j += 1;
+            clock = clock_new;
+            continue;
         }
         // Emergency stop: (re)compute the target when entering or when the failure changed
         // which anchors may move.
@@ -636,5 +633,102 @@ min_gap_deg = 5
         assert!(!ev.constraints_ok(&[470.0, 100.0, 200.0]));
         assert!(!ev.constraints_ok(&[350.0, 100.0, 104.0]));
         assert!(ev.constraints_ok(&[350.0, 100.0, 106.0]));
+    }
+}
+
+#[cfg(test)]
+mod planning_tests {
+    use super::*;
+
+    fn spec(extra: &str, path: &str) -> TrajectorySpec {
+        let text = format!(
+            r#"
+name = "t"
+[robot]
+mass = 2.0
+g = 0.0
+[rail]
+circle = {{ center = [0.0, 0.0], radius = 1.0 }}
+[anchors]
+start_deg = [45.0, 165.0, 285.0]
+[path]
+{path}
+{extra}
+"#
+        );
+        TrajectorySpec::from_toml(&text).unwrap()
+    }
+
+    const LINE: &str = "line = { from = [0.0, 0.0], to = [0.2, 0.1], duration = 8 }";
+
+    #[test]
+    fn directional_matches_the_models_kx_and_ky() {
+        let s = spec("", LINE);
+        let mut ev = Evaluator::new(&s);
+        let r = ev
+            .eval(&[45.0, 165.0, 285.0], [0.05, -0.02], None, [0.0, 0.0])
+            .unwrap();
+        // 1/(uᵀCu) with u = x̂ is 1/C_xx, the model's kx (1e-12 relative).
+        assert!((directional(&r, [1.0, 0.0]) - r.idx.kx).abs() < 1e-12 * r.idx.kx);
+        assert!((directional(&r, [0.0, 1.0]) - r.idx.ky).abs() < 1e-12 * r.idx.ky);
+        // Along a diagonal it lies between the ellipse's extreme values λ_min and λ_max.
+        let d = directional(&r, [0.6, 0.8]);
+        let k = r.k.fixed_view::<2, 2>(0, 0).into_owned();
+        let e = k.symmetric_eigenvalues();
+        assert!(d >= e.min() * (1.0 - 1e-12) && d <= e.max() * (1.0 + 1e-12));
+    }
+
+    #[test]
+    fn ellipse_area_objective_gives_a_larger_area_than_kappa() {
+        let mean = |p: &Plan, f: &dyn Fn(&TrajectoryRow) -> f64| {
+            p.rows.iter().map(f).sum::<f64>() / p.rows.len() as f64
+        };
+        let pk = plan(&spec("", LINE)).unwrap();
+        let pa = plan(&spec("[objective]\nkind = \"ellipse_area\"", LINE)).unwrap();
+        let pd = plan(&spec(
+            "[objective]\nkind = \"directional\"\ndir = [1.0, 0.0]",
+            LINE,
+        ))
+        .unwrap();
+        let area = |r: &TrajectoryRow| r.ellipse_area.unwrap();
+        let kx = |r: &TrajectoryRow| r.kx.unwrap();
+        let kap = |r: &TrajectoryRow| r.kappa;
+        assert!(mean(&pa, &area) > mean(&pk, &area));
+        assert!(mean(&pd, &kx) > mean(&pk, &kx));
+        assert!(mean(&pk, &kap) > mean(&pa, &kap));
+        // The objective column holds the objective's value: along x̂ it is kx (1e-12 relative).
+        for r in &pd.rows {
+            let (o, kx) = (r.objective.unwrap(), r.kx.unwrap());
+            assert!((o - kx).abs() <= 1e-12 * kx, "{o} vs {kx}");
+        }
+        for r in &pk.rows {
+            assert_eq!(r.objective, Some(r.kappa));
+        }
+    }
+
+    #[test]
+    fn keep_order_holds_along_a_waypoint_path() {
+        let s = spec(
+            "[constraints]\nkeep_order = true\nmin_gap_deg = 20.0",
+            "waypoints = { points = [[0.0, 0.0], [0.3, 0.0], [0.3, 0.3]], times = [0, 5, 10] }",
+        );
+        let p = plan(&s).unwrap();
+        assert_eq!(p.rows.len(), 11);
+        assert!(p.stopped.is_none());
+        for r in &p.rows {
+            assert_eq!(r.status, StepStatus::Tracking);
+            // Cyclic order 1 → 2 → 3 with every gap ≥ 20° (1e-9 slack).
+            let a = &r.anchor_deg;
+            let g = [a[1] - a[0], a[2] - a[1], a[0] + 360.0 - a[2]];
+            assert!(g.iter().all(|x| *x >= 20.0 - 1e-9), "{a:?}");
+        }
+        let last = p.rows.last().unwrap();
+        assert!((last.x - 0.3).abs() < 1e-12 && (last.y - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn planning_is_deterministic() {
+        let s = spec("[failure]\ncable = 2\nat = 3", LINE);
+        assert_eq!(plan(&s).unwrap(), plan(&s).unwrap());
     }
 }

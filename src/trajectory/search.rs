@@ -156,11 +156,7 @@ pub fn maximize<F: FnMut(&[f64]) -> Option<f64>>(
     }
     // Best first; ties keep candidate order (deterministic).
     scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    let min_sep = 1e-6
-        * (0..m)
-            .map(|d| hi[d] - lo[d])
-            .fold(0.0, f64::max)
-            .max(1e-12);
+    let min_sep = 1e-6 * (0..m).map(|d| hi[d] - lo[d]).fold(0.0, f64::max).max(1e-12);
     let mut starts: Vec<usize> = Vec::new();
     for &(_, i) in &scored {
         if starts.len() >= cfg.polish {

@@ -396,9 +396,7 @@ impl TrajectorySpec {
             (None, Some(other)) => {
                 return Err(bad(
                     "anchors.start",
-                    format!(
-                        "is \"{other}\": write start = \"optimal\" or give start_deg = [...]"
-                    ),
+                    format!("is \"{other}\": write start = \"optimal\" or give start_deg = [...]"),
                 ));
             }
             (None, None) => {
@@ -527,9 +525,7 @@ impl TrajectorySpec {
         if duration / dt > 1e6 {
             return Err(bad(
                 "dt",
-                format!(
-                    "is {dt} s for a {duration} s path: more than 1e6 steps; use a larger dt"
-                ),
+                format!("is {dt} s for a {duration} s path: more than 1e6 steps; use a larger dt"),
             ));
         }
         let rate = raw.rate_limit_deg_s.unwrap_or(3.0);
@@ -767,7 +763,10 @@ line = { from = [-0.5, -0.5], to = [0.5, 0.5], duration = 50 }
     #[test]
     fn bad_inputs_name_their_field() {
         let m = err(&LINE.replace("to = [0.5, 0.5]", "to = [0.9, 0.9]"));
-        assert!(m.contains("path") && m.contains("leaves the rail's disc"), "{m}");
+        assert!(
+            m.contains("path") && m.contains("leaves the rail's disc"),
+            "{m}"
+        );
         let m = err(&format!("dt = 0\n{LINE}"));
         assert!(m.contains("dt") && m.contains("must be > 0"), "{m}");
         let m = err(&format!("dt = -1\n{LINE}"));
@@ -775,7 +774,10 @@ line = { from = [-0.5, -0.5], to = [0.5, 0.5], duration = 50 }
         let m = err(&format!("rate_limit_deg_s = 0\n{LINE}"));
         assert!(m.contains("rate_limit_deg_s") && m.contains("> 0"), "{m}");
         let m = err(&format!("{LINE}[failure]\ncable = 1\nat = 60\n"));
-        assert!(m.contains("failure.at") && m.contains("outside the path"), "{m}");
+        assert!(
+            m.contains("failure.at") && m.contains("outside the path"),
+            "{m}"
+        );
         let m = err(&format!("{LINE}[failure]\ncable = 4\nat = 5\n"));
         assert!(m.contains("failure.cable"), "{m}");
         let m = err(&format!("bogus = 1\n{LINE}"));
