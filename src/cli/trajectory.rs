@@ -43,7 +43,7 @@ pub fn run(args: TrajectoryArgs) -> anyhow::Result<()> {
             s.tracking, s.estop, s.infeasible
         );
         println!(
-            "  kappa: mean {:.4} over all rows, min {:.4} over tracking rows; mean ellipse area {:.4e} N^2/m^2 over tracking rows",
+            "  kappa: mean {:.6} over all rows, min {:.6} over tracking rows; mean ellipse area {:.4e} N^2/m^2 over tracking rows",
             s.mean_kappa, s.min_kappa_tracking, s.mean_area_tracking
         );
         println!(

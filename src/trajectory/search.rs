@@ -2,8 +2,9 @@
 //!
 //! Candidates: the box centre, the 3^m grid of the box (centre, faces, corners; for
 //! m > 4 the 2m axial points instead) and `samples` Halton points. The best `polish`
-//! distinct feasible candidates are refined by a compass pattern search (±step along
-//! each coordinate, step halved when no move improves, until `tol`). Infeasible points
+//! distinct feasible candidates are refined by a pattern search (±step along each
+//! coordinate and each pair of coordinates, step halved when no move improves, until
+//! `tol`). Infeasible points
 //! are rejected (extreme barrier): the objective returns `None` there.
 use super::spec::SearchConfig;
 
@@ -89,7 +90,35 @@ pub fn candidates(lo: &[f64], hi: &[f64], samples: usize) -> Vec<Vec<f64>> {
     out
 }
 
-/// Compass pattern search from `x0` (objective `f0`) inside `[lo, hi]`.
+/// Poll directions of the pattern search: ±e_i, and ±e_i ± e_j for every pair (so that
+/// the search can slide along a constraint boundary that is oblique to the axes).
+fn directions(m: usize) -> Vec<Vec<f64>> {
+    let mut out = Vec::new();
+    for i in 0..m {
+        for s in [1.0, -1.0] {
+            let mut d = vec![0.0; m];
+            d[i] = s;
+            out.push(d);
+        }
+    }
+    if m <= 6 {
+        for i in 0..m {
+            for j in i + 1..m {
+                for (si, sj) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                    let mut d = vec![0.0; m];
+                    d[i] = si;
+                    d[j] = sj;
+                    out.push(d);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Pattern search from `x0` (objective `f0`) inside `[lo, hi]`: polls the directions
+/// of [`directions`] scaled per coordinate, moves to the first improvement, and halves
+/// the step when none improves, until the step is below `tol`.
 pub fn pattern_search<F: FnMut(&[f64]) -> Option<f64>>(
     f: &mut Counted<F>,
     lo: &[f64],
@@ -100,6 +129,7 @@ pub fn pattern_search<F: FnMut(&[f64]) -> Option<f64>>(
     max_evals: u64,
 ) -> Best {
     let m = lo.len();
+    let dirs = directions(m);
     let mut x = x0.to_vec();
     let mut fx = f0;
     let mut step: Vec<f64> = (0..m).map(|d| 0.25 * (hi[d] - lo[d])).collect();
@@ -107,22 +137,22 @@ pub fn pattern_search<F: FnMut(&[f64]) -> Option<f64>>(
     let mut y = x.clone();
     while step.iter().cloned().fold(0.0, f64::max) > tol && f.evals - start < max_evals {
         let mut improved = false;
-        for d in 0..m {
-            for sign in [1.0, -1.0] {
-                let v = (x[d] + sign * step[d]).clamp(lo[d], hi[d]);
-                if v == x[d] {
-                    continue;
-                }
-                y.copy_from_slice(&x);
-                y[d] = v;
-                if let Some(fy) = f.call(&y)
-                    && fy > fx
-                {
-                    x.copy_from_slice(&y);
-                    fx = fy;
-                    improved = true;
-                    break;
-                }
+        for dir in &dirs {
+            let mut moved = false;
+            for d in 0..m {
+                y[d] = (x[d] + dir[d] * step[d]).clamp(lo[d], hi[d]);
+                moved |= y[d] != x[d];
+            }
+            if !moved {
+                continue;
+            }
+            if let Some(fy) = f.call(&y)
+                && fy > fx
+            {
+                x.copy_from_slice(&y);
+                fx = fy;
+                improved = true;
+                break;
             }
         }
         if !improved {
