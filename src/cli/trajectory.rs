@@ -30,7 +30,7 @@ pub fn run(args: TrajectoryArgs) -> anyhow::Result<()> {
     if spec.plots && !args.no_plots {
         pngs = crate::plot::trajectory::draw_all(&planned.rows, &spec, &dir.join("plots"))?;
     }
-    let s = summarize(&planned.rows, spec.rate_limit_deg_s);
+    let s = summarize(&planned.rows);
     if !args.quiet {
         println!(
             "{}: {} rows -> {}",
@@ -74,7 +74,7 @@ pub struct Summary {
 }
 
 /// Counts, means and the largest anchor move of `rows`.
-pub fn summarize(rows: &[crate::trajectory::TrajectoryRow], _rate: f64) -> Summary {
+pub fn summarize(rows: &[crate::trajectory::TrajectoryRow]) -> Summary {
     let mut s = Summary {
         min_kappa_tracking: f64::INFINITY,
         ..Summary::default()

@@ -181,6 +181,15 @@ pub fn draw_all(
 ) -> Result<Vec<PathBuf>, TrajectoryError> {
     register_font();
     std::fs::create_dir_all(dir).map_err(|e| err(dir)(e.to_string()))?;
+    // Snapshots of an earlier run at other times would be stale: remove them.
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let n = e.file_name().to_string_lossy().to_string();
+            if n.starts_with("snapshot_t") && n.ends_with(".png") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
     if rows.is_empty() {
         return Ok(vec![]);
     }
@@ -263,14 +272,22 @@ pub fn draw_all(
     )?;
     out.push(p);
 
+    // The row nearest each snapshot time, and always the last row (after emergency
+    // stops the clock ends later than the path).
+    let mut picked: Vec<usize> = spec
+        .snapshots
+        .iter()
+        .map(|&ts| {
+            rows.iter()
+                .enumerate()
+                .min_by(|a, b| (a.1.t - ts).abs().total_cmp(&(b.1.t - ts).abs()))
+                .map(|(k, _)| k)
+                .unwrap()
+        })
+        .collect();
+    picked.push(rows.len() - 1);
     let mut seen = std::collections::BTreeSet::new();
-    for &ts in &spec.snapshots {
-        let k = rows
-            .iter()
-            .enumerate()
-            .min_by(|a, b| (a.1.t - ts).abs().total_cmp(&(b.1.t - ts).abs()))
-            .map(|(k, _)| k)
-            .unwrap();
+    for k in picked {
         if !seen.insert(k) {
             continue;
         }
@@ -488,7 +505,8 @@ line = { from = [0.0, 0.0], to = [0.1, 0.0], duration = 2 }
                 "kappa.png",
                 "ellipse_area.png",
                 "anchors.png",
-                "snapshot_t0001.0.png"
+                "snapshot_t0001.0.png",
+                "snapshot_t0002.0.png"
             ]
         );
         for p in &out {
