@@ -8,6 +8,7 @@ pub mod query;
 pub mod slurm;
 pub mod status;
 pub mod sweep;
+pub mod trajectory;
 
 /// Stiffness of cable-driven parallel robots over large parameter sweeps.
 #[derive(Debug, Parser)]
@@ -35,6 +36,8 @@ pub enum Command {
     Status(status::StatusArgs),
     /// Merge a lake's part files into few large ones, atomically; queries are unchanged.
     Compact(compact::CompactArgs),
+    /// Plan a trajectory with anchors moving on a circular rail (thesis chapter 6).
+    Trajectory(trajectory::TrajectoryArgs),
 }
 
 /// Runs one parsed command line.
@@ -48,5 +51,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Slurm(a) => slurm::slurm(a),
         Command::Status(a) => status::status(a),
         Command::Compact(a) => compact::compact(a),
+        Command::Trajectory(args) => trajectory::run(args),
     }
 }

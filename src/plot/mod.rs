@@ -5,12 +5,14 @@
 //!   value of a series column.
 //! - [`surface::draw_surface`]: a heat map of one column over two others.
 //! - [`draw_spec_plots`]: the `[[plots]]` of a spec, drawn into `<lake>/plots/`.
+//! - [`trajectory`]: κ(t), ellipse area(t), anchor angles(t) and configuration snapshots.
 //!
 //! Every PNG is written to a temporary name in the target folder and renamed when done.
 pub mod curve;
 pub mod map;
 mod spec;
 pub mod surface;
+pub mod trajectory;
 mod util;
 
 use std::path::Path;
