@@ -204,6 +204,28 @@ fn line_three_cables_keeps_kappa_above_095_within_the_rate_limit() {
         let bytes = std::fs::read(dir.join("plots").join(format!("{png}.png"))).unwrap();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{png}.png is a PNG");
     }
+    // `cdpr plot trajectory` redraws them from the file alone, at other snapshot times.
+    let figs = tmp.path().join("figs");
+    let o = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(["plot", "trajectory"])
+        .arg(&dir)
+        .args(["--snapshots", "10"])
+        .arg("-o")
+        .arg(&figs)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for png in ["kappa", "snapshot_t0010.0"] {
+        let bytes = std::fs::read(figs.join(format!("{png}.png"))).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{png}.png is a PNG");
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(["plot", "trajectory"])
+        .arg(tmp.path())
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cdpr trajectory SPEC"));
     // No temporary files are left behind.
     for e in std::fs::read_dir(&dir).unwrap() {
         let n = e.unwrap().file_name().to_string_lossy().to_string();

@@ -96,6 +96,19 @@ cdpr plot surface lake/fig5_19 --x phi_deg --y rail4_at --z area -o area_phi_anc
         /// The lake folder `<out>/<name>`.
         lake: PathBuf,
     },
+    /// Redraws a trajectory's κ(t), ellipse area(t), anchor angles(t) and snapshots.
+    #[command(after_help = "Example:\n  \
+cdpr plot trajectory lake/traj_line_3 --snapshots 0,25,50 -o figs/")]
+    Trajectory {
+        /// The trajectory folder `<out>/<name>` (holds trajectory.parquet).
+        lake: PathBuf,
+        /// Snapshot times in seconds (default: the spec's).
+        #[arg(long, value_delimiter = ',')]
+        snapshots: Option<Vec<f64>>,
+        /// Output folder for the PNGs (default `<lake>/plots`).
+        #[arg(short = 'o', long = "out", value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }
 
 /// Row selection of curves and surfaces.
@@ -235,6 +248,22 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
                 g.xs.len(),
                 g.ys.len()
             );
+        }
+        PlotKind::Trajectory {
+            lake,
+            snapshots,
+            out,
+        } => {
+            let file = lake.join("trajectory.parquet");
+            anyhow::ensure!(
+                file.is_file(),
+                "{} not found: run `cdpr trajectory SPEC` first",
+                file.display()
+            );
+            let dir = out.unwrap_or_else(|| lake.join("plots"));
+            for p in crate::plot::trajectory::draw_from_file(&file, &dir, snapshots)? {
+                eprintln!("wrote {}", p.display());
+            }
         }
         PlotKind::Spec { lake } => {
             let l = Lake::open(&lake)?;
