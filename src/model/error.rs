@@ -32,9 +32,13 @@ pub enum ModelError {
         "cable {cable}: anchor and attachment coincide (cable length 0) at the reference pose; move the anchor"
     )]
     CoincidentAnchor { cable: usize },
-    #[error("cable {cable}: the anchor coincides with the anchor of cable {other}; move one of them")]
+    #[error(
+        "cable {cable}: the anchor coincides with the anchor of cable {other}; move one of them"
+    )]
     DuplicateAnchor { cable: usize, other: usize },
-    #[error("cable {cable}: attach is given for a 2T (point-mass) robot; remove it or use kind = \"1r2t\"")]
+    #[error(
+        "cable {cable}: attach is given for a 2T (point-mass) robot; remove it or use kind = \"1r2t\""
+    )]
     AttachOn2T { cable: usize },
     #[error(
         "failure names cable {cable}, but the robot has cables 1..={n}; use a cable number in that range"

@@ -146,7 +146,8 @@ impl Robot {
     /// Convenience: evaluates one pose `[x, y, φ]` (φ ignored for 2T).
     pub fn evaluate(&self, pose: [f64; 3], opts: &Options) -> PoseResult {
         let mut out = PoseResult::default();
-        self.at_phi(pose[2]).evaluate(pose[0], pose[1], opts, &mut out);
+        self.at_phi(pose[2])
+            .evaluate(pose[0], pose[1], opts, &mut out);
         out
     }
 }

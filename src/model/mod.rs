@@ -10,7 +10,7 @@ mod robot;
 mod tension;
 
 pub use error::ModelError;
-pub use eval::{Indices, Options, Oriented, PoseResult, StiffnessForm, Status};
+pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
 pub use robot::{Cable, CableDef, Failure, Kind, MAX_CABLES, Robot, RobotDef};
 pub use tension::TensionPolicy;
 
