@@ -2,3 +2,4 @@
 //! fields of a sweep spec, a local pattern-search polish ([`polish`]).
 pub mod ga;
 pub mod polish;
+pub mod spec;

@@ -1,0 +1,529 @@
+//! The `[optimize]` table of a sweep spec: objective, GA settings, polish, constraints.
+//!
+//! ```toml
+//! [optimize]
+//! objective = "area"          # any map statistic of the jobs table (schemas/jobs.v1.json)
+//! sense = "maximize"          # | "minimize"
+//! method = "ga"
+//! population = 20
+//! generations = 100
+//! crossover = 0.8
+//! elite = 1                   # or islands = 2 with migration = 0.2, migration_interval = 20
+//! mutation = 0.1
+//! seed = 1
+//! polish = true               # or { max_evaluations = 200, initial_step = 0.02, tol = 1e-4 }
+//! [optimize.constraints]
+//! min_separation = { cables = [2, 3], deg = 30 }   # or a list of them; or distance = 0.3 (m)
+//! ```
+use super::ga::{GaConfig, GaError, Sense};
+use super::polish::PolishConfig;
+use thiserror::Error;
+
+/// The jobs schema, the source of the objective names.
+const JOBS_SCHEMA: &str = include_str!("../../schemas/jobs.v1.json");
+
+/// A rejected `[optimize]` table; the message names the field and how to fix it.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum OptimizeSpecError {
+    #[error("the spec has no [optimize] table; add one with at least objective = \"area\"")]
+    Missing,
+    #[error("optimize.objective is missing; set it to a jobs column such as \"area\"")]
+    NoObjective,
+    #[error(
+        "optimize.objective = {name:?} is not a map statistic of the jobs table; use one of: {valid}"
+    )]
+    UnknownObjective { name: String, valid: String },
+    #[error("optimize.{field}: unknown field; valid fields are {valid}")]
+    UnknownField { field: String, valid: &'static str },
+    #[error("optimize.{field} must be {expected}, got {got}")]
+    Type {
+        field: String,
+        expected: &'static str,
+        got: String,
+    },
+    #[error("optimize.sense = {0:?}: use \"maximize\" or \"minimize\"")]
+    Sense(String),
+    #[error("optimize.method = {0:?}: the only method is \"ga\"")]
+    Method(String),
+    #[error("{0}")]
+    Ga(#[from] GaError),
+    #[error("optimize.polish.{field} is {value}: {rule}")]
+    Polish {
+        field: &'static str,
+        value: f64,
+        rule: &'static str,
+    },
+    #[error("optimize.constraints.min_separation[{index}]: {reason}")]
+    Separation { index: usize, reason: String },
+}
+
+/// What a separation constraint measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Separation {
+    /// Angular distance (degrees, the shorter way round) between the `at` values of two
+    /// anchors on circular rails.
+    Degrees(f64),
+    /// Euclidean distance (m) between two anchors.
+    Distance(f64),
+}
+
+/// Two anchors that must stay at least a given separation apart.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MinSeparation {
+    /// 0-based cable indices (1-based in the spec).
+    pub cables: [usize; 2],
+    pub min: Separation,
+}
+
+/// A parsed, validated `[optimize]` table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimizeSpec {
+    /// A jobs-table column.
+    pub objective: String,
+    pub ga: GaConfig,
+    /// `None` when polish is off.
+    pub polish: Option<PolishConfig>,
+    pub min_separation: Vec<MinSeparation>,
+}
+
+/// Jobs-table columns an optimisation may target: the numeric map statistics.
+pub fn objective_columns() -> Vec<String> {
+    let v: serde_json::Value = serde_json::from_str(JOBS_SCHEMA).expect("bundled schema is JSON");
+    let cols = v["columns"].as_array().expect("schema has columns");
+    let mut after_params = false;
+    let mut out = Vec::new();
+    for c in cols {
+        let name = c["name"].as_str().unwrap_or_default();
+        let ty = c["type"].as_str().unwrap_or_default();
+        if after_params && (ty.starts_with("float") || ty.starts_with("uint")) {
+            out.push(name.to_string());
+        }
+        if name == "failure" {
+            after_params = true;
+        }
+    }
+    out
+}
+
+const FIELDS: &str = "objective, sense, method, population, generations, crossover, elite, islands, migration, migration_interval, mutation, tournament, seed, polish, constraints";
+
+fn type_name(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => format!("the string {s:?}"),
+        toml::Value::Integer(i) => format!("the integer {i}"),
+        toml::Value::Float(f) => format!("the number {f}"),
+        toml::Value::Boolean(b) => format!("{b}"),
+        toml::Value::Datetime(_) => "a date".into(),
+        toml::Value::Array(_) => "an array".into(),
+        toml::Value::Table(_) => "a table".into(),
+    }
+}
+
+fn as_f64(field: &str, v: &toml::Value) -> Result<f64, OptimizeSpecError> {
+    match v {
+        toml::Value::Float(f) => Ok(*f),
+        toml::Value::Integer(i) => Ok(*i as f64),
+        _ => Err(OptimizeSpecError::Type {
+            field: field.into(),
+            expected: "a number",
+            got: type_name(v),
+        }),
+    }
+}
+
+fn as_count(field: &str, v: &toml::Value) -> Result<usize, OptimizeSpecError> {
+    match v {
+        toml::Value::Integer(i) if *i >= 0 => Ok(*i as usize),
+        _ => Err(OptimizeSpecError::Type {
+            field: field.into(),
+            expected: "a whole number >= 0",
+            got: type_name(v),
+        }),
+    }
+}
+
+fn as_str<'a>(field: &str, v: &'a toml::Value) -> Result<&'a str, OptimizeSpecError> {
+    v.as_str().ok_or_else(|| OptimizeSpecError::Type {
+        field: field.into(),
+        expected: "a string",
+        got: type_name(v),
+    })
+}
+
+impl OptimizeSpec {
+    /// Parses and validates the `[optimize]` table (before any work is done).
+    pub fn from_table(t: Option<&toml::Table>) -> Result<OptimizeSpec, OptimizeSpecError> {
+        let t = t.ok_or(OptimizeSpecError::Missing)?;
+        for k in t.keys() {
+            if !FIELDS.split(", ").any(|f| f == k) {
+                return Err(OptimizeSpecError::UnknownField {
+                    field: k.clone(),
+                    valid: FIELDS,
+                });
+            }
+        }
+        let objective = as_str(
+            "objective",
+            t.get("objective").ok_or(OptimizeSpecError::NoObjective)?,
+        )?;
+        let valid = objective_columns();
+        if !valid.iter().any(|c| c == objective) {
+            return Err(OptimizeSpecError::UnknownObjective {
+                name: objective.into(),
+                valid: valid.join(", "),
+            });
+        }
+        let mut ga = GaConfig::default();
+        if let Some(v) = t.get("sense") {
+            ga.sense = match as_str("sense", v)? {
+                "maximize" | "maximise" | "max" => Sense::Maximize,
+                "minimize" | "minimise" | "min" => Sense::Minimize,
+                s => return Err(OptimizeSpecError::Sense(s.into())),
+            };
+        }
+        if let Some(v) = t.get("method") {
+            let m = as_str("method", v)?;
+            if m != "ga" {
+                return Err(OptimizeSpecError::Method(m.into()));
+            }
+        }
+        let counts: [(&str, &mut usize); 6] = [
+            ("population", &mut ga.population),
+            ("generations", &mut ga.generations),
+            ("elite", &mut ga.elite),
+            ("islands", &mut ga.islands),
+            ("migration_interval", &mut ga.migration_interval),
+            ("tournament", &mut ga.tournament),
+        ];
+        for (k, slot) in counts {
+            if let Some(v) = t.get(k) {
+                *slot = as_count(k, v)?;
+            }
+        }
+        if t.get("population").is_some() && t.get("elite").is_none() {
+            // MATLAB's default elite count: 5 % of the population, at least 1.
+            ga.elite = (ga.population as f64 * 0.05).ceil().max(1.0) as usize;
+        }
+        for (k, slot) in [
+            ("crossover", &mut ga.crossover),
+            ("migration", &mut ga.migration),
+            ("mutation", &mut ga.mutation),
+        ] {
+            if let Some(v) = t.get(k) {
+                *slot = as_f64(k, v)?;
+            }
+        }
+        if let Some(v) = t.get("seed") {
+            ga.seed = match v {
+                toml::Value::Integer(i) if *i >= 0 => *i as u64,
+                _ => {
+                    return Err(OptimizeSpecError::Type {
+                        field: "seed".into(),
+                        expected: "a whole number >= 0",
+                        got: type_name(v),
+                    });
+                }
+            };
+        }
+        ga.validate()?;
+
+        let mut polish_cfg = PolishConfig {
+            sense: ga.sense,
+            ..PolishConfig::default()
+        };
+        let polish = match t.get("polish") {
+            None | Some(toml::Value::Boolean(false)) => None,
+            Some(toml::Value::Boolean(true)) => Some(polish_cfg),
+            Some(toml::Value::Table(p)) => {
+                for (k, v) in p {
+                    match k.as_str() {
+                        "max_evaluations" => {
+                            polish_cfg.max_evaluations = as_count("polish.max_evaluations", v)?
+                        }
+                        "initial_step" => {
+                            polish_cfg.initial_step = as_f64("polish.initial_step", v)?
+                        }
+                        "tol" => polish_cfg.tol = as_f64("polish.tol", v)?,
+                        _ => {
+                            return Err(OptimizeSpecError::UnknownField {
+                                field: format!("polish.{k}"),
+                                valid: "max_evaluations, initial_step, tol",
+                            });
+                        }
+                    }
+                }
+                let s = polish_cfg.initial_step;
+                if !(s > 0.0 && s <= 1.0) {
+                    return Err(OptimizeSpecError::Polish {
+                        field: "initial_step",
+                        value: s,
+                        rule: "it must be within (0, 1] (a fraction of each interval)",
+                    });
+                }
+                let tol = polish_cfg.tol;
+                if !(tol > 0.0 && tol <= s) {
+                    return Err(OptimizeSpecError::Polish {
+                        field: "tol",
+                        value: tol,
+                        rule: "it must be > 0 and <= initial_step",
+                    });
+                }
+                Some(polish_cfg)
+            }
+            Some(v) => {
+                return Err(OptimizeSpecError::Type {
+                    field: "polish".into(),
+                    expected: "true, false or a table",
+                    got: type_name(v),
+                });
+            }
+        };
+
+        let mut min_separation = Vec::new();
+        if let Some(v) = t.get("constraints") {
+            let c = v.as_table().ok_or_else(|| OptimizeSpecError::Type {
+                field: "constraints".into(),
+                expected: "a table",
+                got: type_name(v),
+            })?;
+            for (k, v) in c {
+                if k != "min_separation" {
+                    return Err(OptimizeSpecError::UnknownField {
+                        field: format!("constraints.{k}"),
+                        valid: "min_separation",
+                    });
+                }
+                let items: Vec<&toml::Value> = match v {
+                    toml::Value::Array(a) => a.iter().collect(),
+                    other => vec![other],
+                };
+                for (index, item) in items.into_iter().enumerate() {
+                    min_separation.push(parse_separation(index, item)?);
+                }
+            }
+        }
+        Ok(OptimizeSpec {
+            objective: objective.to_string(),
+            ga,
+            polish,
+            min_separation,
+        })
+    }
+}
+
+fn parse_separation(index: usize, v: &toml::Value) -> Result<MinSeparation, OptimizeSpecError> {
+    let err = |reason: String| OptimizeSpecError::Separation { index, reason };
+    let t = v.as_table().ok_or_else(|| {
+        err(format!(
+            "expected a table like {{ cables = [2, 3], deg = 30 }}, got {}",
+            type_name(v)
+        ))
+    })?;
+    for k in t.keys() {
+        if !["cables", "deg", "distance"].contains(&k.as_str()) {
+            return Err(err(format!(
+                "unknown field {k}; use cables with deg or distance"
+            )));
+        }
+    }
+    let cables = t
+        .get("cables")
+        .and_then(|c| c.as_array())
+        .filter(|a| a.len() == 2)
+        .ok_or_else(|| {
+            err("cables must be a pair of cable numbers, e.g. cables = [2, 3]".into())
+        })?;
+    let mut idx = [0usize; 2];
+    for (slot, c) in idx.iter_mut().zip(cables) {
+        match c.as_integer() {
+            Some(i) if i >= 1 => *slot = (i - 1) as usize,
+            _ => return Err(err(format!("cables: {c} is not a cable number (from 1)"))),
+        }
+    }
+    if idx[0] == idx[1] {
+        return Err(err("cables names the same cable twice".into()));
+    }
+    let min = match (t.get("deg"), t.get("distance")) {
+        (Some(d), None) => Separation::Degrees(
+            as_f64("constraints.min_separation.deg", d).map_err(|e| err(e.to_string()))?,
+        ),
+        (None, Some(d)) => Separation::Distance(
+            as_f64("constraints.min_separation.distance", d).map_err(|e| err(e.to_string()))?,
+        ),
+        _ => {
+            return Err(err(
+                "give exactly one of deg (circle rails) or distance (m)".into(),
+            ));
+        }
+    };
+    let (Separation::Degrees(m) | Separation::Distance(m)) = min;
+    if !(m.is_finite() && m >= 0.0) {
+        return Err(err(format!("the minimum {m} must be a finite number >= 0")));
+    }
+    Ok(MinSeparation { cables: idx, min })
+}
+
+/// The angular distance between two angles in degrees, the shorter way round, in [0, 180].
+pub fn angular_distance(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(360.0);
+    d.min(360.0 - d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(s: &str) -> Result<OptimizeSpec, OptimizeSpecError> {
+        let t: toml::Table = toml::from_str(s).unwrap();
+        OptimizeSpec::from_table(t.get("optimize").and_then(|v| v.as_table()))
+    }
+
+    #[test]
+    fn full_table() {
+        let s = parse(
+            r#"[optimize]
+objective = "area_req"
+sense = "minimize"
+population = 30
+generations = 50
+crossover = 0.7
+mutation = 0.2
+seed = 9
+islands = 3
+migration = 0.1
+polish = { max_evaluations = 50 }
+[optimize.constraints]
+min_separation = [{ cables = [2, 3], deg = 30 }, { cables = [1, 2], distance = 0.5 }]
+"#,
+        )
+        .unwrap();
+        assert_eq!(s.objective, "area_req");
+        assert_eq!(s.ga.sense, Sense::Minimize);
+        assert_eq!(
+            (s.ga.population, s.ga.generations, s.ga.elite, s.ga.islands),
+            (30, 50, 2, 3)
+        );
+        assert_eq!((s.ga.crossover, s.ga.mutation, s.ga.seed), (0.7, 0.2, 9));
+        assert_eq!(s.polish.as_ref().unwrap().max_evaluations, 50);
+        assert_eq!(s.polish.as_ref().unwrap().sense, Sense::Minimize);
+        assert_eq!(
+            s.min_separation,
+            vec![
+                MinSeparation {
+                    cables: [1, 2],
+                    min: Separation::Degrees(30.0)
+                },
+                MinSeparation {
+                    cables: [0, 1],
+                    min: Separation::Distance(0.5)
+                }
+            ]
+        );
+    }
+
+    #[test]
+    fn defaults_are_the_thesis_budget() {
+        let s = parse("[optimize]\nobjective = \"area\"\n").unwrap();
+        assert_eq!((s.ga.population, s.ga.generations), (20, 100));
+        assert_eq!(s.ga.crossover, 0.8);
+        assert_eq!(s.ga.sense, Sense::Maximize);
+        assert!(s.polish.is_none());
+    }
+
+    #[test]
+    fn objective_columns_come_from_the_schema() {
+        let c = objective_columns();
+        for n in [
+            "area",
+            "area_req",
+            "max_kx",
+            "mean_kappa",
+            "feasible_count",
+            "mean_ellipse_area",
+        ] {
+            assert!(c.contains(&n.to_string()), "{n}");
+        }
+        for n in ["job_id", "phi_deg", "failure", "anchor_x"] {
+            assert!(!c.contains(&n.to_string()), "{n}");
+        }
+    }
+
+    #[test]
+    fn bad_input_names_the_field() {
+        let cases = [
+            (
+                "objective = \"areaa\"",
+                "optimize.objective = \"areaa\" is not a map statistic",
+            ),
+            ("objective = \"job_id\"", "optimize.objective = \"job_id\""),
+            (
+                "objective = \"area\"\npopulation = 1",
+                "optimize.population is 1",
+            ),
+            (
+                "objective = \"area\"\ncrossover = 1.2",
+                "optimize.crossover is 1.2",
+            ),
+            (
+                "objective = \"area\"\ncrossover = -0.1",
+                "optimize.crossover is -0.1",
+            ),
+            (
+                "objective = \"area\"\nmigration = 2",
+                "optimize.migration is 2",
+            ),
+            (
+                "objective = \"area\"\npopulation = \"x\"",
+                "optimize.population must be a whole number",
+            ),
+            (
+                "objective = \"area\"\nsense = \"up\"",
+                "optimize.sense = \"up\"",
+            ),
+            (
+                "objective = \"area\"\nmethod = \"pso\"",
+                "optimize.method = \"pso\"",
+            ),
+            (
+                "objective = \"area\"\npopulatoin = 20",
+                "optimize.populatoin: unknown field",
+            ),
+            ("objective = \"area\"\nelite = 20", "optimize.elite is 20"),
+            (
+                "objective = \"area\"\nmutation = -1",
+                "optimize.mutation is -1",
+            ),
+            (
+                "objective = \"area\"\npolish = { tol = 0 }",
+                "optimize.polish.tol is 0",
+            ),
+            (
+                "objective = \"area\"\npolish = { steps = 3 }",
+                "optimize.polish.steps: unknown field",
+            ),
+            (
+                "objective = \"area\"\nconstraints = { min_separation = { cables = [2, 2], deg = 3 } }",
+                "min_separation[0]: cables names the same cable twice",
+            ),
+            (
+                "objective = \"area\"\nconstraints = { min_separation = { cables = [1, 2] } }",
+                "give exactly one of deg",
+            ),
+            ("population = 20", "optimize.objective is missing"),
+        ];
+        for (body, want) in cases {
+            let e = parse(&format!("[optimize]\n{body}\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(want), "{body:?}: got {e:?}, want {want:?}");
+        }
+        assert_eq!(parse("name = 1").unwrap_err(), OptimizeSpecError::Missing);
+    }
+
+    #[test]
+    fn angular_distance_wraps() {
+        assert_eq!(angular_distance(10.0, 350.0), 20.0);
+        assert_eq!(angular_distance(0.0, 180.0), 180.0);
+        assert_eq!(angular_distance(-30.0, 30.0), 60.0);
+    }
+}
