@@ -1,6 +1,8 @@
 //! Command-line surface: one module per subcommand, each with its clap args and handler.
 use clap::{Parser, Subcommand};
 
+pub mod optimize;
+
 /// Stiffness of cable-driven parallel robots over large parameter sweeps.
 #[derive(Debug, Parser)]
 #[command(name = "cdpr", version, about, long_about = None)]
@@ -10,9 +12,14 @@ pub struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Search the swept fields of a spec for the best stiffness map (GA + polish).
+    Optimize(optimize::OptimizeArgs),
+}
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Command::Optimize(a) => optimize::run(a),
+    }
 }

@@ -3,3 +3,4 @@
 pub mod ga;
 pub mod polish;
 pub mod spec;
+pub mod run;

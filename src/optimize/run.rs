@@ -1,0 +1,554 @@
+//! `cdpr optimize`: every swept field of a sweep spec becomes a continuous search interval;
+//! each candidate is one whole stiffness map, evaluated exactly as `cdpr sweep` evaluates a
+//! job, and scored by one jobs-table column.
+//!
+//! Outputs in `<out>/<name>/optimize/`: `history.parquet` (one row per generation, plus a
+//! final `polish` row when the polish is on) and `best.toml` (a ready-to-run sweep spec of
+//! the best layout with `output.poses = true`).
+use super::ga::{self, Generation, Sense};
+use super::polish;
+use super::spec::{MinSeparation, OptimizeSpec, OptimizeSpecError, Separation, angular_distance};
+use crate::lake;
+use crate::model::Failure;
+use crate::sweep::{JobParams, JobStats, Mount, Rail, Scratch, Spec, evaluate_map};
+use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
+use arrow::datatypes::{DataType, Field, Schema};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// Why an optimisation could not be set up or its results not written.
+#[derive(Debug, Error)]
+pub enum OptimizeError {
+    #[error(transparent)]
+    Spec(#[from] crate::sweep::SpecError),
+    #[error("{file}: {source}")]
+    Table {
+        file: String,
+        #[source]
+        source: OptimizeSpecError,
+    },
+    #[error("{file}: {field}: {message}")]
+    Problem {
+        file: String,
+        field: String,
+        message: String,
+    },
+    #[error(transparent)]
+    Ga(#[from] ga::GaError),
+    #[error(transparent)]
+    Lake(#[from] lake::LakeError),
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// What a search dimension sets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Target {
+    /// `at` of the k-th rail cable (k indexes [`Spec::rail_cables`]).
+    RailAt(usize),
+    Phi,
+    Fx,
+    Fy,
+    Mz,
+}
+
+/// One continuous search interval.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dim {
+    /// A short column-friendly name: `at_2` (cable 2's rail position), `phi_deg`, `fx`, …
+    pub name: String,
+    /// The spec field it came from, as the user wrote it (`cables[2].at`, `platform.phi_deg`).
+    pub field: String,
+    pub target: Target,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// The search problem built from a spec: dimensions, fixed values, constraints.
+#[derive(Clone, Debug)]
+pub struct Problem {
+    pub spec: Spec,
+    pub opt: OptimizeSpec,
+    pub dims: Vec<Dim>,
+    /// The values a point starts from: rail `at` (one per rail cable), phi, fx, fy, mz.
+    base_at: Vec<f64>,
+    base: [f64; 4],
+    failure: Failure,
+}
+
+fn lo_hi(v: &[f64]) -> (f64, f64) {
+    v.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        })
+}
+
+impl Problem {
+    /// Validates the spec's `[optimize]` table and maps every swept field to an interval.
+    /// `seed` overrides `optimize.seed`.
+    pub fn new(spec: Spec, seed: Option<u64>) -> Result<Problem, OptimizeError> {
+        let file = spec.file.display().to_string();
+        let mut opt =
+            OptimizeSpec::from_table(spec.optimize.as_ref()).map_err(|source| {
+                OptimizeError::Table {
+                    file: file.clone(),
+                    source,
+                }
+            })?;
+        if let Some(s) = seed {
+            opt.ga.seed = s;
+        }
+        let problem = |field: &str, message: String| OptimizeError::Problem {
+            file: file.clone(),
+            field: field.into(),
+            message,
+        };
+        if spec.failures.len() != 1 {
+            return Err(problem(
+                "failure.modes",
+                format!(
+                    "{} failure modes are given; an optimisation runs for one mode: keep one (run one optimisation per mode)",
+                    spec.failures.len()
+                ),
+            ));
+        }
+        let mut dims = Vec::new();
+        let mut base_at = Vec::new();
+        for (k, &i) in spec.rail_cables().iter().enumerate() {
+            let Mount::Rail { at, .. } = &spec.cables[i].mount else {
+                unreachable!("rail_cables lists rail cables only")
+            };
+            let (lo, hi) = lo_hi(at);
+            base_at.push(at[0]);
+            if hi > lo {
+                dims.push(Dim {
+                    name: format!("at_{}", i + 1),
+                    field: format!("cables[{}].at (cable {})", i, i + 1),
+                    target: Target::RailAt(k),
+                    lo,
+                    hi,
+                });
+            }
+        }
+        let mut base = [0.0; 4];
+        for (j, (vals, name, field, target)) in [
+            (&spec.phi_deg, "phi_deg", "platform.phi_deg", Target::Phi),
+            (&spec.fx, "fx", "wrench.fx", Target::Fx),
+            (&spec.fy, "fy", "wrench.fy", Target::Fy),
+            (&spec.mz, "mz", "wrench.mz", Target::Mz),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            base[j] = vals[0];
+            let (lo, hi) = lo_hi(vals);
+            if hi > lo {
+                dims.push(Dim {
+                    name: name.into(),
+                    field: field.into(),
+                    target,
+                    lo,
+                    hi,
+                });
+            }
+        }
+        if dims.is_empty() {
+            return Err(problem(
+                "cables, platform, wrench",
+                "nothing is swept, so there is nothing to search: give a rail `at`, phi_deg or a wrench component as a range or a list".into(),
+            ));
+        }
+        let bounds: Vec<(f64, f64)> = dims.iter().map(|d| (d.lo, d.hi)).collect();
+        ga::validate_bounds(&bounds)?;
+        let n = spec.cables.len();
+        for (index, c) in opt.min_separation.iter().enumerate() {
+            let field = format!("optimize.constraints.min_separation[{index}]");
+            for &ci in &c.cables {
+                if ci >= n {
+                    return Err(problem(
+                        &field,
+                        format!(
+                            "cable {} does not exist; the robot has cables 1..={n}",
+                            ci + 1
+                        ),
+                    ));
+                }
+                if let Separation::Degrees(_) = c.min
+                    && !matches!(
+                        spec.cables[ci].mount,
+                        Mount::Rail {
+                            rail: Rail::Circle { .. },
+                            ..
+                        }
+                    )
+                {
+                    return Err(problem(
+                        &field,
+                        format!(
+                            "deg needs both cables on circle rails, but cable {} is not; use distance (m) instead",
+                            ci + 1
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(Problem {
+            failure: spec.failures[0],
+            spec,
+            opt,
+            dims,
+            base_at,
+            base,
+        })
+    }
+
+    /// The search box.
+    pub fn bounds(&self) -> Vec<(f64, f64)> {
+        self.dims.iter().map(|d| (d.lo, d.hi)).collect()
+    }
+
+    /// The job of a point of the search box.
+    pub fn params(&self, x: &[f64]) -> JobParams {
+        let mut at = self.base_at.clone();
+        let mut v = self.base;
+        for (d, &xi) in self.dims.iter().zip(x) {
+            match d.target {
+                Target::RailAt(k) => at[k] = xi,
+                Target::Phi => v[0] = xi,
+                Target::Fx => v[1] = xi,
+                Target::Fy => v[2] = xi,
+                Target::Mz => v[3] = xi,
+            }
+        }
+        self.spec
+            .params_from_values(&at, v[0], v[1], v[2], v[3], self.failure)
+    }
+
+    /// Constraint violation of a point (0 when every constraint holds).
+    pub fn violation(&self, x: &[f64]) -> f64 {
+        if self.opt.min_separation.is_empty() {
+            return 0.0;
+        }
+        let p = self.params(x);
+        self.opt
+            .min_separation
+            .iter()
+            .map(|c: &MinSeparation| {
+                let [a, b] = c.cables;
+                match c.min {
+                    Separation::Degrees(m) => {
+                        let at = |i: usize| p.rail_at[i].unwrap_or(0.0);
+                        (m - angular_distance(at(a), at(b))).max(0.0)
+                    }
+                    Separation::Distance(m) => {
+                        let (pa, pb) = (p.anchors[a], p.anchors[b]);
+                        (m - (pa[0] - pb[0]).hypot(pa[1] - pb[1])).max(0.0)
+                    }
+                }
+            })
+            .sum()
+    }
+
+    /// The objective of a point: the `objective` column of its job. A layout the model
+    /// rejects (e.g. two anchors at one point) scores NaN, the worst value.
+    pub fn objective(&self, x: &[f64]) -> f64 {
+        let p = self.params(x);
+        match self.spec.robot(&p) {
+            Ok(robot) => map_objective(&self.spec, &robot, p.phi_deg, &self.opt.objective),
+            Err(_) => f64::NAN,
+        }
+    }
+}
+
+/// One whole map of `robot` scored by a jobs column (NaN when the statistic is null).
+fn map_objective(spec: &Spec, robot: &crate::model::Robot, phi_deg: f64, column: &str) -> f64 {
+    let stats = evaluate_map(
+        robot,
+        phi_deg.to_radians(),
+        &spec.grid,
+        &spec.analysis,
+        &mut Scratch::default(),
+        None,
+    );
+    stat_column(&stats, column).unwrap_or(f64::NAN)
+}
+
+/// The value of jobs column `name` in `s` (None for a column that is not a map statistic).
+pub fn stat_column(s: &JobStats, name: &str) -> Option<f64> {
+    Some(match name {
+        "grid_points" => s.grid_points as f64,
+        "cell_area" => s.cell_area,
+        "feasible_count" => s.feasible_count as f64,
+        "map_count" => s.map_count as f64,
+        "req_count" => s.req_count as f64,
+        "area" => s.area,
+        "area_req" => s.area_req,
+        "max_kx" => s.max_kx,
+        "mean_kx" => s.mean_kx,
+        "min_kx" => s.min_kx,
+        "max_ky" => s.max_ky,
+        "mean_ky" => s.mean_ky,
+        "min_ky" => s.min_ky,
+        "max_krz" => s.max_krz,
+        "mean_krz" => s.mean_krz,
+        "min_krz" => s.min_krz,
+        "max_kappa" => s.max_kappa,
+        "mean_kappa" => s.mean_kappa,
+        "min_kappa" => s.min_kappa,
+        "max_ellipse_area" => s.max_ellipse_area,
+        "mean_ellipse_area" => s.mean_ellipse_area,
+        _ => return None,
+    })
+}
+
+/// The outcome of `cdpr optimize`.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    pub history: Vec<Generation>,
+    pub ga_best: ga::Individual,
+    /// The best point after the polish (the GA's best when the polish is off).
+    pub best_x: Vec<f64>,
+    pub best_value: f64,
+    pub ga_evaluations: usize,
+    pub polish_evaluations: usize,
+    pub wall: Duration,
+    pub history_path: PathBuf,
+    pub best_path: PathBuf,
+}
+
+impl Outcome {
+    /// Maps evaluated per second of wall time.
+    pub fn maps_per_second(&self) -> f64 {
+        (self.ga_evaluations + self.polish_evaluations) as f64 / self.wall.as_secs_f64()
+    }
+}
+
+/// The optimisation output folder `<out>/<name>/optimize`.
+pub fn out_dir(out: &Path, spec: &Spec) -> PathBuf {
+    out.join(&spec.name).join("optimize")
+}
+
+/// Runs the GA (and the polish), then writes `history.parquet` and `best.toml`.
+/// `on_generation` sees every GA generation (for a progress bar).
+pub fn optimize(
+    problem: &Problem,
+    out: &Path,
+    mut on_generation: impl FnMut(&Generation),
+) -> Result<Outcome, OptimizeError> {
+    let dir = out_dir(out, &problem.spec);
+    std::fs::create_dir_all(&dir).map_err(|source| OptimizeError::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    let bounds = problem.bounds();
+    let t0 = Instant::now();
+    let res = ga::run(
+        &bounds,
+        &problem.opt.ga,
+        |x| problem.objective(x),
+        |x| problem.violation(x),
+        &mut on_generation,
+    )?;
+    let mut best_x = res.best.x.clone();
+    let mut best_value = res.best.value;
+    let mut polish_evaluations = 0;
+    if let Some(pc) = &problem.opt.polish
+        && res.best.violation == 0.0
+    {
+        let p = polish::pattern_search(
+            &bounds,
+            pc,
+            &res.best.x,
+            res.best.value,
+            |x| problem.objective(x),
+            |x| problem.violation(x),
+        );
+        polish_evaluations = p.evaluations;
+        best_x = p.x;
+        best_value = p.value;
+    }
+    let wall = t0.elapsed();
+
+    let history_path = dir.join("history.parquet");
+    let best_path = dir.join("best.toml");
+    write_history(
+        problem,
+        &history_path,
+        &res.history,
+        (problem.opt.polish.is_some()).then_some((
+            &best_x[..],
+            best_value,
+            res.evaluations + polish_evaluations,
+        )),
+    )?;
+    let text = best_toml(problem, &best_x, best_value)?;
+    lake::write_bytes_atomic(&best_path, text.as_bytes())?;
+    Ok(Outcome {
+        history: res.history,
+        ga_best: res.best,
+        best_x,
+        best_value,
+        ga_evaluations: res.evaluations,
+        polish_evaluations,
+        wall,
+        history_path,
+        best_path,
+    })
+}
+
+/// Writes the history: `stage` ("ga" | "polish"), `generation`, `evaluations`, `best`,
+/// `mean`, `worst`, then `best_<dim>` per search dimension.
+fn write_history(
+    problem: &Problem,
+    path: &Path,
+    history: &[Generation],
+    polished: Option<(&[f64], f64, usize)>,
+) -> Result<(), OptimizeError> {
+    let mut stage: Vec<&str> = vec!["ga"; history.len()];
+    let mut generation: Vec<u64> = history.iter().map(|g| g.generation as u64).collect();
+    let mut evaluations: Vec<u64> = history.iter().map(|g| g.evaluations as u64).collect();
+    let mut best: Vec<f64> = history.iter().map(|g| g.best).collect();
+    let mut mean: Vec<f64> = history.iter().map(|g| g.mean).collect();
+    let mut worst: Vec<f64> = history.iter().map(|g| g.worst).collect();
+    let mut xs: Vec<Vec<f64>> = (0..problem.dims.len())
+        .map(|j| history.iter().map(|g| g.best_x[j]).collect())
+        .collect();
+    if let Some((x, v, evals)) = polished {
+        stage.push("polish");
+        generation.push(history.len() as u64);
+        evaluations.push(evals as u64);
+        best.push(v);
+        mean.push(f64::NAN);
+        worst.push(f64::NAN);
+        for (col, xi) in xs.iter_mut().zip(x) {
+            col.push(*xi);
+        }
+    }
+    let f = |name: &str, t: DataType| Field::new(name, t, false);
+    let mut fields = vec![
+        f("stage", DataType::Utf8),
+        f("generation", DataType::UInt64),
+        f("evaluations", DataType::UInt64),
+        f("best", DataType::Float64),
+        f("mean", DataType::Float64),
+        f("worst", DataType::Float64),
+    ];
+    let mut cols: Vec<ArrayRef> = vec![
+        Arc::new(StringArray::from(stage)),
+        Arc::new(UInt64Array::from(generation)),
+        Arc::new(UInt64Array::from(evaluations)),
+        Arc::new(Float64Array::from(best)),
+        Arc::new(Float64Array::from(mean)),
+        Arc::new(Float64Array::from(worst)),
+    ];
+    for (d, col) in problem.dims.iter().zip(xs) {
+        fields.push(f(&format!("best_{}", d.name), DataType::Float64));
+        cols.push(Arc::new(Float64Array::from(col)));
+    }
+    let schema = Arc::new(Schema::new(fields));
+    let batch = RecordBatch::try_new(schema.clone(), cols).map_err(|e| {
+        lake::LakeError::Arrow {
+            path: path.to_path_buf(),
+            source: e,
+        }
+    })?;
+    let ga = &problem.opt.ga;
+    let meta = vec![
+        (lake::META_VERSION.to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        (lake::META_SPEC_HASH.to_string(), problem.spec.hash()),
+        (lake::META_SCHEMA.to_string(), "optimize_history.v1".to_string()),
+        ("cdpr.objective".into(), problem.opt.objective.clone()),
+        (
+            "cdpr.sense".into(),
+            match ga.sense {
+                Sense::Maximize => "maximize".into(),
+                Sense::Minimize => "minimize".into(),
+            },
+        ),
+        ("cdpr.seed".into(), ga.seed.to_string()),
+        (
+            "cdpr.dims".into(),
+            problem
+                .dims
+                .iter()
+                .map(|d| format!("{}=[{}, {}]", d.name, d.lo, d.hi))
+                .collect::<Vec<_>>()
+                .join("; "),
+        ),
+    ];
+    lake::write_parquet_atomic(path, schema, &[batch], &meta)?;
+    Ok(())
+}
+
+fn set(t: &mut toml::Table, key: &str, v: f64) {
+    t.insert(key.into(), toml::Value::Float(v));
+}
+
+fn sub<'a>(t: &'a mut toml::Table, key: &str) -> &'a mut toml::Table {
+    let e = t
+        .entry(key.to_string())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if !e.is_table() {
+        *e = toml::Value::Table(toml::Table::new());
+    }
+    e.as_table_mut().expect("just made a table")
+}
+
+/// A sweep spec of the single best layout: the spec as given with each swept field set to
+/// its best value, the name suffixed `-best`, `output.poses = true` and no `[optimize]`.
+pub fn best_toml(problem: &Problem, x: &[f64], value: f64) -> Result<String, OptimizeError> {
+    let spec = &problem.spec;
+    let mut t: toml::Table = toml::from_str(&spec.text).map_err(|e| OptimizeError::Problem {
+        file: spec.file.display().to_string(),
+        field: String::new(),
+        message: e.to_string(),
+    })?;
+    t.remove("optimize");
+    let name = format!("{}-best", spec.name);
+    t.insert("name".into(), toml::Value::String(name));
+    let rails = spec.rail_cables();
+    for (d, &v) in problem.dims.iter().zip(x) {
+        match d.target {
+            Target::RailAt(k) => {
+                if let Some(toml::Value::Array(cs)) = t.get_mut("cables")
+                    && let Some(toml::Value::Table(c)) = cs.get_mut(rails[k])
+                {
+                    set(c, "at", v);
+                }
+            }
+            Target::Phi => set(sub(&mut t, "platform"), "phi_deg", v),
+            Target::Fx => set(sub(&mut t, "wrench"), "fx", v),
+            Target::Fy => set(sub(&mut t, "wrench"), "fy", v),
+            Target::Mz => set(sub(&mut t, "wrench"), "mz", v),
+        }
+    }
+    sub(&mut t, "output").insert("poses".into(), toml::Value::Boolean(true));
+    let body = toml::to_string(&t).map_err(|e| OptimizeError::Problem {
+        file: spec.file.display().to_string(),
+        field: String::new(),
+        message: format!("cannot write best.toml: {e}"),
+    })?;
+    let params: Vec<String> = problem
+        .dims
+        .iter()
+        .zip(x)
+        .map(|(d, v)| format!("{} = {v}", d.name))
+        .collect();
+    let head = format!(
+        "# Best layout found by `cdpr optimize {}` (seed {}):\n# {} = {value} with {}.\n# Map and plot it with `cdpr sweep` on this file (output.poses = true).\n",
+        spec.file.display(),
+        problem.opt.ga.seed,
+        problem.opt.objective,
+        params.join(", ")
+    );
+    let text = format!("{head}{body}");
+    // Self-check: what we hand the user must be a valid sweep spec.
+    Spec::from_str_at(&text, Path::new("best.toml"))?;
+    Ok(text)
+}
