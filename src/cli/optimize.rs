@@ -1,7 +1,7 @@
 //! `cdpr optimize`: search the swept fields of a spec for the best map.
 use crate::optimize::ga::Sense;
 use crate::optimize::run::{Problem, optimize, out_dir};
-use crate::sweep::spec::Spec;
+use crate::sweep::Spec;
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
