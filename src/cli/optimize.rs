@@ -35,8 +35,13 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
         anyhow::bail!("--threads 0: give at least 1 thread");
     }
     let dir = out_dir(&args.out, &problem.spec);
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("--out {}: cannot create {}", args.out.display(), dir.display()))?;
+    std::fs::create_dir_all(&dir).with_context(|| {
+        format!(
+            "--out {}: cannot create {}",
+            args.out.display(),
+            dir.display()
+        )
+    })?;
 
     let ga = &problem.opt.ga;
     let bar = if args.quiet || !std::io::stderr().is_terminal() {
@@ -95,7 +100,10 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
         );
     }
     for (d, v) in problem.dims.iter().zip(&outcome.best_x) {
-        println!("  {:<10} = {v:<22} in [{}, {}]  ({})", d.name, d.lo, d.hi, d.field);
+        println!(
+            "  {:<10} = {v:<22} in [{}, {}]  ({})",
+            d.name, d.lo, d.hi, d.field
+        );
     }
     let evals = outcome.ga_evaluations + outcome.polish_evaluations;
     println!(

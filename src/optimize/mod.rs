@@ -2,5 +2,5 @@
 //! fields of a sweep spec, a local pattern-search polish ([`polish`]).
 pub mod ga;
 pub mod polish;
-pub mod spec;
 pub mod run;
+pub mod spec;

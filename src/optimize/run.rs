@@ -94,13 +94,12 @@ impl Problem {
     /// `seed` overrides `optimize.seed`.
     pub fn new(spec: Spec, seed: Option<u64>) -> Result<Problem, OptimizeError> {
         let file = spec.file.display().to_string();
-        let mut opt =
-            OptimizeSpec::from_table(spec.optimize.as_ref()).map_err(|source| {
-                OptimizeError::Table {
-                    file: file.clone(),
-                    source,
-                }
-            })?;
+        let mut opt = OptimizeSpec::from_table(spec.optimize.as_ref()).map_err(|source| {
+            OptimizeError::Table {
+                file: file.clone(),
+                source,
+            }
+        })?;
         if let Some(s) = seed {
             opt.ga.seed = s;
         }
@@ -452,17 +451,21 @@ fn write_history(
         cols.push(Arc::new(Float64Array::from(col)));
     }
     let schema = Arc::new(Schema::new(fields));
-    let batch = RecordBatch::try_new(schema.clone(), cols).map_err(|e| {
-        lake::LakeError::Arrow {
-            path: path.to_path_buf(),
-            source: e,
-        }
+    let batch = RecordBatch::try_new(schema.clone(), cols).map_err(|e| lake::LakeError::Arrow {
+        path: path.to_path_buf(),
+        source: e,
     })?;
     let ga = &problem.opt.ga;
     let meta = vec![
-        (lake::META_VERSION.to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        (
+            lake::META_VERSION.to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
         (lake::META_SPEC_HASH.to_string(), problem.spec.hash()),
-        (lake::META_SCHEMA.to_string(), "optimize_history.v1".to_string()),
+        (
+            lake::META_SCHEMA.to_string(),
+            "optimize_history.v1".to_string(),
+        ),
         ("cdpr.objective".into(), problem.opt.objective.clone()),
         (
             "cdpr.sense".into(),
@@ -551,4 +554,211 @@ pub fn best_toml(problem: &Problem, x: &[f64], value: f64) -> Result<String, Opt
     // Self-check: what we hand the user must be a valid sweep spec.
     Spec::from_str_at(&text, Path::new("best.toml"))?;
     Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::spec::objective_columns;
+
+    /// A 2T robot with one fixed anchor and two on the unit circle, on a small grid.
+    pub(crate) const SMALL: &str = r#"
+name = "small"
+[robot]
+kind = "2t"
+mass = 2.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+anchor = [0.0, 1.0]
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = { start = 180, stop = 270, step = 5 }
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = { start = 270, stop = 360, step = 5 }
+[wrench]
+fx = [-2, 0, 3]
+[grid]
+x = { start = -0.95, stop = 0.95, step = 0.1 }
+y = { start = -0.95, stop = 0.95, step = 0.1 }
+[optimize]
+objective = "area"
+population = 10
+generations = 5
+seed = 3
+[optimize.constraints]
+min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1.0 }]
+"#;
+
+    fn problem(text: &str) -> Result<Problem, OptimizeError> {
+        Problem::new(Spec::from_str_at(text, Path::new("t.toml"))?, None)
+    }
+
+    #[test]
+    fn every_objective_column_has_a_statistic() {
+        let s = JobStats {
+            grid_points: 1,
+            cell_area: 2.0,
+            feasible_count: 3,
+            map_count: 4,
+            req_count: 5,
+            area: 6.0,
+            area_req: 7.0,
+            max_kx: 8.0,
+            mean_kx: 9.0,
+            min_kx: 10.0,
+            max_ky: 11.0,
+            mean_ky: 12.0,
+            min_ky: 13.0,
+            max_krz: 14.0,
+            mean_krz: 15.0,
+            min_krz: 16.0,
+            max_kappa: 17.0,
+            mean_kappa: 18.0,
+            min_kappa: 19.0,
+            max_ellipse_area: 20.0,
+            mean_ellipse_area: 21.0,
+        };
+        let cols = objective_columns();
+        assert_eq!(cols.len(), 21);
+        let got: Vec<f64> = cols.iter().map(|c| stat_column(&s, c).unwrap()).collect();
+        // The schema order is the struct order, so each column maps to its own field.
+        assert_eq!(got, (1..=21).map(f64::from).collect::<Vec<_>>());
+        assert_eq!(stat_column(&s, "phi_deg"), None);
+    }
+
+    #[test]
+    fn swept_fields_become_intervals() {
+        let p = problem(SMALL).unwrap();
+        let names: Vec<&str> = p.dims.iter().map(|d| d.name.as_str()).collect();
+        assert_eq!(names, ["at_2", "at_3", "fx"]);
+        assert_eq!(
+            p.bounds(),
+            vec![(180.0, 270.0), (270.0, 360.0), (-2.0, 3.0)]
+        );
+        let j = p.params(&[200.0, 300.0, 1.5]);
+        assert_eq!(j.rail_at, vec![None, Some(200.0), Some(300.0)]);
+        assert_eq!((j.fx, j.fy, j.mz, j.phi_deg), (1.5, 0.0, 0.0, 0.0));
+        let a = j.anchors[1];
+        // Tolerance: one rounding of sin/cos.
+        assert!((a[0] - 200f64.to_radians().cos()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn separation_violation() {
+        let p = problem(SMALL).unwrap();
+        // at_2 = 250, at_3 = 280: 30° apart, 10° short. Anchor 2 at 250° is
+        // |(0,1) - (cos 250°, sin 250°)| = 2 sin(80°) ≈ 1.97 m from anchor 1: fine.
+        let v = p.violation(&[250.0, 280.0, 0.0]);
+        assert!((v - 10.0).abs() < 1e-12, "{v}");
+        assert_eq!(p.violation(&[200.0, 300.0, 0.0]), 0.0);
+    }
+
+    #[test]
+    fn objective_is_the_sweep_statistic() {
+        let p = problem(SMALL).unwrap();
+        let x = [225.0, 315.0, 0.0];
+        let job = p.params(&x);
+        let robot = p.spec.robot(&job).unwrap();
+        let s = evaluate_map(
+            &robot,
+            0.0,
+            &p.spec.grid,
+            &p.spec.analysis,
+            &mut Scratch::default(),
+            None,
+        );
+        assert_eq!(p.objective(&x), s.area);
+        assert!(s.area > 0.5, "{}", s.area);
+    }
+
+    #[test]
+    fn best_toml_is_a_one_job_spec_with_the_same_objective() {
+        let p = problem(SMALL).unwrap();
+        let x = [231.25, 301.5, 0.75];
+        let text = best_toml(&p, &x, p.objective(&x)).unwrap();
+        let s = Spec::from_str_at(&text, Path::new("best.toml")).unwrap();
+        assert_eq!(s.name, "small-best");
+        assert!(s.poses && s.optimize.is_none());
+        assert_eq!(s.fx, vec![0.75]);
+        let rails = s.rail_cables();
+        let at: Vec<Vec<f64>> = rails
+            .iter()
+            .map(|&i| match &s.cables[i].mount {
+                Mount::Rail { at, .. } => at.clone(),
+                Mount::Fixed(_) => unreachable!(),
+            })
+            .collect();
+        assert_eq!(at, vec![vec![231.25], vec![301.5]]);
+        let job = s.params_from_values(&[231.25, 301.5], 0.0, 0.75, 0.0, 0.0, Failure::None);
+        let robot = s.robot(&job).unwrap();
+        let st = evaluate_map(
+            &robot,
+            0.0,
+            &s.grid,
+            &s.analysis,
+            &mut Scratch::default(),
+            None,
+        );
+        assert_eq!(st.area, p.objective(&x));
+    }
+
+    #[test]
+    fn setup_errors_name_the_field() {
+        let e = problem(&SMALL.replace(
+            "[wrench]",
+            "[failure]\nmodes = [\"none\", \"cable:1\"]\n[wrench]",
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("failure.modes: 2 failure modes"), "{e}");
+        let e = problem(&SMALL.replace("cables = [2, 3], deg", "cables = [2, 4], deg"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("min_separation[0]: cable 4 does not exist"),
+            "{e}"
+        );
+        let e = problem(&SMALL.replace("cables = [2, 3], deg", "cables = [1, 3], deg"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("deg needs both cables on circle rails, but cable 1"),
+            "{e}"
+        );
+        let fixed = SMALL
+            .replace("at = { start = 180, stop = 270, step = 5 }", "at = 200")
+            .replace("at = { start = 270, stop = 360, step = 5 }", "at = 300")
+            .replace("fx = [-2, 0, 3]", "fx = 0");
+        let e = problem(&fixed).unwrap_err().to_string();
+        assert!(e.contains("nothing is swept"), "{e}");
+        let e = problem(&SMALL.replace("objective = \"area\"", "objective = \"nope\""))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("t.toml: optimize.objective = \"nope\""),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn optimize_writes_history_and_best() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = problem(SMALL).unwrap();
+        let out = optimize(&p, dir.path(), |_| {}).unwrap();
+        assert_eq!(out.history.len(), 6);
+        assert!(out.history_path.exists() && out.best_path.exists());
+        assert_eq!(out.best_value, out.history.last().unwrap().best);
+        assert_eq!(p.violation(&out.best_x), 0.0);
+        let names: Vec<_> = std::fs::read_dir(out.best_path.parent().unwrap())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(names.len(), 2, "no temp files left: {names:?}");
+    }
 }
