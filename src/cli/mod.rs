@@ -1,8 +1,8 @@
 //! Command-line surface: one module per subcommand, each with its clap args and handler.
 use clap::{Parser, Subcommand};
 
-pub mod sweep;
 pub mod optimize;
+pub mod sweep;
 
 /// Stiffness of cable-driven parallel robots over large parameter sweeps.
 #[derive(Debug, Parser)]

@@ -762,3 +762,32 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
         assert_eq!(names.len(), 2, "no temp files left: {names:?}");
     }
 }
+
+#[cfg(test)]
+mod thesis_specs {
+    use super::*;
+
+    #[test]
+    fn every_thesis_optimisation_spec_validates() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/thesis");
+        let mut n = 0;
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let path = e.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if !(name.starts_with("opt_") && name.ends_with(".toml")) {
+                continue;
+            }
+            let spec = Spec::from_file(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let p = Problem::new(spec, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(
+                (p.opt.ga.population, p.opt.ga.generations),
+                (20, 100),
+                "{name}"
+            );
+            let mid: Vec<f64> = p.bounds().iter().map(|(a, b)| 0.5 * (a + b)).collect();
+            best_toml(&p, &mid, 0.0).unwrap_or_else(|e| panic!("{name}: {e}"));
+            n += 1;
+        }
+        assert_eq!(n, 7);
+    }
+}
