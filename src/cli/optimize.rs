@@ -23,13 +23,17 @@ pub struct OptimizeArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// No progress bar and no summary.
-    #[arg(long)]
+    #[arg(long, short)]
     pub quiet: bool,
+    /// Multiply the grid's x and y steps by K (quick runs of big specs), as `cdpr sweep`.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    pub coarsen: u32,
 }
 
 /// Runs `cdpr optimize`.
 pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
-    let spec = Spec::from_file(&args.spec)?;
+    let mut spec = Spec::from_file(&args.spec)?;
+    spec.coarsen(args.coarsen)?;
     let problem = Problem::new(spec, args.seed)?;
     if args.threads == Some(0) {
         anyhow::bail!("--threads 0: give at least 1 thread");
