@@ -110,6 +110,17 @@ pub fn write_parquet_atomic(
     batches: &[RecordBatch],
     metadata: &[(String, String)],
 ) -> Result<(), LakeError> {
+    write_parquet_atomic_iter(path, schema, batches.iter().cloned().map(Ok), metadata)
+}
+
+/// [`write_parquet_atomic`] from a stream of batches, converted one at a time (the whole
+/// table is never in memory twice).
+pub fn write_parquet_atomic_iter(
+    path: &Path,
+    schema: arrow::datatypes::SchemaRef,
+    batches: impl IntoIterator<Item = Result<RecordBatch, arrow::error::ArrowError>>,
+    metadata: &[(String, String)],
+) -> Result<(), LakeError> {
     let tmp = temp_path(path);
     let res = (|| {
         let file = fs::File::create(&tmp).map_err(io_err(&tmp))?;
@@ -124,7 +135,11 @@ pub fn write_parquet_atomic(
             .build();
         let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err(&tmp))?;
         for b in batches {
-            w.write(b).map_err(pq_err(&tmp))?;
+            let b = b.map_err(|source| LakeError::Arrow {
+                path: tmp.clone(),
+                source,
+            })?;
+            w.write(&b).map_err(pq_err(&tmp))?;
         }
         let file = w.into_inner().map_err(pq_err(&tmp))?;
         file.sync_all().map_err(io_err(&tmp))?;
@@ -219,10 +234,13 @@ impl LakeDir {
     pub fn poses_part(&self, batch: u64) -> PathBuf {
         self.poses_dir().join(part_name(batch))
     }
-    /// Creates `jobs/` and `poses/` and checks they are writable (probe file).
-    pub fn create(&self) -> Result<(), LakeError> {
-        for d in [self.jobs_dir(), self.poses_dir()] {
-            fs::create_dir_all(&d).map_err(io_err(&d))?;
+    /// Creates `jobs/` (and `poses/` if `poses`) and checks they are writable (probe file).
+    pub fn create(&self, poses: bool) -> Result<(), LakeError> {
+        let jobs = self.jobs_dir();
+        fs::create_dir_all(&jobs).map_err(io_err(&jobs))?;
+        if poses {
+            let p = self.poses_dir();
+            fs::create_dir_all(&p).map_err(io_err(&p))?;
         }
         let probe = self
             .jobs_dir()
@@ -230,6 +248,17 @@ impl LakeDir {
         fs::write(&probe, b"").map_err(io_err(&probe))?;
         fs::remove_file(&probe).map_err(io_err(&probe))?;
         Ok(())
+    }
+    /// The spec hash of the lake's `spec.toml` (None if there is none); see `Spec::hash`.
+    pub fn spec_hash(&self) -> Result<Option<String>, LakeError> {
+        let p = self.spec_path();
+        match fs::read_to_string(&p) {
+            Ok(t) => crate::sweep::spec::hash_text(&t)
+                .map(Some)
+                .map_err(|message| LakeError::Format { path: p, message }),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(io_err(&p)(e)),
+        }
     }
     /// Whether anything of a previous run is here (spec.toml or part files).
     pub fn exists(&self) -> bool {
@@ -439,7 +468,7 @@ mod tests {
     fn write_read_done_and_top() {
         let dir = tempfile::tempdir().unwrap();
         let lake = LakeDir::new(dir.path(), "t");
-        lake.create().unwrap();
+        lake.create(false).unwrap();
         let meta = vec![(META_SPEC_HASH.to_string(), "h1".to_string())];
         let (s, b) = batch(&[0, 2, 5], &[1.0, 3.0, 2.0]);
         write_parquet_atomic(&lake.jobs_part(0), s.clone(), &[b], &meta).unwrap();
@@ -465,7 +494,7 @@ mod tests {
     fn duplicate_ids_are_reported() {
         let dir = tempfile::tempdir().unwrap();
         let lake = LakeDir::new(dir.path(), "t");
-        lake.create().unwrap();
+        lake.create(false).unwrap();
         let meta = vec![(META_SPEC_HASH.to_string(), "h".to_string())];
         for b in 0..2 {
             let (s, rb) = batch(&[3], &[1.0]);
