@@ -213,7 +213,7 @@ impl Problem {
     }
 
     /// The job of a point of the search box.
-    pub fn params(&self, x: &[f64]) -> JobParams {
+    pub fn params(&self, x: &[f64]) -> Result<JobParams, crate::sweep::SpecError> {
         let mut at = self.base_at.clone();
         let mut v = self.base;
         for (d, &xi) in self.dims.iter().zip(x) {
@@ -234,7 +234,9 @@ impl Problem {
         if self.opt.min_separation.is_empty() {
             return 0.0;
         }
-        let p = self.params(x);
+        let Ok(p) = self.params(x) else {
+            return f64::INFINITY;
+        };
         self.opt
             .min_separation
             .iter()
@@ -257,7 +259,9 @@ impl Problem {
     /// The objective of a point: the `objective` column of its job. A layout the model
     /// rejects (e.g. two anchors at one point) scores NaN, the worst value.
     pub fn objective(&self, x: &[f64]) -> f64 {
-        let p = self.params(x);
+        let Ok(p) = self.params(x) else {
+            return f64::NAN;
+        };
         match self.spec.robot(&p) {
             Ok(robot) => map_objective(&self.spec, &robot, p.phi_deg, &self.opt.objective),
             Err(_) => f64::NAN,
@@ -641,7 +645,7 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
             p.bounds(),
             vec![(180.0, 270.0), (270.0, 360.0), (-2.0, 3.0)]
         );
-        let j = p.params(&[200.0, 300.0, 1.5]);
+        let j = p.params(&[200.0, 300.0, 1.5]).unwrap();
         assert_eq!(j.rail_at, vec![None, Some(200.0), Some(300.0)]);
         assert_eq!((j.fx, j.fy, j.mz, j.phi_deg), (1.5, 0.0, 0.0, 0.0));
         let a = j.anchors[1];
@@ -663,7 +667,7 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
     fn objective_is_the_sweep_statistic() {
         let p = problem(SMALL).unwrap();
         let x = [225.0, 315.0, 0.0];
-        let job = p.params(&x);
+        let job = p.params(&x).unwrap();
         let robot = p.spec.robot(&job).unwrap();
         let s = evaluate_map(
             &robot,
@@ -695,7 +699,9 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
             })
             .collect();
         assert_eq!(at, vec![vec![231.25], vec![301.5]]);
-        let job = s.params_from_values(&[231.25, 301.5], 0.0, 0.75, 0.0, 0.0, Failure::None);
+        let job = s
+            .params_from_values(&[231.25, 301.5], 0.0, 0.75, 0.0, 0.0, Failure::None)
+            .unwrap();
         let robot = s.robot(&job).unwrap();
         let st = evaluate_map(
             &robot,
