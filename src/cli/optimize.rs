@@ -98,10 +98,7 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
     );
     println!("  best {objective} = {}", outcome.best_value);
     if problem.opt.polish.is_some() {
-        println!(
-            "  (GA best {}, polish +{} maps)",
-            outcome.ga_best.value, outcome.polish_evaluations
-        );
+        println!("  (GA best {}, then the polish)", outcome.ga_best.value);
     }
     for (d, v) in problem.dims.iter().zip(&outcome.best_x) {
         println!(
@@ -111,7 +108,9 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
     }
     let evals = outcome.ga_evaluations + outcome.polish_evaluations;
     println!(
-        "  {evals} maps of {} poses in {:.2} s: {:.1} maps/s, {:.3e} poses/s",
+        "  evaluations {evals} maps (GA {} + polish {}) of {} poses in {:.2} s: {:.1} maps/s, {:.3e} poses/s",
+        outcome.ga_evaluations,
+        outcome.polish_evaluations,
         problem.spec.grid.points(),
         outcome.wall.as_secs_f64(),
         outcome.maps_per_second(),
