@@ -65,6 +65,9 @@ pub struct GaConfig {
     pub seed: u64,
     /// Maximise or minimise.
     pub sense: Sense,
+    /// Indices of dimensions that wrap around (a full turn of a circle rail): moves past
+    /// one end re-enter at the other instead of reflecting.
+    pub periodic: Vec<usize>,
 }
 
 impl Default for GaConfig {
@@ -81,6 +84,7 @@ impl Default for GaConfig {
             tournament: 2,
             seed: 0,
             sense: Sense::Maximize,
+            periodic: Vec::new(),
         }
     }
 }
@@ -234,6 +238,15 @@ pub fn reflect(v: f64, lo: f64, hi: f64) -> f64 {
     (lo + t).clamp(lo, hi)
 }
 
+/// Wraps `v` into `[lo, hi)` (a periodic dimension).
+pub fn wrap(v: f64, lo: f64, hi: f64) -> f64 {
+    let w = hi - lo;
+    if w <= 0.0 || !v.is_finite() {
+        return lo;
+    }
+    (lo + (v - lo).rem_euclid(w)).clamp(lo, hi)
+}
+
 /// Evaluates the candidates in parallel; the output order is the input order.
 /// Infeasible points (violation > 0) are not passed to the objective.
 fn evaluate<F, C>(xs: Vec<Vec<f64>>, objective: &F, constraint: &C) -> (Vec<Individual>, usize)
@@ -282,6 +295,15 @@ where
     cfg.validate()?;
     validate_bounds(bounds)?;
     let dim = bounds.len();
+    let fold: Vec<fn(f64, f64, f64) -> f64> = (0..dim)
+        .map(|j| {
+            if cfg.periodic.contains(&j) {
+                wrap as fn(f64, f64, f64) -> f64
+            } else {
+                reflect
+            }
+        })
+        .collect();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(cfg.seed);
     let sense = cfg.sense;
 
@@ -398,7 +420,7 @@ where
                     .map(|j| {
                         let u = -0.5 + 2.0 * rng.random::<f64>(); // BLX-0.5
                         let (lo, hi) = bounds[j];
-                        reflect(pa[j] + u * (pb[j] - pa[j]), lo, hi)
+                        fold[j](pa[j] + u * (pb[j] - pa[j]), lo, hi)
                     })
                     .collect();
                 children.push(child);
@@ -409,7 +431,7 @@ where
                 let child: Vec<f64> = (0..dim)
                     .map(|j| {
                         let (lo, hi) = bounds[j];
-                        reflect(pa[j] + sigma * (hi - lo) * normal(&mut rng), lo, hi)
+                        fold[j](pa[j] + sigma * (hi - lo) * normal(&mut rng), lo, hi)
                     })
                     .collect();
                 children.push(child);
@@ -655,6 +677,25 @@ mod tests {
         );
         let e = run(&[(1.0, 0.0)], &GaConfig::default(), f, |_| 0.0, |_| {}).unwrap_err();
         assert!(e.to_string().contains("start must be <= stop"), "{e}");
+    }
+
+    #[test]
+    fn periodic_dimension_wraps() {
+        assert_eq!(wrap(370.0, 0.0, 360.0), 10.0);
+        assert_eq!(wrap(-10.0, 0.0, 360.0), 350.0);
+        assert_eq!(wrap(360.0, 0.0, 360.0), 0.0);
+        // An optimum on the seam (at 0 = 360) is found from both sides.
+        let b = [(0.0, 360.0)];
+        let f = |x: &[f64]| (x[0].to_radians()).cos();
+        for seed in 0..5 {
+            let c = GaConfig {
+                periodic: vec![0],
+                ..cfg(seed, Sense::Maximize)
+            };
+            let r = run(&b, &c, f, |_| 0.0, |_| {}).unwrap();
+            // Tolerance: cos within 1e-6 of 1 is within ~0.1° of the seam.
+            assert!(r.best.value > 1.0 - 1e-6, "seed {seed}: {:?}", r.best);
+        }
     }
 
     #[test]

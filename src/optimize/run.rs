@@ -164,6 +164,25 @@ impl Problem {
             ));
         }
         let bounds: Vec<(f64, f64)> = dims.iter().map(|d| (d.lo, d.hi)).collect();
+        // A circle-rail interval of a full turn or more wraps around.
+        let rails = spec.rail_cables();
+        opt.ga.periodic = dims
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| match d.target {
+                Target::RailAt(k) => {
+                    matches!(
+                        spec.cables[rails[k]].mount,
+                        Mount::Rail {
+                            rail: Rail::Circle { .. },
+                            ..
+                        }
+                    ) && d.hi - d.lo >= 360.0 - 1e-9
+                }
+                _ => false,
+            })
+            .map(|(j, _)| j)
+            .collect();
         ga::validate_bounds(&bounds)?;
         let n = spec.cables.len();
         for (index, c) in opt.min_separation.iter().enumerate() {
