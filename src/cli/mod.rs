@@ -1,7 +1,10 @@
 //! Command-line surface: one module per subcommand, each with its clap args and handler.
 use clap::{Parser, Subcommand};
 
+pub mod compact;
 pub mod optimize;
+pub mod slurm;
+pub mod status;
 pub mod sweep;
 
 /// Stiffness of cable-driven parallel robots over large parameter sweeps.
@@ -18,6 +21,12 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Validate a sweep spec and show its jobs, poses and output size without computing.
     Plan(sweep::PlanArgs),
+    /// Write (and --submit) a Slurm job-array script that runs one sweep into one lake.
+    Slurm(slurm::SlurmArgs),
+    /// Show a lake's progress: jobs done per shard and overall, missing shards, throughput.
+    Status(status::StatusArgs),
+    /// Merge a lake's part files into few large ones, atomically; queries are unchanged.
+    Compact(compact::CompactArgs),
     /// Search the swept fields of a spec for the best stiffness map (GA + polish).
     Optimize(optimize::OptimizeArgs),
 }
@@ -27,6 +36,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Sweep(a) => sweep::sweep(a),
         Command::Plan(a) => sweep::plan(a),
+        Command::Slurm(a) => slurm::slurm(a),
+        Command::Status(a) => status::status(a),
+        Command::Compact(a) => compact::compact(a),
         Command::Optimize(a) => optimize::run(a),
     }
 }

@@ -5,7 +5,9 @@
 //! poses/part-bNNNNNNNN.parquet}`. A jobs file is the commit marker of its batch; done
 //! jobs are read from the `job_id` column of every jobs file, so merged (compacted) part
 //! files keep working.
+pub mod compact;
 pub mod schema;
+pub mod status;
 
 pub use schema::{ColumnDef, TableSchema};
 
@@ -77,13 +79,31 @@ fn pq_err(path: &Path) -> impl FnOnce(parquet::errors::ParquetError) -> LakeErro
 }
 
 /// The temporary name a file is written under before its rename: a dot file in the same
-/// folder (ignored by [`LakeDir::parts`]), unique per process.
+/// folder (ignored by [`LakeDir::parts`]), unique per process and host (tasks on different
+/// nodes of a cluster share the lake and may have equal PIDs).
 pub fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+    path.with_file_name(format!(".{name}.tmp-{}{}", std::process::id(), host_tag()))
+}
+
+/// `-<hostname>` (from /proc; empty where unavailable), for [`temp_path`].
+fn host_tag() -> &'static str {
+    static TAG: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TAG.get_or_init(|| {
+        std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .map(|h| {
+                let h: String = h
+                    .trim()
+                    .chars()
+                    .filter(|c| c.is_ascii_alphanumeric() || *c == '-' || *c == '.')
+                    .collect();
+                if h.is_empty() { h } else { format!("-{h}") }
+            })
+            .unwrap_or_default()
+    })
 }
 
 /// Writes `bytes` to `path` atomically (temp file, fsync, rename).
@@ -266,7 +286,8 @@ impl LakeDir {
             || !self.parts(&self.jobs_dir()).unwrap_or_default().is_empty()
             || !self.parts(&self.poses_dir()).unwrap_or_default().is_empty()
     }
-    /// The `*.parquet` files of a folder (not dot files), sorted by name; none if it is missing.
+    /// The `*.parquet` files of a folder (not dot files), sorted by name, without files
+    /// superseded by a compacted one (see [`compact`]); none if the folder is missing.
     pub fn parts(&self, dir: &Path) -> Result<Vec<PathBuf>, LakeError> {
         let rd = match fs::read_dir(dir) {
             Ok(rd) => rd,
@@ -282,7 +303,8 @@ impl LakeDir {
             }
         }
         out.sort();
-        Ok(out)
+        // Files superseded by a compacted file (an interrupted `cdpr compact`) are not read.
+        Ok(compact::effective(out))
     }
     /// The jobs part files.
     pub fn jobs_parts(&self) -> Result<Vec<PathBuf>, LakeError> {
