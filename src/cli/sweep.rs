@@ -60,6 +60,8 @@ fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
 fn load(path: &Path, coarsen: u32) -> Result<Plan> {
     let mut spec = Spec::from_file(path)?;
     spec.coarsen(coarsen)?;
+    crate::plot::validate_plot_specs(&spec.plots)
+        .with_context(|| format!("{}: [[plots]]", path.display()))?;
     Ok(Plan::new(&spec)?)
 }
 
@@ -240,6 +242,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     } else {
         pool.install(|| run::run(&plan, &cfg, &NoProgress))?
     };
+    let figures = draw_plots(&plan, &cfg, &outcome)?;
     if args.quiet {
         return Ok(());
     }
@@ -295,6 +298,14 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             pp.len()
         )?;
     }
+    if let Some(f) = &figures {
+        writeln!(
+            o,
+            "  plots   {} in {}/",
+            f.len(),
+            crate::plot::plots_dir(&oc.lake.root).display()
+        )?;
+    }
     let top = oc.lake.top_by_area(5)?;
     if !top.is_empty() {
         writeln!(o, "  top {} jobs by area (whole lake):", top.len())?;
@@ -308,4 +319,23 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Draws the spec's `[[plots]]` into `<lake>/plots/` once the lake is complete (an
+/// unsharded run; after a sharded run, `cdpr plot spec LAKE` draws them).
+fn draw_plots(plan: &Plan, cfg: &RunConfig, o: &run::Outcome) -> Result<Option<Vec<PathBuf>>> {
+    let plots = &plan.spec().plots;
+    if plots.is_empty() {
+        return Ok(None);
+    }
+    if cfg.shard.n > 1 {
+        eprintln!(
+            "note: [[plots]] not drawn by a shard; after all shards run `cdpr plot spec {}`",
+            o.lake.root.display()
+        );
+        return Ok(None);
+    }
+    let files = crate::plot::draw_spec_plots(&o.lake.root, plots)
+        .with_context(|| format!("drawing the [[plots]] of {}", o.lake.root.display()))?;
+    Ok(Some(files))
 }
