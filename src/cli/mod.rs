@@ -3,6 +3,7 @@ use clap::{Parser, Subcommand};
 
 pub mod compact;
 pub mod export;
+pub mod optimize;
 pub mod plot;
 pub mod query;
 pub mod slurm;
@@ -38,6 +39,8 @@ pub enum Command {
     Compact(compact::CompactArgs),
     /// Plan a trajectory with anchors moving on a circular rail (thesis chapter 6).
     Trajectory(trajectory::TrajectoryArgs),
+    /// Search the swept fields of a spec for the best stiffness map (GA + polish).
+    Optimize(optimize::OptimizeArgs),
 }
 
 /// Runs one parsed command line.
@@ -52,5 +55,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Status(a) => status::status(a),
         Command::Compact(a) => compact::compact(a),
         Command::Trajectory(args) => trajectory::run(args),
+        Command::Optimize(a) => optimize::run(a),
     }
 }
