@@ -2,7 +2,7 @@
 //! unit circle, 2 kg, 200 x 200 = 40,000-pose maps), one map and one GA generation of 20.
 //!
 //! `cargo bench --bench optimize`; the full 20 x 100 run is
-//! `cargo run --release -- optimize sweeps/optimize/opt_circle3_area.toml --out /tmp/lake`.
+//! `cargo run --release -- optimize sweeps/thesis/optimize/opt_circle3_area.toml --out /tmp/lake`.
 use cdpr::optimize::run::Problem;
 use cdpr::sweep::Spec;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -10,7 +10,8 @@ use rayon::prelude::*;
 use std::path::Path;
 
 fn problem() -> Problem {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/optimize/opt_circle3_area.toml");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/thesis/optimize/opt_circle3_area.toml");
     Problem::new(Spec::from_file(&path).unwrap(), None).unwrap()
 }
 

@@ -29,6 +29,10 @@ fn every_spec_passes_plan() {
     let all = specs(&root().join("sweeps"));
     assert!(all.len() >= 20, "the thesis specs are there: {all:?}");
     for s in &all {
+        // Trajectory specs are not sweeps: tests/trajectory_runs.rs validates them.
+        if s.parent().unwrap().ends_with("thesis/trajectory") {
+            continue;
+        }
         let out = ok(&["plan", s.to_str().unwrap(), "--show", "1"]);
         assert!(out.contains("jobs"), "{}: {out}", s.display());
         // Each thesis spec says what its figure shows and draws it.
@@ -55,7 +59,13 @@ fn every_thesis_spec_runs_coarsened_and_draws_its_figures() {
     let script = root().join("sweeps/thesis/run_all.sh");
     let o = std::process::Command::new("bash")
         .arg(&script)
-        .args(["--coarsen", "8", "--out", out.to_str().unwrap()])
+        .args([
+            "--coarsen",
+            "8",
+            "--maps-only",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .env("CDPR", env!("CARGO_BIN_EXE_cdpr"))
         .output()
         .unwrap();
@@ -65,7 +75,10 @@ fn every_thesis_spec_runs_coarsened_and_draws_its_figures() {
         String::from_utf8_lossy(&o.stderr)
     );
     let listed = String::from_utf8(o.stdout).unwrap();
-    for s in specs(&root().join("sweeps/thesis")) {
+    let maps = specs(&root().join("sweeps/thesis"))
+        .into_iter()
+        .filter(|s| s.parent().unwrap().ends_with("thesis"));
+    for s in maps {
         let text = std::fs::read_to_string(&s).unwrap();
         let spec: toml::Table = toml::from_str(&text).unwrap();
         let name = spec["name"].as_str().unwrap();

@@ -8,7 +8,7 @@ const RATE: f64 = 3.0;
 
 fn thesis(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("sweeps/thesis")
+        .join("sweeps/thesis/trajectory")
         .join(format!("{name}.toml"))
 }
 
@@ -344,7 +344,7 @@ fn three_cables_cannot_recover_from_a_failure_in_the_horizontal_plane() {
 
 #[test]
 fn every_thesis_trajectory_spec_is_valid() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/thesis");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/thesis/trajectory");
     let mut count = 0;
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();

@@ -794,7 +794,7 @@ mod thesis_specs {
 
     #[test]
     fn every_thesis_optimisation_spec_validates() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/optimize");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/thesis/optimize");
         let mut n = 0;
         for e in std::fs::read_dir(&dir).unwrap() {
             let path = e.unwrap().path();
