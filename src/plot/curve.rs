@@ -12,7 +12,7 @@ use plotters::prelude::*;
 use polars::prelude::*;
 
 use super::map::column_label;
-use super::util::{FONT, centred_text, draw_err, palette, tick, write_png};
+use super::util::{FONT, draw_err, heading, palette, tick, write_png};
 use super::{Agg, PlotError, Result, Size};
 use crate::query::{Lake, Table, parse_where, resolve};
 
@@ -268,24 +268,7 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>
     write_png(out, size, |root| {
         let w = size.width as i32;
         let (head, body) = root.split_vertically(62);
-        centred_text(
-            &head,
-            &title,
-            (w / 2, 20),
-            20,
-            (w - 20) as u32,
-            &RGBColor(0, 0, 0),
-            out,
-        )?;
-        centred_text(
-            &head,
-            &sub,
-            (w / 2, 46),
-            15,
-            (w - 20) as u32,
-            &RGBColor(70, 70, 70),
-            out,
-        )?;
+        heading(&head, &[&title, &sub], w, out)?;
         let mut chart = ChartBuilder::on(&body)
             .margin(16)
             .x_label_area_size(52)

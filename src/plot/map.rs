@@ -16,7 +16,9 @@ use std::path::Path;
 use plotters::prelude::*;
 use polars::prelude::*;
 
-use super::util::{FONT, Scale, centred_text, colour_bar, draw_err, tick, viridis, write_png};
+use super::util::{
+    FONT, Scale, centred_text, colour_bar, draw_err, heading, tick, viridis, write_png,
+};
 use super::{PlotError, Result, Size};
 use crate::query::{Lake, Table, columns};
 
@@ -516,35 +518,7 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
     write_png(out, size, |root| {
         let (head, body) = root.split_vertically(title_h);
         let (main, bar) = body.split_horizontally(w - bar_w);
-        let black = RGBColor(0, 0, 0);
-        let grey = RGBColor(70, 70, 70);
-        centred_text(
-            &head,
-            &lines[0],
-            (w / 2, 20),
-            20,
-            (w - 20) as u32,
-            &black,
-            out,
-        )?;
-        centred_text(
-            &head,
-            &lines[1],
-            (w / 2, 46),
-            15,
-            (w - 20) as u32,
-            &grey,
-            out,
-        )?;
-        centred_text(
-            &head,
-            &lines[2],
-            (w / 2, 68),
-            15,
-            (w - 20) as u32,
-            &grey,
-            out,
-        )?;
+        heading(&head, &[&lines[0], &lines[1], &lines[2]], w, out)?;
 
         let mut chart = ChartBuilder::on(&main)
             .margin(margin)

@@ -10,7 +10,7 @@ use plotters::prelude::*;
 
 use super::curve::{ordered_bits, read_xyz};
 use super::map::column_label;
-use super::util::{FONT, Scale, centred_text, colour_bar, draw_err, tick, viridis, write_png};
+use super::util::{FONT, Scale, colour_bar, draw_err, heading, tick, viridis, write_png};
 use super::{Agg, PlotError, Result, Size};
 use crate::query::{Lake, Table, columns};
 
@@ -179,24 +179,7 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
     let (few_x, few_y) = (g.xs.len() <= 24, g.ys.len() <= 24);
     write_png(out, size, |root| {
         let (head, body) = root.split_vertically(62.min(hgt / 4));
-        centred_text(
-            &head,
-            &title,
-            (w / 2, 20),
-            20,
-            (w - 20) as u32,
-            &RGBColor(0, 0, 0),
-            out,
-        )?;
-        centred_text(
-            &head,
-            &sub,
-            (w / 2, 46),
-            15,
-            (w - 20) as u32,
-            &RGBColor(70, 70, 70),
-            out,
-        )?;
+        heading(&head, &[&title, &sub], w, out)?;
         let (main, bar) = body.split_horizontally(w - bar_w);
         let mut chart = ChartBuilder::on(&main)
             .margin(16)

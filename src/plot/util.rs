@@ -275,6 +275,33 @@ pub fn tick(v: f64, range: f64) -> String {
 }
 
 /// Draws `text` centred at `(x, y)` on `area`, shrinking the font until it fits `max_w`.
+/// Draws a plot's heading into `head`: the first line as a 20 px black title, the
+/// others as 15 px grey subtitles below it, each centred and shrunk to fit the width.
+pub fn heading(
+    head: &DrawingArea<BitMapBackend, Shift>,
+    lines: &[&str],
+    width: i32,
+    out: &Path,
+) -> Result<()> {
+    for (k, line) in lines.iter().enumerate() {
+        let (y, size, color) = if k == 0 {
+            (20, 20, RGBColor(0, 0, 0))
+        } else {
+            (46 + 22 * (k as i32 - 1), 15, RGBColor(70, 70, 70))
+        };
+        centred_text(
+            head,
+            line,
+            (width / 2, y),
+            size,
+            (width - 20) as u32,
+            &color,
+            out,
+        )?;
+    }
+    Ok(())
+}
+
 pub fn centred_text(
     area: &DrawingArea<BitMapBackend, Shift>,
     text: &str,
