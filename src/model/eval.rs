@@ -173,6 +173,24 @@ pub(crate) struct Geometry {
     pub tol: [[f64; 2]; MAX_CABLES],
 }
 
+impl Geometry {
+    /// No cables yet, for M degrees of freedom.
+    pub(crate) fn empty(m: usize) -> Geometry {
+        Geometry {
+            m,
+            n: 0,
+            j: [[0.0; 3]; MAX_CABLES],
+            gr: [[0.0; 3]; MAX_CABLES],
+            l: [0.0; MAX_CABLES],
+            il: [0.0; MAX_CABLES],
+            k: [0.0; MAX_CABLES],
+            lo: [0.0; MAX_CABLES],
+            hi: [0.0; MAX_CABLES],
+            tol: [[0.0; 2]; MAX_CABLES],
+        }
+    }
+}
+
 impl Oriented {
     pub fn robot(&self) -> &Robot {
         &self.robot
@@ -200,18 +218,7 @@ impl Oriented {
             *t = f64::NAN;
         }
         // Geometry of every modelled cable.
-        let mut geo = Geometry {
-            m: M,
-            n: 0,
-            j: [[0.0; 3]; MAX_CABLES],
-            gr: [[0.0; 3]; MAX_CABLES],
-            l: [0.0; MAX_CABLES],
-            il: [0.0; MAX_CABLES],
-            k: [0.0; MAX_CABLES],
-            lo: [0.0; MAX_CABLES],
-            hi: [0.0; MAX_CABLES],
-            tol: [[0.0; 2]; MAX_CABLES],
-        };
+        let mut geo = Geometry::empty(M);
         // Map from kernel slot to intact-robot index.
         let mut slot = [0usize; MAX_CABLES];
         let mut singular = false;
@@ -328,18 +335,8 @@ pub(crate) mod tests_support {
     /// Geometry of every cable of an intact robot at `(x, y)` (no failure handling).
     pub(crate) fn geometry(o: &Oriented, x: f64, y: f64) -> Geometry {
         let r = &o.robot;
-        let mut geo = Geometry {
-            m: r.kind.dof(),
-            n: r.n,
-            j: [[0.0; 3]; MAX_CABLES],
-            gr: [[0.0; 3]; MAX_CABLES],
-            l: [0.0; MAX_CABLES],
-            il: [0.0; MAX_CABLES],
-            k: [0.0; MAX_CABLES],
-            lo: [0.0; MAX_CABLES],
-            hi: [0.0; MAX_CABLES],
-            tol: [[0.0; 2]; MAX_CABLES],
-        };
+        let mut geo = Geometry::empty(r.kind.dof());
+        geo.n = r.n;
         for i in 0..r.n {
             let b = o.b[i];
             let a = r.anchor[i];
