@@ -9,5 +9,6 @@ pub mod model;
 pub mod optimize;
 pub mod plot;
 pub mod query;
+pub mod spec;
 pub mod sweep;
 pub mod trajectory;

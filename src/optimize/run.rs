@@ -10,7 +10,7 @@ use super::polish;
 use super::spec::{MinSeparation, OptimizeSpec, OptimizeSpecError, Separation, angular_distance};
 use crate::lake;
 use crate::model::Failure;
-use crate::sweep::{JobParams, JobStats, Mount, Rail, Scratch, Spec, evaluate_map};
+use crate::sweep::{JobParams, JobStats, JobValues, Mount, Rail, Scratch, Spec, evaluate_map};
 use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use std::path::{Path, PathBuf};
@@ -244,8 +244,16 @@ impl Problem {
                 Target::Mz => v[3] = xi,
             }
         }
-        self.spec
-            .params_from_values(&at, v[0], v[1], v[2], v[3], self.failure)
+        self.spec.params_from_values(
+            &at,
+            JobValues {
+                phi_deg: v[0],
+                fx: v[1],
+                fy: v[2],
+                mz: v[3],
+                failure: self.failure,
+            },
+        )
     }
 
     /// Constraint violation of a point (0 when every constraint holds).
@@ -719,7 +727,16 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
             .collect();
         assert_eq!(at, vec![vec![231.25], vec![301.5]]);
         let job = s
-            .params_from_values(&[231.25, 301.5], 0.0, 0.75, 0.0, 0.0, Failure::None)
+            .params_from_values(
+                &[231.25, 301.5],
+                JobValues {
+                    phi_deg: 0.0,
+                    fx: 0.75,
+                    fy: 0.0,
+                    mz: 0.0,
+                    failure: Failure::None,
+                },
+            )
             .unwrap();
         let robot = s.robot(&job).unwrap();
         let st = evaluate_map(

@@ -10,4 +10,6 @@ pub mod tables;
 pub use eval::{Acc, JobStats, PoseRows, Scratch, evaluate_map};
 pub use plan::{Dim, Plan};
 pub use run::{Mode, Outcome, RunConfig, Shard, SweepError};
-pub use spec::{Analysis, CableSpec, Grid, JobParams, Mount, Rail, Spec, SpecError, Swept};
+pub use spec::{
+    Analysis, CableSpec, Grid, JobParams, JobValues, Mount, Rail, Spec, SpecError, Swept,
+};

@@ -3,7 +3,7 @@
 //! Digits, most significant first: each rail cable's `at` (cables in order), then
 //! `phi_deg`, `fx`, `fy`, `mz`, `failure.modes`; the last varies fastest. `job_id` is the
 //! odometer reading, so it is stable for a given spec.
-use super::spec::{JobParams, Mount, Spec, SpecError};
+use super::spec::{JobParams, JobValues, Mount, Spec, SpecError};
 
 /// Poses per batch aimed at when only the jobs table is written.
 pub const BATCH_POSES_JOBS_ONLY: u64 = 1 << 24;
@@ -129,11 +129,13 @@ impl Plan {
         }
         s.params_from_values(
             &at,
-            s.phi_deg[d[k] as usize],
-            s.fx[d[k + 1] as usize],
-            s.fy[d[k + 2] as usize],
-            s.mz[d[k + 3] as usize],
-            s.failures[d[k + 4] as usize],
+            JobValues {
+                phi_deg: s.phi_deg[d[k] as usize],
+                fx: s.fx[d[k + 1] as usize],
+                fy: s.fy[d[k + 2] as usize],
+                mz: s.mz[d[k + 3] as usize],
+                failure: s.failures[d[k + 4] as usize],
+            },
         )
         .expect("values from a validated spec")
     }

@@ -1,196 +1,23 @@
 //! The sweep spec (TOML): parsing, validation and the concrete robot of a job.
 //!
 //! Every swept field is a [`Swept`]: a scalar, a list, or `{start, stop, step}` whose
-//! value `i` is `start + i*step` (stop inclusive within step/1000).
-use crate::model::{
-    Cable, CableDef, Failure, Kind, ModelError, Options, Robot, RobotDef, StiffnessForm,
-    TensionPolicy,
+//! value `i` is `start + i*step` (stop inclusive within step/1000). The blocks shared with
+//! the other spec kinds (robot, `[cable]`, rails, grid axes, failure modes, policy names)
+//! and the error type come from [`crate::spec`].
+pub use crate::spec::blocks::Rail;
+pub use crate::spec::{SpecError, Swept, range_len};
+
+use crate::model::{Cable, CableDef, Failure, Kind, ModelError, Options, Robot, RobotDef};
+use crate::spec::blocks::{
+    self, CableEntry, CableProps, Coords, POLICIES, RawAttach, RawAxis, RawRail, RawRobot,
+    STIFFNESS_FORMS,
 };
+use crate::spec::{FieldError, Source, one_of};
 use serde::Deserialize;
-use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use sha2::{Digest, Sha256};
-use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use thiserror::Error;
 use toml::Spanned;
-
-/// Why a spec was rejected: the file, the field path (e.g. `grid.x.step`), the line.
-#[derive(Debug, Error, Clone, PartialEq)]
-pub enum SpecError {
-    #[error("{file}: cannot read the spec: {message}")]
-    Read { file: String, message: String },
-    #[error("{file}{}: {field}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
-    Invalid {
-        file: String,
-        field: String,
-        line: Option<usize>,
-        message: String,
-    },
-}
-
-impl SpecError {
-    /// The field path the error is about (empty for read errors).
-    pub fn field(&self) -> &str {
-        match self {
-            SpecError::Read { .. } => "",
-            SpecError::Invalid { field, .. } => field,
-        }
-    }
-    /// The 1-based TOML line, where known.
-    pub fn line(&self) -> Option<usize> {
-        match self {
-            SpecError::Read { .. } => None,
-            SpecError::Invalid { line, .. } => *line,
-        }
-    }
-}
-
-/// A swept value: `x = 1`, `x = [1, 2]` or `x = { start = 0, stop = 1, step = 0.5 }`.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Swept<T> {
-    Value(T),
-    List(Vec<T>),
-    Range { start: T, stop: T, step: T },
-}
-
-/// Number of values of `start..=stop` by `step` (stop inclusive within step/1000).
-pub fn range_len(start: f64, stop: f64, step: f64) -> usize {
-    ((stop - start) / step + 1e-3).floor() as usize + 1
-}
-
-struct NumVisitor;
-impl<'de> Visitor<'de> for NumVisitor {
-    type Value = Swept<f64>;
-    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("a number, a list of numbers, or a range { start, stop, step }")
-    }
-    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
-        Ok(Swept::Value(v as f64))
-    }
-    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
-        Ok(Swept::Value(v as f64))
-    }
-    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
-        Ok(Swept::Value(v))
-    }
-    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
-        let mut v = Vec::new();
-        while let Some(x) = seq.next_element::<f64>()? {
-            v.push(x);
-        }
-        Ok(Swept::List(v))
-    }
-    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
-        const F: &[&str] = &["start", "stop", "step"];
-        let mut vals = [None; 3];
-        while let Some(k) = map.next_key::<String>()? {
-            let i = F
-                .iter()
-                .position(|f| *f == k)
-                .ok_or_else(|| de::Error::unknown_field(&k, F))?;
-            vals[i] = Some(map.next_value::<f64>()?);
-        }
-        let get = |i: usize| vals[i].ok_or_else(|| de::Error::missing_field(F[i]));
-        Ok(Swept::Range {
-            start: get(0)?,
-            stop: get(1)?,
-            step: get(2)?,
-        })
-    }
-}
-
-impl<'de> Deserialize<'de> for Swept<f64> {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_any(NumVisitor)
-    }
-}
-
-struct StrVisitor;
-impl<'de> Visitor<'de> for StrVisitor {
-    type Value = Swept<String>;
-    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("a string or a list of strings")
-    }
-    fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
-        Ok(Swept::Value(v.to_string()))
-    }
-    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
-        let mut v = Vec::new();
-        while let Some(x) = seq.next_element::<String>()? {
-            v.push(x);
-        }
-        Ok(Swept::List(v))
-    }
-}
-
-impl<'de> Deserialize<'de> for Swept<String> {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_any(StrVisitor)
-    }
-}
-
-/// A planar point `[x, y]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Point([f64; 2]);
-
-impl<'de> Deserialize<'de> for Point {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let v = Vec::<f64>::deserialize(d)?;
-        if v.len() != 2 {
-            return Err(de::Error::custom(format!(
-                "expected [x, y] (2 numbers), got {} numbers: a planar robot's points have two coordinates",
-                v.len()
-            )));
-        }
-        Ok(Point([v[0], v[1]]))
-    }
-}
-
-/// `attach = [x, y]` or `attach = { radius, angle_deg }`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct RawAttach([f64; 2]);
-
-impl<'de> Deserialize<'de> for RawAttach {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = RawAttach;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("[x, y] or { radius, angle_deg }")
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawAttach, A::Error> {
-                let mut v = Vec::new();
-                while let Some(x) = seq.next_element::<f64>()? {
-                    v.push(x);
-                }
-                if v.len() != 2 {
-                    return Err(de::Error::custom(format!(
-                        "expected [x, y] (2 numbers), got {} numbers",
-                        v.len()
-                    )));
-                }
-                Ok(RawAttach([v[0], v[1]]))
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<RawAttach, A::Error> {
-                const F: &[&str] = &["radius", "angle_deg"];
-                let mut vals = [None; 2];
-                while let Some(k) = map.next_key::<String>()? {
-                    let i = F
-                        .iter()
-                        .position(|f| *f == k)
-                        .ok_or_else(|| de::Error::unknown_field(&k, F))?;
-                    vals[i] = Some(map.next_value::<f64>()?);
-                }
-                let r = vals[0].ok_or_else(|| de::Error::missing_field("radius"))?;
-                let a = vals[1].ok_or_else(|| de::Error::missing_field("angle_deg"))?;
-                let t = a.to_radians();
-                Ok(RawAttach([r * t.cos(), r * t.sin()]))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -198,7 +25,7 @@ struct RawSpec {
     name: Spanned<String>,
     robot: RawRobot,
     #[serde(default)]
-    cable: RawCableProps,
+    cable: CableProps,
     cables: Spanned<Vec<Spanned<RawCable>>>,
     #[serde(default)]
     platform: RawPlatform,
@@ -219,28 +46,8 @@ struct RawSpec {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawRobot {
-    kind: Spanned<String>,
-    mass: Spanned<f64>,
-    g: Option<Spanned<f64>>,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawCableProps {
-    #[serde(rename = "E")]
-    e: Option<Spanned<f64>>,
-    diameter: Option<Spanned<f64>>,
-    area: Option<Spanned<f64>>,
-    lc: Option<Spanned<f64>>,
-    tau_min: Option<Spanned<f64>>,
-    tau_max: Option<Spanned<f64>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawCable {
-    anchor: Option<Spanned<Point>>,
+    anchor: Option<Spanned<Coords>>,
     rail: Option<Spanned<RawRail>>,
     at: Option<Spanned<Swept<f64>>>,
     attach: Option<Spanned<RawAttach>>,
@@ -253,11 +60,18 @@ struct RawCable {
     tau_max: Option<Spanned<f64>>,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "lowercase")]
-enum RawRail {
-    Circle { center: Point, radius: f64 },
-    Segment { from: Point, to: Point },
+impl RawCable {
+    /// The entry's own cable properties (overriding `[cable]`).
+    fn props(&self) -> CableProps {
+        CableProps {
+            e: self.e.clone(),
+            diameter: self.diameter.clone(),
+            area: self.area.clone(),
+            lc: self.lc.clone(),
+            tau_min: self.tau_min.clone(),
+            tau_max: self.tau_max.clone(),
+        }
+    }
 }
 
 #[derive(Deserialize, Default)]
@@ -282,17 +96,9 @@ struct RawFailure {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawRange {
-    start: f64,
-    stop: f64,
-    step: f64,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawGrid {
-    x: Spanned<RawRange>,
-    y: Spanned<RawRange>,
+    x: Spanned<RawAxis>,
+    y: Spanned<RawAxis>,
 }
 
 #[derive(Deserialize, Default)]
@@ -317,43 +123,6 @@ struct RawOutput {
     #[serde(default)]
     poses: bool,
     batch_jobs: Option<Spanned<i64>>,
-}
-
-/// A rail an anchor rides on.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Rail {
-    /// `at` is the angle in degrees from +X, counter-clockwise.
-    Circle { center: [f64; 2], radius: f64 },
-    /// `at` is the fraction from `from` (0) to `to` (1).
-    Segment { from: [f64; 2], to: [f64; 2] },
-}
-
-impl Rail {
-    /// Why `at` is not a position on this rail (None if it is).
-    pub fn check(&self, at: f64) -> Option<String> {
-        if !at.is_finite() {
-            return Some(format!("{at} is not a finite number"));
-        }
-        match self {
-            Rail::Segment { .. } if !(-1e-9..=1.0 + 1e-9).contains(&at) => Some(format!(
-                "{at} is off the segment: a segment position is a fraction in [0, 1]"
-            )),
-            _ => None,
-        }
-    }
-    /// The anchor position at rail coordinate `at` (degrees on a circle, fraction on a segment).
-    pub fn point(&self, at: f64) -> [f64; 2] {
-        match *self {
-            Rail::Circle { center, radius } => {
-                let (s, c) = at.to_radians().sin_cos();
-                [center[0] + radius * c, center[1] + radius * s]
-            }
-            Rail::Segment { from, to } => [
-                from[0] + at * (to[0] - from[0]),
-                from[1] + at * (to[1] - from[1]),
-            ],
-        }
-    }
 }
 
 /// Where a cable's anchor is: fixed, or on a rail with swept positions `at`.
@@ -441,698 +210,320 @@ pub struct Spec {
     table: toml::Table,
 }
 
-/// 1-based line of byte offset `pos` in `text`.
-fn line_of(text: &str, pos: usize) -> usize {
-    text[..pos.min(text.len())]
-        .bytes()
-        .filter(|b| *b == b'\n')
-        .count()
-        + 1
-}
-
-/// Best-effort dotted key path (e.g. `cables[2].at.step`) of the key or value at byte `pos`.
-fn key_path_at(text: &str, pos: usize) -> String {
-    let pos = pos.min(text.len());
-    let mut header = String::new();
-    let mut counts: std::collections::HashMap<String, usize> = Default::default();
-    let mut line_start = 0;
-    for line in text[..pos].split_inclusive('\n') {
-        let end = line_start + line.len();
-        if end > pos || (end == pos && !line.ends_with('\n')) {
-            break;
-        }
-        let t = line.trim();
-        if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
-            let name = name.trim().to_string();
-            let c = counts.entry(name.clone()).or_insert(0);
-            header = format!("{name}[{c}]");
-            *c += 1;
-        } else if let Some(name) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
-            header = name.trim().to_string();
-        }
-        line_start = end;
-    }
-    let line = &text[line_start..];
-    let line = line.split('\n').next().unwrap_or("");
-    let t = line.trim();
-    if t.starts_with('[') {
-        // The error is about a table header.
-        let name = t
-            .trim_start_matches('[')
-            .split(']')
-            .next()
-            .unwrap_or("")
-            .trim();
-        return name.to_string();
-    }
-    // Extend to the end of the token at pos, then walk keys and braces.
-    let mut upto = pos - line_start;
-    let bytes = line.as_bytes();
-    while upto < bytes.len() && (bytes[upto].is_ascii_alphanumeric() || bytes[upto] == b'_') {
-        upto += 1;
-    }
-    let prefix = &line[..upto.min(line.len())];
-    let mut stack: Vec<String> = Vec::new();
-    let mut current: Option<String> = None;
-    let mut token = String::new();
-    let mut in_str = false;
-    let mut depth_list = 0;
-    for ch in prefix.chars() {
-        if in_str {
-            if ch == '"' {
-                in_str = false;
-            }
-            continue;
-        }
-        match ch {
-            '"' => in_str = true,
-            '#' => break,
-            '=' => {
-                current = Some(token.trim().to_string());
-                token.clear();
-            }
-            '{' => {
-                if let Some(c) = current.take() {
-                    stack.push(c);
-                }
-                token.clear();
-            }
-            '}' => {
-                stack.pop();
-                current = None;
-                token.clear();
-            }
-            '[' => depth_list += 1,
-            ']' => depth_list -= 1,
-            ',' if depth_list == 0 => {
-                current = None;
-                token.clear();
-            }
-            c if c.is_alphanumeric() || c == '_' || c == '-' => token.push(c),
-            _ => {
-                if !token.is_empty() && current.is_some() {
-                    token.clear();
-                }
-            }
-        }
-    }
-    let last = current.or_else(|| {
-        let t = token.trim();
-        (!t.is_empty()).then(|| t.to_string())
-    });
-    let mut parts: Vec<String> = Vec::new();
-    if !header.is_empty() {
-        parts.push(header);
-    }
-    parts.extend(stack);
-    if let Some(l) = last {
-        parts.push(l);
-    }
-    parts.join(".")
-}
-
-struct Ctx<'a> {
-    file: String,
-    text: &'a str,
-}
-
-impl Ctx<'_> {
-    fn err(
-        &self,
-        field: impl Into<String>,
-        span: Option<Range<usize>>,
-        msg: impl Into<String>,
-    ) -> SpecError {
-        SpecError::Invalid {
-            file: self.file.clone(),
-            field: field.into(),
-            line: span.map(|s| line_of(self.text, s.start)),
-            message: msg.into(),
-        }
-    }
-    fn finite(&self, field: &str, v: &Spanned<f64>) -> Result<f64, SpecError> {
-        let x = *v.get_ref();
-        if x.is_finite() {
-            Ok(x)
-        } else {
-            Err(self.err(field, Some(v.span()), format!("{x} is not a finite number")))
-        }
-    }
-    fn positive(&self, field: &str, v: &Spanned<f64>) -> Result<f64, SpecError> {
-        let x = self.finite(field, v)?;
-        if x > 0.0 {
-            Ok(x)
-        } else {
-            Err(self.err(field, Some(v.span()), format!("{x} must be > 0")))
-        }
-    }
-    fn swept(&self, field: &str, v: &Spanned<Swept<f64>>) -> Result<Vec<f64>, SpecError> {
-        let span = Some(v.span());
-        let fin = |x: f64, what: &str| -> Result<f64, SpecError> {
-            if x.is_finite() {
-                Ok(x)
-            } else {
-                Err(self.err(
-                    field,
-                    span.clone(),
-                    format!("{what} is {x}: it must be a finite number"),
-                ))
-            }
-        };
-        match v.get_ref() {
-            Swept::Value(x) => Ok(vec![fin(*x, "the value")?]),
-            Swept::List(l) => {
-                if l.is_empty() {
-                    return Err(self.err(
-                        field,
-                        span,
-                        "the list is empty: give at least one value",
-                    ));
-                }
-                l.iter().map(|x| fin(*x, "a list value")).collect()
-            }
-            Swept::Range { start, stop, step } => {
-                let (start, stop, step) = (
-                    fin(*start, "start")?,
-                    fin(*stop, "stop")?,
-                    fin(*step, "step")?,
-                );
-                self.range(field, span, start, stop, step)
-            }
-        }
-    }
-    fn range(
-        &self,
-        field: &str,
-        span: Option<Range<usize>>,
-        start: f64,
-        stop: f64,
-        step: f64,
-    ) -> Result<Vec<f64>, SpecError> {
-        if step <= 0.0 {
-            return Err(self.err(
-                format!("{field}.step"),
-                span,
-                format!("step is {step}: it must be > 0 (ranges run upwards from start to stop)"),
-            ));
-        }
-        if stop < start - step * 1e-3 {
-            return Err(self.err(
-                field,
-                span,
-                format!("empty range: stop = {stop} is below start = {start}; swap them"),
-            ));
-        }
-        let n = range_len(start, stop, step);
-        if n > 100_000_000 {
-            return Err(self.err(
-                field,
-                span,
-                format!("the range has {n} values; use a larger step"),
-            ));
-        }
-        Ok((0..n).map(|i| start + i as f64 * step).collect())
-    }
-}
-
 /// Total number of jobs × poses above which `cdpr sweep` needs `--force`.
 pub const FORCE_LIMIT: f64 = 1e11;
+
+/// Places a [`FieldError`] at `span`.
+fn at_span<'a>(src: &'a Source, span: Range<usize>) -> impl Fn(FieldError) -> SpecError + 'a {
+    move |e| src.err(e.field, Some(span.clone()), e.message)
+}
+
+/// The `[[cables]]` entries: between M+1 and [`crate::model::MAX_CABLES`] of them.
+fn read_cables(
+    src: &Source,
+    kind: Kind,
+    defaults: &CableProps,
+    raw: &Spanned<Vec<Spanned<RawCable>>>,
+) -> Result<Vec<CableSpec>, SpecError> {
+    let n = raw.get_ref().len();
+    let m = kind.dof();
+    let count_err = |msg: String| src.err("cables", Some(raw.span()), msg);
+    if n < m + 1 {
+        return Err(count_err(format!(
+            "a {kind} robot needs at least {} [[cables]] entries (n >= M+1), got {n}; add cables",
+            m + 1
+        )));
+    }
+    if n > crate::model::MAX_CABLES {
+        return Err(count_err(format!(
+            "{n} cables is more than the supported {}",
+            crate::model::MAX_CABLES
+        )));
+    }
+    raw.get_ref()
+        .iter()
+        .enumerate()
+        .map(|(i, sc)| read_cable(src, kind, defaults, i, sc))
+        .collect()
+}
+
+/// One `[[cables]]` entry: its mount, attachment and cable properties.
+fn read_cable(
+    src: &Source,
+    kind: Kind,
+    defaults: &CableProps,
+    i: usize,
+    sc: &Spanned<RawCable>,
+) -> Result<CableSpec, SpecError> {
+    let f = format!("cables[{i}]");
+    let own = sc.get_ref().props();
+    let entry = CableEntry {
+        field: &f,
+        own: &own,
+        span: sc.span(),
+    };
+    Ok(CableSpec {
+        mount: read_mount(src, &f, sc)?,
+        attach: read_attach(src, kind, &f, sc)?,
+        cable: defaults.cable(src, Some(&entry))?,
+    })
+}
+
+/// A fixed `anchor` or a `rail` with its positions `at`.
+fn read_mount(src: &Source, f: &str, sc: &Spanned<RawCable>) -> Result<Mount, SpecError> {
+    let span = Some(sc.span());
+    let c = sc.get_ref();
+    match (&c.anchor, &c.rail) {
+        (Some(_), Some(_)) => Err(src.err(
+            f,
+            span,
+            "both anchor and rail are given: a cable has a fixed anchor or a rail, not both",
+        )),
+        (None, None) => Err(src.err(
+            f,
+            span,
+            "give anchor = [x, y] or rail = { circle = {...} } / { segment = {...} }",
+        )),
+        (Some(a), None) => {
+            if let Some(at) = &c.at {
+                return Err(src.err(
+                    format!("{f}.at"),
+                    Some(at.span()),
+                    "at is given for a fixed anchor; it needs a rail",
+                ));
+            }
+            let p = a
+                .get_ref()
+                .point::<2>(&format!("{f}.anchor"))
+                .map_err(at_span(src, a.span()))?;
+            Ok(Mount::Fixed(p))
+        }
+        (None, Some(r)) => {
+            let rail = r
+                .get_ref()
+                .validate(&format!("{f}.rail"))
+                .map_err(at_span(src, r.span()))?;
+            let Some(at) = &c.at else {
+                return Err(src.err(
+                    format!("{f}.at"),
+                    span,
+                    "a cable on a rail needs at = its position(s): degrees on a circle, fraction on a segment",
+                ));
+            };
+            let values = src.swept(&format!("{f}.at"), at)?;
+            if let Some(m) = values.iter().find_map(|v| rail.check(*v)) {
+                return Err(src.err(format!("{f}.at"), Some(at.span()), m));
+            }
+            Ok(Mount::Rail { rail, at: values })
+        }
+    }
+}
+
+/// The platform attachment: required for 1r2t, refused for 2t (zero).
+fn read_attach(
+    src: &Source,
+    kind: Kind,
+    f: &str,
+    sc: &Spanned<RawCable>,
+) -> Result<[f64; 2], SpecError> {
+    let field = format!("{f}.attach");
+    match (&sc.get_ref().attach, kind == Kind::T2) {
+        (Some(a), true) => Err(src.err(
+            field,
+            Some(a.span()),
+            "attach is given for a 2t (point-mass) robot; remove it or use kind = \"1r2t\"",
+        )),
+        (Some(a), false) => {
+            let p = a.get_ref().0;
+            crate::spec::finite_point(&field, p)
+                .map_err(|_| src.err(&field, Some(a.span()), "must be finite"))
+        }
+        (None, false) => Err(src.err(
+            field,
+            Some(sc.span()),
+            "a 1r2t robot needs each cable's attachment: attach = [x, y] or { radius, angle_deg }",
+        )),
+        (None, true) => Ok([0.0, 0.0]),
+    }
+}
+
+/// The swept orientation and wrench values (default 0); a 2t robot takes neither an
+/// orientation nor a moment.
+struct Load {
+    phi_deg: Vec<f64>,
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    mz: Vec<f64>,
+}
+
+fn read_load(src: &Source, kind: Kind, p: &RawPlatform, w: &RawWrench) -> Result<Load, SpecError> {
+    let sweep_or = |v: &Option<Spanned<Swept<f64>>>, field: &str| match v {
+        Some(s) => src.swept(field, s),
+        None => Ok(vec![0.0]),
+    };
+    let load = Load {
+        phi_deg: sweep_or(&p.phi_deg, "platform.phi_deg")?,
+        fx: sweep_or(&w.fx, "wrench.fx")?,
+        fy: sweep_or(&w.fy, "wrench.fy")?,
+        mz: sweep_or(&w.mz, "wrench.mz")?,
+    };
+    if kind == Kind::T2 {
+        let planar_only = [
+            (
+                &p.phi_deg,
+                &load.phi_deg,
+                "platform.phi_deg",
+                "a 2t robot has no orientation; remove phi_deg or use kind = \"1r2t\"",
+            ),
+            (
+                &w.mz,
+                &load.mz,
+                "wrench.mz",
+                "a 2t (point-mass) robot takes no moment; remove mz or use kind = \"1r2t\"",
+            ),
+        ];
+        for (raw, vals, field, msg) in planar_only {
+            if let Some(s) = raw
+                && vals.iter().any(|x| *x != 0.0)
+            {
+                return Err(src.err(field, Some(s.span()), msg));
+            }
+        }
+    }
+    Ok(load)
+}
+
+/// `failure.modes` (default `["none"]`).
+fn read_failures(src: &Source, f: &RawFailure, n: usize) -> Result<Vec<Failure>, SpecError> {
+    let Some(s) = &f.modes else {
+        return Ok(vec![Failure::None]);
+    };
+    let list: Vec<String> = match s.get_ref() {
+        Swept::Value(v) => vec![v.clone()],
+        Swept::List(l) => l.clone(),
+        Swept::Range { .. } => unreachable!("string ranges do not deserialize"),
+    };
+    blocks::failure_modes("failure.modes", &list, n).map_err(at_span(src, s.span()))
+}
+
+fn read_grid(src: &Source, g: &RawGrid) -> Result<Grid, SpecError> {
+    let x =
+        g.x.get_ref()
+            .validate("grid.x")
+            .map_err(at_span(src, g.x.span()))?;
+    let y =
+        g.y.get_ref()
+            .validate("grid.y")
+            .map_err(at_span(src, g.y.span()))?;
+    Ok(Grid {
+        x0: x.start,
+        dx: x.step,
+        nx: x.n,
+        y0: y.start,
+        dy: y.step,
+        ny: y.n,
+    })
+}
+
+/// `[analysis]`: tension policy, stiffness form, minimum stiffness.
+fn read_analysis(src: &Source, kind: Kind, a: &RawAnalysis) -> Result<Analysis, SpecError> {
+    let mut analysis = Analysis::default();
+    if let Some(p) = &a.tension_policy {
+        analysis.options.policy =
+            one_of("analysis.tension_policy", "policy", p.get_ref(), POLICIES)
+                .map_err(at_span(src, p.span()))?;
+    }
+    if let Some(s) = &a.stiffness {
+        analysis.options.stiffness = one_of(
+            "analysis.stiffness",
+            "stiffness form",
+            s.get_ref(),
+            STIFFNESS_FORMS,
+        )
+        .map_err(at_span(src, s.span()))?;
+    }
+    if let Some(ms) = &a.min_stiffness {
+        let span = Some(ms.span());
+        let v = ms.get_ref();
+        for (x, k) in [(v.kx, "kx"), (v.ky, "ky"), (v.krz, "krz")] {
+            if let Some(x) = x
+                && !(x.is_finite() && x >= 0.0)
+            {
+                return Err(src.err(
+                    format!("analysis.min_stiffness.{k}"),
+                    span,
+                    format!("{x} must be a finite number >= 0"),
+                ));
+            }
+        }
+        if v.krz.is_some() && kind == Kind::T2 {
+            return Err(src.err(
+                "analysis.min_stiffness.krz",
+                span,
+                "a 2t robot has no rotational stiffness; remove krz",
+            ));
+        }
+        analysis.min_kx = v.kx;
+        analysis.min_ky = v.ky;
+        analysis.min_krz = v.krz;
+    }
+    Ok(analysis)
+}
+
+fn read_batch_jobs(src: &Source, o: &RawOutput) -> Result<Option<u64>, SpecError> {
+    match &o.batch_jobs {
+        Some(b) if *b.get_ref() >= 1 => Ok(Some(*b.get_ref() as u64)),
+        Some(b) => Err(src.err(
+            "output.batch_jobs",
+            Some(b.span()),
+            format!("{} must be >= 1", b.get_ref()),
+        )),
+        None => Ok(None),
+    }
+}
+
+/// The values of one job besides its rail positions (see [`Spec::params_from_values`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JobValues {
+    pub phi_deg: f64,
+    pub fx: f64,
+    pub fy: f64,
+    pub mz: f64,
+    pub failure: Failure,
+}
 
 impl Spec {
     /// Reads and validates a spec file.
     pub fn from_file(path: &Path) -> Result<Spec, SpecError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SpecError::Read {
-            file: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = crate::spec::read_text(path)?;
         Spec::from_str_at(&text, path)
     }
 
     /// Validates spec text; `file` names it in errors.
     pub fn from_str_at(text: &str, file: &Path) -> Result<Spec, SpecError> {
-        let cx = Ctx {
-            file: file.display().to_string(),
-            text,
-        };
-        let raw: RawSpec = toml::from_str(text).map_err(|e| {
-            let span = e.span();
-            let field = span
-                .clone()
-                .map(|s| key_path_at(text, s.start))
-                .unwrap_or_default();
-            cx.err(field, span, e.message().trim().to_string())
-        })?;
-        let table: toml::Table =
-            toml::from_str(text).map_err(|e| cx.err("", e.span(), e.message().to_string()))?;
-
-        let name = raw.name.get_ref().trim().to_string();
-        if name.is_empty()
-            || name.starts_with('.')
-            || !name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
-        {
-            return Err(cx.err(
-                "name",
-                Some(raw.name.span()),
-                format!(
-                    "'{name}' is not a usable folder name: use letters, digits, '-', '_' and '.'"
-                ),
-            ));
-        }
-        let kind = match raw.robot.kind.get_ref().as_str() {
-            "2t" => Kind::T2,
-            "1r2t" => Kind::R1T2,
-            k => {
-                return Err(cx.err(
-                    "robot.kind",
-                    Some(raw.robot.kind.span()),
-                    format!("'{k}' is not a robot kind: use \"2t\" or \"1r2t\""),
-                ));
-            }
-        };
-        let mass = cx.finite("robot.mass", &raw.robot.mass)?;
-        if mass < 0.0 {
-            return Err(cx.err(
-                "robot.mass",
-                Some(raw.robot.mass.span()),
-                format!("{mass} must be >= 0 (0 = horizontal plane)"),
-            ));
-        }
-        let g = match &raw.robot.g {
-            Some(g) => cx.finite("robot.g", g)?,
-            None => 9.81,
-        };
-
-        let cables_span = raw.cables.span();
-        let raw_cables = raw.cables.into_inner();
-        let m = kind.dof();
-        if raw_cables.len() < m + 1 {
-            return Err(cx.err(
-                "cables",
-                Some(cables_span),
-                format!(
-                    "a {kind} robot needs at least {} [[cables]] entries (n >= M+1), got {}; add cables",
-                    m + 1,
-                    raw_cables.len()
-                ),
-            ));
-        }
-        if raw_cables.len() > crate::model::MAX_CABLES {
-            return Err(cx.err(
-                "cables",
-                Some(cables_span),
-                format!(
-                    "{} cables is more than the supported {}",
-                    raw_cables.len(),
-                    crate::model::MAX_CABLES
-                ),
-            ));
-        }
-        let d = &raw.cable;
-        let mut cables = Vec::new();
-        for (i, sc) in raw_cables.iter().enumerate() {
-            let f = format!("cables[{i}]");
-            let span = Some(sc.span());
-            let c = sc.get_ref();
-            let mount = match (&c.anchor, &c.rail) {
-                (Some(_), Some(_)) => {
-                    return Err(cx.err(&f, span, "both anchor and rail are given: a cable has a fixed anchor or a rail, not both"));
-                }
-                (None, None) => {
-                    return Err(cx.err(
-                        &f,
-                        span,
-                        "give anchor = [x, y] or rail = { circle = {...} } / { segment = {...} }",
-                    ));
-                }
-                (Some(a), None) => {
-                    if let Some(at) = &c.at {
-                        return Err(cx.err(
-                            format!("{f}.at"),
-                            Some(at.span()),
-                            "at is given for a fixed anchor; it needs a rail",
-                        ));
-                    }
-                    let p = a.get_ref().0;
-                    if !p.iter().all(|x| x.is_finite()) {
-                        return Err(cx.err(
-                            format!("{f}.anchor"),
-                            Some(a.span()),
-                            "coordinates must be finite numbers",
-                        ));
-                    }
-                    Mount::Fixed(p)
-                }
-                (None, Some(r)) => {
-                    let rf = format!("{f}.rail");
-                    let rail = match r.get_ref() {
-                        RawRail::Circle { center, radius } => {
-                            let ok = radius.is_finite()
-                                && *radius > 0.0
-                                && center.0.iter().all(|x| x.is_finite());
-                            if !ok {
-                                return Err(cx.err(
-                                    format!("{rf}.circle"),
-                                    Some(r.span()),
-                                    format!("radius {radius} must be > 0 and the center finite"),
-                                ));
-                            }
-                            Rail::Circle {
-                                center: center.0,
-                                radius: *radius,
-                            }
-                        }
-                        RawRail::Segment { from, to } => {
-                            if !from.0.iter().chain(to.0.iter()).all(|x| x.is_finite())
-                                || from == to
-                            {
-                                return Err(cx.err(
-                                    format!("{rf}.segment"),
-                                    Some(r.span()),
-                                    "from and to must be finite and distinct",
-                                ));
-                            }
-                            Rail::Segment {
-                                from: from.0,
-                                to: to.0,
-                            }
-                        }
-                    };
-                    let Some(at) = &c.at else {
-                        return Err(cx.err(
-                            format!("{f}.at"),
-                            span,
-                            "a cable on a rail needs at = its position(s): degrees on a circle, fraction on a segment",
-                        ));
-                    };
-                    let at_span = Some(at.span());
-                    let at = cx.swept(&format!("{f}.at"), at)?;
-                    if let Some(m) = at.iter().find_map(|v| rail.check(*v)) {
-                        return Err(cx.err(format!("{f}.at"), at_span, m));
-                    }
-                    Mount::Rail { rail, at }
-                }
-            };
-            let attach = match (&c.attach, kind) {
-                (Some(a), Kind::T2) => {
-                    return Err(cx.err(
-                        format!("{f}.attach"),
-                        Some(a.span()),
-                        "attach is given for a 2t (point-mass) robot; remove it or use kind = \"1r2t\"",
-                    ));
-                }
-                (Some(a), Kind::R1T2) => {
-                    let p = a.get_ref().0;
-                    if !p.iter().all(|x| x.is_finite()) {
-                        return Err(cx.err(
-                            format!("{f}.attach"),
-                            Some(a.span()),
-                            "must be finite",
-                        ));
-                    }
-                    p
-                }
-                (None, Kind::R1T2) => {
-                    return Err(cx.err(
-                        format!("{f}.attach"),
-                        span,
-                        "a 1r2t robot needs each cable's attachment: attach = [x, y] or { radius, angle_deg }",
-                    ));
-                }
-                (None, Kind::T2) => [0.0, 0.0],
-            };
-            // Cable properties: the entry's own value, else [cable].
-            let pick = |own: &Option<Spanned<f64>>,
-                        def: &Option<Spanned<f64>>,
-                        key: &str|
-             -> (Option<Spanned<f64>>, String) {
-                match own {
-                    Some(v) => (Some(v.clone()), format!("{f}.{key}")),
-                    None => (def.clone(), format!("cable.{key}")),
-                }
-            };
-            let need = |v: (Option<Spanned<f64>>, String),
-                        key: &str|
-             -> Result<(Spanned<f64>, String), SpecError> {
-                match v.0 {
-                    Some(s) => Ok((s, v.1)),
-                    None => Err(cx.err(
-                        format!("{f}.{key}"),
-                        span.clone(),
-                        format!("{key} is not set; give it in [cable] (for every cable) or in this [[cables]] entry"),
-                    )),
-                }
-            };
-            let (e, ef) = need(pick(&c.e, &d.e, "E"), "E")?;
-            let e = cx.positive(&ef, &e)?;
-            let (dia, diaf) = pick(&c.diameter, &d.diameter, "diameter");
-            let (area, areaf) = pick(&c.area, &d.area, "area");
-            // An entry's own diameter or area overrides both defaults.
-            let (dia, area) = match (&c.diameter, &c.area) {
-                (Some(_), None) => (dia, None),
-                (None, Some(_)) => (None, area),
-                _ => (dia, area),
-            };
-            let a = match (dia, area) {
-                (Some(_), Some(s)) => {
-                    return Err(cx.err(
-                        &areaf,
-                        Some(s.span()),
-                        format!("both {diaf} and {areaf} are given; give one"),
-                    ));
-                }
-                (Some(dv), None) => {
-                    let dd = cx.positive(&diaf, &dv)?;
-                    std::f64::consts::PI * dd * dd / 4.0
-                }
-                (None, Some(av)) => cx.positive(&areaf, &av)?,
-                (None, None) => {
-                    return Err(cx.err(
-                        format!("{f}.diameter"),
-                        span,
-                        "give the cable's diameter or area, in [cable] or in this entry",
-                    ));
-                }
-            };
-            let lc = match pick(&c.lc, &d.lc, "lc") {
-                (Some(v), lf) => {
-                    let x = cx.finite(&lf, &v)?;
-                    if x < 0.0 {
-                        return Err(cx.err(&lf, Some(v.span()), format!("{x} must be >= 0")));
-                    }
-                    x
-                }
-                (None, _) => 0.0,
-            };
-            let (tmin, tminf) = need(pick(&c.tau_min, &d.tau_min, "tau_min"), "tau_min")?;
-            let (tmax, tmaxf) = need(pick(&c.tau_max, &d.tau_max, "tau_max"), "tau_max")?;
-            let tau_min = cx.finite(&tminf, &tmin)?;
-            let tau_max = cx.finite(&tmaxf, &tmax)?;
-            if tau_min < 0.0 {
-                return Err(cx.err(
-                    &tminf,
-                    Some(tmin.span()),
-                    format!("{tau_min} must be >= 0: cables only pull"),
-                ));
-            }
-            if tau_min > tau_max {
-                return Err(cx.err(
-                    &tmaxf,
-                    Some(tmax.span()),
-                    format!("tau_max = {tau_max} is below tau_min = {tau_min}"),
-                ));
-            }
-            cables.push(CableSpec {
-                mount,
-                attach,
-                cable: Cable::from_area(e, a, lc, tau_min, tau_max),
-            });
-        }
-
-        let sweep_or =
-            |v: &Option<Spanned<Swept<f64>>>, field: &str| -> Result<Vec<f64>, SpecError> {
-                match v {
-                    Some(s) => cx.swept(field, s),
-                    None => Ok(vec![0.0]),
-                }
-            };
-        let phi_deg = sweep_or(&raw.platform.phi_deg, "platform.phi_deg")?;
-        let fx = sweep_or(&raw.wrench.fx, "wrench.fx")?;
-        let fy = sweep_or(&raw.wrench.fy, "wrench.fy")?;
-        let mz = sweep_or(&raw.wrench.mz, "wrench.mz")?;
-        if kind == Kind::T2 {
-            if let Some(p) = &raw.platform.phi_deg
-                && phi_deg.iter().any(|x| *x != 0.0)
-            {
-                return Err(cx.err(
-                    "platform.phi_deg",
-                    Some(p.span()),
-                    "a 2t robot has no orientation; remove phi_deg or use kind = \"1r2t\"",
-                ));
-            }
-            if let Some(p) = &raw.wrench.mz
-                && mz.iter().any(|x| *x != 0.0)
-            {
-                return Err(cx.err(
-                    "wrench.mz",
-                    Some(p.span()),
-                    "a 2t (point-mass) robot takes no moment; remove mz or use kind = \"1r2t\"",
-                ));
-            }
-        }
-
-        let failures = match &raw.failure.modes {
-            None => vec![Failure::None],
-            Some(s) => {
-                let span = Some(s.span());
-                let list: Vec<String> = match s.get_ref() {
-                    Swept::Value(v) => vec![v.clone()],
-                    Swept::List(l) => l.clone(),
-                    Swept::Range { .. } => unreachable!(),
-                };
-                if list.is_empty() {
-                    return Err(cx.err(
-                        "failure.modes",
-                        span,
-                        "the list is empty; use [\"none\"] for the intact robot",
-                    ));
-                }
-                let mut out = Vec::new();
-                for t in &list {
-                    let fm: Failure = t.parse().map_err(|e: ModelError| {
-                        cx.err("failure.modes", span.clone(), e.to_string())
-                    })?;
-                    let idx = match fm {
-                        Failure::None => None,
-                        Failure::Cable(i) => Some(i),
-                        Failure::Motor { cable, .. } => Some(cable),
-                    };
-                    if let Some(i) = idx
-                        && i >= cables.len()
-                    {
-                        return Err(cx.err(
-                            "failure.modes",
-                            span,
-                            format!(
-                                "'{t}' names cable {}, but the robot has cables 1..={}; cables are numbered from 1",
-                                i + 1,
-                                cables.len()
-                            ),
-                        ));
-                    }
-                    out.push(fm);
-                }
-                out
-            }
-        };
-
-        let gr = |r: &Spanned<RawRange>, field: &str| -> Result<(f64, f64, u32), SpecError> {
-            let v = r.get_ref();
-            let span = Some(r.span());
-            for (x, k) in [(v.start, "start"), (v.stop, "stop"), (v.step, "step")] {
-                if !x.is_finite() {
-                    return Err(cx.err(
-                        format!("{field}.{k}"),
-                        span,
-                        format!("{x} is not a finite number"),
-                    ));
-                }
-            }
-            let vals = cx.range(field, span.clone(), v.start, v.stop, v.step)?;
-            if vals.len() > u32::MAX as usize {
-                return Err(cx.err(field, span, "too many grid points"));
-            }
-            Ok((v.start, v.step, vals.len() as u32))
-        };
-        let (x0, dx, nx) = gr(&raw.grid.x, "grid.x")?;
-        let (y0, dy, ny) = gr(&raw.grid.y, "grid.y")?;
-        let grid = Grid {
-            x0,
-            dx,
-            nx,
-            y0,
-            dy,
-            ny,
-        };
-
-        let mut analysis = Analysis::default();
-        if let Some(p) = &raw.analysis.tension_policy {
-            analysis.options.policy = match p.get_ref().as_str() {
-                "max-stiffness" => TensionPolicy::MaxStiffness,
-                "min-norm" => TensionPolicy::MinNorm,
-                "centroid" => TensionPolicy::Centroid,
-                o => {
-                    return Err(cx.err(
-                        "analysis.tension_policy",
-                        Some(p.span()),
-                        format!("'{o}' is not a policy: use \"max-stiffness\", \"min-norm\" or \"centroid\""),
-                    ));
-                }
-            };
-        }
-        if let Some(s) = &raw.analysis.stiffness {
-            analysis.options.stiffness = match s.get_ref().as_str() {
-                "complete" => StiffnessForm::Complete,
-                "conventional" => StiffnessForm::Conventional,
-                o => {
-                    return Err(cx.err(
-                        "analysis.stiffness",
-                        Some(s.span()),
-                        format!(
-                            "'{o}' is not a stiffness form: use \"complete\" or \"conventional\""
-                        ),
-                    ));
-                }
-            };
-        }
-        if let Some(ms) = &raw.analysis.min_stiffness {
-            let span = Some(ms.span());
-            let v = ms.get_ref();
-            for (x, k) in [(v.kx, "kx"), (v.ky, "ky"), (v.krz, "krz")] {
-                if let Some(x) = x
-                    && !(x.is_finite() && x >= 0.0)
-                {
-                    return Err(cx.err(
-                        format!("analysis.min_stiffness.{k}"),
-                        span,
-                        format!("{x} must be a finite number >= 0"),
-                    ));
-                }
-            }
-            if v.krz.is_some() && kind == Kind::T2 {
-                return Err(cx.err(
-                    "analysis.min_stiffness.krz",
-                    span,
-                    "a 2t robot has no rotational stiffness; remove krz",
-                ));
-            }
-            analysis.min_kx = v.kx;
-            analysis.min_ky = v.ky;
-            analysis.min_krz = v.krz;
-        }
-        let batch_jobs = match &raw.output.batch_jobs {
-            Some(b) if *b.get_ref() >= 1 => Some(*b.get_ref() as u64),
-            Some(b) => {
-                return Err(cx.err(
-                    "output.batch_jobs",
-                    Some(b.span()),
-                    format!("{} must be >= 1", b.get_ref()),
-                ));
-            }
-            None => None,
-        };
-
+        let file_name = file.display().to_string();
+        let src = Source::new(&file_name, text);
+        let raw: RawSpec = src.parse()?;
+        let table: toml::Table = src.parse()?;
+        let name =
+            blocks::name("name", raw.name.get_ref()).map_err(at_span(&src, raw.name.span()))?;
+        let robot = raw.robot.validate(&src)?;
+        let cables = read_cables(&src, robot.kind, &raw.cable, &raw.cables)?;
+        let load = read_load(&src, robot.kind, &raw.platform, &raw.wrench)?;
+        let failures = read_failures(&src, &raw.failure, cables.len())?;
+        let grid = read_grid(&src, &raw.grid)?;
+        let analysis = read_analysis(&src, robot.kind, &raw.analysis)?;
+        let batch_jobs = read_batch_jobs(&src, &raw.output)?;
         let spec = Spec {
             name,
-            kind,
-            mass,
-            g,
+            kind: robot.kind,
+            mass: robot.mass,
+            g: robot.g,
             cables,
-            phi_deg,
-            fx,
-            fy,
-            mz,
+            phi_deg: load.phi_deg,
+            fx: load.fx,
+            fy: load.fy,
+            mz: load.mz,
             failures,
             grid,
             analysis,
@@ -1144,12 +535,12 @@ impl Spec {
             text: text.to_string(),
             table,
         };
-        spec.check_fixed_robot(&cx)?;
+        spec.check_fixed_robot(&src)?;
         Ok(spec)
     }
 
     /// Rejects model errors that do not depend on rail positions (checked on job 0).
-    fn check_fixed_robot(&self, cx: &Ctx) -> Result<(), SpecError> {
+    fn check_fixed_robot(&self, src: &Source) -> Result<(), SpecError> {
         let at: Vec<f64> = self
             .cables
             .iter()
@@ -1160,11 +551,13 @@ impl Spec {
             .collect();
         let p = self.params_from_values(
             &at,
-            self.phi_deg[0],
-            self.fx[0],
-            self.fy[0],
-            self.mz[0],
-            Failure::None,
+            JobValues {
+                phi_deg: self.phi_deg[0],
+                fx: self.fx[0],
+                fy: self.fy[0],
+                mz: self.mz[0],
+                failure: Failure::None,
+            },
         )?;
         let has_rails = !at.is_empty();
         match self
@@ -1177,7 +570,7 @@ impl Spec {
             {
                 Ok(())
             }
-            Err((e, _)) => Err(cx.err("cables", None, e.to_string())),
+            Err((e, _)) => Err(src.at("cables", e.to_string())),
         }
     }
 
@@ -1194,12 +587,15 @@ impl Spec {
     pub fn params_from_values(
         &self,
         rail_at: &[f64],
-        phi_deg: f64,
-        fx: f64,
-        fy: f64,
-        mz: f64,
-        failure: Failure,
+        values: JobValues,
     ) -> Result<JobParams, SpecError> {
+        let JobValues {
+            phi_deg,
+            fx,
+            fy,
+            mz,
+            failure,
+        } = values;
         let bad = |field: String, message: String| SpecError::Invalid {
             file: self.file.display().to_string(),
             field,
@@ -1467,24 +863,6 @@ y = { start = -1.0, stop = 1.0, step = 0.1 }
         assert_eq!(s.plots[0]["kind"].as_str(), Some("map"));
         assert_eq!(s.optimize.unwrap()["method"].as_str(), Some("ga"));
         assert!(parse(BASE).unwrap().optimize.is_none());
-    }
-
-    #[test]
-    fn rail_points() {
-        let c = Rail::Circle {
-            center: [1.0, 0.0],
-            radius: 2.0,
-        };
-        let p = c.point(90.0);
-        assert!(
-            (p[0] - 1.0).abs() < 1e-15 && (p[1] - 2.0).abs() < 1e-15,
-            "{p:?}"
-        );
-        let s = Rail::Segment {
-            from: [0.0, 0.0],
-            to: [2.0, 4.0],
-        };
-        assert_eq!(s.point(0.25), [0.5, 1.0]);
     }
 
     #[test]
