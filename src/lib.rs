@@ -6,6 +6,7 @@
 pub mod cli;
 pub mod lake;
 pub mod model;
+pub mod numeric;
 pub mod optimize;
 pub mod plot;
 pub mod query;

@@ -1,4 +1,4 @@
-//! Local polish: a bounded compass (pattern) search.
+//! Local polish: the shared bounded pattern search ([`crate::numeric::pattern`]).
 //!
 //! From the start point it polls `x ± step_j e_j` for every coordinate (clamped into the
 //! box), evaluates the poll points in parallel, and moves to the best one that strictly
@@ -7,6 +7,7 @@
 //! robust on the piecewise-constant objectives of map areas (a plateau simply ends it).
 //! Draw-free and collected in order, so it is deterministic for any thread count.
 use super::ga::Sense;
+use crate::numeric::{Accept, Outcome, PatternSearch, Poll, Probe, pattern_search};
 use rayon::prelude::*;
 
 /// Pattern-search settings.
@@ -32,84 +33,67 @@ impl Default for PolishConfig {
     }
 }
 
-/// The polished point.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PolishResult {
-    pub x: Vec<f64>,
-    pub value: f64,
-    pub evaluations: usize,
-    /// Accepted moves.
-    pub moves: usize,
+/// Best-of-poll, axis directions, objective in parallel, constraint violators skipped.
+struct Polish<'a, F, C> {
+    sense: Sense,
+    objective: &'a F,
+    constraint: &'a C,
 }
 
-/// Polishes `x0` (with known objective `f0`). Points with `constraint > 0` are skipped
-/// without evaluating the objective.
-pub fn pattern_search<F, C>(
+impl<F, C> Probe for Polish<'_, F, C>
+where
+    F: Fn(&[f64]) -> f64 + Sync,
+    C: Fn(&[f64]) -> f64 + Sync,
+{
+    fn value(&mut self, x: &[f64]) -> Option<f64> {
+        Some((self.objective)(x))
+    }
+    fn values(&mut self, xs: &[Vec<f64>]) -> Vec<Option<f64>> {
+        xs.par_iter().map(|p| Some((self.objective)(p))).collect()
+    }
+    fn admissible(&self, x: &[f64]) -> bool {
+        (self.constraint)(x) <= 0.0
+    }
+    fn score(&self, v: f64) -> f64 {
+        self.sense.score(v)
+    }
+}
+
+/// Polishes `x0` (with known objective `f0`) by [`pattern_search`] with
+/// [`Accept::Best`] and [`Poll::Axes`]: steps `initial_step × width`, down to
+/// `tol × width`. Points with `constraint > 0` are skipped without evaluating the objective.
+pub fn polish<F, C>(
     bounds: &[(f64, f64)],
     cfg: &PolishConfig,
     x0: &[f64],
     f0: f64,
     objective: F,
     constraint: C,
-) -> PolishResult
+) -> Outcome
 where
     F: Fn(&[f64]) -> f64 + Sync,
     C: Fn(&[f64]) -> f64 + Sync,
 {
-    let sense = cfg.sense;
-    let mut x = x0.to_vec();
-    let mut fx = f0;
-    let mut step: Vec<f64> = bounds
-        .iter()
-        .map(|&(lo, hi)| cfg.initial_step * (hi - lo))
-        .collect();
-    let min_step: Vec<f64> = bounds.iter().map(|&(lo, hi)| cfg.tol * (hi - lo)).collect();
-    let mut evaluations = 0;
-    let mut moves = 0;
-    while evaluations < cfg.max_evaluations && step.iter().zip(&min_step).any(|(s, m)| s >= m) {
-        let mut polls: Vec<Vec<f64>> = Vec::with_capacity(2 * x.len());
-        for j in 0..x.len() {
-            if step[j] < min_step[j] || step[j] == 0.0 {
-                continue;
-            }
-            for sgn in [1.0, -1.0] {
-                let mut p = x.clone();
-                p[j] = (x[j] + sgn * step[j]).clamp(bounds[j].0, bounds[j].1);
-                if p[j] != x[j] && constraint(&p) <= 0.0 {
-                    polls.push(p);
-                }
-            }
-        }
-        polls.truncate(cfg.max_evaluations - evaluations);
-        if polls.is_empty() {
-            step.iter_mut().for_each(|s| *s *= 0.5);
-            continue;
-        }
-        let vals: Vec<f64> = polls.par_iter().map(|p| objective(p)).collect();
-        evaluations += vals.len();
-        // The first strictly best poll point wins (deterministic tie-break).
-        let mut best: Option<usize> = None;
-        for (i, v) in vals.iter().enumerate() {
-            let cur = best.map_or(sense.score(fx), |b| sense.score(vals[b]));
-            if sense.score(*v) > cur {
-                best = Some(i);
-            }
-        }
-        match best {
-            Some(i) => {
-                x = polls.swap_remove(i);
-                fx = vals[i];
-                moves += 1;
-            }
-            None => step.iter_mut().for_each(|s| *s *= 0.5),
-        }
-    }
-    PolishResult {
-        x,
-        value: fx,
-        evaluations,
-        moves,
-    }
+    let lo: Vec<f64> = bounds.iter().map(|b| b.0).collect();
+    let hi: Vec<f64> = bounds.iter().map(|b| b.1).collect();
+    let search = PatternSearch {
+        lo: &lo,
+        hi: &hi,
+        step: bounds
+            .iter()
+            .map(|&(lo, hi)| cfg.initial_step * (hi - lo))
+            .collect(),
+        min_step: bounds.iter().map(|&(lo, hi)| cfg.tol * (hi - lo)).collect(),
+        poll: Poll::Axes,
+        accept: Accept::Best,
+        max_evaluations: cfg.max_evaluations,
+    };
+    let mut probe = Polish {
+        sense: cfg.sense,
+        objective: &objective,
+        constraint: &constraint,
+    };
+    pattern_search(&search, &mut probe, x0, f0)
 }
 
 #[cfg(test)]
@@ -126,7 +110,7 @@ mod tests {
             max_evaluations: 2000,
             sense: Sense::Minimize,
         };
-        let r = pattern_search(&b, &cfg, &[1.0, 1.0], f(&[1.0, 1.0]), f, |_| 0.0);
+        let r = polish(&b, &cfg, &[1.0, 1.0], f(&[1.0, 1.0]), f, |_| 0.0);
         // Tolerance: the final step is < 4e-7 wide, so the point is within ~1e-6.
         assert!((r.x[0] - 0.37).abs() < 1e-6, "{:?}", r.x);
         assert!((r.x[1] + 1.11).abs() < 1e-6, "{:?}", r.x);
@@ -143,16 +127,16 @@ mod tests {
             max_evaluations: 500,
             sense: Sense::Maximize,
         };
-        let r = pattern_search(&b, &cfg, &[0.1], 0.1, |x| x[0], |x| x[0] - 0.6);
+        let r = polish(&b, &cfg, &[0.1], 0.1, |x| x[0], |x| x[0] - 0.6);
         assert!(r.x[0] <= 0.6 && r.x[0] > 0.6 - 2e-6, "{:?}", r.x);
         let tight = PolishConfig {
             max_evaluations: 3,
             ..cfg
         };
-        let r = pattern_search(&b, &tight, &[0.1], 0.1, |x| x[0], |_| 0.0);
+        let r = polish(&b, &tight, &[0.1], 0.1, |x| x[0], |_| 0.0);
         assert!(r.evaluations <= 3);
         // Unconstrained, it reaches the upper bound and stays in the box.
-        let r = pattern_search(&b, &cfg, &[0.1], 0.1, |x| x[0], |_| 0.0);
+        let r = polish(&b, &cfg, &[0.1], 0.1, |x| x[0], |_| 0.0);
         assert_eq!(r.x[0], 1.0);
     }
 
@@ -166,7 +150,7 @@ mod tests {
                 .build()
                 .unwrap()
                 .install(|| {
-                    pattern_search(
+                    polish(
                         &b,
                         &PolishConfig {
                             sense: Sense::Minimize,

@@ -7,9 +7,10 @@
 //! the best layout with `output.poses = true`).
 use super::ga::{self, Generation, Sense};
 use super::polish;
-use super::spec::{MinSeparation, OptimizeSpec, OptimizeSpecError, Separation, angular_distance};
+use super::spec::{MinSeparation, OptimizeSpec, OptimizeSpecError, Separation};
 use crate::lake;
 use crate::model::Failure;
+use crate::numeric::angular_distance;
 use crate::sweep::{JobParams, JobStats, JobValues, Mount, Rail, Scratch, Spec, evaluate_map};
 use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
@@ -391,7 +392,7 @@ pub fn optimize(
     if let Some(pc) = &problem.opt.polish
         && res.best.violation == 0.0
     {
-        let p = polish::pattern_search(
+        let p = polish::polish(
             &bounds,
             pc,
             &res.best.x,

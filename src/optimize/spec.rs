@@ -363,12 +363,6 @@ fn parse_separation(index: usize, v: &toml::Value) -> Result<MinSeparation, Opti
     Ok(MinSeparation { cables: idx, min })
 }
 
-/// The angular distance between two angles in degrees, the shorter way round, in [0, 180].
-pub fn angular_distance(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(360.0);
-    d.min(360.0 - d)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -518,12 +512,5 @@ min_separation = [{ cables = [2, 3], deg = 30 }, { cables = [1, 2], distance = 0
             assert!(e.contains(want), "{body:?}: got {e:?}, want {want:?}");
         }
         assert_eq!(parse("name = 1").unwrap_err(), OptimizeSpecError::Missing);
-    }
-
-    #[test]
-    fn angular_distance_wraps() {
-        assert_eq!(angular_distance(10.0, 350.0), 20.0);
-        assert_eq!(angular_distance(0.0, 180.0), 180.0);
-        assert_eq!(angular_distance(-30.0, 30.0), 60.0);
     }
 }

@@ -469,7 +469,15 @@ mod tests {
         let text = r#"
 name = "redraw"
 [robot]
+kind = "2t"
+mass = 0.0
 g = 0.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
 [rail]
 circle = { center = [0.0, 0.0], radius = 1.0 }
 [anchors]

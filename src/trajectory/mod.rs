@@ -23,28 +23,13 @@ use thiserror::Error;
 /// Why a trajectory could not be planned or written; each message says what to fix.
 #[derive(Debug, Error)]
 pub enum TrajectoryError {
-    #[error("cannot read trajectory spec {path}: {source}")]
-    ReadSpec {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("trajectory spec {path} is not valid TOML for a trajectory: {message}")]
-    Parse { path: String, message: String },
-    #[error("{field}: {message}")]
-    Invalid { field: String, message: String },
+    /// A bad spec (or a start the spec asks for that does not exist): file, line, field.
+    #[error(transparent)]
+    Spec(#[from] crate::spec::SpecError),
     #[error("the robot is invalid: {0}")]
     Model(#[from] ModelError),
     #[error("cannot write {path}: {message}")]
     Write { path: String, message: String },
     #[error("cannot read trajectory file {path}: {message}")]
     ReadOutput { path: String, message: String },
-}
-
-impl TrajectoryError {
-    pub(crate) fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
-        TrajectoryError::Invalid {
-            field: field.into(),
-            message: message.into(),
-        }
-    }
 }

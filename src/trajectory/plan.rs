@@ -12,11 +12,12 @@
 //! contains it, the row is `infeasible` and planning ends.
 use super::output::TrajectoryRow;
 use super::search::{Counted, candidates, maximize};
-use super::spec::{Objective, Start, TrajectorySpec, circ_dist};
+use super::spec::{Objective, Start, TrajectorySpec};
 use super::{TrajectoryError, spec::SearchConfig};
 use crate::model::{
     CableDef, Failure, Kind, Options, PoseResult, Robot, RobotDef, Status, TensionPolicy,
 };
+use crate::numeric::angular_distance;
 
 /// What happened at a step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -130,7 +131,7 @@ impl<'a> Evaluator<'a> {
         } else if c.min_gap_deg > 0.0 {
             for i in 0..n {
                 for j in 0..i {
-                    if circ_dist(theta[i], theta[j]) < c.min_gap_deg {
+                    if angular_distance(theta[i], theta[j]) < c.min_gap_deg {
                         return false;
                     }
                 }
@@ -140,12 +141,8 @@ impl<'a> Evaluator<'a> {
     }
 
     /// The robot at anchor angles `theta` (degrees), failed and loaded as asked.
-    fn robot(
-        &mut self,
-        theta: &[f64],
-        failed: Option<usize>,
-        force: [f64; 2],
-    ) -> Result<Robot, crate::model::ModelError> {
+    fn robot(&mut self, theta: &[f64], load: &Load) -> Result<Robot, crate::model::ModelError> {
+        let Load { failed, force, .. } = *load;
         for (c, &a) in self.def.cables.iter_mut().zip(theta) {
             c.anchor = self.spec.anchor_at(a);
         }
@@ -160,17 +157,12 @@ impl<'a> Evaluator<'a> {
     }
 
     /// The pose result when `q` is feasible (tensions in bounds, K positive definite).
-    fn eval(
-        &mut self,
-        theta: &[f64],
-        q: [f64; 2],
-        failed: Option<usize>,
-        force: [f64; 2],
-    ) -> Option<PoseResult> {
+    fn eval(&mut self, theta: &[f64], load: &Load) -> Option<PoseResult> {
         if !self.constraints_ok(theta) {
             return None;
         }
-        let robot = self.robot(theta, failed, force).ok()?;
+        let robot = self.robot(theta, load).ok()?;
+        let q = load.q;
         let r = robot.evaluate([q[0], q[1], 0.0], &self.opts);
         (r.status == Status::Feasible).then_some(r)
     }
@@ -184,14 +176,8 @@ impl<'a> Evaluator<'a> {
     }
 
     /// Objective at `theta`, or `None` when infeasible.
-    fn score(
-        &mut self,
-        theta: &[f64],
-        q: [f64; 2],
-        failed: Option<usize>,
-        force: [f64; 2],
-    ) -> Option<f64> {
-        let r = self.eval(theta, q, failed, force)?;
+    fn score(&mut self, theta: &[f64], load: &Load) -> Option<f64> {
+        let r = self.eval(theta, load)?;
         let v = self.objective(&r);
         v.is_finite().then_some(v)
     }
@@ -209,35 +195,54 @@ fn free_of(n: usize, failed: Option<usize>) -> Vec<usize> {
     (0..n).filter(|&i| Some(i) != failed).collect()
 }
 
-/// Optimises the free anchors inside `[θ_i − w, θ_i + w]`; returns the full angle vector.
-#[allow(clippy::too_many_arguments)]
-fn best_in_box(
-    ev: &mut Evaluator,
-    theta: &[f64],
-    free: &[usize],
-    w: f64,
+/// The pose to hold at a step and what acts on it.
+#[derive(Clone, Copy, Debug)]
+struct Load {
     q: [f64; 2],
     failed: Option<usize>,
     force: [f64; 2],
+}
+
+/// The anchors that may move, from where, and how far (degrees) each.
+struct Reach<'t> {
+    theta: &'t [f64],
+    free: &'t [usize],
+    w: f64,
+}
+
+impl Reach<'_> {
+    /// The box `[θ_i − w, θ_i + w]` of the free anchors.
+    fn bounds(&self, w: f64) -> (Vec<f64>, Vec<f64>) {
+        let lo = self.free.iter().map(|&i| self.theta[i] - w).collect();
+        let hi = self.free.iter().map(|&i| self.theta[i] + w).collect();
+        (lo, hi)
+    }
+}
+
+/// Optimises the free anchors inside `[θ_i − w, θ_i + w]`; returns the full angle vector.
+fn best_in_box(
+    ev: &mut Evaluator,
+    reach: &Reach,
+    load: &Load,
     cfg: &SearchConfig,
     evals: &mut u64,
 ) -> Option<(Vec<f64>, f64)> {
-    let lo: Vec<f64> = free.iter().map(|&i| theta[i] - w).collect();
-    let hi: Vec<f64> = free.iter().map(|&i| theta[i] + w).collect();
-    let mut full = theta.to_vec();
+    let (lo, hi) = reach.bounds(reach.w);
+    let free = reach.free;
+    let mut full = reach.theta.to_vec();
     let mut f = Counted {
         f: |x: &[f64]| {
             for (k, &i) in free.iter().enumerate() {
                 full[i] = x[k];
             }
-            ev.score(&full, q, failed, force)
+            ev.score(&full, load)
         },
         evals: 0,
     };
     let best = maximize(&mut f, &lo, &hi, cfg);
     *evals += f.evals;
     best.map(|b| {
-        let mut out = theta.to_vec();
+        let mut out = reach.theta.to_vec();
         for (k, &i) in free.iter().enumerate() {
             out[i] = b.x[k];
         }
@@ -249,23 +254,18 @@ fn best_in_box(
 /// workspace contains `q`: boxes of half-width w, 2w, 4w, … up to 180° are sampled
 /// (3^m grid + Halton points) and the closest feasible sample of the first box with
 /// any is returned (ties: the better objective).
-#[allow(clippy::too_many_arguments)]
 fn nearest_containing(
     ev: &mut Evaluator,
-    theta: &[f64],
-    free: &[usize],
-    w0: f64,
-    q: [f64; 2],
-    failed: Option<usize>,
-    force: [f64; 2],
+    reach: &Reach,
+    load: &Load,
     cfg: &SearchConfig,
     evals: &mut u64,
 ) -> Option<Vec<f64>> {
-    let mut w = w0.min(180.0);
+    let (theta, free) = (reach.theta, reach.free);
+    let mut w = reach.w.min(180.0);
     let samples = (cfg.samples * 2).max(32 * free.len());
     loop {
-        let lo: Vec<f64> = free.iter().map(|&i| theta[i] - w).collect();
-        let hi: Vec<f64> = free.iter().map(|&i| theta[i] + w).collect();
+        let (lo, hi) = reach.bounds(w);
         let mut best: Option<(f64, f64, Vec<f64>)> = None;
         let mut full = theta.to_vec();
         for c in candidates(&lo, &hi, samples) {
@@ -273,7 +273,7 @@ fn nearest_containing(
                 full[i] = c[k];
             }
             *evals += 1;
-            if let Some(v) = ev.score(&full, q, failed, force) {
+            if let Some(v) = ev.score(&full, load) {
                 let d = free
                     .iter()
                     .map(|&i| (full[i] - theta[i]).abs())
@@ -315,281 +315,353 @@ fn move_toward(theta: &mut [f64], target: &[f64], free: &[usize], w: f64) {
     }
 }
 
-/// Plans the whole trajectory of a validated spec.
-pub fn plan(spec: &TrajectorySpec) -> Result<Plan, TrajectoryError> {
-    let mut ev = Evaluator::new(spec);
-    // Validate the robot once (cable properties, mass, g) before any work.
-    Robot::new(&ev.def)?;
-    let n = spec.n;
-    let times = spec.path.step_times(spec.dt);
-    let force_at = |t: f64| -> [f64; 2] {
-        if spec.centrifugal {
-            let a = spec.path.at(t).centrifugal;
-            [spec.mass * a[0], spec.mass * a[1]]
+/// A row's values besides the anchor angles and the step number.
+struct RowState<'r> {
+    clock: f64,
+    path_t: f64,
+    pos: [f64; 2],
+    status: StepStatus,
+    res: Option<(&'r PoseResult, f64)>,
+    failed: Option<usize>,
+    force: [f64; 2],
+    evals: u64,
+}
+
+/// What one planning step did.
+enum Flow {
+    /// The platform moved on along the path.
+    Tracked,
+    /// The platform held (emergency stop).
+    Held,
+    /// Planning ends, for this reason.
+    Stop(String),
+}
+
+/// The planner's state between rows.
+struct Planner<'a> {
+    spec: &'a TrajectorySpec,
+    ev: Evaluator<'a>,
+    cfg: SearchConfig,
+    times: Vec<f64>,
+    theta: Vec<f64>,
+    rows: Vec<TrajectoryRow>,
+    clock: f64,
+    /// The last path pose reached, and its path time.
+    held: [f64; 2],
+    held_t: f64,
+    failed: Option<usize>,
+    /// The recovery target while in an emergency stop.
+    estop: Option<Vec<f64>>,
+}
+
+impl<'a> Planner<'a> {
+    fn force_at(&self, t: f64) -> [f64; 2] {
+        if self.spec.centrifugal {
+            let a = self.spec.path.at(t).centrifugal;
+            [self.spec.mass * a[0], self.spec.mass * a[1]]
         } else {
             [0.0, 0.0]
         }
-    };
-    let cfg = spec.search;
-    let all: Vec<usize> = (0..n).collect();
-    let q0 = spec.path.at(0.0).pos;
-    let f0 = force_at(0.0);
-    let mut evals = 0u64;
+    }
 
-    // Start configuration.
-    let mut theta = match &spec.start {
-        Start::Angles(a) => a.clone(),
-        Start::Optimal => {
-            let global = SearchConfig {
-                samples: (cfg.samples * 16).max(256 * n),
-                polish: cfg.polish.max(8),
-                tol_deg: cfg.tol_deg,
-            };
-            let mid = vec![180.0; n];
-            match best_in_box(
-                &mut ev, &mid, &all, 180.0, q0, None, f0, &global, &mut evals,
-            ) {
-                Some((x, _)) => x.iter().map(|a| a.rem_euclid(360.0)).collect(),
-                None => {
-                    return Err(TrajectoryError::invalid(
+    /// Appends the row of the current anchors.
+    fn push(&mut self, r: RowState) {
+        let spec = self.spec;
+        let n = spec.n;
+        let anchors: Vec<[f64; 2]> = self.theta.iter().map(|&a| spec.anchor_at(a)).collect();
+        let failed = r.failed;
+        self.rows.push(TrajectoryRow {
+            step: self.rows.len() as u32,
+            t: r.clock,
+            path_t: r.path_t,
+            x: r.pos[0],
+            y: r.pos[1],
+            status: r.status,
+            anchor_deg: self.theta.clone(),
+            anchor_x: anchors.iter().map(|a| a[0]).collect(),
+            anchor_y: anchors.iter().map(|a| a[1]).collect(),
+            // The model leaves a removed cable's entry NaN: the file records 0 N for it.
+            tau: r.res.map(|(p, _)| {
+                (0..n)
+                    .map(|i| if Some(i) == failed { 0.0 } else { p.tau[i] })
+                    .collect()
+            }),
+            kappa: r.res.map_or(0.0, |(p, _)| p.idx.kappa),
+            ellipse_area: r.res.map(|(p, _)| p.idx.ellipse_area),
+            kx: r.res.map(|(p, _)| p.idx.kx),
+            ky: r.res.map(|(p, _)| p.idx.ky),
+            objective: r.res.map(|(_, o)| o),
+            failed_cable: failed.map(|i| i as u32 + 1),
+            fx: r.force[0],
+            fy: r.force[1],
+            evals: r.evals,
+        });
+    }
+
+    /// The start angles: as given, or the global optimum at the first pose.
+    fn start(&mut self, evals: &mut u64) -> Result<Vec<f64>, TrajectoryError> {
+        let spec = self.spec;
+        let angles = match &spec.start {
+            Start::Angles(a) => return Ok(a.clone()),
+            Start::Optimal => {
+                let n = spec.n;
+                let global = SearchConfig {
+                    samples: (self.cfg.samples * 16).max(256 * n),
+                    polish: self.cfg.polish.max(8),
+                    tol_deg: self.cfg.tol_deg,
+                };
+                let mid = vec![180.0; n];
+                let all: Vec<usize> = (0..n).collect();
+                let reach = Reach {
+                    theta: &mid,
+                    free: &all,
+                    w: 180.0,
+                };
+                let load = Load {
+                    q: spec.path.at(0.0).pos,
+                    failed: None,
+                    force: self.force_at(0.0),
+                };
+                best_in_box(&mut self.ev, &reach, &load, &global, evals)
+            }
+        };
+        match angles {
+            Some((x, _)) => Ok(x.iter().map(|a| a.rem_euclid(360.0)).collect()),
+            None => {
+                let q0 = spec.path.at(0.0).pos;
+                Err(spec
+                    .error(
                         "anchors.start",
                         format!(
                             "no anchor configuration on the rail holds the first pose ({:.4}, {:.4}) with tensions in bounds; \
                              check the cable's tau_min/tau_max and the load",
                             q0[0], q0[1]
                         ),
-                    ));
-                }
-            }
-        }
-    };
-    ev.set_order(&theta);
-
-    let mut rows: Vec<TrajectoryRow> = Vec::new();
-    let mut clock = 0.0;
-    let mut held = q0;
-    let mut held_t = 0.0;
-    let mut failed: Option<usize> = None;
-    let mut estop: Option<Vec<f64>> = None;
-    let mut stopped: Option<String> = None;
-    let max_rows = 20 * times.len() + 10_000;
-
-    let make_row = |clock: f64,
-                    path_t: f64,
-                    pos: [f64; 2],
-                    status: StepStatus,
-                    theta: &[f64],
-                    res: Option<(&PoseResult, f64)>,
-                    failed: Option<usize>,
-                    force: [f64; 2],
-                    evals: u64,
-                    step: usize| {
-        let anchors: Vec<[f64; 2]> = theta.iter().map(|&a| spec.anchor_at(a)).collect();
-        TrajectoryRow {
-            step: step as u32,
-            t: clock,
-            path_t,
-            x: pos[0],
-            y: pos[1],
-            status,
-            anchor_deg: theta.to_vec(),
-            anchor_x: anchors.iter().map(|a| a[0]).collect(),
-            anchor_y: anchors.iter().map(|a| a[1]).collect(),
-            // The model leaves a removed cable's entry NaN: the file records 0 N for it.
-            tau: res.map(|(r, _)| {
-                (0..n)
-                    .map(|i| if Some(i) == failed { 0.0 } else { r.tau[i] })
-                    .collect()
-            }),
-            kappa: res.map_or(0.0, |(r, _)| r.idx.kappa),
-            ellipse_area: res.map(|(r, _)| r.idx.ellipse_area),
-            kx: res.map(|(r, _)| r.idx.kx),
-            ky: res.map(|(r, _)| r.idx.ky),
-            objective: res.map(|(_, o)| o),
-            failed_cable: failed.map(|i| i as u32 + 1),
-            fx: force[0],
-            fy: force[1],
-            evals,
-        }
-    };
-
-    // Row 0: the start configuration at the first pose.
-    let mut j;
-    match ev.eval(&theta, q0, None, f0) {
-        Some(r) => {
-            let o = ev.objective(&r);
-            rows.push(make_row(
-                0.0,
-                0.0,
-                q0,
-                StepStatus::Tracking,
-                &theta,
-                Some((&r, o)),
-                None,
-                f0,
-                evals,
-                0,
-            ));
-            j = 1;
-        }
-        None => {
-            j = 0;
-            let w = spec.rate_limit_deg_s * spec.dt;
-            match nearest_containing(&mut ev, &theta, &all, w, q0, None, f0, &cfg, &mut evals) {
-                Some(tg) => {
-                    rows.push(make_row(
-                        0.0,
-                        0.0,
-                        q0,
-                        StepStatus::EmergencyStop,
-                        &theta,
-                        None,
-                        None,
-                        [0.0, 0.0],
-                        evals,
-                        0,
-                    ));
-                    estop = Some(tg);
-                }
-                None => {
-                    rows.push(make_row(
-                        0.0,
-                        0.0,
-                        q0,
-                        StepStatus::Infeasible,
-                        &theta,
-                        None,
-                        None,
-                        [0.0, 0.0],
-                        evals,
-                        0,
-                    ));
-                    return Ok(Plan {
-                        rows,
-                        stopped: Some(format!(
-                            "no anchor configuration on the rail holds the first pose ({:.4}, {:.4})",
-                            q0[0], q0[1]
-                        )),
-                    });
-                }
+                    )
+                    .into())
             }
         }
     }
 
-    while j < times.len() {
-        if rows.len() >= max_rows {
-            stopped = Some(format!(
-                "gave up after {} rows: the emergency stops do not let the platform finish the path",
-                rows.len()
-            ));
-            break;
+    /// Row 0 at the first pose: tracking, or an emergency stop towards the nearest
+    /// configuration that holds it; `Stop` when none does. Returns the next path index.
+    fn first_row(&mut self, evals: u64) -> Result<usize, String> {
+        let q0 = self.spec.path.at(0.0).pos;
+        let f0 = self.force_at(0.0);
+        let load = Load {
+            q: q0,
+            failed: None,
+            force: f0,
+        };
+        let mut evals = evals;
+        let mut row = RowState {
+            clock: 0.0,
+            path_t: 0.0,
+            pos: q0,
+            status: StepStatus::Tracking,
+            res: None,
+            failed: None,
+            force: [0.0, 0.0],
+            evals,
+        };
+        if let Some(r) = self.ev.eval(&self.theta, &load) {
+            let o = self.ev.objective(&r);
+            self.push(RowState {
+                res: Some((&r, o)),
+                force: f0,
+                ..row
+            });
+            return Ok(1);
         }
-        let step = rows.len();
+        let all: Vec<usize> = (0..self.spec.n).collect();
+        let theta = self.theta.clone();
+        let reach = Reach {
+            theta: &theta,
+            free: &all,
+            w: self.spec.rate_limit_deg_s * self.spec.dt,
+        };
+        let target = nearest_containing(&mut self.ev, &reach, &load, &self.cfg, &mut evals);
+        row.evals = evals;
+        match target {
+            Some(tg) => {
+                self.push(RowState {
+                    status: StepStatus::EmergencyStop,
+                    ..row
+                });
+                self.estop = Some(tg);
+                Ok(0)
+            }
+            None => {
+                self.push(RowState {
+                    status: StepStatus::Infeasible,
+                    ..row
+                });
+                Err(format!(
+                    "no anchor configuration on the rail holds the first pose ({:.4}, {:.4})",
+                    q0[0], q0[1]
+                ))
+            }
+        }
+    }
+
+    /// One row towards path index `j`: track the next pose when the rate-limited box
+    /// holds it, else hold the platform and move the anchors towards a configuration
+    /// that does.
+    fn step(&mut self, j: usize) -> Flow {
+        let spec = self.spec;
         let mut evals = 0u64;
-        let dt_row = if estop.is_some() || j == 0 {
+        let dt_row = if self.estop.is_some() || j == 0 {
             spec.dt
         } else {
-            times[j] - times[j - 1]
+            self.times[j] - self.times[j - 1]
         };
-        let clock_new = clock + dt_row;
+        let clock_new = self.clock + dt_row;
         let w = spec.rate_limit_deg_s * dt_row;
         let mut newly_failed = false;
         if let Some((i, tf)) = spec.failure
-            && failed.is_none()
+            && self.failed.is_none()
             && clock_new >= tf - 1e-9 * tf.max(1.0)
         {
-            failed = Some(i);
+            self.failed = Some(i);
             newly_failed = true;
         }
-        let free = free_of(n, failed);
-        let q = spec.path.at(times[j]).pos;
-        let force = force_at(times[j]);
-
-        if estop.is_none()
-            && let Some((x, o)) = best_in_box(
-                &mut ev, &theta, &free, w, q, failed, force, &cfg, &mut evals,
-            )
+        let failed = self.failed;
+        let free = free_of(spec.n, failed);
+        let load = Load {
+            q: spec.path.at(self.times[j]).pos,
+            failed,
+            force: self.force_at(self.times[j]),
+        };
+        let theta = self.theta.clone();
+        let reach = Reach {
+            theta: &theta,
+            free: &free,
+            w,
+        };
+        let row = RowState {
+            clock: clock_new,
+            path_t: self.held_t,
+            pos: self.held,
+            status: StepStatus::EmergencyStop,
+            res: None,
+            failed,
+            force: [0.0, 0.0],
+            evals,
+        };
+        if self.estop.is_none()
+            && let Some((x, o)) = best_in_box(&mut self.ev, &reach, &load, &self.cfg, &mut evals)
         {
-            theta = x;
-            let r = ev
-                .eval(&theta, q, failed, force)
+            self.theta = x;
+            let r = self
+                .ev
+                .eval(&self.theta, &load)
                 .expect("optimum is feasible");
-            rows.push(make_row(
-                clock_new,
-                times[j],
-                q,
-                StepStatus::Tracking,
-                &theta,
-                Some((&r, o)),
-                failed,
-                force,
+            self.push(RowState {
+                path_t: self.times[j],
+                pos: load.q,
+                status: StepStatus::Tracking,
+                res: Some((&r, o)),
+                force: load.force,
                 evals,
-                step,
-            ));
-            held = q;
-            held_t = times[j];
-            j += 1;
-            clock = clock_new;
-            continue;
+                ..row
+            });
+            self.held = load.q;
+            self.held_t = self.times[j];
+            self.clock = clock_new;
+            return Flow::Tracked;
         }
         // Emergency stop: (re)compute the target when entering or when the failure changed
         // which anchors may move.
-        if estop.is_none() || newly_failed {
-            match nearest_containing(
-                &mut ev, &theta, &free, w, q, failed, force, &cfg, &mut evals,
-            ) {
-                Some(tg) => estop = Some(tg),
+        if self.estop.is_none() || newly_failed {
+            match nearest_containing(&mut self.ev, &reach, &load, &self.cfg, &mut evals) {
+                Some(tg) => self.estop = Some(tg),
                 None => {
-                    rows.push(make_row(
-                        clock_new,
-                        held_t,
-                        held,
-                        StepStatus::Infeasible,
-                        &theta,
-                        None,
-                        failed,
-                        [0.0, 0.0],
+                    self.push(RowState {
+                        status: StepStatus::Infeasible,
                         evals,
-                        step,
-                    ));
-                    stopped = Some(format!(
+                        ..row
+                    });
+                    return Flow::Stop(format!(
                         "at t = {clock_new} s no anchor configuration on the rail{} holds the pose ({:.4}, {:.4}) \
                          with tensions in [{}, {}] N: recovery is impossible",
                         match failed {
                             Some(i) => format!(" (cable {} failed, its anchor fixed)", i + 1),
                             None => String::new(),
                         },
-                        q[0],
-                        q[1],
+                        load.q[0],
+                        load.q[1],
                         spec.cable.tau_min,
                         spec.cable.tau_max
                     ));
-                    break;
                 }
             }
         }
-        let target = estop.clone().expect("target set above");
-        move_toward(&mut theta, &target, &free, w);
+        let target = self.estop.clone().expect("target set above");
+        move_toward(&mut self.theta, &target, &free, w);
         evals += 1;
-        let recovered = theta == target || ev.eval(&theta, q, failed, force).is_some();
-        rows.push(make_row(
-            clock_new,
-            held_t,
-            held,
-            StepStatus::EmergencyStop,
-            &theta,
-            None,
-            failed,
-            [0.0, 0.0],
-            evals,
-            step,
-        ));
+        let recovered = self.theta == target || self.ev.eval(&self.theta, &load).is_some();
+        self.push(RowState { evals, ..row });
         if recovered {
-            estop = None;
+            self.estop = None;
         }
-        clock = clock_new;
+        self.clock = clock_new;
+        Flow::Held
     }
-    Ok(Plan { rows, stopped })
+}
+
+/// Plans the whole trajectory of a validated spec.
+pub fn plan(spec: &TrajectorySpec) -> Result<Plan, TrajectoryError> {
+    let ev = Evaluator::new(spec);
+    // Validate the robot once (cable properties, mass, g) before any work.
+    Robot::new(&ev.def)?;
+    let mut p = Planner {
+        spec,
+        ev,
+        cfg: spec.search,
+        times: spec.path.step_times(spec.dt),
+        theta: Vec::new(),
+        rows: Vec::new(),
+        clock: 0.0,
+        held: spec.path.at(0.0).pos,
+        held_t: 0.0,
+        failed: None,
+        estop: None,
+    };
+    let mut evals = 0u64;
+    p.theta = p.start(&mut evals)?;
+    p.ev.set_order(&p.theta);
+    let mut j = match p.first_row(evals) {
+        Ok(j) => j,
+        Err(why) => {
+            return Ok(Plan {
+                rows: p.rows,
+                stopped: Some(why),
+            });
+        }
+    };
+    let max_rows = 20 * p.times.len() + 10_000;
+    let mut stopped = None;
+    while j < p.times.len() {
+        if p.rows.len() >= max_rows {
+            stopped = Some(format!(
+                "gave up after {} rows: the emergency stops do not let the platform finish the path",
+                p.rows.len()
+            ));
+            break;
+        }
+        match p.step(j) {
+            Flow::Tracked => j += 1,
+            Flow::Held => {}
+            Flow::Stop(why) => {
+                stopped = Some(why);
+                break;
+            }
+        }
+    }
+    Ok(Plan {
+        rows: p.rows,
+        stopped,
+    })
 }
 
 #[cfg(test)]
@@ -612,7 +684,15 @@ mod tests {
         let text = r#"
 name = "t"
 [robot]
+kind = "2t"
+mass = 0.0
 g = 0.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
 [rail]
 circle = { center = [0.0, 0.0], radius = 1.0 }
 [anchors]
@@ -645,8 +725,15 @@ mod planning_tests {
             r#"
 name = "t"
 [robot]
+kind = "2t"
 mass = 2.0
 g = 0.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
 [rail]
 circle = {{ center = [0.0, 0.0], radius = 1.0 }}
 [anchors]
@@ -666,7 +753,14 @@ start_deg = [45.0, 165.0, 285.0]
         let s = spec("", LINE);
         let mut ev = Evaluator::new(&s);
         let r = ev
-            .eval(&[45.0, 165.0, 285.0], [0.05, -0.02], None, [0.0, 0.0])
+            .eval(
+                &[45.0, 165.0, 285.0],
+                &Load {
+                    q: [0.05, -0.02],
+                    failed: None,
+                    force: [0.0, 0.0],
+                },
+            )
             .unwrap();
         // 1/(uᵀCu) with u = x̂ is 1/C_xx, the model's kx (1e-12 relative).
         assert!((directional(&r, [1.0, 0.0]) - r.idx.kx).abs() < 1e-12 * r.idx.kx);

@@ -2,11 +2,12 @@
 //!
 //! Candidates: the box centre, the 3^m grid of the box (centre, faces, corners; for
 //! m > 4 the 2m axial points instead) and `samples` Halton points. The best `polish`
-//! distinct feasible candidates are refined by a pattern search (±step along each
-//! coordinate and each pair of coordinates, step halved when no move improves, until
-//! `tol`). Infeasible points
+//! distinct feasible candidates are refined by the shared pattern search
+//! ([`crate::numeric::pattern`]: ±step along each coordinate and each pair of coordinates,
+//! first improvement, step halved when no move improves, until `tol`). Infeasible points
 //! are rejected (extreme barrier): the objective returns `None` there.
 use super::spec::SearchConfig;
+use crate::numeric::{Accept, PatternSearch, Poll, Probe, pattern_search};
 
 /// The best point found and the objective there.
 #[derive(Clone, Debug, PartialEq)]
@@ -90,78 +91,38 @@ pub fn candidates(lo: &[f64], hi: &[f64], samples: usize) -> Vec<Vec<f64>> {
     out
 }
 
-/// Poll directions of the pattern search: ±e_i, and ±e_i ± e_j for every pair (so that
-/// the search can slide along a constraint boundary that is oblique to the axes).
-fn directions(m: usize) -> Vec<Vec<f64>> {
-    let mut out = Vec::new();
-    for i in 0..m {
-        for s in [1.0, -1.0] {
-            let mut d = vec![0.0; m];
-            d[i] = s;
-            out.push(d);
-        }
+/// The objective with infeasible points as `None` (an extreme barrier), counted.
+struct Barrier<'a, F>(&'a mut Counted<F>);
+
+impl<F: FnMut(&[f64]) -> Option<f64>> Probe for Barrier<'_, F> {
+    fn value(&mut self, x: &[f64]) -> Option<f64> {
+        self.0.call(x)
     }
-    if m <= 6 {
-        for i in 0..m {
-            for j in i + 1..m {
-                for (si, sj) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-                    let mut d = vec![0.0; m];
-                    d[i] = si;
-                    d[j] = sj;
-                    out.push(d);
-                }
-            }
-        }
-    }
-    out
 }
 
-/// Pattern search from `x0` (objective `f0`) inside `[lo, hi]`: polls the directions
-/// of [`directions`] scaled per coordinate, moves to the first improvement, and halves
-/// the step when none improves, until the step is below `tol`.
-pub fn pattern_search<F: FnMut(&[f64]) -> Option<f64>>(
+/// Polishes `x0` (objective `f0`) inside `[lo, hi]` by the shared pattern search: first
+/// improvement over the axes and coordinate pairs, steps from a quarter of the box down
+/// to `tol`, at most `max_evals` evaluations.
+fn polish<F: FnMut(&[f64]) -> Option<f64>>(
     f: &mut Counted<F>,
     lo: &[f64],
     hi: &[f64],
     x0: &[f64],
     f0: f64,
     tol: f64,
-    max_evals: u64,
 ) -> Best {
     let m = lo.len();
-    let dirs = directions(m);
-    let mut x = x0.to_vec();
-    let mut fx = f0;
-    let mut step: Vec<f64> = (0..m).map(|d| 0.25 * (hi[d] - lo[d])).collect();
-    let start = f.evals;
-    let mut y = x.clone();
-    while step.iter().cloned().fold(0.0, f64::max) > tol && f.evals - start < max_evals {
-        let mut improved = false;
-        for dir in &dirs {
-            let mut moved = false;
-            for d in 0..m {
-                y[d] = (x[d] + dir[d] * step[d]).clamp(lo[d], hi[d]);
-                moved |= y[d] != x[d];
-            }
-            if !moved {
-                continue;
-            }
-            if let Some(fy) = f.call(&y)
-                && fy > fx
-            {
-                x.copy_from_slice(&y);
-                fx = fy;
-                improved = true;
-                break;
-            }
-        }
-        if !improved {
-            for s in step.iter_mut() {
-                *s *= 0.5;
-            }
-        }
-    }
-    Best { x, f: fx }
+    let search = PatternSearch {
+        lo,
+        hi,
+        step: (0..m).map(|d| 0.25 * (hi[d] - lo[d])).collect(),
+        min_step: vec![tol; m],
+        poll: Poll::AxesAndPairs,
+        accept: Accept::First,
+        max_evaluations: 400 * m,
+    };
+    let o = pattern_search(&search, &mut Barrier(f), x0, f0);
+    Best { x: o.x, f: o.value }
 }
 
 /// Maximises `f` over the box `[lo, hi]`; `None` when no candidate is feasible.
@@ -205,7 +166,7 @@ pub fn maximize<F: FnMut(&[f64]) -> Option<f64>>(
     let mut best: Option<Best> = None;
     for &i in &starts {
         let f0 = scored.iter().find(|s| s.1 == i).map(|s| s.0).unwrap();
-        let b = pattern_search(f, lo, hi, &cands[i], f0, cfg.tol_deg, 400 * m as u64);
+        let b = polish(f, lo, hi, &cands[i], f0, cfg.tol_deg);
         if best.as_ref().is_none_or(|bb| b.f > bb.f) {
             best = Some(b);
         }

@@ -1,11 +1,15 @@
 //! The trajectory spec (TOML): robot, cable, rail, start anchors, path, objective, failure.
 //!
-//! Field names follow the sweep spec where they overlap (`name`, `[robot]`, `[cable]`).
-//! Every field is validated before any work; errors name the field.
-use super::TrajectoryError;
+//! `name`, `[robot]`, `[cable]` and `[rail]` are the blocks of [`crate::spec::blocks`],
+//! with the sweep spec's rules. Every field is validated before any work; errors are
+//! [`SpecError`]s naming the file, the line and the field.
 use super::path::Path;
-use crate::model::{Cable, MAX_CABLES};
+use crate::model::{Cable, Kind, MAX_CABLES};
+use crate::numeric::angular_distance;
+use crate::spec::blocks::{self, CableProps, Rail, RawRail, RawRobot};
+use crate::spec::{FieldError, Source, SpecError, finite, finite_point, non_negative, positive};
 use serde::Deserialize;
+use toml::Spanned;
 
 /// What the planner maximises at each step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -95,23 +99,24 @@ pub struct TrajectorySpec {
     pub plots: bool,
     /// The spec's TOML text (stored in the output's metadata).
     pub text: String,
+    /// The spec file (`<text>` for text given directly), named in errors.
+    pub file: String,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSpec {
-    name: String,
+    name: Spanned<String>,
     #[serde(default)]
     description: Option<String>,
     dt: Option<f64>,
     rate_limit_deg_s: Option<f64>,
     #[serde(default)]
     centrifugal: bool,
-    #[serde(default)]
     robot: RawRobot,
     #[serde(default)]
-    cable: RawCable,
-    rail: RawRail,
+    cable: CableProps,
+    rail: Spanned<RawRail>,
     anchors: RawAnchors,
     path: RawPath,
     #[serde(default)]
@@ -123,39 +128,6 @@ struct RawSpec {
     search: RawSearch,
     #[serde(default)]
     plots: RawPlots,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawRobot {
-    kind: Option<String>,
-    mass: Option<f64>,
-    g: Option<f64>,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawCable {
-    #[serde(rename = "E")]
-    e: Option<f64>,
-    diameter: Option<f64>,
-    area: Option<f64>,
-    lc: Option<f64>,
-    tau_min: Option<f64>,
-    tau_max: Option<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRail {
-    circle: RawRailCircle,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRailCircle {
-    center: [f64; 2],
-    radius: f64,
 }
 
 #[derive(Deserialize)]
@@ -210,7 +182,7 @@ struct RawObjective {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawFailure {
-    cable: usize,
+    cable: i64,
     at: f64,
 }
 
@@ -236,434 +208,384 @@ struct RawPlots {
     snapshots: Option<Vec<f64>>,
 }
 
-fn bad(field: &str, msg: impl Into<String>) -> TrajectoryError {
-    TrajectoryError::invalid(field, msg)
+type Check<T> = Result<T, FieldError>;
+
+fn bad<T>(field: &str, msg: impl Into<String>) -> Check<T> {
+    Err(FieldError::new(field, msg))
 }
 
-fn finite(field: &str, v: f64) -> Result<f64, TrajectoryError> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(bad(field, format!("is {v}: it must be a finite number")))
+/// `[robot]`: the shared block, planar point mass only.
+fn read_robot(src: &Source, r: &RawRobot) -> Result<(f64, f64), SpecError> {
+    let robot = r.validate(src)?;
+    if robot.kind != Kind::T2 {
+        return Err(src.err(
+            "robot.kind",
+            Some(r.kind.span()),
+            format!(
+                "is \"{}\": trajectory planning supports the 2T point-mass robot only; write kind = \"2t\"",
+                robot.kind
+            ),
+        ));
+    }
+    Ok((robot.mass, robot.g))
+}
+
+/// `[rail]`: the shared rail block, a circle only.
+fn read_rail(src: &Source, r: &Spanned<RawRail>) -> Result<([f64; 2], f64), SpecError> {
+    match r.get_ref().validate("rail") {
+        Ok(Rail::Circle { center, radius }) => Ok((center, radius)),
+        Ok(Rail::Segment { .. }) => Err(src.err(
+            "rail",
+            Some(r.span()),
+            "is a segment: the anchors of a trajectory ride a circle rail; write circle = { center = [x, y], radius = R }",
+        )),
+        Err(e) => Err(src.err(e.field, Some(r.span()), e.message)),
     }
 }
 
-fn positive(field: &str, v: f64) -> Result<f64, TrajectoryError> {
-    finite(field, v)?;
-    if v > 0.0 {
-        Ok(v)
-    } else {
-        Err(bad(field, format!("is {v}: it must be > 0")))
+/// `[anchors]`: the number of cables and where they start.
+fn read_anchors(a: &RawAnchors) -> Check<(usize, Start)> {
+    let (n, start) = match (&a.start_deg, a.start.as_deref()) {
+        (Some(_), Some(_)) => {
+            return bad(
+                "anchors",
+                "both start_deg and start are given: give the angles or start = \"optimal\"",
+            );
+        }
+        (Some(angles), None) => {
+            for (i, v) in angles.iter().enumerate() {
+                finite(&format!("anchors.start_deg[{i}]"), *v)?;
+            }
+            if let Some(n) = a.n
+                && n != angles.len()
+            {
+                return bad(
+                    "anchors.n",
+                    format!(
+                        "is {n} but anchors.start_deg has {} angles: drop n or make them agree",
+                        angles.len()
+                    ),
+                );
+            }
+            (angles.len(), Start::Angles(angles.clone()))
+        }
+        (None, Some("optimal")) => match a.n {
+            Some(n) => (n, Start::Optimal),
+            None => {
+                return bad(
+                    "anchors.n",
+                    "is missing: with start = \"optimal\" give the number of cables, e.g. n = 3",
+                );
+            }
+        },
+        (None, Some(other)) => {
+            return bad(
+                "anchors.start",
+                format!("is \"{other}\": write start = \"optimal\" or give start_deg = [...]"),
+            );
+        }
+        (None, None) => {
+            return bad(
+                "anchors",
+                "give start_deg = [a1, a2, ...] (degrees on the rail) or start = \"optimal\" with n",
+            );
+        }
+    };
+    if !(3..=MAX_CABLES).contains(&n) {
+        return bad(
+            "anchors",
+            format!("has {n} cables: a 2T robot on the rail needs 3 to {MAX_CABLES}"),
+        );
+    }
+    Ok((n, start))
+}
+
+/// `[path]`: exactly one of line, circle and waypoints.
+fn read_path(p: &RawPath) -> Check<Path> {
+    let given = [p.line.is_some(), p.circle.is_some(), p.waypoints.is_some()]
+        .iter()
+        .filter(|b| **b)
+        .count();
+    if given != 1 {
+        return bad(
+            "path",
+            format!(
+                "gives {given} paths: give exactly one of line = {{...}}, circle = {{...}}, waypoints = {{...}}"
+            ),
+        );
+    }
+    if let Some(l) = &p.line {
+        return Ok(Path::Line {
+            from: finite_point("path.line.from", l.from)?,
+            to: finite_point("path.line.to", l.to)?,
+            duration: positive("path.line.duration", l.duration)?,
+        });
+    }
+    if let Some(c) = &p.circle {
+        let ccw = match c.direction.as_deref().unwrap_or("ccw") {
+            "ccw" => true,
+            "cw" => false,
+            other => {
+                return bad(
+                    "path.circle.direction",
+                    format!("is \"{other}\": write \"ccw\" or \"cw\""),
+                );
+            }
+        };
+        return Ok(Path::Circle {
+            center: finite_point("path.circle.center", c.center)?,
+            radius: positive("path.circle.radius", c.radius)?,
+            start_deg: finite("path.circle.start_deg", c.start_deg)?,
+            ccw,
+            turns: positive("path.circle.turns", c.turns.unwrap_or(1.0))?,
+            duration: positive("path.circle.duration", c.duration)?,
+        });
+    }
+    read_waypoints(p.waypoints.as_ref().expect("one path is given"))
+}
+
+fn read_waypoints(w: &RawWaypoints) -> Check<Path> {
+    if w.points.len() < 2 {
+        return bad(
+            "path.waypoints.points",
+            format!("has {} points: give at least 2", w.points.len()),
+        );
+    }
+    if w.times.len() != w.points.len() {
+        return bad(
+            "path.waypoints.times",
+            format!(
+                "has {} times for {} points: give one time per point",
+                w.times.len(),
+                w.points.len()
+            ),
+        );
+    }
+    for (i, q) in w.points.iter().enumerate() {
+        finite_point(&format!("path.waypoints.points[{i}]"), *q)?;
+    }
+    for (i, t) in w.times.iter().enumerate() {
+        finite(&format!("path.waypoints.times[{i}]"), *t)?;
+    }
+    if w.times[0] != 0.0 {
+        return bad(
+            "path.waypoints.times[0]",
+            format!("is {}: the path starts at t = 0", w.times[0]),
+        );
+    }
+    for i in 1..w.times.len() {
+        if w.times[i] <= w.times[i - 1] {
+            return bad(
+                &format!("path.waypoints.times[{i}]"),
+                format!(
+                    "is {} after {}: times must increase strictly",
+                    w.times[i],
+                    w.times[i - 1]
+                ),
+            );
+        }
+    }
+    Ok(Path::Waypoints {
+        points: w.points.clone(),
+        times: w.times.clone(),
+    })
+}
+
+/// The path must stay strictly inside the rail's disc.
+fn check_reach(path: &Path, center: [f64; 2], radius: f64) -> Check<()> {
+    let reach = path.max_distance_from(center);
+    if reach >= radius {
+        return bad(
+            "path",
+            format!(
+                "leaves the rail's disc: it reaches {reach:.6} m from the rail centre [{}, {}], \
+                 but the rail radius is {radius} m; keep the path strictly inside the rail",
+                center[0], center[1]
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// `dt` (default 1 s, at most 1e6 steps) and `rate_limit_deg_s` (default 3).
+fn read_timing(raw: &RawSpec, duration: f64) -> Check<(f64, f64)> {
+    let dt = finite("dt", raw.dt.unwrap_or(1.0))?;
+    if dt <= 0.0 {
+        return bad("dt", format!("is {dt} s: the time step must be > 0"));
+    }
+    if duration / dt > 1e6 {
+        return bad(
+            "dt",
+            format!("is {dt} s for a {duration} s path: more than 1e6 steps; use a larger dt"),
+        );
+    }
+    let rate = finite("rate_limit_deg_s", raw.rate_limit_deg_s.unwrap_or(3.0))?;
+    if rate <= 0.0 {
+        return bad(
+            "rate_limit_deg_s",
+            format!("is {rate} deg/s: the anchors' rate limit must be > 0"),
+        );
+    }
+    Ok((dt, rate))
+}
+
+fn read_objective(o: &RawObjective) -> Check<Objective> {
+    let no_dir = |obj: Objective| match o.dir {
+        Some(_) => bad(
+            "objective.dir",
+            "is only used with kind = \"directional\": remove it",
+        ),
+        None => Ok(obj),
+    };
+    match o.kind.as_deref().unwrap_or("kappa") {
+        "kappa" => no_dir(Objective::Kappa),
+        "ellipse_area" => no_dir(Objective::EllipseArea),
+        "directional" => {
+            let Some(d) = o.dir else {
+                return bad(
+                    "objective.dir",
+                    "is missing: kind = \"directional\" needs dir = [ux, uy]",
+                );
+            };
+            let d = finite_point("objective.dir", d)?;
+            let norm = d[0].hypot(d[1]);
+            if norm == 0.0 {
+                return bad("objective.dir", "is [0, 0]: give a non-zero direction");
+            }
+            Ok(Objective::Directional([d[0] / norm, d[1] / norm]))
+        }
+        other => bad(
+            "objective.kind",
+            format!(
+                "is \"{other}\": write \"kappa\", \"directional\" (with dir) or \"ellipse_area\""
+            ),
+        ),
     }
 }
 
-fn non_negative(field: &str, v: f64) -> Result<f64, TrajectoryError> {
-    finite(field, v)?;
-    if v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(bad(field, format!("is {v}: it must be >= 0")))
+/// `[failure]`: a cable (from 1) of the `n` and a time within the path.
+fn read_failure(f: &Option<RawFailure>, n: usize, duration: f64) -> Check<Option<(usize, f64)>> {
+    let Some(f) = f else { return Ok(None) };
+    let cable = blocks::cable_number("failure.cable", "this", f.cable, n)?;
+    let at = finite("failure.at", f.at)?;
+    if !(at > 0.0 && at <= duration) {
+        return bad(
+            "failure.at",
+            format!(
+                "is {at} s, outside the path: the failure must happen at 0 < at <= {duration} s"
+            ),
+        );
     }
+    Ok(Some((cable, at)))
 }
 
-fn point(field: &str, p: [f64; 2]) -> Result<[f64; 2], TrajectoryError> {
-    finite(&format!("{field}[0]"), p[0])?;
-    finite(&format!("{field}[1]"), p[1])?;
-    Ok(p)
+/// `[constraints]`, checked against the start angles.
+fn read_constraints(c: &RawConstraints, n: usize, start: &Start) -> Check<Constraints> {
+    let constraints = Constraints {
+        keep_order: c.keep_order.unwrap_or(false),
+        min_gap_deg: non_negative("constraints.min_gap_deg", c.min_gap_deg.unwrap_or(0.0))?,
+    };
+    if constraints.min_gap_deg * n as f64 >= 360.0 {
+        return bad(
+            "constraints.min_gap_deg",
+            format!(
+                "is {}°: {n} anchors cannot keep that gap on a 360° rail",
+                constraints.min_gap_deg
+            ),
+        );
+    }
+    if let Start::Angles(angles) = start {
+        check_start(angles, &constraints)?;
+    }
+    Ok(constraints)
+}
+
+fn read_search(s: &RawSearch) -> Check<SearchConfig> {
+    let d = SearchConfig::default();
+    let search = SearchConfig {
+        samples: s.samples.unwrap_or(d.samples),
+        polish: s.polish.unwrap_or(d.polish),
+        tol_deg: positive("search.tol_deg", s.tol_deg.unwrap_or(d.tol_deg))?,
+    };
+    if search.polish == 0 {
+        return bad("search.polish", "is 0: polish at least 1 start");
+    }
+    Ok(search)
+}
+
+/// `plots.snapshots` (default: start, failure time, middle, end).
+fn read_snapshots(p: &RawPlots, duration: f64, failure: Option<(usize, f64)>) -> Check<Vec<f64>> {
+    let Some(s) = &p.snapshots else {
+        let mut s = vec![0.0, duration / 2.0, duration];
+        if let Some((_, at)) = failure {
+            s.insert(1, at);
+        }
+        return Ok(s);
+    };
+    for (i, t) in s.iter().enumerate() {
+        let f = format!("plots.snapshots[{i}]");
+        if finite(&f, *t)? < 0.0 {
+            return bad(&f, format!("is {t} s: snapshot times are >= 0"));
+        }
+    }
+    Ok(s.clone())
+}
+
+fn check_start(angles: &[f64], c: &Constraints) -> Check<()> {
+    for i in 0..angles.len() {
+        for j in 0..i {
+            let d = angular_distance(angles[i], angles[j]);
+            if d == 0.0 || d < c.min_gap_deg {
+                return bad(
+                    "anchors.start_deg",
+                    format!(
+                        "anchors {} and {} are {d}° apart (at {}° and {}°): they must be distinct and at least constraints.min_gap_deg = {}° apart",
+                        j + 1,
+                        i + 1,
+                        angles[j],
+                        angles[i],
+                        c.min_gap_deg
+                    ),
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 impl TrajectorySpec {
     /// Reads and validates a spec file.
-    pub fn from_file(path: &std::path::Path) -> Result<TrajectorySpec, TrajectoryError> {
-        let text = std::fs::read_to_string(path).map_err(|e| TrajectoryError::ReadSpec {
-            path: path.display().to_string(),
-            source: e,
-        })?;
-        Self::from_toml(&text).map_err(|e| match e {
-            TrajectoryError::Parse { message, .. } => TrajectoryError::Parse {
-                path: path.display().to_string(),
-                message,
-            },
-            other => other,
-        })
+    pub fn from_file(path: &std::path::Path) -> Result<TrajectorySpec, SpecError> {
+        let text = crate::spec::read_text(path)?;
+        Self::from_str_at(&text, &path.display().to_string())
     }
 
-    /// Parses and validates a spec from TOML text.
-    pub fn from_toml(text: &str) -> Result<TrajectorySpec, TrajectoryError> {
-        let raw: RawSpec = toml::from_str(text).map_err(|e| TrajectoryError::Parse {
-            path: "<text>".into(),
-            message: e.to_string(),
-        })?;
-        let _ = raw.description;
-        let name = raw.name.trim().to_string();
-        if name.is_empty()
-            || name == "."
-            || name == ".."
-            || !name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
-        {
-            return Err(bad(
-                "name",
-                format!(
-                    "'{}' is not a folder name: use letters, digits, '_', '-' or '.'",
-                    raw.name
-                ),
-            ));
-        }
+    /// Parses and validates a spec from TOML text (errors name the file `<text>`).
+    pub fn from_toml(text: &str) -> Result<TrajectorySpec, SpecError> {
+        Self::from_str_at(text, "<text>")
+    }
 
-        // Robot.
-        if let Some(kind) = &raw.robot.kind
-            && kind != "2t"
-        {
-            return Err(bad(
-                "robot.kind",
-                format!(
-                    "is \"{kind}\": trajectory planning supports the 2T point-mass robot only; write kind = \"2t\""
-                ),
-            ));
-        }
-        let mass = non_negative("robot.mass", raw.robot.mass.unwrap_or(0.0))?;
-        let g = finite("robot.g", raw.robot.g.unwrap_or(9.81))?;
-
-        // Cable.
-        let c = &raw.cable;
-        let e = positive("cable.E", c.e.unwrap_or(57.3e9))?;
-        let area = match (c.diameter, c.area) {
-            (Some(_), Some(_)) => {
-                return Err(bad(
-                    "cable",
-                    "both diameter and area are given: give one of them",
-                ));
-            }
-            (Some(d), None) => {
-                let d = positive("cable.diameter", d)?;
-                std::f64::consts::PI * d * d / 4.0
-            }
-            (None, Some(a)) => positive("cable.area", a)?,
-            (None, None) => std::f64::consts::PI * 0.0015f64.powi(2) / 4.0,
-        };
-        let lc = non_negative("cable.lc", c.lc.unwrap_or(0.3))?;
-        let tau_min = non_negative("cable.tau_min", c.tau_min.unwrap_or(5.0))?;
-        let tau_max = positive("cable.tau_max", c.tau_max.unwrap_or(500.0))?;
-        if tau_min > tau_max {
-            return Err(bad(
-                "cable.tau_min",
-                format!("is {tau_min} > cable.tau_max = {tau_max}: swap them or widen the range"),
-            ));
-        }
-        let cable = Cable::from_area(e, area, lc, tau_min, tau_max);
-
-        // Rail.
-        let rail_center = point("rail.circle.center", raw.rail.circle.center)?;
-        let rail_radius = positive("rail.circle.radius", raw.rail.circle.radius)?;
-
-        // Anchors.
-        let a = &raw.anchors;
-        let (n, start) = match (&a.start_deg, a.start.as_deref()) {
-            (Some(_), Some(_)) => {
-                return Err(bad(
-                    "anchors",
-                    "both start_deg and start are given: give the angles or start = \"optimal\"",
-                ));
-            }
-            (Some(angles), None) => {
-                for (i, v) in angles.iter().enumerate() {
-                    finite(&format!("anchors.start_deg[{i}]"), *v)?;
-                }
-                if let Some(n) = a.n
-                    && n != angles.len()
-                {
-                    return Err(bad(
-                        "anchors.n",
-                        format!(
-                            "is {n} but anchors.start_deg has {} angles: drop n or make them agree",
-                            angles.len()
-                        ),
-                    ));
-                }
-                (angles.len(), Start::Angles(angles.clone()))
-            }
-            (None, Some("optimal")) => match a.n {
-                Some(n) => (n, Start::Optimal),
-                None => {
-                    return Err(bad(
-                        "anchors.n",
-                        "is missing: with start = \"optimal\" give the number of cables, e.g. n = 3",
-                    ));
-                }
-            },
-            (None, Some(other)) => {
-                return Err(bad(
-                    "anchors.start",
-                    format!("is \"{other}\": write start = \"optimal\" or give start_deg = [...]"),
-                ));
-            }
-            (None, None) => {
-                return Err(bad(
-                    "anchors",
-                    "give start_deg = [a1, a2, ...] (degrees on the rail) or start = \"optimal\" with n",
-                ));
-            }
-        };
-        if !(3..=MAX_CABLES).contains(&n) {
-            return Err(bad(
-                "anchors",
-                format!("has {n} cables: a 2T robot on the rail needs 3 to {MAX_CABLES}"),
-            ));
-        }
-
-        // Path.
-        let p = &raw.path;
-        let given = [p.line.is_some(), p.circle.is_some(), p.waypoints.is_some()]
-            .iter()
-            .filter(|b| **b)
-            .count();
-        if given != 1 {
-            return Err(bad(
-                "path",
-                format!(
-                    "gives {given} paths: give exactly one of line = {{...}}, circle = {{...}}, waypoints = {{...}}"
-                ),
-            ));
-        }
-        let path = if let Some(l) = &p.line {
-            let from = point("path.line.from", l.from)?;
-            let to = point("path.line.to", l.to)?;
-            let duration = positive("path.line.duration", l.duration)?;
-            Path::Line { from, to, duration }
-        } else if let Some(c) = &p.circle {
-            let center = point("path.circle.center", c.center)?;
-            let radius = positive("path.circle.radius", c.radius)?;
-            let start_deg = finite("path.circle.start_deg", c.start_deg)?;
-            let duration = positive("path.circle.duration", c.duration)?;
-            let turns = positive("path.circle.turns", c.turns.unwrap_or(1.0))?;
-            let ccw = match c.direction.as_deref().unwrap_or("ccw") {
-                "ccw" => true,
-                "cw" => false,
-                other => {
-                    return Err(bad(
-                        "path.circle.direction",
-                        format!("is \"{other}\": write \"ccw\" or \"cw\""),
-                    ));
-                }
-            };
-            Path::Circle {
-                center,
-                radius,
-                start_deg,
-                ccw,
-                turns,
-                duration,
-            }
-        } else {
-            let w = p.waypoints.as_ref().expect("one path is given");
-            if w.points.len() < 2 {
-                return Err(bad(
-                    "path.waypoints.points",
-                    format!("has {} points: give at least 2", w.points.len()),
-                ));
-            }
-            if w.times.len() != w.points.len() {
-                return Err(bad(
-                    "path.waypoints.times",
-                    format!(
-                        "has {} times for {} points: give one time per point",
-                        w.times.len(),
-                        w.points.len()
-                    ),
-                ));
-            }
-            for (i, q) in w.points.iter().enumerate() {
-                point(&format!("path.waypoints.points[{i}]"), *q)?;
-            }
-            for (i, t) in w.times.iter().enumerate() {
-                finite(&format!("path.waypoints.times[{i}]"), *t)?;
-            }
-            if w.times[0] != 0.0 {
-                return Err(bad(
-                    "path.waypoints.times[0]",
-                    format!("is {}: the path starts at t = 0", w.times[0]),
-                ));
-            }
-            for i in 1..w.times.len() {
-                if w.times[i] <= w.times[i - 1] {
-                    return Err(bad(
-                        &format!("path.waypoints.times[{i}]"),
-                        format!(
-                            "is {} after {}: times must increase strictly",
-                            w.times[i],
-                            w.times[i - 1]
-                        ),
-                    ));
-                }
-            }
-            Path::Waypoints {
-                points: w.points.clone(),
-                times: w.times.clone(),
-            }
-        };
-        let reach = path.max_distance_from(rail_center);
-        if reach >= rail_radius {
-            return Err(bad(
-                "path",
-                format!(
-                    "leaves the rail's disc: it reaches {reach:.6} m from the rail centre [{}, {}], \
-                     but the rail radius is {rail_radius} m; keep the path strictly inside the rail",
-                    rail_center[0], rail_center[1]
-                ),
-            ));
-        }
-
-        // Time stepping.
-        let dt = raw.dt.unwrap_or(1.0);
-        finite("dt", dt)?;
-        if dt <= 0.0 {
-            return Err(bad("dt", format!("is {dt} s: the time step must be > 0")));
-        }
+    /// Parses and validates spec text; `file` names it in errors.
+    pub fn from_str_at(text: &str, file: &str) -> Result<TrajectorySpec, SpecError> {
+        let src = Source::new(file, text);
+        let raw: RawSpec = src.parse()?;
+        let _ = &raw.description;
+        let name = blocks::name("name", raw.name.get_ref())
+            .map_err(|e| src.err(e.field, Some(raw.name.span()), e.message))?;
+        let (mass, g) = read_robot(&src, &raw.robot)?;
+        let cable = raw.cable.cable(&src, None)?;
+        let (rail_center, rail_radius) = read_rail(&src, &raw.rail)?;
+        let located = |e: FieldError| src.locate(e);
+        let (n, start) = read_anchors(&raw.anchors).map_err(located)?;
+        let path = read_path(&raw.path).map_err(located)?;
+        check_reach(&path, rail_center, rail_radius).map_err(located)?;
         let duration = path.duration();
-        if duration / dt > 1e6 {
-            return Err(bad(
-                "dt",
-                format!("is {dt} s for a {duration} s path: more than 1e6 steps; use a larger dt"),
-            ));
-        }
-        let rate = raw.rate_limit_deg_s.unwrap_or(3.0);
-        finite("rate_limit_deg_s", rate)?;
-        if rate <= 0.0 {
-            return Err(bad(
-                "rate_limit_deg_s",
-                format!("is {rate} deg/s: the anchors' rate limit must be > 0"),
-            ));
-        }
-
-        // Objective.
-        let objective = match raw.objective.kind.as_deref().unwrap_or("kappa") {
-            "kappa" => {
-                if raw.objective.dir.is_some() {
-                    return Err(bad(
-                        "objective.dir",
-                        "is only used with kind = \"directional\": remove it",
-                    ));
-                }
-                Objective::Kappa
-            }
-            "ellipse_area" => {
-                if raw.objective.dir.is_some() {
-                    return Err(bad(
-                        "objective.dir",
-                        "is only used with kind = \"directional\": remove it",
-                    ));
-                }
-                Objective::EllipseArea
-            }
-            "directional" => {
-                let d = match raw.objective.dir {
-                    Some(d) => point("objective.dir", d)?,
-                    None => {
-                        return Err(bad(
-                            "objective.dir",
-                            "is missing: kind = \"directional\" needs dir = [ux, uy]",
-                        ));
-                    }
-                };
-                let norm = d[0].hypot(d[1]);
-                if norm == 0.0 {
-                    return Err(bad("objective.dir", "is [0, 0]: give a non-zero direction"));
-                }
-                Objective::Directional([d[0] / norm, d[1] / norm])
-            }
-            other => {
-                return Err(bad(
-                    "objective.kind",
-                    format!(
-                        "is \"{other}\": write \"kappa\", \"directional\" (with dir) or \"ellipse_area\""
-                    ),
-                ));
-            }
-        };
-
-        // Failure.
-        let failure = match &raw.failure {
-            None => None,
-            Some(f) => {
-                if f.cable == 0 || f.cable > n {
-                    return Err(bad(
-                        "failure.cable",
-                        format!(
-                            "is {}: the robot has cables 1..={n}; cables are numbered from 1",
-                            f.cable
-                        ),
-                    ));
-                }
-                let at = finite("failure.at", f.at)?;
-                if !(at > 0.0 && at <= duration) {
-                    return Err(bad(
-                        "failure.at",
-                        format!(
-                            "is {at} s, outside the path: the failure must happen at 0 < at <= {duration} s"
-                        ),
-                    ));
-                }
-                Some((f.cable - 1, at))
-            }
-        };
-
-        // Constraints.
-        let constraints = Constraints {
-            keep_order: raw.constraints.keep_order.unwrap_or(false),
-            min_gap_deg: non_negative(
-                "constraints.min_gap_deg",
-                raw.constraints.min_gap_deg.unwrap_or(0.0),
-            )?,
-        };
-        if constraints.min_gap_deg * n as f64 >= 360.0 {
-            return Err(bad(
-                "constraints.min_gap_deg",
-                format!(
-                    "is {}°: {n} anchors cannot keep that gap on a 360° rail",
-                    constraints.min_gap_deg
-                ),
-            ));
-        }
-        if let Start::Angles(angles) = &start {
-            check_start(angles, &constraints)?;
-        }
-
-        // Search tuning.
-        let d = SearchConfig::default();
-        let search = SearchConfig {
-            samples: raw.search.samples.unwrap_or(d.samples),
-            polish: raw.search.polish.unwrap_or(d.polish),
-            tol_deg: positive("search.tol_deg", raw.search.tol_deg.unwrap_or(d.tol_deg))?,
-        };
-        if search.polish == 0 {
-            return Err(bad("search.polish", "is 0: polish at least 1 start"));
-        }
-
-        // Plots.
-        let snapshots = match &raw.plots.snapshots {
-            Some(s) => {
-                for (i, t) in s.iter().enumerate() {
-                    let t = finite(&format!("plots.snapshots[{i}]"), *t)?;
-                    if t < 0.0 {
-                        return Err(bad(
-                            &format!("plots.snapshots[{i}]"),
-                            format!("is {t} s: snapshot times are >= 0"),
-                        ));
-                    }
-                }
-                s.clone()
-            }
-            None => {
-                let mut s = vec![0.0, duration / 2.0, duration];
-                if let Some((_, at)) = failure {
-                    s.insert(1, at);
-                }
-                s
-            }
-        };
-
+        let (dt, rate_limit_deg_s) = read_timing(&raw, duration).map_err(located)?;
+        let objective = read_objective(&raw.objective).map_err(located)?;
+        let failure = read_failure(&raw.failure, n, duration).map_err(located)?;
+        let constraints = read_constraints(&raw.constraints, n, &start).map_err(located)?;
+        let search = read_search(&raw.search).map_err(located)?;
+        let snapshots = read_snapshots(&raw.plots, duration, failure).map_err(located)?;
         Ok(TrajectorySpec {
             name,
             mass,
@@ -675,7 +597,7 @@ impl TrajectorySpec {
             start,
             path,
             dt,
-            rate_limit_deg_s: rate,
+            rate_limit_deg_s,
             objective,
             centrifugal: raw.centrifugal,
             failure,
@@ -684,7 +606,13 @@ impl TrajectorySpec {
             snapshots,
             plots: raw.plots.enabled.unwrap_or(true),
             text: text.to_string(),
+            file: file.to_string(),
         })
+    }
+
+    /// An error about `field` of this spec, found after validation (e.g. while planning).
+    pub fn error(&self, field: &str, message: impl Into<String>) -> SpecError {
+        Source::new(&self.file, &self.text).at(field, message)
     }
 
     /// Anchor `i`'s position at rail angle `deg`: centre + R [cos θ, sin θ].
@@ -697,34 +625,6 @@ impl TrajectorySpec {
     }
 }
 
-/// Circular distance between two angles in degrees, in [0, 180].
-pub(crate) fn circ_dist(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(360.0);
-    d.min(360.0 - d)
-}
-
-fn check_start(angles: &[f64], c: &Constraints) -> Result<(), TrajectoryError> {
-    for i in 0..angles.len() {
-        for j in 0..i {
-            let d = circ_dist(angles[i], angles[j]);
-            if d == 0.0 || d < c.min_gap_deg {
-                return Err(bad(
-                    "anchors.start_deg",
-                    format!(
-                        "anchors {} and {} are {d}° apart (at {}° and {}°): they must be distinct and at least constraints.min_gap_deg = {}° apart",
-                        j + 1,
-                        i + 1,
-                        angles[j],
-                        angles[i],
-                        c.min_gap_deg
-                    ),
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -732,8 +632,15 @@ mod tests {
     const LINE: &str = r#"
 name = "t"
 [robot]
+kind = "2t"
 mass = 2.0
 g = 0.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
 [rail]
 circle = { center = [0.0, 0.0], radius = 1.0 }
 [anchors]
