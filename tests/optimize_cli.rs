@@ -271,42 +271,42 @@ fn bad_optimize_input_fails_before_any_work() {
         (
             "objective = \"mean_kx\"",
             "objective = \"kx_mean\"",
-            "optimize.objective = \"kx_mean\" is not a map statistic of the jobs table; use one of: grid_points",
+            "bad.toml:26: optimize.objective: \"kx_mean\" is not a map statistic of the jobs table; use one of: grid_points",
         ),
         (
             "population = 12",
             "population = 1",
-            "optimize.population is 1: it must be at least 2",
+            "bad.toml:28: optimize.population: is 1: it must be at least 2",
         ),
         (
             "islands = 2",
             "islands = 2\ncrossover = 1.5",
-            "optimize.crossover is 1.5: it must be within [0, 1]",
+            "bad.toml:31: optimize.crossover: is 1.5: it must be within [0, 1]",
         ),
         (
             "islands = 2",
             "islands = 2\ncrossover = -0.2",
-            "optimize.crossover is -0.2",
+            "bad.toml:31: optimize.crossover: is -0.2: it must be within [0, 1]",
         ),
         (
             "at = { start = 150, stop = 250, step = 5 }",
             "at = { start = 250, stop = 150, step = 5 }",
-            "cables[1].at: empty range: stop = 150 is below start = 250",
+            "bad.toml:16: cables[1].at: empty range: stop = 150 is below start = 250",
         ),
         (
             "seed = 5",
             "seed = 5\npopulaton = 30",
-            "optimize.populaton: unknown field",
+            "bad.toml:34: optimize.populaton: unknown field",
         ),
         (
             "[grid]",
             "[failure]\nmodes = [\"none\", \"cable:2\"]\n[grid]",
-            "failure.modes: 2 failure modes are given",
+            "bad.toml:23: failure.modes: 2 failure modes are given",
         ),
         (
             "sense = \"maximize\"",
             "sense = \"biggest\"",
-            "optimize.sense = \"biggest\"",
+            "bad.toml:27: optimize.sense: \"biggest\": use \"maximize\" or \"minimize\"",
         ),
     ];
     for (from, to, want) in cases {

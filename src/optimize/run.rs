@@ -7,10 +7,11 @@
 //! the best layout with `output.poses = true`).
 use super::ga::{self, Generation, Sense};
 use super::polish;
-use super::spec::{MinSeparation, OptimizeSpec, OptimizeSpecError, Separation};
+use super::spec::{MinSeparation, OptimizeSpec, Separation};
 use crate::lake;
 use crate::model::Failure;
 use crate::numeric::angular_distance;
+use crate::spec::Source;
 use crate::sweep::{JobParams, JobStats, JobValues, Mount, Rail, Scratch, Spec, evaluate_map};
 use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
@@ -24,12 +25,6 @@ use thiserror::Error;
 pub enum OptimizeError {
     #[error(transparent)]
     Spec(#[from] crate::sweep::SpecError),
-    #[error("{file}: {source}")]
-    Table {
-        file: String,
-        #[source]
-        source: OptimizeSpecError,
-    },
     #[error("{file}: {field}: {message}")]
     Problem {
         file: String,
@@ -95,20 +90,12 @@ impl Problem {
     /// `seed` overrides `optimize.seed`.
     pub fn new(spec: Spec, seed: Option<u64>) -> Result<Problem, OptimizeError> {
         let file = spec.file.display().to_string();
-        let mut opt = OptimizeSpec::from_table(spec.optimize.as_ref()).map_err(|source| {
-            OptimizeError::Table {
-                file: file.clone(),
-                source,
-            }
-        })?;
+        let src = Source::new(&file, &spec.text);
+        let mut opt = OptimizeSpec::from_table(spec.optimize.as_ref(), &src)?;
         if let Some(s) = seed {
             opt.ga.seed = s;
         }
-        let problem = |field: &str, message: String| OptimizeError::Problem {
-            file: file.clone(),
-            field: field.into(),
-            message,
-        };
+        let problem = |field: &str, message: String| OptimizeError::Spec(src.at(field, message));
         if spec.failures.len() != 1 {
             return Err(problem(
                 "failure.modes",
@@ -783,8 +770,15 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
         let e = problem(&SMALL.replace("objective = \"area\"", "objective = \"nope\""))
             .unwrap_err()
             .to_string();
+        let line = SMALL
+            .lines()
+            .position(|l| l.starts_with("objective = "))
+            .unwrap()
+            + 1;
         assert!(
-            e.starts_with("t.toml: optimize.objective = \"nope\""),
+            e.starts_with(&format!(
+                "t.toml:{line}: optimize.objective: \"nope\" is not a map statistic"
+            )),
             "{e}"
         );
     }

@@ -17,45 +17,10 @@
 //! ```
 use super::ga::{GaConfig, GaError, Sense};
 use super::polish::PolishConfig;
-use thiserror::Error;
+use crate::spec::{FieldError, Source, SpecError};
 
 /// The jobs schema, the source of the objective names.
 const JOBS_SCHEMA: &str = include_str!("../../schemas/jobs.v1.json");
-
-/// A rejected `[optimize]` table; the message names the field and how to fix it.
-#[derive(Debug, Error, Clone, PartialEq)]
-pub enum OptimizeSpecError {
-    #[error("the spec has no [optimize] table; add one with at least objective = \"area\"")]
-    Missing,
-    #[error("optimize.objective is missing; set it to a jobs column such as \"area\"")]
-    NoObjective,
-    #[error(
-        "optimize.objective = {name:?} is not a map statistic of the jobs table; use one of: {valid}"
-    )]
-    UnknownObjective { name: String, valid: String },
-    #[error("optimize.{field}: unknown field; valid fields are {valid}")]
-    UnknownField { field: String, valid: &'static str },
-    #[error("optimize.{field} must be {expected}, got {got}")]
-    Type {
-        field: String,
-        expected: &'static str,
-        got: String,
-    },
-    #[error("optimize.sense = {0:?}: use \"maximize\" or \"minimize\"")]
-    Sense(String),
-    #[error("optimize.method = {0:?}: the only method is \"ga\"")]
-    Method(String),
-    #[error("{0}")]
-    Ga(#[from] GaError),
-    #[error("optimize.polish.{field} is {value}: {rule}")]
-    Polish {
-        field: &'static str,
-        value: f64,
-        rule: &'static str,
-    },
-    #[error("optimize.constraints.min_separation[{index}]: {reason}")]
-    Separation { index: usize, reason: String },
-}
 
 /// What a separation constraint measures.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -119,191 +84,80 @@ fn type_name(v: &toml::Value) -> String {
     }
 }
 
-fn as_f64(field: &str, v: &toml::Value) -> Result<f64, OptimizeSpecError> {
+type Check<T> = Result<T, FieldError>;
+
+/// An error about `optimize.{field}`.
+fn bad(field: &str, message: impl Into<String>) -> FieldError {
+    FieldError::new(format!("optimize.{field}"), message)
+}
+
+fn type_error(field: &str, expected: &str, v: &toml::Value) -> FieldError {
+    bad(field, format!("must be {expected}, got {}", type_name(v)))
+}
+
+fn as_f64(field: &str, v: &toml::Value) -> Check<f64> {
     match v {
         toml::Value::Float(f) => Ok(*f),
         toml::Value::Integer(i) => Ok(*i as f64),
-        _ => Err(OptimizeSpecError::Type {
-            field: field.into(),
-            expected: "a number",
-            got: type_name(v),
-        }),
+        _ => Err(type_error(field, "a number", v)),
     }
 }
 
-fn as_count(field: &str, v: &toml::Value) -> Result<usize, OptimizeSpecError> {
+fn as_count(field: &str, v: &toml::Value) -> Check<usize> {
     match v {
         toml::Value::Integer(i) if *i >= 0 => Ok(*i as usize),
-        _ => Err(OptimizeSpecError::Type {
-            field: field.into(),
-            expected: "a whole number >= 0",
-            got: type_name(v),
-        }),
+        _ => Err(type_error(field, "a whole number >= 0", v)),
     }
 }
 
-fn as_str<'a>(field: &str, v: &'a toml::Value) -> Result<&'a str, OptimizeSpecError> {
-    v.as_str().ok_or_else(|| OptimizeSpecError::Type {
-        field: field.into(),
-        expected: "a string",
-        got: type_name(v),
-    })
+fn as_str<'a>(field: &str, v: &'a toml::Value) -> Check<&'a str> {
+    v.as_str().ok_or_else(|| type_error(field, "a string", v))
+}
+
+/// A GA setting the GA refused, as an error about its `[optimize]` field.
+fn ga_error(e: GaError) -> FieldError {
+    let field = match &e {
+        GaError::Population(_) => "optimize.population".to_string(),
+        GaError::Islands { .. } => "optimize.islands".into(),
+        GaError::Elite { .. } => "optimize.elite".into(),
+        GaError::Fraction { field, .. } | GaError::Zero { field } => format!("optimize.{field}"),
+        GaError::Mutation(_) => "optimize.mutation".into(),
+        GaError::Interval { .. } | GaError::NoDimensions => "optimize".into(),
+    };
+    let text = e.to_string();
+    let message = text
+        .strip_prefix(&format!("{field} "))
+        .unwrap_or(&text)
+        .to_string();
+    FieldError { field, message }
 }
 
 impl OptimizeSpec {
-    /// Parses and validates the `[optimize]` table (before any work is done).
-    pub fn from_table(t: Option<&toml::Table>) -> Result<OptimizeSpec, OptimizeSpecError> {
-        let t = t.ok_or(OptimizeSpecError::Missing)?;
+    /// Parses and validates the `[optimize]` table (before any work is done); `src` is
+    /// the spec's text, which places the errors.
+    pub fn from_table(t: Option<&toml::Table>, src: &Source) -> Result<OptimizeSpec, SpecError> {
+        let t = t.ok_or_else(|| {
+            src.err(
+                "optimize",
+                None,
+                "the spec has no [optimize] table; add one with at least objective = \"area\"",
+            )
+        })?;
+        Self::read(t).map_err(|e| src.locate(e))
+    }
+
+    fn read(t: &toml::Table) -> Check<OptimizeSpec> {
         for k in t.keys() {
             if !FIELDS.split(", ").any(|f| f == k) {
-                return Err(OptimizeSpecError::UnknownField {
-                    field: k.clone(),
-                    valid: FIELDS,
-                });
+                return Err(bad(k, format!("unknown field; valid fields are {FIELDS}")));
             }
         }
-        let objective = as_str(
-            "objective",
-            t.get("objective").ok_or(OptimizeSpecError::NoObjective)?,
-        )?;
-        let valid = objective_columns();
-        if !valid.iter().any(|c| c == objective) {
-            return Err(OptimizeSpecError::UnknownObjective {
-                name: objective.into(),
-                valid: valid.join(", "),
-            });
-        }
-        let mut ga = GaConfig::default();
-        if let Some(v) = t.get("sense") {
-            ga.sense = match as_str("sense", v)? {
-                "maximize" | "maximise" | "max" => Sense::Maximize,
-                "minimize" | "minimise" | "min" => Sense::Minimize,
-                s => return Err(OptimizeSpecError::Sense(s.into())),
-            };
-        }
-        if let Some(v) = t.get("method") {
-            let m = as_str("method", v)?;
-            if m != "ga" {
-                return Err(OptimizeSpecError::Method(m.into()));
-            }
-        }
-        let counts: [(&str, &mut usize); 6] = [
-            ("population", &mut ga.population),
-            ("generations", &mut ga.generations),
-            ("elite", &mut ga.elite),
-            ("islands", &mut ga.islands),
-            ("migration_interval", &mut ga.migration_interval),
-            ("tournament", &mut ga.tournament),
-        ];
-        for (k, slot) in counts {
-            if let Some(v) = t.get(k) {
-                *slot = as_count(k, v)?;
-            }
-        }
-        if t.get("population").is_some() && t.get("elite").is_none() {
-            // MATLAB's default elite count: 5 % of the population, at least 1.
-            ga.elite = (ga.population as f64 * 0.05).ceil().max(1.0) as usize;
-        }
-        for (k, slot) in [
-            ("crossover", &mut ga.crossover),
-            ("migration", &mut ga.migration),
-            ("mutation", &mut ga.mutation),
-        ] {
-            if let Some(v) = t.get(k) {
-                *slot = as_f64(k, v)?;
-            }
-        }
-        if let Some(v) = t.get("seed") {
-            ga.seed = match v {
-                toml::Value::Integer(i) if *i >= 0 => *i as u64,
-                _ => {
-                    return Err(OptimizeSpecError::Type {
-                        field: "seed".into(),
-                        expected: "a whole number >= 0",
-                        got: type_name(v),
-                    });
-                }
-            };
-        }
-        ga.validate()?;
-
-        let mut polish_cfg = PolishConfig {
-            sense: ga.sense,
-            ..PolishConfig::default()
-        };
-        let polish = match t.get("polish") {
-            None | Some(toml::Value::Boolean(false)) => None,
-            Some(toml::Value::Boolean(true)) => Some(polish_cfg),
-            Some(toml::Value::Table(p)) => {
-                for (k, v) in p {
-                    match k.as_str() {
-                        "max_evaluations" => {
-                            polish_cfg.max_evaluations = as_count("polish.max_evaluations", v)?
-                        }
-                        "initial_step" => {
-                            polish_cfg.initial_step = as_f64("polish.initial_step", v)?
-                        }
-                        "tol" => polish_cfg.tol = as_f64("polish.tol", v)?,
-                        _ => {
-                            return Err(OptimizeSpecError::UnknownField {
-                                field: format!("polish.{k}"),
-                                valid: "max_evaluations, initial_step, tol",
-                            });
-                        }
-                    }
-                }
-                let s = polish_cfg.initial_step;
-                if !(s > 0.0 && s <= 1.0) {
-                    return Err(OptimizeSpecError::Polish {
-                        field: "initial_step",
-                        value: s,
-                        rule: "it must be within (0, 1] (a fraction of each interval)",
-                    });
-                }
-                let tol = polish_cfg.tol;
-                if !(tol > 0.0 && tol <= s) {
-                    return Err(OptimizeSpecError::Polish {
-                        field: "tol",
-                        value: tol,
-                        rule: "it must be > 0 and <= initial_step",
-                    });
-                }
-                Some(polish_cfg)
-            }
-            Some(v) => {
-                return Err(OptimizeSpecError::Type {
-                    field: "polish".into(),
-                    expected: "true, false or a table",
-                    got: type_name(v),
-                });
-            }
-        };
-
-        let mut min_separation = Vec::new();
-        if let Some(v) = t.get("constraints") {
-            let c = v.as_table().ok_or_else(|| OptimizeSpecError::Type {
-                field: "constraints".into(),
-                expected: "a table",
-                got: type_name(v),
-            })?;
-            for (k, v) in c {
-                if k != "min_separation" {
-                    return Err(OptimizeSpecError::UnknownField {
-                        field: format!("constraints.{k}"),
-                        valid: "min_separation",
-                    });
-                }
-                let items: Vec<&toml::Value> = match v {
-                    toml::Value::Array(a) => a.iter().collect(),
-                    other => vec![other],
-                };
-                for (index, item) in items.into_iter().enumerate() {
-                    min_separation.push(parse_separation(index, item)?);
-                }
-            }
-        }
+        let objective = read_objective(t)?;
+        let ga = read_ga(t)?;
+        let polish = read_polish(t, ga.sense)?;
+        let min_separation = read_constraints(t)?;
         Ok(OptimizeSpec {
-            objective: objective.to_string(),
+            objective,
             ga,
             polish,
             min_separation,
@@ -311,8 +165,153 @@ impl OptimizeSpec {
     }
 }
 
-fn parse_separation(index: usize, v: &toml::Value) -> Result<MinSeparation, OptimizeSpecError> {
-    let err = |reason: String| OptimizeSpecError::Separation { index, reason };
+/// `objective`: a map statistic of the jobs table.
+fn read_objective(t: &toml::Table) -> Check<String> {
+    let v = t.get("objective").ok_or_else(|| {
+        bad(
+            "objective",
+            "is missing; set it to a jobs column such as \"area\"",
+        )
+    })?;
+    let objective = as_str("objective", v)?;
+    let valid = objective_columns();
+    if !valid.iter().any(|c| c == objective) {
+        return Err(bad(
+            "objective",
+            format!(
+                "{objective:?} is not a map statistic of the jobs table; use one of: {}",
+                valid.join(", ")
+            ),
+        ));
+    }
+    Ok(objective.to_string())
+}
+
+/// The GA settings: sense, method, sizes, rates and seed.
+fn read_ga(t: &toml::Table) -> Check<GaConfig> {
+    let mut ga = GaConfig::default();
+    if let Some(v) = t.get("sense") {
+        ga.sense = match as_str("sense", v)? {
+            "maximize" | "maximise" | "max" => Sense::Maximize,
+            "minimize" | "minimise" | "min" => Sense::Minimize,
+            s => {
+                return Err(bad(
+                    "sense",
+                    format!("{s:?}: use \"maximize\" or \"minimize\""),
+                ));
+            }
+        };
+    }
+    if let Some(v) = t.get("method") {
+        let m = as_str("method", v)?;
+        if m != "ga" {
+            return Err(bad("method", format!("{m:?}: the only method is \"ga\"")));
+        }
+    }
+    let counts: [(&str, &mut usize); 6] = [
+        ("population", &mut ga.population),
+        ("generations", &mut ga.generations),
+        ("elite", &mut ga.elite),
+        ("islands", &mut ga.islands),
+        ("migration_interval", &mut ga.migration_interval),
+        ("tournament", &mut ga.tournament),
+    ];
+    for (k, slot) in counts {
+        if let Some(v) = t.get(k) {
+            *slot = as_count(k, v)?;
+        }
+    }
+    if t.get("population").is_some() && t.get("elite").is_none() {
+        // MATLAB's default elite count: 5 % of the population, at least 1.
+        ga.elite = (ga.population as f64 * 0.05).ceil().max(1.0) as usize;
+    }
+    for (k, slot) in [
+        ("crossover", &mut ga.crossover),
+        ("migration", &mut ga.migration),
+        ("mutation", &mut ga.mutation),
+    ] {
+        if let Some(v) = t.get(k) {
+            *slot = as_f64(k, v)?;
+        }
+    }
+    if let Some(v) = t.get("seed") {
+        ga.seed = as_count("seed", v)? as u64;
+    }
+    ga.validate().map_err(ga_error)?;
+    Ok(ga)
+}
+
+/// `polish`: off, on with the defaults, or a table of settings.
+fn read_polish(t: &toml::Table, sense: Sense) -> Check<Option<PolishConfig>> {
+    let mut cfg = PolishConfig {
+        sense,
+        ..PolishConfig::default()
+    };
+    let p = match t.get("polish") {
+        None | Some(toml::Value::Boolean(false)) => return Ok(None),
+        Some(toml::Value::Boolean(true)) => return Ok(Some(cfg)),
+        Some(toml::Value::Table(p)) => p,
+        Some(v) => return Err(type_error("polish", "true, false or a table", v)),
+    };
+    for (k, v) in p {
+        match k.as_str() {
+            "max_evaluations" => cfg.max_evaluations = as_count("polish.max_evaluations", v)?,
+            "initial_step" => cfg.initial_step = as_f64("polish.initial_step", v)?,
+            "tol" => cfg.tol = as_f64("polish.tol", v)?,
+            _ => {
+                return Err(bad(
+                    &format!("polish.{k}"),
+                    "unknown field; valid fields are max_evaluations, initial_step, tol",
+                ));
+            }
+        }
+    }
+    let s = cfg.initial_step;
+    if !(s > 0.0 && s <= 1.0) {
+        return Err(bad(
+            "polish.initial_step",
+            format!("is {s}: it must be within (0, 1] (a fraction of each interval)"),
+        ));
+    }
+    let tol = cfg.tol;
+    if !(tol > 0.0 && tol <= s) {
+        return Err(bad(
+            "polish.tol",
+            format!("is {tol}: it must be > 0 and <= initial_step"),
+        ));
+    }
+    Ok(Some(cfg))
+}
+
+/// `constraints.min_separation`: one constraint or a list of them.
+fn read_constraints(t: &toml::Table) -> Check<Vec<MinSeparation>> {
+    let mut out = Vec::new();
+    let Some(v) = t.get("constraints") else {
+        return Ok(out);
+    };
+    let c = v
+        .as_table()
+        .ok_or_else(|| type_error("constraints", "a table", v))?;
+    for (k, v) in c {
+        if k != "min_separation" {
+            return Err(bad(
+                &format!("constraints.{k}"),
+                "unknown field; valid fields are min_separation",
+            ));
+        }
+        let items: Vec<&toml::Value> = match v {
+            toml::Value::Array(a) => a.iter().collect(),
+            other => vec![other],
+        };
+        for (index, item) in items.into_iter().enumerate() {
+            out.push(parse_separation(index, item)?);
+        }
+    }
+    Ok(out)
+}
+
+fn parse_separation(index: usize, v: &toml::Value) -> Check<MinSeparation> {
+    let err = |reason: String| bad(&format!("constraints.min_separation[{index}]"), reason);
     let t = v.as_table().ok_or_else(|| {
         err(format!(
             "expected a table like {{ cables = [2, 3], deg = 30 }}, got {}",
@@ -345,10 +344,10 @@ fn parse_separation(index: usize, v: &toml::Value) -> Result<MinSeparation, Opti
     }
     let min = match (t.get("deg"), t.get("distance")) {
         (Some(d), None) => Separation::Degrees(
-            as_f64("constraints.min_separation.deg", d).map_err(|e| err(e.to_string()))?,
+            as_f64("constraints.min_separation.deg", d).map_err(|e| err(e.message))?,
         ),
         (None, Some(d)) => Separation::Distance(
-            as_f64("constraints.min_separation.distance", d).map_err(|e| err(e.to_string()))?,
+            as_f64("constraints.min_separation.distance", d).map_err(|e| err(e.message))?,
         ),
         _ => {
             return Err(err(
@@ -367,9 +366,12 @@ fn parse_separation(index: usize, v: &toml::Value) -> Result<MinSeparation, Opti
 mod tests {
     use super::*;
 
-    fn parse(s: &str) -> Result<OptimizeSpec, OptimizeSpecError> {
+    fn parse(s: &str) -> Result<OptimizeSpec, SpecError> {
         let t: toml::Table = toml::from_str(s).unwrap();
-        OptimizeSpec::from_table(t.get("optimize").and_then(|v| v.as_table()))
+        OptimizeSpec::from_table(
+            t.get("optimize").and_then(|v| v.as_table()),
+            &Source::new("o.toml", s),
+        )
     }
 
     #[test]
@@ -447,63 +449,72 @@ min_separation = [{ cables = [2, 3], deg = 30 }, { cables = [1, 2], distance = 0
         let cases = [
             (
                 "objective = \"areaa\"",
-                "optimize.objective = \"areaa\" is not a map statistic",
+                "o.toml:2: optimize.objective: \"areaa\" is not a map statistic",
             ),
-            ("objective = \"job_id\"", "optimize.objective = \"job_id\""),
+            (
+                "objective = \"job_id\"",
+                "o.toml:2: optimize.objective: \"job_id\" is not",
+            ),
             (
                 "objective = \"area\"\npopulation = 1",
-                "optimize.population is 1",
+                "o.toml:3: optimize.population: is 1: it must be at least 2",
             ),
             (
                 "objective = \"area\"\ncrossover = 1.2",
-                "optimize.crossover is 1.2",
+                "o.toml:3: optimize.crossover: is 1.2: it must be within [0, 1]",
             ),
             (
                 "objective = \"area\"\ncrossover = -0.1",
-                "optimize.crossover is -0.1",
+                "o.toml:3: optimize.crossover: is -0.1",
             ),
             (
                 "objective = \"area\"\nmigration = 2",
-                "optimize.migration is 2",
+                "o.toml:3: optimize.migration: is 2",
             ),
             (
                 "objective = \"area\"\npopulation = \"x\"",
-                "optimize.population must be a whole number",
+                "o.toml:3: optimize.population: must be a whole number >= 0, got the string \"x\"",
             ),
             (
                 "objective = \"area\"\nsense = \"up\"",
-                "optimize.sense = \"up\"",
+                "o.toml:3: optimize.sense: \"up\": use",
             ),
             (
                 "objective = \"area\"\nmethod = \"pso\"",
-                "optimize.method = \"pso\"",
+                "o.toml:3: optimize.method: \"pso\": the only method",
             ),
             (
                 "objective = \"area\"\npopulatoin = 20",
-                "optimize.populatoin: unknown field",
+                "o.toml:3: optimize.populatoin: unknown field",
             ),
-            ("objective = \"area\"\nelite = 20", "optimize.elite is 20"),
+            (
+                "objective = \"area\"\nelite = 20",
+                "o.toml:3: optimize.elite: is 20",
+            ),
             (
                 "objective = \"area\"\nmutation = -1",
-                "optimize.mutation is -1",
+                "o.toml:3: optimize.mutation: is -1",
             ),
             (
                 "objective = \"area\"\npolish = { tol = 0 }",
-                "optimize.polish.tol is 0",
+                "o.toml:3: optimize.polish.tol: is 0: it must be > 0",
             ),
             (
                 "objective = \"area\"\npolish = { steps = 3 }",
-                "optimize.polish.steps: unknown field",
+                "o.toml:3: optimize.polish.steps: unknown field",
             ),
             (
                 "objective = \"area\"\nconstraints = { min_separation = { cables = [2, 2], deg = 3 } }",
-                "min_separation[0]: cables names the same cable twice",
+                "o.toml:3: optimize.constraints.min_separation[0]: cables names the same cable twice",
             ),
             (
                 "objective = \"area\"\nconstraints = { min_separation = { cables = [1, 2] } }",
-                "give exactly one of deg",
+                "o.toml:3: optimize.constraints.min_separation[0]: give exactly one of deg",
             ),
-            ("population = 20", "optimize.objective is missing"),
+            (
+                "population = 20",
+                "o.toml:1: optimize.objective: is missing",
+            ),
         ];
         for (body, want) in cases {
             let e = parse(&format!("[optimize]\n{body}\n"))
@@ -511,6 +522,8 @@ min_separation = [{ cables = [2, 3], deg = 30 }, { cables = [1, 2], distance = 0
                 .to_string();
             assert!(e.contains(want), "{body:?}: got {e:?}, want {want:?}");
         }
-        assert_eq!(parse("name = 1").unwrap_err(), OptimizeSpecError::Missing);
+        let e = parse("name = 1").unwrap_err();
+        assert_eq!(e.field(), "optimize");
+        assert!(e.to_string().contains("no [optimize] table"), "{e}");
     }
 }
