@@ -254,10 +254,13 @@ fn bad_plots_fail_plan_before_any_work() {
     let t = tempfile::tempdir().unwrap();
     let spec = format!("{CIRCLE_SPEC}\n[[plots]]\nkind = \"map\"\nindex = \"kz\"\n");
     let p = t.path().join("bad.toml");
-    std::fs::write(&p, spec).unwrap();
+    std::fs::write(&p, &spec).unwrap();
     let e = fails(&["plan", p.to_str().unwrap()]);
+    let line = spec.lines().position(|l| l == "index = \"kz\"").unwrap() + 1;
     assert!(
-        e.contains("[[plots]] entry 1: field `index`") && e.contains("kz"),
+        e.contains(&format!(
+            "bad.toml:{line}: plots[0].index: unknown index `kz`"
+        )),
         "{e}"
     );
     let out = t.path().join("lake");

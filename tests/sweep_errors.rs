@@ -325,3 +325,91 @@ fn rail_fraction_off_the_segment() {
         &["bad.toml:15: cables[1].at: 1.5 is off the segment"],
     );
 }
+
+/// Mutates a shipped thesis spec (`from` -> `to`), then asserts that both `cdpr plan` and
+/// `cdpr sweep` refuse it with exit status 2 and every `expect` string (the file, line and
+/// `plots[i].field`), and that the sweep wrote nothing. `--coarsen 10` keeps a sweep
+/// that wrongly starts short; the check runs on the file as written.
+fn shipped_spec_fails(spec: &str, from: &str, to: &str, expect: &[&str]) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("sweeps/thesis")
+        .join(spec);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(from), "test bug: {from:?} not in {spec}");
+    let dir = tempfile::tempdir().unwrap();
+    let bad = write_spec(dir.path(), "bad.toml", &text.replacen(from, to, 1));
+    let out = dir.path().join("lake");
+    for args in [
+        vec!["plan", bad.to_str().unwrap()],
+        vec![
+            "sweep",
+            bad.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--coarsen",
+            "10",
+            "--quiet",
+        ],
+    ] {
+        let o = cdpr(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{} {to:?}: {err}", args[0]);
+        for e in expect {
+            assert!(
+                err.contains(e),
+                "{} {to:?}: expected {e:?} in: {err}",
+                args[0]
+            );
+        }
+    }
+    assert!(!out.exists(), "{to:?}: nothing may be written");
+}
+
+#[test]
+fn plot_of_a_job_outside_the_plan() {
+    shipped_spec_fails(
+        "fig4_03_rect_a_maps.toml",
+        "job = 0",
+        "job = 1",
+        &["bad.toml:69: plots[0].job: job 1 is outside the plan: the sweep has jobs 0..=0"],
+    );
+}
+
+#[test]
+fn map_plot_without_the_poses_table() {
+    shipped_spec_fails(
+        "fig4_03_rect_a_maps.toml",
+        "poses = true",
+        "poses = false",
+        &[
+            "bad.toml:67: plots[0].kind: kind = \"map\" needs the value at every pose",
+            "set [output] poses = true",
+        ],
+    );
+}
+
+#[test]
+fn plot_of_the_rail_position_of_a_fixed_cable() {
+    for i in 1..=3 {
+        shipped_spec_fails(
+            "fig5_12_area_vs_anchor.toml",
+            "x = \"rail4_at\"",
+            &format!("x = \"rail{i}_at\""),
+            &[&format!(
+                "bad.toml:66: plots[0].x: `rail{i}_at`: cable {i} has a fixed anchor, so it has no rail position; the rail columns are rail4_at"
+            )],
+        );
+    }
+}
+
+#[test]
+fn plot_of_an_unknown_column() {
+    shipped_spec_fails(
+        "fig5_12_area_vs_anchor.toml",
+        "y = \"area\"",
+        "y = \"area_m2\"",
+        &[
+            "bad.toml:67: plots[0].y: `area_m2` is not a column of the jobs table; use one of job_id",
+        ],
+    );
+}

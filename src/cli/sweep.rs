@@ -59,9 +59,9 @@ fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
 
 fn load(path: &Path, coarsen: u32) -> Result<Plan> {
     let mut spec = Spec::from_file(path)?;
+    // [[plots]] against the file as written (coarsening rewrites the text, not the jobs).
+    crate::plot::check_plots(&spec, Plan::new(&spec)?.n_jobs())?;
     spec.coarsen(coarsen)?;
-    crate::plot::validate_plot_specs(&spec.plots)
-        .with_context(|| format!("{}: [[plots]]", path.display()))?;
     Ok(Plan::new(&spec)?)
 }
 

@@ -17,7 +17,7 @@ mod util;
 
 use std::path::Path;
 
-pub use spec::{best_job, draw_spec_plots, validate_plot_specs};
+pub use spec::{best_job, check_plots, draw_spec_plots};
 
 use crate::query::QueryError;
 
@@ -47,13 +47,9 @@ pub enum PlotError {
     /// Nothing to draw.
     #[error("{0}")]
     Empty(String),
-    /// A bad `[[plots]]` entry.
-    #[error("[[plots]] entry {entry}: field `{field}`: {msg}")]
-    Spec {
-        entry: usize,
-        field: String,
-        msg: String,
-    },
+    /// A bad `[[plots]]` entry; the field path is `plots[i].field` (i from 0).
+    #[error("{0}")]
+    Spec(#[from] crate::spec::FieldError),
     /// A bad argument.
     #[error("{0}")]
     Invalid(String),

@@ -37,7 +37,10 @@ use super::curve::{CurveOptions, draw_curve};
 use super::map::{INDICES, MapOptions, draw_map};
 use super::surface::{SurfaceOptions, draw_surface};
 use super::{Agg, PlotError, Result, Size, plots_dir};
+use crate::query::columns::{documented, list_element};
 use crate::query::{Lake, Table, parse_where};
+use crate::spec::{FieldError, Source, SpecError};
+use crate::sweep::Spec;
 
 /// At most this many maps from one `[[plots]]` entry without an explicit job list.
 const MAX_MAPS: usize = 64;
@@ -84,15 +87,18 @@ struct Entry {
     title: Option<String>,
 }
 
-fn err(n: usize, field: &str, msg: impl Into<String>) -> PlotError {
-    PlotError::Spec {
-        entry: n,
-        field: field.to_string(),
-        msg: msg.into(),
-    }
+/// The field path of field `f` of entry `n` (0-based): `plots[2].jobs`.
+fn path(n: usize, f: &str) -> String {
+    format!("plots[{n}].{f}")
 }
 
-fn string(t: &toml::Table, n: usize, f: &str) -> Result<Option<String>> {
+fn err(n: usize, field: &str, msg: impl Into<String>) -> FieldError {
+    FieldError::new(path(n, field), msg)
+}
+
+type Check<T> = std::result::Result<T, FieldError>;
+
+fn string(t: &toml::Table, n: usize, f: &str) -> Check<Option<String>> {
     match t.get(f) {
         None => Ok(None),
         Some(toml::Value::String(s)) if !s.trim().is_empty() => Ok(Some(s.clone())),
@@ -100,11 +106,11 @@ fn string(t: &toml::Table, n: usize, f: &str) -> Result<Option<String>> {
     }
 }
 
-fn required(t: &toml::Table, n: usize, f: &str) -> Result<String> {
+fn required(t: &toml::Table, n: usize, f: &str) -> Check<String> {
     string(t, n, f)?.ok_or_else(|| err(n, f, "missing (required for this kind)"))
 }
 
-fn boolean(t: &toml::Table, n: usize, f: &str) -> Result<bool> {
+fn boolean(t: &toml::Table, n: usize, f: &str) -> Check<bool> {
     match t.get(f) {
         None => Ok(false),
         Some(toml::Value::Boolean(b)) => Ok(*b),
@@ -112,7 +118,7 @@ fn boolean(t: &toml::Table, n: usize, f: &str) -> Result<bool> {
     }
 }
 
-fn pixels(t: &toml::Table, n: usize, f: &str) -> Result<Option<u32>> {
+fn pixels(t: &toml::Table, n: usize, f: &str) -> Check<Option<u32>> {
     match t.get(f) {
         None => Ok(None),
         Some(toml::Value::Integer(i)) if *i > 0 && *i <= 8000 => Ok(Some(*i as u32)),
@@ -120,7 +126,7 @@ fn pixels(t: &toml::Table, n: usize, f: &str) -> Result<Option<u32>> {
     }
 }
 
-fn agg(t: &toml::Table, n: usize) -> Result<Agg> {
+fn agg(t: &toml::Table, n: usize) -> Check<Agg> {
     match string(t, n, "agg")? {
         None => Ok(Agg::Max),
         Some(s) => s
@@ -129,7 +135,8 @@ fn agg(t: &toml::Table, n: usize) -> Result<Agg> {
     }
 }
 
-fn parse_entry(n: usize, t: &toml::Table) -> Result<Entry> {
+/// The entry's `kind`, and every key allowed for it.
+fn check_keys(n: usize, t: &toml::Table) -> Check<String> {
     let kind = required(t, n, "kind")?;
     let allowed: &[&str] = match kind.as_str() {
         "map" => &["index", "job", "jobs", "where", "best", "log", "min"],
@@ -158,107 +165,94 @@ fn parse_entry(n: usize, t: &toml::Table) -> Result<Entry> {
             ));
         }
     }
-    let filter = string(t, n, "where")?;
-    let kind = match kind.as_str() {
-        "map" => {
-            let indices = match t.get("index") {
-                Some(toml::Value::String(s)) => vec![s.clone()],
-                Some(toml::Value::Array(a)) if !a.is_empty() => a
-                    .iter()
-                    .map(|v| {
-                        v.as_str()
-                            .map(str::to_string)
-                            .ok_or_else(|| err(n, "index", "expected index names (strings)"))
-                    })
-                    .collect::<Result<Vec<_>>>()?,
-                None => return Err(err(n, "index", "missing (required for kind = \"map\")")),
-                Some(_) => return Err(err(n, "index", "expected a string or a list of strings")),
-            };
-            for i in &indices {
-                if !INDICES.contains(&i.as_str()) {
-                    return Err(err(
-                        n,
-                        "index",
-                        format!("unknown index `{i}`; choose from {}", INDICES.join(", ")),
-                    ));
-                }
-            }
-            let sel = [
-                t.contains_key("job"),
-                t.contains_key("jobs"),
-                filter.is_some(),
-                t.contains_key("best"),
-            ];
-            if sel.iter().filter(|b| **b).count() > 1 {
-                return Err(err(n, "job", "give only one of job, jobs, where and best"));
-            }
-            let id = |v: &toml::Value, f: &str| -> Result<u64> {
-                match v {
-                    toml::Value::Integer(i) if *i >= 0 => Ok(*i as u64),
-                    _ => Err(err(n, f, "expected job ids (whole numbers ≥ 0)")),
-                }
-            };
-            let jobs = if let Some(v) = t.get("job") {
-                JobSel::Ids(vec![id(v, "job")?])
-            } else if let Some(v) = t.get("jobs") {
-                let a = v
-                    .as_array()
-                    .filter(|a| !a.is_empty())
-                    .ok_or_else(|| err(n, "jobs", "expected a non-empty list of job ids"))?;
-                JobSel::Ids(a.iter().map(|v| id(v, "jobs")).collect::<Result<_>>()?)
-            } else if let Some(b) = string(t, n, "best")? {
-                JobSel::Best(b)
-            } else if let Some(f) = filter {
-                let _ = polars::sql::sql_expr(&f)
-                    .map_err(|e| err(n, "where", format!("not an SQL expression: {e}")))?;
-                JobSel::Where(f)
-            } else {
-                JobSel::All
-            };
-            let min = match t.get("min") {
-                None => None,
-                Some(v) => Some(
-                    v.as_float()
-                        .or_else(|| v.as_integer().map(|i| i as f64))
-                        .filter(|m| m.is_finite())
-                        .ok_or_else(|| err(n, "min", "expected a number"))?,
-                ),
-            };
-            Kind::Map {
-                indices,
-                jobs,
-                log: boolean(t, n, "log")?,
-                min,
-            }
-        }
-        "curve" => Kind::Curve {
-            x: required(t, n, "x")?,
-            y: required(t, n, "y")?,
-            series: string(t, n, "series")?,
-            filter,
-            agg: agg(t, n)?,
-        },
-        _ => Kind::Surface {
-            x: required(t, n, "x")?,
-            y: required(t, n, "y")?,
-            z: required(t, n, "z")?,
-            filter,
-            agg: agg(t, n)?,
-            log: boolean(t, n, "log")?,
-        },
+    Ok(kind)
+}
+
+/// `where`: an SQL expression.
+fn check_filter(n: usize, f: &str) -> Check<()> {
+    polars::sql::sql_expr(f)
+        .map(|_| ())
+        .map_err(|e| err(n, "where", format!("not an SQL expression: {e}")))
+}
+
+/// `index`: one map index or a list of them.
+fn map_indices(n: usize, t: &toml::Table) -> Check<Vec<String>> {
+    let indices = match t.get("index") {
+        Some(toml::Value::String(s)) => vec![s.clone()],
+        Some(toml::Value::Array(a)) if !a.is_empty() => a
+            .iter()
+            .map(|v| {
+                v.as_str()
+                    .map(str::to_string)
+                    .ok_or_else(|| err(n, "index", "expected index names (strings)"))
+            })
+            .collect::<Check<Vec<_>>>()?,
+        None => return Err(err(n, "index", "missing (required for kind = \"map\")")),
+        Some(_) => return Err(err(n, "index", "expected a string or a list of strings")),
     };
-    if let Some(
-        Kind::Curve {
-            filter: Some(f), ..
-        }
-        | Kind::Surface {
-            filter: Some(f), ..
-        },
-    ) = Some(&kind)
-    {
-        let _ = polars::sql::sql_expr(f)
-            .map_err(|e| err(n, "where", format!("not an SQL expression: {e}")))?;
+    if let Some(i) = indices.iter().find(|i| !INDICES.contains(&i.as_str())) {
+        return Err(err(
+            n,
+            "index",
+            format!("unknown index `{i}`; choose from {}", INDICES.join(", ")),
+        ));
     }
+    Ok(indices)
+}
+
+/// At most one of `job`, `jobs`, `where` and `best`; none: every job.
+fn job_selection(n: usize, t: &toml::Table, filter: Option<String>) -> Check<JobSel> {
+    let given = ["job", "jobs", "where", "best"]
+        .iter()
+        .filter(|k| t.contains_key(**k))
+        .count();
+    if given > 1 {
+        return Err(err(n, "job", "give only one of job, jobs, where and best"));
+    }
+    let id = |v: &toml::Value, f: &str| -> Check<u64> {
+        match v {
+            toml::Value::Integer(i) if *i >= 0 => Ok(*i as u64),
+            _ => Err(err(n, f, "expected job ids (whole numbers ≥ 0)")),
+        }
+    };
+    Ok(if let Some(v) = t.get("job") {
+        JobSel::Ids(vec![id(v, "job")?])
+    } else if let Some(v) = t.get("jobs") {
+        let a = v
+            .as_array()
+            .filter(|a| !a.is_empty())
+            .ok_or_else(|| err(n, "jobs", "expected a non-empty list of job ids"))?;
+        JobSel::Ids(a.iter().map(|v| id(v, "jobs")).collect::<Check<_>>()?)
+    } else if let Some(b) = string(t, n, "best")? {
+        JobSel::Best(b)
+    } else if let Some(f) = filter {
+        check_filter(n, &f)?;
+        JobSel::Where(f)
+    } else {
+        JobSel::All
+    })
+}
+
+fn parse_map(n: usize, t: &toml::Table, filter: Option<String>) -> Check<Kind> {
+    let min = match t.get("min") {
+        None => None,
+        Some(v) => Some(
+            v.as_float()
+                .or_else(|| v.as_integer().map(|i| i as f64))
+                .filter(|m| m.is_finite())
+                .ok_or_else(|| err(n, "min", "expected a number"))?,
+        ),
+    };
+    Ok(Kind::Map {
+        indices: map_indices(n, t)?,
+        jobs: job_selection(n, t, filter)?,
+        log: boolean(t, n, "log")?,
+        min,
+    })
+}
+
+/// `file`: a plain `.png` name inside `<lake>/plots/`.
+fn parse_file(n: usize, t: &toml::Table) -> Check<Option<String>> {
     let file = string(t, n, "file")?;
     if let Some(f) = &file {
         if f.contains('/') || f.contains('\\') || f.starts_with('.') {
@@ -272,28 +266,181 @@ fn parse_entry(n: usize, t: &toml::Table) -> Result<Entry> {
             return Err(err(n, "file", "must end in .png"));
         }
     }
+    Ok(file)
+}
+
+/// `width` and `height` (each defaulting to the kind's size).
+fn parse_size(n: usize, t: &toml::Table, kind: &Kind) -> Check<Option<Size>> {
     let (w, h) = (pixels(t, n, "width")?, pixels(t, n, "height")?);
-    let size = match (w, h) {
-        (None, None) => None,
+    if (w, h) == (None, None) {
+        return Ok(None);
+    }
+    let d = default_size(kind);
+    Size {
+        width: w.unwrap_or(d.width),
+        height: h.unwrap_or(d.height),
+    }
+    .check()
+    .map(Some)
+    .map_err(|e| err(n, "width", e.to_string()))
+}
+
+/// One `[[plots]]` entry (`n` from 0), checked without a lake.
+fn parse_entry(n: usize, t: &toml::Table) -> Check<Entry> {
+    let kind = check_keys(n, t)?;
+    let filter = string(t, n, "where")?;
+    let kind = match kind.as_str() {
+        "map" => parse_map(n, t, filter)?,
+        "curve" => {
+            if let Some(f) = &filter {
+                check_filter(n, f)?;
+            }
+            Kind::Curve {
+                x: required(t, n, "x")?,
+                y: required(t, n, "y")?,
+                series: string(t, n, "series")?,
+                filter,
+                agg: agg(t, n)?,
+            }
+        }
         _ => {
-            let d = default_size(&kind);
-            Some(
-                Size {
-                    width: w.unwrap_or(d.width),
-                    height: h.unwrap_or(d.height),
-                }
-                .check()
-                .map_err(|e| err(n, "width", e.to_string()))?,
-            )
+            if let Some(f) = &filter {
+                check_filter(n, f)?;
+            }
+            Kind::Surface {
+                x: required(t, n, "x")?,
+                y: required(t, n, "y")?,
+                z: required(t, n, "z")?,
+                filter,
+                agg: agg(t, n)?,
+                log: boolean(t, n, "log")?,
+            }
         }
     };
     Ok(Entry {
         n,
-        kind,
-        file,
-        size,
+        file: parse_file(n, t)?,
+        size: parse_size(n, t, &kind)?,
         title: string(t, n, "title")?,
+        kind,
     })
+}
+
+/// Why `name` is not a column of the jobs table this spec writes (None if it is): a
+/// documented column, or one element of a per-cable list (`anchor3_x`, `rail3_at`, ...)
+/// of a cable that exists and, for `rail_at`, rides a rail.
+fn job_column_problem(spec: &Spec, name: &str) -> Option<String> {
+    let docs = documented(Table::Jobs);
+    if docs.iter().any(|c| c.name == name) {
+        return None;
+    }
+    let n = spec.cables.len();
+    let rails = spec.rail_cables();
+    let rail_names = || {
+        let r: Vec<String> = rails.iter().map(|i| format!("rail{}_at", i + 1)).collect();
+        if r.is_empty() {
+            "none: no cable is on a rail".to_string()
+        } else {
+            r.join(", ")
+        }
+    };
+    if let Some((base, i)) = list_element(name)
+        && docs
+            .iter()
+            .any(|c| c.name == base && c.dtype.starts_with("list"))
+    {
+        if i >= n {
+            return Some(format!(
+                "`{name}` names cable {}, but the robot has cables 1..={n}",
+                i + 1
+            ));
+        }
+        if base == "rail_at" && !rails.contains(&i) {
+            return Some(format!(
+                "`{name}`: cable {} has a fixed anchor, so it has no rail position; the rail columns are {}",
+                i + 1,
+                rail_names()
+            ));
+        }
+        return None;
+    }
+    let scalars: Vec<&str> = docs
+        .iter()
+        .filter(|c| !c.dtype.starts_with("list"))
+        .map(|c| c.name.as_str())
+        .collect();
+    Some(format!(
+        "`{name}` is not a column of the jobs table; use one of {}, anchorN_x, anchorN_y (N = 1..={n}) or {}",
+        scalars.join(", "),
+        rail_names()
+    ))
+}
+
+/// The columns an entry reads, by field.
+fn entry_columns(k: &Kind) -> Vec<(&'static str, &str)> {
+    match k {
+        Kind::Map { jobs, .. } => match jobs {
+            JobSel::Best(c) => vec![("best", c.as_str())],
+            _ => Vec::new(),
+        },
+        Kind::Curve { x, y, series, .. } => {
+            let mut v = vec![("x", x.as_str()), ("y", y.as_str())];
+            if let Some(s) = series {
+                v.push(("series", s.as_str()));
+            }
+            v
+        }
+        Kind::Surface { x, y, z, .. } => {
+            vec![("x", x.as_str()), ("y", y.as_str()), ("z", z.as_str())]
+        }
+    }
+}
+
+/// Checks an entry against the sweep it belongs to: job ids in the plan, a poses table
+/// for maps, and columns that the jobs table has.
+fn check_against(e: &Entry, t: &toml::Table, spec: &Spec, jobs: u64) -> Check<()> {
+    if let Kind::Map { jobs: sel, .. } = &e.kind {
+        if !spec.poses {
+            return Err(err(
+                e.n,
+                "kind",
+                "kind = \"map\" needs the value at every pose, and this sweep writes no poses table: set [output] poses = true, or drop this entry",
+            ));
+        }
+        if let JobSel::Ids(ids) = sel
+            && let Some(bad) = ids.iter().find(|&&j| j >= jobs)
+        {
+            let f = if t.contains_key("job") { "job" } else { "jobs" };
+            return Err(err(
+                e.n,
+                f,
+                format!(
+                    "job {bad} is outside the plan: the sweep has jobs 0..={} (`cdpr plan` lists them)",
+                    jobs.saturating_sub(1)
+                ),
+            ));
+        }
+    }
+    for (f, c) in entry_columns(&e.kind) {
+        if let Some(m) = job_column_problem(spec, c) {
+            return Err(err(e.n, f, m));
+        }
+    }
+    Ok(())
+}
+
+/// Checks the `[[plots]]` of `spec` before anything is computed: fields, kinds, index
+/// names, filters, and against the sweep (`jobs` in its plan): job ids in the plan, a
+/// poses table for maps and existing columns. Errors name `file:line: plots[i].field`.
+pub fn check_plots(spec: &Spec, jobs: u64) -> std::result::Result<(), SpecError> {
+    let file = spec.file.display().to_string();
+    let src = Source::new(&file, &spec.text);
+    for (i, t) in spec.plots.iter().enumerate() {
+        parse_entry(i, t)
+            .and_then(|e| check_against(&e, t, spec, jobs))
+            .map_err(|e| src.locate(e))?;
+    }
+    Ok(())
 }
 
 fn default_size(k: &Kind) -> Size {
@@ -311,14 +458,6 @@ fn default_size(k: &Kind) -> Size {
             height: 700,
         },
     }
-}
-
-/// Checks `[[plots]]` entries without a lake: kinds, fields, index names, filters.
-pub fn validate_plot_specs(plots: &[toml::Table]) -> Result<()> {
-    for (i, t) in plots.iter().enumerate() {
-        parse_entry(i + 1, t)?;
-    }
-    Ok(())
 }
 
 fn fill(template: &str, index: &str, job: u64) -> String {
@@ -361,13 +500,14 @@ fn job_ids(lake: &Lake, n: usize, sel: &JobSel) -> Result<Vec<u64>> {
         JobSel::Best(c) => {
             return best_job(lake, c)
                 .map(|j| vec![j])
-                .map_err(|e| err(n, "best", e.to_string()));
+                .map_err(|e| err(n, "best", e.to_string()).into());
         }
         JobSel::All => lf,
         JobSel::Where(f) => {
             let schema = lake.schema(Table::Jobs)?;
             lf.filter(
-                parse_where(f, &schema, Table::Jobs).map_err(|e| err(n, "where", e.to_string()))?,
+                parse_where(f, &schema, Table::Jobs)
+                    .map_err(|e| PlotError::from(err(n, "where", e.to_string())))?,
             )
         }
     };
@@ -377,7 +517,7 @@ fn job_ids(lake: &Lake, n: usize, sel: &JobSel) -> Result<Vec<u64>> {
         .collect()?;
     let ids: Vec<u64> = df.column("job_id")?.u64()?.into_no_null_iter().collect();
     if ids.is_empty() {
-        return Err(err(n, "where", "no job matches"));
+        return Err(err(n, "where", "no job matches").into());
     }
     if ids.len() > MAX_MAPS {
         return Err(err(
@@ -387,7 +527,7 @@ fn job_ids(lake: &Lake, n: usize, sel: &JobSel) -> Result<Vec<u64>> {
                 "{} jobs selected (at most {MAX_MAPS} maps per entry); choose with job, jobs or where",
                 ids.len()
             ),
-        ));
+        ).into());
     }
     Ok(ids)
 }
@@ -422,8 +562,8 @@ pub fn draw_spec_plots(lake_dir: &Path, plots: &[toml::Table]) -> Result<Vec<Pat
     let entries = plots
         .iter()
         .enumerate()
-        .map(|(i, t)| parse_entry(i + 1, t))
-        .collect::<Result<Vec<_>>>()?;
+        .map(|(i, t)| parse_entry(i, t))
+        .collect::<Check<Vec<_>>>()?;
     if entries.is_empty() {
         return Ok(Vec::new());
     }
@@ -438,7 +578,10 @@ pub fn draw_spec_plots(lake_dir: &Path, plots: &[toml::Table]) -> Result<Vec<Pat
         let size = e.size.unwrap_or_else(|| default_size(&e.kind));
         let wrap = |r: PlotError| match r {
             PlotError::Spec { .. } => r,
-            other => err(e.n, "kind", other.to_string()),
+            other => PlotError::Spec(FieldError::new(
+                format!("plots[{}]", e.n),
+                other.to_string(),
+            )),
         };
         match &e.kind {
             Kind::Map {
@@ -543,6 +686,13 @@ mod tests {
             .collect()
     }
 
+    fn validate(plots: &[toml::Table]) -> Check<()> {
+        for (i, t) in plots.iter().enumerate() {
+            parse_entry(i, t)?;
+        }
+        Ok(())
+    }
+
     #[test]
     fn validation_names_entry_and_field() {
         let ok = t(r#"
@@ -556,33 +706,120 @@ mod tests {
             y = "area"
             series = "failure"
         "#);
-        validate_plot_specs(&ok).unwrap();
+        validate(&ok).unwrap();
         let cases = [
-            ("kind = \"pie\"", "entry 1: field `kind`"),
-            ("kind = \"map\"\nindex = \"kz\"", "unknown index `kz`"),
-            ("kind = \"map\"", "field `index`: missing"),
-            ("kind = \"curve\"\nx = \"a\"", "field `y`: missing"),
+            ("kind = \"pie\"", "plots[0].kind: unknown kind `pie`"),
+            (
+                "kind = \"map\"\nindex = \"kz\"",
+                "plots[0].index: unknown index `kz`",
+            ),
+            ("kind = \"map\"", "plots[0].index: missing"),
+            ("kind = \"curve\"\nx = \"a\"", "plots[0].y: missing"),
             (
                 "kind = \"curve\"\nx = \"a\"\ny = \"b\"\ncolour = 1",
-                "field `colour`: unknown field",
+                "plots[0].colour: unknown field",
             ),
             (
                 "kind = \"map\"\nindex = \"kx\"\nfile = \"../x.png\"",
-                "field `file`",
+                "plots[0].file: a plain file name",
             ),
             (
                 "kind = \"map\"\nindex = \"kx\"\njob = 1\njobs = [2]",
-                "only one of",
+                "plots[0].job: give only one of",
             ),
             (
                 "kind = \"surface\"\nx = \"a\"\ny = \"b\"\nz = \"c\"\nagg = \"sum\"",
-                "field `agg`",
+                "plots[0].agg: ",
             ),
         ];
         for (body, want) in cases {
             let p = t(&format!("[[plots]]\n{body}\n"));
-            let e = validate_plot_specs(&p).unwrap_err().to_string();
-            assert!(e.contains(want), "{body}: {e}");
+            let e = validate(&p).unwrap_err().to_string();
+            assert!(e.starts_with(want), "{body}: {e}");
+        }
+    }
+
+    #[test]
+    fn checks_against_the_sweep() {
+        const SPEC: &str = r#"name = "p"
+[robot]
+kind = "2t"
+mass = 0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+anchor = [0.0, 1.0]
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = [150, 200]
+[[cables]]
+anchor = [0.5, -0.8]
+[grid]
+x = { start = -0.5, stop = 0.5, step = 0.5 }
+y = { start = -0.5, stop = 0.5, step = 0.5 }
+[output]
+poses = true
+[[plots]]
+kind = "map"
+index = "kx"
+job = 1
+[[plots]]
+kind = "curve"
+x = "rail2_at"
+y = "area"
+"#;
+        let check = |text: &str| {
+            let s = Spec::from_str_at(text, std::path::Path::new("p.toml")).unwrap();
+            check_plots(&s, 2).map_err(|e| e.to_string())
+        };
+        check(SPEC).unwrap();
+        let cases = [
+            (
+                "job = 1",
+                "job = 2",
+                "p.toml:25: plots[0].job: job 2 is outside the plan: the sweep has jobs 0..=1",
+            ),
+            (
+                "job = 1",
+                "jobs = [0, 7]",
+                "p.toml:25: plots[0].jobs: job 7 is outside the plan",
+            ),
+            (
+                "poses = true",
+                "poses = false",
+                "p.toml:23: plots[0].kind: kind = \"map\" needs the value at every pose",
+            ),
+            (
+                "x = \"rail2_at\"",
+                "x = \"rail1_at\"",
+                "p.toml:28: plots[1].x: `rail1_at`: cable 1 has a fixed anchor, so it has no rail position; the rail columns are rail2_at",
+            ),
+            (
+                "x = \"rail2_at\"",
+                "x = \"rail4_at\"",
+                "p.toml:28: plots[1].x: `rail4_at` names cable 4, but the robot has cables 1..=3",
+            ),
+            (
+                "y = \"area\"",
+                "y = \"areas\"",
+                "p.toml:29: plots[1].y: `areas` is not a column of the jobs table",
+            ),
+            (
+                "y = \"area\"",
+                "y = \"area\"\nseries = \"colour\"",
+                "p.toml:30: plots[1].series: `colour` is not a column",
+            ),
+        ];
+        for (from, to, want) in cases {
+            let e = check(&SPEC.replace(from, to)).unwrap_err();
+            assert!(e.starts_with(want), "{to}: {e}");
+        }
+        // Every element form of a list column of an existing cable is accepted.
+        for x in ["anchor3_x", "anchor1_y_m", "rail_at[2]", "phi_deg"] {
+            check(&SPEC.replace("x = \"rail2_at\"", &format!("x = \"{x}\""))).unwrap();
         }
     }
 
