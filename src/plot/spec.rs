@@ -200,7 +200,7 @@ fn map_indices(n: usize, t: &toml::Table) -> Check<Vec<String>> {
     Ok(indices)
 }
 
-/// At most one of `job`, `jobs`, `where` and `best`; none: every job.
+/// At most one of `job`, `jobs`, `where` (already checked) and `best`; none: every job.
 fn job_selection(n: usize, t: &toml::Table, filter: Option<String>) -> Check<JobSel> {
     let given = ["job", "jobs", "where", "best"]
         .iter()
@@ -226,7 +226,6 @@ fn job_selection(n: usize, t: &toml::Table, filter: Option<String>) -> Check<Job
     } else if let Some(b) = string(t, n, "best")? {
         JobSel::Best(b)
     } else if let Some(f) = filter {
-        check_filter(n, &f)?;
         JobSel::Where(f)
     } else {
         JobSel::All
@@ -289,33 +288,26 @@ fn parse_size(n: usize, t: &toml::Table, kind: &Kind) -> Check<Option<Size>> {
 fn parse_entry(n: usize, t: &toml::Table) -> Check<Entry> {
     let kind = check_keys(n, t)?;
     let filter = string(t, n, "where")?;
+    if let Some(f) = &filter {
+        check_filter(n, f)?;
+    }
     let kind = match kind.as_str() {
         "map" => parse_map(n, t, filter)?,
-        "curve" => {
-            if let Some(f) = &filter {
-                check_filter(n, f)?;
-            }
-            Kind::Curve {
-                x: required(t, n, "x")?,
-                y: required(t, n, "y")?,
-                series: string(t, n, "series")?,
-                filter,
-                agg: agg(t, n)?,
-            }
-        }
-        _ => {
-            if let Some(f) = &filter {
-                check_filter(n, f)?;
-            }
-            Kind::Surface {
-                x: required(t, n, "x")?,
-                y: required(t, n, "y")?,
-                z: required(t, n, "z")?,
-                filter,
-                agg: agg(t, n)?,
-                log: boolean(t, n, "log")?,
-            }
-        }
+        "curve" => Kind::Curve {
+            x: required(t, n, "x")?,
+            y: required(t, n, "y")?,
+            series: string(t, n, "series")?,
+            filter,
+            agg: agg(t, n)?,
+        },
+        _ => Kind::Surface {
+            x: required(t, n, "x")?,
+            y: required(t, n, "y")?,
+            z: required(t, n, "z")?,
+            filter,
+            agg: agg(t, n)?,
+            log: boolean(t, n, "log")?,
+        },
     };
     Ok(Entry {
         n,

@@ -466,26 +466,19 @@ mod tests {
 
     #[test]
     fn redraws_from_the_file_alone() {
-        let text = r#"
+        let text = format!(
+            r#"
 name = "redraw"
-[robot]
-kind = "2t"
-mass = 0.0
-g = 0.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[rail]
-circle = { center = [0.0, 0.0], radius = 1.0 }
+{}[rail]
+circle = {{ center = [0.0, 0.0], radius = 1.0 }}
 [anchors]
 start_deg = [45.0, 165.0, 285.0]
 [path]
-line = { from = [0.0, 0.0], to = [0.1, 0.0], duration = 2 }
-"#;
-        let spec = TrajectorySpec::from_toml(text).unwrap();
+line = {{ from = [0.0, 0.0], to = [0.1, 0.0], duration = 2 }}
+"#,
+            crate::spec::blocks::TEST_ROBOT_2T
+        );
+        let spec = TrajectorySpec::from_toml(&text).unwrap();
         let p = crate::trajectory::plan(&spec).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("trajectory.parquet");

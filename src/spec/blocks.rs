@@ -12,19 +12,22 @@ use std::fmt;
 use std::ops::Range;
 use toml::Spanned;
 
-/// Robot kinds by their spec spelling.
-pub const KINDS: &[(&str, Kind)] = &[("2t", Kind::T2), ("1r2t", Kind::R1T2)];
-/// Tension policies by their spec spelling.
-pub const POLICIES: &[(&str, TensionPolicy)] = &[
-    ("max-stiffness", TensionPolicy::MaxStiffness),
-    ("min-norm", TensionPolicy::MinNorm),
-    ("centroid", TensionPolicy::Centroid),
+/// The planar robot kinds a spec may name.
+pub const KINDS: [Kind; 2] = [Kind::T2, Kind::R1T2];
+/// The tension policies a spec may name.
+pub const POLICIES: [TensionPolicy; 3] = [
+    TensionPolicy::MaxStiffness,
+    TensionPolicy::MinNorm,
+    TensionPolicy::Centroid,
 ];
-/// Stiffness forms by their spec spelling.
-pub const STIFFNESS_FORMS: &[(&str, StiffnessForm)] = &[
-    ("complete", StiffnessForm::Complete),
-    ("conventional", StiffnessForm::Conventional),
-];
+/// The stiffness forms a spec may name.
+pub const STIFFNESS_FORMS: [StiffnessForm; 2] =
+    [StiffnessForm::Complete, StiffnessForm::Conventional];
+
+/// `(spelling, value)` pairs for [`one_of`], spelled by the model's own `as_str`.
+pub fn spelled<T: Copy>(all: &[T], as_str: fn(T) -> &'static str) -> Vec<(&'static str, T)> {
+    all.iter().map(|v| (as_str(*v), *v)).collect()
+}
 
 /// The spec name, used as a folder name: letters, digits, `-`, `_` and `.`, not starting
 /// with `.`.
@@ -63,7 +66,8 @@ pub struct RobotBlock {
 
 impl RawRobot {
     pub fn validate(&self, src: &Source) -> Result<RobotBlock, SpecError> {
-        let kind = one_of("robot.kind", "robot kind", self.kind.get_ref(), KINDS)
+        let kinds = spelled(&KINDS, Kind::as_str);
+        let kind = one_of("robot.kind", "robot kind", self.kind.get_ref(), &kinds)
             .map_err(|e| src.err(e.field, Some(self.kind.span()), e.message))?;
         let mass = src.finite("robot.mass", &self.mass)?;
         if mass < 0.0 {
@@ -234,18 +238,8 @@ impl<'de> Deserialize<'de> for RawAttach {
                 }
                 Ok(RawAttach([v[0], v[1]]))
             }
-            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<RawAttach, A::Error> {
-                const F: &[&str] = &["radius", "angle_deg"];
-                let mut vals = [None; 2];
-                while let Some(k) = map.next_key::<String>()? {
-                    let i = F
-                        .iter()
-                        .position(|f| *f == k)
-                        .ok_or_else(|| de::Error::unknown_field(&k, F))?;
-                    vals[i] = Some(map.next_value::<f64>()?);
-                }
-                let r = vals[0].ok_or_else(|| de::Error::missing_field("radius"))?;
-                let a = vals[1].ok_or_else(|| de::Error::missing_field("angle_deg"))?;
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RawAttach, A::Error> {
+                let [r, a] = super::swept::number_fields(map, &["radius", "angle_deg"])?;
                 let t = a.to_radians();
                 Ok(RawAttach([r * t.cos(), r * t.sin()]))
             }
@@ -414,6 +408,21 @@ pub fn failure_modes(field: &str, modes: &[String], n: usize) -> Result<Vec<Fail
         })
         .collect()
 }
+
+/// `[robot]` and `[cable]` of the thesis's planar point-mass robot in the horizontal
+/// plane (EA of a 1.5 mm rope, lc 0.3 m, 5..500 N), for test specs.
+#[cfg(test)]
+pub(crate) const TEST_ROBOT_2T: &str = r#"[robot]
+kind = "2t"
+mass = 2.0
+g = 0.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+"#;
 
 #[cfg(test)]
 mod tests {

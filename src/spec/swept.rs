@@ -39,22 +39,9 @@ impl<'de> Visitor<'de> for NumVisitor {
         }
         Ok(Swept::List(v))
     }
-    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
-        const F: &[&str] = &["start", "stop", "step"];
-        let mut vals = [None; 3];
-        while let Some(k) = map.next_key::<String>()? {
-            let i = F
-                .iter()
-                .position(|f| *f == k)
-                .ok_or_else(|| de::Error::unknown_field(&k, F))?;
-            vals[i] = Some(map.next_value::<f64>()?);
-        }
-        let get = |i: usize| vals[i].ok_or_else(|| de::Error::missing_field(F[i]));
-        Ok(Swept::Range {
-            start: get(0)?,
-            stop: get(1)?,
-            step: get(2)?,
-        })
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+        let [start, stop, step] = number_fields(map, &["start", "stop", "step"])?;
+        Ok(Swept::Range { start, stop, step })
     }
 }
 
@@ -86,4 +73,25 @@ impl<'de> Deserialize<'de> for Swept<String> {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         d.deserialize_any(StrVisitor)
     }
+}
+
+/// The numbers of an inline table with exactly the fields `names` (any order); unknown
+/// and missing fields are errors that name them.
+pub(crate) fn number_fields<'de, A: MapAccess<'de>, const N: usize>(
+    mut map: A,
+    names: &'static [&'static str; N],
+) -> Result<[f64; N], A::Error> {
+    let mut vals = [None; N];
+    while let Some(k) = map.next_key::<String>()? {
+        let i = names
+            .iter()
+            .position(|f| *f == k)
+            .ok_or_else(|| de::Error::unknown_field(&k, names))?;
+        vals[i] = Some(map.next_value::<f64>()?);
+    }
+    let mut out = [0.0; N];
+    for (i, v) in vals.iter().enumerate() {
+        out[i] = v.ok_or_else(|| de::Error::missing_field(names[i]))?;
+    }
+    Ok(out)
 }

@@ -7,7 +7,10 @@
 pub use crate::spec::blocks::Rail;
 pub use crate::spec::{SpecError, Swept, range_len};
 
-use crate::model::{Cable, CableDef, Failure, Kind, ModelError, Options, Robot, RobotDef};
+use crate::model::{
+    Cable, CableDef, Failure, Kind, ModelError, Options, Robot, RobotDef, StiffnessForm,
+    TensionPolicy,
+};
 use crate::spec::blocks::{
     self, CableEntry, CableProps, Coords, POLICIES, RawAttach, RawAxis, RawRail, RawRobot,
     STIFFNESS_FORMS,
@@ -429,18 +432,16 @@ fn read_grid(src: &Source, g: &RawGrid) -> Result<Grid, SpecError> {
 fn read_analysis(src: &Source, kind: Kind, a: &RawAnalysis) -> Result<Analysis, SpecError> {
     let mut analysis = Analysis::default();
     if let Some(p) = &a.tension_policy {
+        let policies = blocks::spelled(&POLICIES, TensionPolicy::as_str);
         analysis.options.policy =
-            one_of("analysis.tension_policy", "policy", p.get_ref(), POLICIES)
+            one_of("analysis.tension_policy", "policy", p.get_ref(), &policies)
                 .map_err(at_span(src, p.span()))?;
     }
     if let Some(s) = &a.stiffness {
-        analysis.options.stiffness = one_of(
-            "analysis.stiffness",
-            "stiffness form",
-            s.get_ref(),
-            STIFFNESS_FORMS,
-        )
-        .map_err(at_span(src, s.span()))?;
+        let forms = blocks::spelled(&STIFFNESS_FORMS, StiffnessForm::as_str);
+        analysis.options.stiffness =
+            one_of("analysis.stiffness", "stiffness form", s.get_ref(), &forms)
+                .map_err(at_span(src, s.span()))?;
     }
     if let Some(ms) = &a.min_stiffness {
         let span = Some(ms.span());

@@ -667,6 +667,7 @@ pub fn plan(spec: &TrajectorySpec) -> Result<Plan, TrajectoryError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spec::blocks::TEST_ROBOT_2T;
 
     #[test]
     fn move_toward_caps_the_largest_change() {
@@ -681,29 +682,21 @@ mod tests {
 
     #[test]
     fn keep_order_rejects_passing_anchors() {
-        let text = r#"
+        let text = format!(
+            r#"
 name = "t"
-[robot]
-kind = "2t"
-mass = 0.0
-g = 0.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[rail]
-circle = { center = [0.0, 0.0], radius = 1.0 }
+{TEST_ROBOT_2T}[rail]
+circle = {{ center = [0.0, 0.0], radius = 1.0 }}
 [anchors]
 start_deg = [350, 100, 200]
 [path]
-line = { from = [0.0, 0.0], to = [0.1, 0.0], duration = 2 }
+line = {{ from = [0.0, 0.0], to = [0.1, 0.0], duration = 2 }}
 [constraints]
 keep_order = true
 min_gap_deg = 5
-"#;
-        let spec = TrajectorySpec::from_toml(text).unwrap();
+"#
+        );
+        let spec = TrajectorySpec::from_toml(&text).unwrap();
         let mut ev = Evaluator::new(&spec);
         ev.set_order(&[350.0, 100.0, 200.0]);
         assert!(ev.constraints_ok(&[350.0, 100.0, 200.0]));
@@ -719,22 +712,13 @@ min_gap_deg = 5
 #[cfg(test)]
 mod planning_tests {
     use super::*;
+    use crate::spec::blocks::TEST_ROBOT_2T;
 
     fn spec(extra: &str, path: &str) -> TrajectorySpec {
         let text = format!(
             r#"
 name = "t"
-[robot]
-kind = "2t"
-mass = 2.0
-g = 0.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[rail]
+{TEST_ROBOT_2T}[rail]
 circle = {{ center = [0.0, 0.0], radius = 1.0 }}
 [anchors]
 start_deg = [45.0, 165.0, 285.0]

@@ -628,26 +628,21 @@ impl TrajectorySpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spec::blocks::TEST_ROBOT_2T;
 
-    const LINE: &str = r#"
+    fn line() -> String {
+        format!(
+            r#"
 name = "t"
-[robot]
-kind = "2t"
-mass = 2.0
-g = 0.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[rail]
-circle = { center = [0.0, 0.0], radius = 1.0 }
+{TEST_ROBOT_2T}[rail]
+circle = {{ center = [0.0, 0.0], radius = 1.0 }}
 [anchors]
 start_deg = [45, 165, 285]
 [path]
-line = { from = [-0.5, -0.5], to = [0.5, 0.5], duration = 50 }
-"#;
+line = {{ from = [-0.5, -0.5], to = [0.5, 0.5], duration = 50 }}
+"#
+        )
+    }
 
     fn err(text: &str) -> String {
         TrajectorySpec::from_toml(text).unwrap_err().to_string()
@@ -655,7 +650,7 @@ line = { from = [-0.5, -0.5], to = [0.5, 0.5], duration = 50 }
 
     #[test]
     fn defaults() {
-        let s = TrajectorySpec::from_toml(LINE).unwrap();
+        let s = TrajectorySpec::from_toml(&line()).unwrap();
         assert_eq!(s.dt, 1.0);
         assert_eq!(s.rate_limit_deg_s, 3.0);
         assert_eq!(s.n, 3);
@@ -669,37 +664,37 @@ line = { from = [-0.5, -0.5], to = [0.5, 0.5], duration = 50 }
 
     #[test]
     fn bad_inputs_name_their_field() {
-        let m = err(&LINE.replace("to = [0.5, 0.5]", "to = [0.9, 0.9]"));
+        let m = err(&line().replace("to = [0.5, 0.5]", "to = [0.9, 0.9]"));
         assert!(
             m.contains("path") && m.contains("leaves the rail's disc"),
             "{m}"
         );
-        let m = err(&format!("dt = 0\n{LINE}"));
+        let m = err(&format!("dt = 0\n{}", line()));
         assert!(m.contains("dt") && m.contains("must be > 0"), "{m}");
-        let m = err(&format!("dt = -1\n{LINE}"));
+        let m = err(&format!("dt = -1\n{}", line()));
         assert!(m.contains("dt"), "{m}");
-        let m = err(&format!("rate_limit_deg_s = 0\n{LINE}"));
+        let m = err(&format!("rate_limit_deg_s = 0\n{}", line()));
         assert!(m.contains("rate_limit_deg_s") && m.contains("> 0"), "{m}");
-        let m = err(&format!("{LINE}[failure]\ncable = 1\nat = 60\n"));
+        let m = err(&format!("{}[failure]\ncable = 1\nat = 60\n", line()));
         assert!(
             m.contains("failure.at") && m.contains("outside the path"),
             "{m}"
         );
-        let m = err(&format!("{LINE}[failure]\ncable = 4\nat = 5\n"));
+        let m = err(&format!("{}[failure]\ncable = 4\nat = 5\n", line()));
         assert!(m.contains("failure.cable"), "{m}");
-        let m = err(&format!("bogus = 1\n{LINE}"));
+        let m = err(&format!("bogus = 1\n{}", line()));
         assert!(m.contains("bogus"), "{m}");
-        let m = err(&LINE.replace("[45, 165, 285]", "[45, 45, 285]"));
+        let m = err(&line().replace("[45, 165, 285]", "[45, 45, 285]"));
         assert!(m.contains("anchors.start_deg"), "{m}");
-        let m = err(&format!("{LINE}[objective]\nkind = \"directional\"\n"));
+        let m = err(&format!("{}[objective]\nkind = \"directional\"\n", line()));
         assert!(m.contains("objective.dir"), "{m}");
-        let m = err(&LINE.replace("2.0\ng", "-2.0\ng"));
+        let m = err(&line().replace("2.0\ng", "-2.0\ng"));
         assert!(m.contains("robot.mass"), "{m}");
     }
 
     #[test]
     fn circle_and_optimal_start() {
-        let t = LINE
+        let t = line()
             .replace(
                 "line = { from = [-0.5, -0.5], to = [0.5, 0.5], duration = 50 }",
                 "circle = { center = [0.0, 0.0], radius = 0.5, start_deg = 270, duration = 180 }",
