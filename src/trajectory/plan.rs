@@ -504,109 +504,159 @@ impl<'a> Planner<'a> {
         }
     }
 
-    /// One row towards path index `j`: track the next pose when the rate-limited box
-    /// holds it, else hold the platform and move the anchors towards a configuration
-    /// that does.
-    fn step(&mut self, j: usize) -> Flow {
+    /// The conditions of the row towards path index `j`: its clock, rate box, failure
+    /// (which may start now) and load.
+    fn conditions(&mut self, j: usize) -> Step {
         let spec = self.spec;
-        let mut evals = 0u64;
         let dt_row = if self.estop.is_some() || j == 0 {
             spec.dt
         } else {
             self.times[j] - self.times[j - 1]
         };
-        let clock_new = self.clock + dt_row;
-        let w = spec.rate_limit_deg_s * dt_row;
+        let clock = self.clock + dt_row;
         let mut newly_failed = false;
         if let Some((i, tf)) = spec.failure
             && self.failed.is_none()
-            && clock_new >= tf - 1e-9 * tf.max(1.0)
+            && clock >= tf - 1e-9 * tf.max(1.0)
         {
             self.failed = Some(i);
             newly_failed = true;
         }
-        let failed = self.failed;
-        let free = free_of(spec.n, failed);
-        let load = Load {
-            q: spec.path.at(self.times[j]).pos,
-            failed,
-            force: self.force_at(self.times[j]),
-        };
-        let theta = self.theta.clone();
-        let reach = Reach {
-            theta: &theta,
-            free: &free,
-            w,
-        };
-        let row = RowState {
-            clock: clock_new,
+        Step {
+            j,
+            clock,
+            w: spec.rate_limit_deg_s * dt_row,
+            newly_failed,
+            free: free_of(spec.n, self.failed),
+            load: Load {
+                q: spec.path.at(self.times[j]).pos,
+                failed: self.failed,
+                force: self.force_at(self.times[j]),
+            },
+        }
+    }
+
+    /// The row of a step with the platform held (emergency stop) at the last pose.
+    fn held_row(&self, st: &Step, evals: u64) -> RowState<'static> {
+        RowState {
+            clock: st.clock,
             path_t: self.held_t,
             pos: self.held,
             status: StepStatus::EmergencyStop,
             res: None,
-            failed,
+            failed: st.load.failed,
             force: [0.0, 0.0],
             evals,
-        };
-        if self.estop.is_none()
-            && let Some((x, o)) = best_in_box(&mut self.ev, &reach, &load, &self.cfg, &mut evals)
-        {
-            self.theta = x;
-            let r = self
-                .ev
-                .eval(&self.theta, &load)
-                .expect("optimum is feasible");
-            self.push(RowState {
-                path_t: self.times[j],
-                pos: load.q,
-                status: StepStatus::Tracking,
-                res: Some((&r, o)),
-                force: load.force,
-                evals,
-                ..row
-            });
-            self.held = load.q;
-            self.held_t = self.times[j];
-            self.clock = clock_new;
+        }
+    }
+
+    /// One row towards path index `j`: track the next pose when the rate-limited box
+    /// holds it, else hold the platform and move the anchors towards a configuration
+    /// that does.
+    fn step(&mut self, j: usize) -> Flow {
+        let st = self.conditions(j);
+        let mut evals = 0u64;
+        if self.estop.is_none() && self.track(&st, &mut evals) {
             return Flow::Tracked;
         }
-        // Emergency stop: (re)compute the target when entering or when the failure changed
-        // which anchors may move.
-        if self.estop.is_none() || newly_failed {
-            match nearest_containing(&mut self.ev, &reach, &load, &self.cfg, &mut evals) {
+        self.hold(&st, evals)
+    }
+
+    /// Moves to the best configuration of the rate box when one holds the pose.
+    fn track(&mut self, st: &Step, evals: &mut u64) -> bool {
+        let theta = self.theta.clone();
+        let reach = Reach {
+            theta: &theta,
+            free: &st.free,
+            w: st.w,
+        };
+        let Some((x, o)) = best_in_box(&mut self.ev, &reach, &st.load, &self.cfg, evals) else {
+            return false;
+        };
+        self.theta = x;
+        let r = self
+            .ev
+            .eval(&self.theta, &st.load)
+            .expect("optimum is feasible");
+        let path_t = self.times[st.j];
+        self.push(RowState {
+            path_t,
+            pos: st.load.q,
+            status: StepStatus::Tracking,
+            res: Some((&r, o)),
+            force: st.load.force,
+            ..self.held_row(st, *evals)
+        });
+        self.held = st.load.q;
+        self.held_t = path_t;
+        self.clock = st.clock;
+        true
+    }
+
+    /// Emergency stop: the platform holds while the free anchors move at the rate limit
+    /// towards the nearest configuration that holds the pose (recomputed when entering
+    /// and when a failure changes which anchors may move).
+    fn hold(&mut self, st: &Step, mut evals: u64) -> Flow {
+        if self.estop.is_none() || st.newly_failed {
+            let theta = self.theta.clone();
+            let reach = Reach {
+                theta: &theta,
+                free: &st.free,
+                w: st.w,
+            };
+            match nearest_containing(&mut self.ev, &reach, &st.load, &self.cfg, &mut evals) {
                 Some(tg) => self.estop = Some(tg),
                 None => {
                     self.push(RowState {
                         status: StepStatus::Infeasible,
-                        evals,
-                        ..row
+                        ..self.held_row(st, evals)
                     });
-                    return Flow::Stop(format!(
-                        "at t = {clock_new} s no anchor configuration on the rail{} holds the pose ({:.4}, {:.4}) \
-                         with tensions in [{}, {}] N: recovery is impossible",
-                        match failed {
-                            Some(i) => format!(" (cable {} failed, its anchor fixed)", i + 1),
-                            None => String::new(),
-                        },
-                        load.q[0],
-                        load.q[1],
-                        spec.cable.tau_min,
-                        spec.cable.tau_max
-                    ));
+                    return Flow::Stop(self.unrecoverable(st));
                 }
             }
         }
         let target = self.estop.clone().expect("target set above");
-        move_toward(&mut self.theta, &target, &free, w);
+        move_toward(&mut self.theta, &target, &st.free, st.w);
         evals += 1;
-        let recovered = self.theta == target || self.ev.eval(&self.theta, &load).is_some();
-        self.push(RowState { evals, ..row });
+        let recovered = self.theta == target || self.ev.eval(&self.theta, &st.load).is_some();
+        self.push(self.held_row(st, evals));
         if recovered {
             self.estop = None;
         }
-        self.clock = clock_new;
+        self.clock = st.clock;
         Flow::Held
     }
+
+    fn unrecoverable(&self, st: &Step) -> String {
+        let q = st.load.q;
+        format!(
+            "at t = {} s no anchor configuration on the rail{} holds the pose ({:.4}, {:.4}) \
+             with tensions in [{}, {}] N: recovery is impossible",
+            st.clock,
+            match st.load.failed {
+                Some(i) => format!(" (cable {} failed, its anchor fixed)", i + 1),
+                None => String::new(),
+            },
+            q[0],
+            q[1],
+            self.spec.cable.tau_min,
+            self.spec.cable.tau_max
+        )
+    }
+}
+
+/// The conditions of one planning step.
+struct Step {
+    /// The path index aimed at.
+    j: usize,
+    /// The clock at the end of the step.
+    clock: f64,
+    /// How far each anchor may move in the step (degrees).
+    w: f64,
+    /// The failure starts with this step.
+    newly_failed: bool,
+    free: Vec<usize>,
+    load: Load,
 }
 
 /// Plans the whole trajectory of a validated spec.
