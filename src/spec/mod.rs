@@ -88,6 +88,25 @@ impl std::fmt::Display for FieldError {
     }
 }
 
+/// SHA-256 (hex, 16 chars) of a spec table without `[[plots]]` and `[optimize]`, which do
+/// not change results; comments and formatting do not matter.
+pub fn hash_table(table: &toml::Table) -> String {
+    use sha2::{Digest, Sha256};
+    let mut t = table.clone();
+    t.remove("plots");
+    t.remove("optimize");
+    let canon = toml::to_string(&t).unwrap_or_default();
+    let h = Sha256::digest(canon.as_bytes());
+    h.iter().take(8).map(|b| format!("{b:02x}")).collect()
+}
+
+/// The sweep spec hash of spec text without validating it (e.g. a lake's `spec.toml`):
+/// readers of a lake use it without depending on the sweep.
+pub fn hash_text(text: &str) -> Result<String, String> {
+    let t: toml::Table = toml::from_str(text).map_err(|e| e.message().trim().to_string())?;
+    Ok(hash_table(&t))
+}
+
 /// Reads a spec file; the error names the file.
 pub fn read_text(path: &std::path::Path) -> Result<String, SpecError> {
     std::fs::read_to_string(path).map_err(|e| SpecError::Read {

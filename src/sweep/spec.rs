@@ -5,7 +5,7 @@
 //! the other spec kinds (robot, `[cable]`, rails, grid axes, failure modes, policy names)
 //! and the error type come from [`crate::spec`].
 pub use crate::spec::blocks::Rail;
-pub use crate::spec::{SpecError, Swept, range_len};
+pub use crate::spec::{SpecError, Swept, hash_text, range_len};
 
 use crate::model::{
     Cable, CableDef, Failure, Kind, ModelError, Options, Robot, RobotDef, StiffnessForm,
@@ -15,9 +15,8 @@ use crate::spec::blocks::{
     self, CableEntry, CableProps, Coords, POLICIES, RawAttach, RawAxis, RawRail, RawRobot,
     STIFFNESS_FORMS,
 };
-use crate::spec::{FieldError, Source, one_of};
+use crate::spec::{FieldError, Source, hash_table, one_of};
 use serde::Deserialize;
-use sha2::{Digest, Sha256};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
@@ -741,21 +740,6 @@ impl Spec {
             ),
         })
     }
-}
-
-fn hash_table(table: &toml::Table) -> String {
-    let mut t = table.clone();
-    t.remove("plots");
-    t.remove("optimize");
-    let canon = toml::to_string(&t).unwrap_or_default();
-    let h = Sha256::digest(canon.as_bytes());
-    h.iter().take(8).map(|b| format!("{b:02x}")).collect()
-}
-
-/// [`Spec::hash`] of spec text without validating it (e.g. a lake's `spec.toml`).
-pub fn hash_text(text: &str) -> Result<String, String> {
-    let t: toml::Table = toml::from_str(text).map_err(|e| e.message().trim().to_string())?;
-    Ok(hash_table(&t))
 }
 
 /// One concrete job: anchor positions, orientation, wrench and failure. Independent of
