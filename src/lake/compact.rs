@@ -3,8 +3,9 @@
 //! Naming is the manifest. A sweep writes one `part-bNNNNNNNN.parquet` per batch; a
 //! compacted file holding the contiguous batches A..=B is `part-bAAAAAAAA-bBBBBBBBB.parquet`
 //! (sorting by name keeps job-id order). A file is *superseded* when another file's batch
-//! span strictly contains its own; [`effective`] drops superseded files, and every lake
-//! reader (resume's done-job scan, `status`, queries) lists files through it.
+//! span strictly contains its own; [`super::list_parts`] drops superseded files, and every
+//! lake reader (resume's done-job scan, `status`, queries, exports, plots) lists files
+//! through it.
 //!
 //! One compaction: (1) write the merged file under a dot temp name (`.compact-…`, never
 //! listed), fsync it and check its row count; (2) rename it to its final name and fsync
@@ -86,28 +87,9 @@ pub fn split_superseded(files: Vec<PathBuf>) -> (Vec<PathBuf>, Vec<PathBuf>) {
     (keep, drop)
 }
 
-/// The files of `files` that readers use: [`split_superseded`]'s first list.
-pub fn effective(files: Vec<PathBuf>) -> Vec<PathBuf> {
-    split_superseded(files).0
-}
-
-/// Every `*.parquet` file of a folder (superseded ones too), sorted; none if it is missing.
+/// Every part file of a folder, superseded ones too, sorted by name.
 pub fn all_parts(dir: &Path) -> Result<Vec<PathBuf>, LakeError> {
-    let rd = match fs::read_dir(dir) {
-        Ok(rd) => rd,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(io(dir, e)),
-    };
-    let mut out = Vec::new();
-    for e in rd {
-        let e = e.map_err(|e| io(dir, e))?;
-        let name = e.file_name().to_string_lossy().into_owned();
-        if !name.starts_with('.') && name.ends_with(".parquet") {
-            out.push(e.path());
-        }
-    }
-    out.sort();
-    Ok(out)
+    Ok(super::list_parts(dir)?.all())
 }
 
 /// Leftover compaction temp files of a folder (a compaction killed before its rename).
@@ -226,7 +208,8 @@ pub fn compact(lake: &LakeDir, opts: &CompactOptions) -> Result<CompactReport, L
         stop_after,
         &mut renames,
     )?;
-    let committed: Vec<(u64, u64)> = effective(all_parts(&lake.jobs_dir())?)
+    let committed: Vec<(u64, u64)> = lake
+        .jobs_parts()?
         .iter()
         .filter_map(|p| batch_span(p))
         .collect();
@@ -449,7 +432,10 @@ fn compact_table(
         fs::remove_file(&t).map_err(|e| io(&t, e))?;
         rep.removed_temps += 1;
     }
-    let (files, superseded) = split_superseded(all_parts(dir)?);
+    let super::PartListing {
+        effective: files,
+        superseded,
+    } = super::list_parts(dir)?;
     for s in &superseded {
         fs::remove_file(s).map_err(|e| io(s, e))?;
         rep.removed_superseded += 1;

@@ -286,25 +286,13 @@ impl LakeDir {
             || !self.parts(&self.jobs_dir()).unwrap_or_default().is_empty()
             || !self.parts(&self.poses_dir()).unwrap_or_default().is_empty()
     }
-    /// The `*.parquet` files of a folder (not dot files), sorted by name, without files
-    /// superseded by a compacted one (see [`compact`]); none if the folder is missing.
+    /// The part files readers use: the `*.parquet` files of a folder (not dot files),
+    /// sorted by name, without files superseded by a compacted one (an interrupted
+    /// `cdpr compact`, see [`compact`]); none if the folder is missing. Every reader of the
+    /// lake (resume, `status`, `compact`, queries, exports, plots) lists files through
+    /// this function or [`list_parts`].
     pub fn parts(&self, dir: &Path) -> Result<Vec<PathBuf>, LakeError> {
-        let rd = match fs::read_dir(dir) {
-            Ok(rd) => rd,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-            Err(e) => return Err(io_err(dir)(e)),
-        };
-        let mut out = Vec::new();
-        for e in rd {
-            let e = e.map_err(io_err(dir))?;
-            let name = e.file_name().to_string_lossy().into_owned();
-            if !name.starts_with('.') && name.ends_with(".parquet") {
-                out.push(e.path());
-            }
-        }
-        out.sort();
-        // Files superseded by a compacted file (an interrupted `cdpr compact`) are not read.
-        Ok(compact::effective(out))
+        Ok(list_parts(dir)?.effective)
     }
     /// The jobs part files.
     pub fn jobs_parts(&self) -> Result<Vec<PathBuf>, LakeError> {
@@ -382,6 +370,61 @@ impl LakeDir {
         }
         Ok(top)
     }
+}
+
+/// The part files of a folder, split into those readers use and those superseded.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PartListing {
+    /// Files to read, sorted by name.
+    pub effective: Vec<PathBuf>,
+    /// Files superseded by a compacted file (left by an interrupted compaction; ignored).
+    pub superseded: Vec<PathBuf>,
+}
+
+impl PartListing {
+    /// Every part file, superseded ones too, sorted by name.
+    pub fn all(&self) -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = self
+            .effective
+            .iter()
+            .chain(&self.superseded)
+            .cloned()
+            .collect();
+        v.sort();
+        v
+    }
+}
+
+/// Lists the part files of a folder: every regular `*.parquet` file that is not a dot
+/// file (temp files are dot files), sorted by name and split by [`compact::split_superseded`].
+/// A missing folder (or a path that is not a folder) has no part files.
+pub fn list_parts(dir: &Path) -> Result<PartListing, LakeError> {
+    let rd = match fs::read_dir(dir) {
+        Ok(rd) => rd,
+        Err(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+            ) =>
+        {
+            return Ok(PartListing::default());
+        }
+        Err(e) => return Err(io_err(dir)(e)),
+    };
+    let mut all = Vec::new();
+    for e in rd {
+        let e = e.map_err(io_err(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !name.starts_with('.') && name.ends_with(".parquet") && e.path().is_file() {
+            all.push(e.path());
+        }
+    }
+    all.sort();
+    let (effective, superseded) = compact::split_superseded(all);
+    Ok(PartListing {
+        effective,
+        superseded,
+    })
 }
 
 /// `part-b{batch:08}.parquet`.

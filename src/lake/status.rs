@@ -219,10 +219,14 @@ fn read_status_once(root: &Path, tasks: Option<u64>) -> Result<LakeStatus, Statu
     let hash = spec.hash();
     let record = SlurmRecord::read(&lake)?;
 
-    let all_jobs = compact::all_parts(&lake.jobs_dir())?;
-    let (files, superseded) = compact::split_superseded(all_jobs);
-    let poses_all = compact::all_parts(&lake.poses_dir())?;
-    let (poses_files, poses_superseded) = compact::split_superseded(poses_all);
+    let super::PartListing {
+        effective: files,
+        superseded,
+    } = super::list_parts(&lake.jobs_dir())?;
+    let super::PartListing {
+        effective: poses_files,
+        superseded: poses_superseded,
+    } = super::list_parts(&lake.poses_dir())?;
     let temp_files = [lake.jobs_dir(), lake.poses_dir()]
         .iter()
         .map(|d| {

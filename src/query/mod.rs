@@ -94,6 +94,9 @@ pub enum QueryError {
     /// A failure of the arrow-rs Parquet reader.
     #[error("reading {path}: {msg}")]
     Parquet { path: String, msg: String },
+    /// A failure of the lake layer (listing or reading part files).
+    #[error(transparent)]
+    Lake(#[from] crate::lake::LakeError),
     /// An I/O failure, with the path involved.
     #[error("{path}: {source}")]
     Io {
@@ -154,34 +157,11 @@ impl Lake {
             .unwrap_or_else(|| self.dir.display().to_string())
     }
 
-    /// The table's Parquet files in name order, skipping hidden and temporary files.
-    /// Empty when the table's folder does not exist.
+    /// The table's part files in name order, as every lake reader lists them
+    /// ([`crate::lake::list_parts`]): no temp files, no files superseded by a compacted
+    /// one. Empty when the table's folder does not exist.
     pub fn files(&self, table: Table) -> Result<Vec<PathBuf>> {
-        let d = self.dir.join(table.name());
-        let rd = match std::fs::read_dir(&d) {
-            Ok(rd) => rd,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-            Err(e) if e.kind() == std::io::ErrorKind::NotADirectory => return Ok(Vec::new()),
-            Err(source) => {
-                return Err(QueryError::Io {
-                    path: d.display().to_string(),
-                    source,
-                });
-            }
-        };
-        let mut files = Vec::new();
-        for entry in rd {
-            let entry = entry.map_err(|source| QueryError::Io {
-                path: d.display().to_string(),
-                source,
-            })?;
-            let name = entry.file_name().to_string_lossy().into_owned();
-            if !name.starts_with('.') && name.ends_with(".parquet") && entry.path().is_file() {
-                files.push(entry.path());
-            }
-        }
-        files.sort();
-        Ok(files)
+        Ok(crate::lake::list_parts(&self.dir.join(table.name()))?.effective)
     }
 
     /// Whether the lake has the table.
