@@ -236,3 +236,62 @@ fn every_reader_sees_each_job_once_at_every_stage_of_a_compaction() {
         );
     }
 }
+
+/// `cdpr query --sql` registers the tables the lake has: `poses` as a column alias works
+/// on a lake without poses, and a missing table is named by polars' planner together
+/// with the tables the lake has.
+#[test]
+fn sql_sees_exactly_the_tables_the_lake_has() {
+    let dir = tempfile::tempdir().unwrap();
+    let no_poses = common::sweep(
+        dir.path(),
+        &common::CIRCLE_SPEC.replace("poses = true", "poses = false"),
+    );
+    assert!(!no_poses.join("poses").exists());
+    let l = no_poses.to_str().unwrap();
+    let out = ok(&[
+        "query",
+        l,
+        "--format",
+        "csv",
+        "--sql",
+        "SELECT SUM(grid_points) AS poses FROM jobs",
+    ]);
+    // 14 jobs of a 41 x 41 grid (x and y from -1 to 1 step 0.05); exact integers.
+    assert_eq!(
+        out.lines().nth(1),
+        Some((14 * 41 * 41).to_string().as_str()),
+        "{out}"
+    );
+    let err = common::fails(&["query", l, "--sql", "SELECT COUNT(*) FROM poses"]);
+    assert!(
+        err.contains("'poses'") && err.contains("not found"),
+        "polars' planner error: {err}"
+    );
+    assert!(
+        err.contains("has the tables: jobs (no poses table"),
+        "{err}"
+    );
+    let err = common::fails(&["query", l, "--sql", "SELECT * FROM jbos"]);
+    assert!(
+        err.contains("'jbos'") && err.contains("tables: jobs"),
+        "{err}"
+    );
+
+    // With poses, both tables are there.
+    let other = tempfile::tempdir().unwrap();
+    let with_poses = common::sweep(other.path(), common::CIRCLE_SPEC);
+    let out = ok(&[
+        "query",
+        with_poses.to_str().unwrap(),
+        "--format",
+        "csv",
+        "--sql",
+        "SELECT COUNT(*) AS n FROM poses",
+    ]);
+    assert_eq!(
+        out.lines().nth(1),
+        Some((14 * 41 * 41).to_string().as_str()),
+        "{out}"
+    );
+}

@@ -82,6 +82,14 @@ pub enum QueryError {
     /// A table that the lake does not have.
     #[error("unknown table `{name}`; the lake has the tables: {available}")]
     UnknownTable { name: String, available: String },
+    /// An SQL query names a table the lake does not have (polars' planner message).
+    #[error("{message}; the lake {lake} has the tables: {available}{hint}")]
+    SqlTable {
+        message: String,
+        lake: String,
+        available: String,
+        hint: String,
+    },
     /// A `--where` expression that polars SQL cannot parse.
     #[error("cannot parse the filter `{expr}` as an SQL WHERE expression: {msg}")]
     BadWhere { expr: String, msg: String },
@@ -169,13 +177,19 @@ impl Lake {
         Ok(!self.files(table)?.is_empty())
     }
 
+    /// The tables the lake has (jobs always: [`Lake::open`] checks it).
+    pub fn tables(&self) -> Result<Vec<Table>> {
+        let mut t = vec![Table::Jobs];
+        if self.has(Table::Poses)? {
+            t.push(Table::Poses);
+        }
+        Ok(t)
+    }
+
     /// The tables the lake has, comma-separated (for error messages).
     pub fn available_tables(&self) -> String {
-        let mut t = vec!["jobs"];
-        if self.has(Table::Poses).unwrap_or(false) {
-            t.push("poses");
-        }
-        t.join(", ")
+        let t = self.tables().unwrap_or_else(|_| vec![Table::Jobs]);
+        t.iter().map(|t| t.name()).collect::<Vec<_>>().join(", ")
     }
 
     /// A lazy scan of the table's files (nothing is read until collected).
@@ -471,56 +485,33 @@ fn id_filter(ids: &[u64]) -> Expr {
     )
 }
 
-/// Whether `sql` names `table` as a word (outside quotes).
-fn mentions(sql: &str, table: &str) -> bool {
-    let mut in_quote = false;
-    let mut word = String::new();
-    let mut hit = false;
-    for ch in sql.chars().chain(std::iter::once(' ')) {
-        if ch == '\'' {
-            in_quote = !in_quote;
-            word.clear();
-            continue;
-        }
-        if in_quote {
-            continue;
-        }
-        if ch.is_alphanumeric() || ch == '_' || ch == '"' {
-            if ch != '"' {
-                word.push(ch);
-            }
-        } else {
-            if word.eq_ignore_ascii_case(table) {
-                hit = true;
-            }
-            word.clear();
-        }
-    }
-    hit
-}
-
-/// Runs an SQL query over the lake's `jobs` and `poses` tables (polars SQL). The poses
-/// table is registered only when the query names it.
+/// Runs an SQL query over the lake's tables (polars SQL). Every table the lake has is
+/// registered; the scans are lazy, so a table is read only when the query uses it. A
+/// table the lake lacks is reported from polars' own planner error, with the tables the
+/// lake has.
 pub fn sql(lake: &Lake, query: &str) -> Result<DataFrame> {
     let mut ctx = polars::sql::SQLContext::new();
-    ctx.register("jobs", lake.scan(Table::Jobs)?);
-    if mentions(query, "poses") {
-        ctx.register("poses", lake.scan(Table::Poses)?);
+    for table in lake.tables()? {
+        ctx.register(table.name(), lake.scan(table)?);
     }
     let lf = ctx.execute(query).map_err(|e| map_sql_error(lake, e))?;
     lf.collect().map_err(|e| map_sql_error(lake, e))
 }
 
+/// Adds the lake's tables to a planner error about a missing relation.
 fn map_sql_error(lake: &Lake, e: PolarsError) -> QueryError {
     let msg = e.to_string();
-    // polars: "relation 'foo' was not found"
-    if let Some(rest) = msg.split("relation '").nth(1)
-        && let Some(name) = rest.split('\'').next()
-        && msg.contains("not found")
-    {
-        return QueryError::UnknownTable {
-            name: name.to_string(),
+    if msg.contains("relation") && msg.contains("not found") {
+        let no_poses = !lake.has(Table::Poses).unwrap_or(false);
+        return QueryError::SqlTable {
+            message: msg,
+            lake: lake.dir.display().to_string(),
             available: lake.available_tables(),
+            hint: if no_poses {
+                " (no poses table: the sweep ran without `[output] poses = true`)".into()
+            } else {
+                String::new()
+            },
         };
     }
     QueryError::Polars(e)
@@ -639,24 +630,21 @@ mod tests {
             .into_no_null_iter()
             .collect();
         assert_eq!(best, vec![4.0, 2.0]);
+        // A column alias that is also a table name is just an alias.
+        let df = sql(&lake, "SELECT SUM(area) AS poses FROM jobs").unwrap();
+        assert_eq!(
+            df.column("poses").unwrap().f64().unwrap().get(0),
+            Some(10.5)
+        );
+        // A table the lake lacks: polars' planner error, plus the tables there are.
         let e = sql(&lake, "SELECT * FROM poses").unwrap_err().to_string();
-        assert!(e.contains("no poses table"), "{e}");
+        assert!(e.contains("'poses'") && e.contains("not found"), "{e}");
+        assert!(e.contains("has the tables: jobs (no poses table"), "{e}");
         let e = sql(&lake, "SELECT * FROM jbos").unwrap_err().to_string();
         assert!(
-            e.contains("unknown table `jbos`") && e.contains("jobs"),
+            e.contains("'jbos'") && e.contains("not found") && e.contains("tables: jobs"),
             "{e}"
         );
-    }
-
-    #[test]
-    fn mentions_ignores_strings_and_parts_of_words() {
-        assert!(mentions("select * from poses p", "poses"));
-        assert!(mentions("SELECT * FROM \"poses\"", "poses"));
-        assert!(!mentions(
-            "select * from jobs where failure = 'poses'",
-            "poses"
-        ));
-        assert!(!mentions("select n_poses from jobs", "poses"));
     }
 
     #[test]
