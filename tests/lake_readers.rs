@@ -295,3 +295,129 @@ fn sql_sees_exactly_the_tables_the_lake_has() {
         "{out}"
     );
 }
+
+/// Cuts a file to half its length (a disk fault, or a crash where rename is not atomic).
+fn truncate_half(path: &Path) {
+    let len = std::fs::metadata(path).unwrap().len();
+    assert!(len > 100, "{} is {len} bytes", path.display());
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .unwrap()
+        .set_len(len / 2)
+        .unwrap();
+}
+
+/// A truncated jobs part and a truncated poses part: `status` counts their jobs as missing
+/// and names the files, queries, exports and plots name them and say how to repair, and a
+/// resumed sweep moves them into `<lake>/quarantine/` and recomputes their batches.
+#[test]
+fn truncated_parts_are_named_counted_missing_and_recomputed_on_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let lake = common::sweep(dir.path(), &four_batch_spec());
+    let l = lake.to_str().unwrap();
+    let jobs_before = ok(&["export", l, "--csv", "-"]);
+    let poses_before = ok(&["export", l, "--table", "poses", "--csv", "-"]);
+    let bad_jobs = lake.join("jobs/part-b00000001.parquet");
+    let bad_poses = lake.join("poses/part-b00000002.parquet");
+    truncate_half(&bad_jobs);
+    truncate_half(&bad_poses);
+
+    // status: batch 1 (jobs file unreadable) and batch 2 (its poses unreadable) are missing.
+    let st: serde_json::Value = serde_json::from_str(&ok(&["status", l, "--json"])).unwrap();
+    assert_eq!(st["jobs_done"], 2, "{st}");
+    assert_eq!(st["complete"], false, "{st}");
+    let unreadable: Vec<&str> = st["unreadable"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|u| u["path"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        unreadable,
+        [bad_jobs.to_str().unwrap(), bad_poses.to_str().unwrap()],
+        "{st}"
+    );
+    assert_eq!(
+        st["orphaned"][0].as_str(),
+        lake.join("jobs/part-b00000002.parquet").to_str(),
+        "{st}"
+    );
+    let text = ok(&["status", l]);
+    assert!(text.contains("jobs        2 / 4 done"), "{text}");
+    for f in [&bad_jobs, &bad_poses] {
+        assert!(
+            text.contains(&format!("unreadable  {}", f.display())),
+            "{text}"
+        );
+    }
+    assert!(text.contains("rerun the sweep"), "{text}");
+
+    // Readers name the file and the repair.
+    let png = dir.path().join("m.png");
+    for (args, file) in [
+        (vec!["query", l], &bad_jobs),
+        (
+            vec!["query", l, "--sql", "SELECT COUNT(*) FROM jobs"],
+            &bad_jobs,
+        ),
+        (vec!["query", l, "--table", "poses"], &bad_poses),
+        (vec!["export", l, "--csv", "-"], &bad_jobs),
+        (
+            vec!["export", l, "--table", "poses", "--csv", "-"],
+            &bad_poses,
+        ),
+        (
+            // The plot reads the jobs table first.
+            vec!["plot", "map", l, "--job", "3", "-o", png.to_str().unwrap()],
+            &bad_jobs,
+        ),
+    ] {
+        let err = common::fails(&args);
+        assert!(
+            err.contains(file.to_str().unwrap()) && err.contains("rerun the sweep"),
+            "{args:?}: {err}"
+        );
+    }
+    assert!(!png.exists(), "no plot from a broken lake");
+
+    // Resume: both files (and the jobs file of the broken poses batch) are moved aside,
+    // batches 1 and 2 are recomputed, and the lake is whole again.
+    let o = common::cdpr()
+        .args(["sweep", dir.path().join("rect.toml").to_str().unwrap()])
+        .args(["--out", dir.path().join("lake").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{err}");
+    let q = lake.join("quarantine");
+    assert!(
+        err.contains(&format!(
+            "3 unreadable part file(s) moved into {}",
+            q.display()
+        )),
+        "{err}"
+    );
+    assert!(out.contains("2 computed, 2 already in the lake"), "{out}");
+    assert_eq!(
+        names(&q.join("jobs")),
+        ["part-b00000001.parquet", "part-b00000002.parquet"]
+    );
+    assert_eq!(names(&q.join("poses")), ["part-b00000002.parquet"]);
+    let st: serde_json::Value = serde_json::from_str(&ok(&["status", l, "--json"])).unwrap();
+    assert_eq!(st["jobs_done"], 4, "{st}");
+    assert_eq!(st["unreadable"].as_array().map(Vec::len), Some(0), "{st}");
+    assert_eq!(
+        ok(&["export", l, "--csv", "-"]),
+        jobs_before,
+        "jobs recomputed"
+    );
+    assert_eq!(
+        ok(&["export", l, "--table", "poses", "--csv", "-"]),
+        poses_before,
+        "poses recomputed"
+    );
+}

@@ -1,7 +1,7 @@
 //! `cdpr compact`: merge a lake's small part files into few large ones, atomically.
+use super::status::read_lake_status;
 use crate::lake::LakeDir;
 use crate::lake::compact::{CompactOptions, TableReport, compact as run_compact};
-use crate::lake::status::read_status;
 use anyhow::{Result, bail};
 use clap::Args;
 use std::path::PathBuf;
@@ -57,7 +57,7 @@ pub fn compact(args: CompactArgs) -> Result<()> {
         bail!("--*-rows-per-file and --*-row-group must be >= 1");
     }
     // Validates the lake first: spec, hashes, no duplicate job.
-    let before = read_status(&args.lake, None)?;
+    let before = read_lake_status(&args.lake, None)?;
     let lake = LakeDir {
         root: args.lake.clone(),
     };
@@ -68,7 +68,7 @@ pub fn compact(args: CompactArgs) -> Result<()> {
         poses_row_group_rows: args.poses_row_group,
     };
     let rep = run_compact(&lake, &opts)?;
-    let after = read_status(&args.lake, None)?;
+    let after = read_lake_status(&args.lake, None)?;
     if after.jobs_done != before.jobs_done {
         bail!(
             "internal error: {} jobs before compaction, {} after",

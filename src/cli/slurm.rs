@@ -1,8 +1,9 @@
 //! `cdpr slurm`: write (and submit) an sbatch job array that runs one sweep, one shard per
 //! task, into one shared lake; `--resubmit-missing` reruns only unfinished shards.
-use crate::lake::status::{SlurmRecord, read_status};
+use super::status::read_lake_status;
+use crate::lake::hash_text;
+use crate::lake::status::SlurmRecord;
 use crate::lake::{self, LakeDir};
-use crate::sweep::spec::hash_text;
 use crate::sweep::{Plan, Spec};
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -392,7 +393,7 @@ fn resubmit_array(
     name: &str,
 ) -> Result<Option<String>> {
     Ok(if args.resubmit_missing {
-        let st = read_status(&lake.root, Some(tasks))?;
+        let st = read_lake_status(&lake.root, Some(tasks))?;
         let todo = st.unfinished();
         if todo.is_empty() {
             println!(

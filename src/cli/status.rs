@@ -1,11 +1,12 @@
 //! `cdpr status`: progress of a sweep's lake, per shard and overall, with throughput.
 use super::slurm::queue_states;
 use crate::lake::LakeDir;
-use crate::lake::status::{LakeStatus, ShardsFrom, SlurmRecord, read_status};
-use anyhow::Result;
+use crate::lake::status::{LakeStatus, ShardsFrom, SlurmRecord, SweepFacts, read_status};
+use crate::sweep::{Plan, Spec};
+use anyhow::{Context, Result};
 use clap::Args;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `cdpr status`.
 #[derive(Debug, Args)]
@@ -18,6 +19,27 @@ pub struct StatusArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The facts `status` needs of a sweep, from its plan.
+pub fn sweep_facts(plan: &Plan) -> SweepFacts {
+    let spec = plan.spec();
+    SweepFacts {
+        name: spec.name.clone(),
+        spec_hash: spec.hash(),
+        n_jobs: plan.n_jobs(),
+        batch_jobs: plan.batch_jobs(),
+        poses_per_job: spec.grid.points(),
+    }
+}
+
+/// [`read_status`] of the lake folder `root`, with the facts of the spec it holds
+/// (`spec.toml`, or `slurm/spec.toml` before any task started).
+pub fn read_lake_status(root: &Path, tasks: Option<u64>) -> Result<LakeStatus> {
+    let spec_path = crate::lake::status::spec_file(root)?;
+    let spec = Spec::from_file(&spec_path)?;
+    let plan = Plan::new(&spec).with_context(|| format!("planning {}", spec_path.display()))?;
+    Ok(read_status(root, &sweep_facts(&plan), tasks)?)
 }
 
 fn secs(s: f64) -> String {
@@ -106,6 +128,25 @@ pub fn print_status(st: &LakeStatus, queue: Option<&BTreeMap<u64, Vec<String>>>)
             st.lake.display()
         );
     }
+    for u in &st.unreadable {
+        println!(
+            "unreadable  {} ({}); its jobs count as missing",
+            u.path.display(),
+            u.reason
+        );
+    }
+    for o in &st.orphaned {
+        println!(
+            "unreadable  {}: its poses file is unreadable; its jobs count as missing",
+            o.display()
+        );
+    }
+    if !st.unreadable.is_empty() || !st.orphaned.is_empty() {
+        println!(
+            "repair      rerun the sweep (`cdpr sweep SPEC --out OUT`, or `cdpr slurm --resubmit-missing`): it moves these files into {} and recomputes their batches",
+            st.lake.join(crate::lake::QUARANTINE_DIR).display()
+        );
+    }
     if st.temp_files > 0 {
         println!(
             "note        {} temp files of killed writers are ignored (a resumed task or `cdpr compact` removes them)",
@@ -147,7 +188,7 @@ pub fn print_status(st: &LakeStatus, queue: Option<&BTreeMap<u64, Vec<String>>>)
 
 /// Handler of `cdpr status`.
 pub fn status(args: StatusArgs) -> Result<()> {
-    let st = read_status(&args.lake, args.tasks)?;
+    let st = read_lake_status(&args.lake, args.tasks)?;
     let lake = LakeDir {
         root: args.lake.clone(),
     };

@@ -242,6 +242,16 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     } else {
         pool.install(|| run::run(&plan, &cfg, &NoProgress))?
     };
+    if !outcome.quarantined.is_empty() {
+        eprintln!(
+            "warning: {} unreadable part file(s) moved into {} and their batches recomputed (a shard's batches are recomputed when that shard reruns):",
+            outcome.quarantined.len(),
+            outcome.lake.quarantine_dir().display()
+        );
+        for (from, to) in &outcome.quarantined {
+            eprintln!("  {} -> {}", from.display(), to.display());
+        }
+    }
     let figures = draw_plots(&plan, &cfg, &outcome)?;
     if args.quiet {
         return Ok(());

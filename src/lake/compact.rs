@@ -261,9 +261,7 @@ fn read_input(path: &Path, span: (u64, u64)) -> Result<Input, LakeError> {
     })
 }
 
-fn get<'a>(meta: &'a [(String, String)], key: &str) -> Option<&'a str> {
-    meta.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
-}
+use super::meta_value as get;
 
 /// The merged file's metadata: keys equal in all inputs are kept; `cdpr.batch` becomes
 /// the span `A-B`, `cdpr.shard` `*/N` (N of the inputs), `cdpr.elapsed_s` and

@@ -39,6 +39,46 @@ pub const META_ELAPSED: &str = "cdpr.elapsed_s";
 /// Metadata key of the number of poses the batch evaluated.
 pub const META_POSES: &str = "cdpr.poses";
 
+/// The spec hash written to `cdpr.spec_hash`: the first 8 bytes (hex) of the SHA-256 of
+/// the spec table re-serialised, without `[[plots]]` and `[optimize]` (they do not change
+/// what is computed). Equal for equal specs whatever their formatting and comments.
+pub fn spec_hash(table: &toml::Table) -> String {
+    use sha2::{Digest, Sha256};
+    let mut t = table.clone();
+    t.remove("plots");
+    t.remove("optimize");
+    let canon = toml::to_string(&t).unwrap_or_default();
+    let h = Sha256::digest(canon.as_bytes());
+    h.iter().take(8).map(|b| format!("{b:02x}")).collect()
+}
+
+/// [`spec_hash`] of spec text without validating it (e.g. a lake's `spec.toml`).
+pub fn hash_text(text: &str) -> Result<String, String> {
+    let t: toml::Table = toml::from_str(text).map_err(|e| e.message().trim().to_string())?;
+    Ok(spec_hash(&t))
+}
+
+/// The key-value metadata every cdpr file starts with: `cdpr.version`, `cdpr.schema`
+/// (e.g. `jobs.v1`) and, when given, `cdpr.spec_hash`.
+pub fn base_metadata(schema_id: &str, spec_hash: Option<&str>) -> Vec<(String, String)> {
+    let mut m = vec![
+        (
+            META_VERSION.to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        (META_SCHEMA.to_string(), schema_id.to_string()),
+    ];
+    if let Some(h) = spec_hash {
+        m.push((META_SPEC_HASH.to_string(), h.to_string()));
+    }
+    m
+}
+
+/// The value of `key` in key-value metadata.
+pub fn meta_value<'a>(meta: &'a [(String, String)], key: &str) -> Option<&'a str> {
+    meta.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+}
+
 /// I/O and format errors of the lake; each names the file.
 #[derive(Debug, Error)]
 pub enum LakeError {
@@ -273,7 +313,7 @@ impl LakeDir {
     pub fn spec_hash(&self) -> Result<Option<String>, LakeError> {
         let p = self.spec_path();
         match fs::read_to_string(&p) {
-            Ok(t) => crate::sweep::spec::hash_text(&t)
+            Ok(t) => hash_text(&t)
                 .map(Some)
                 .map_err(|message| LakeError::Format { path: p, message }),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
@@ -293,6 +333,54 @@ impl LakeDir {
     /// this function or [`list_parts`].
     pub fn parts(&self, dir: &Path) -> Result<Vec<PathBuf>, LakeError> {
         Ok(list_parts(dir)?.effective)
+    }
+    /// `<lake>/quarantine/`.
+    pub fn quarantine_dir(&self) -> PathBuf {
+        self.root.join(QUARANTINE_DIR)
+    }
+    /// Both tables' part files with the unreadable ones set aside (reads every footer).
+    /// A jobs file is orphaned when a poses file of its batches is unreadable and no
+    /// readable poses file holds those batches.
+    pub fn scan_parts(&self) -> Result<LakeParts, LakeError> {
+        let (mut jobs, mut unreadable) = readable_parts(&self.jobs_dir())?;
+        let (poses, bad_poses) = readable_parts(&self.poses_dir())?;
+        let lost: Vec<(u64, u64)> = bad_poses
+            .iter()
+            .filter_map(|u| compact::batch_span(&u.path))
+            .filter(|s| !span_covered(&poses.effective, *s))
+            .collect();
+        let (kept, orphaned): (Vec<PathBuf>, Vec<PathBuf>) =
+            jobs.effective.drain(..).partition(|f| {
+                compact::batch_span(f)
+                    .is_none_or(|(a, b)| !lost.iter().any(|&(c, d)| a <= d && c <= b))
+            });
+        jobs.effective = kept;
+        unreadable.extend(bad_poses);
+        Ok(LakeParts {
+            jobs,
+            poses,
+            unreadable,
+            orphaned,
+        })
+    }
+    /// Moves every unreadable part file (and every orphaned jobs file, see
+    /// [`LakeDir::scan_parts`]) into `quarantine/<table>/`, so their batches count as not
+    /// done and a resumed sweep recomputes them. Returns `(from, to)` per file moved.
+    pub fn quarantine_unreadable(&self) -> Result<Vec<(PathBuf, PathBuf)>, LakeError> {
+        let mut moved = Vec::new();
+        for from in self.scan_parts()?.to_quarantine() {
+            let table = from
+                .parent()
+                .and_then(|d| d.file_name())
+                .map(|n| n.to_os_string())
+                .unwrap_or_default();
+            let dir = self.quarantine_dir().join(table);
+            fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+            let to = free_name(&dir, from.file_name().unwrap_or_default());
+            fs::rename(&from, &to).map_err(io_err(&from))?;
+            moved.push((from, to));
+        }
+        Ok(moved)
     }
     /// The jobs part files.
     pub fn jobs_parts(&self) -> Result<Vec<PathBuf>, LakeError> {
@@ -425,6 +513,95 @@ pub fn list_parts(dir: &Path) -> Result<PartListing, LakeError> {
         effective,
         superseded,
     })
+}
+
+/// Folder of a lake (`<lake>/quarantine/<table>/`) that resume moves unreadable part
+/// files into; nothing reads it.
+pub const QUARANTINE_DIR: &str = "quarantine";
+
+/// A part file that cannot be read as Parquet: truncated by a disk fault or by a crash on
+/// a filesystem whose rename is not atomic, or not a Parquet file at all.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Unreadable {
+    pub path: PathBuf,
+    /// The Parquet reader's complaint.
+    pub reason: String,
+}
+
+/// `None` when the file's Parquet footer reads, else the reader's complaint. Failing to
+/// open the file (e.g. it vanished under a compaction) is an error, not unreadability.
+pub fn unreadable_reason(path: &Path) -> Result<Option<String>, LakeError> {
+    let f = fs::File::open(path).map_err(io_err(path))?;
+    Ok(ParquetRecordBatchReaderBuilder::try_new(f)
+        .err()
+        .map(|e| e.to_string()))
+}
+
+/// The part files of both tables as readers may use them: unreadable files set aside, the
+/// rest split into effective and superseded files.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LakeParts {
+    /// Readable jobs files, without [`LakeParts::orphaned`] ones.
+    pub jobs: PartListing,
+    /// Readable poses files.
+    pub poses: PartListing,
+    /// Part files (jobs or poses, superseded or not) that cannot be read.
+    pub unreadable: Vec<Unreadable>,
+    /// Readable jobs files whose batches' poses file is unreadable: their jobs count as
+    /// missing, so the batches are recomputed (jobs files are the commit markers).
+    pub orphaned: Vec<PathBuf>,
+}
+
+impl LakeParts {
+    /// Every file resume moves aside: the unreadable and the orphaned ones.
+    pub fn to_quarantine(&self) -> Vec<PathBuf> {
+        self.unreadable
+            .iter()
+            .map(|u| u.path.clone())
+            .chain(self.orphaned.iter().cloned())
+            .collect()
+    }
+}
+
+/// Splits a folder's part files into readable ones (listed as readers list them) and
+/// unreadable ones.
+fn readable_parts(dir: &Path) -> Result<(PartListing, Vec<Unreadable>), LakeError> {
+    let mut readable = Vec::new();
+    let mut unreadable = Vec::new();
+    for path in list_parts(dir)?.all() {
+        match unreadable_reason(&path)? {
+            None => readable.push(path),
+            Some(reason) => unreadable.push(Unreadable { path, reason }),
+        }
+    }
+    let (effective, superseded) = compact::split_superseded(readable);
+    Ok((
+        PartListing {
+            effective,
+            superseded,
+        },
+        unreadable,
+    ))
+}
+
+/// Whether span `s` lies inside one of the `files`' batch spans.
+fn span_covered(files: &[PathBuf], s: (u64, u64)) -> bool {
+    files
+        .iter()
+        .filter_map(|f| compact::batch_span(f))
+        .any(|(a, b)| a <= s.0 && s.1 <= b)
+}
+
+/// `dir/name`, or `dir/name.N` for the first N that is free.
+fn free_name(dir: &Path, name: &std::ffi::OsStr) -> PathBuf {
+    let first = dir.join(name);
+    if !first.exists() {
+        return first;
+    }
+    (1u32..)
+        .map(|n| dir.join(format!("{}.{n}", name.to_string_lossy())))
+        .find(|p| !p.exists())
+        .expect("a free name")
 }
 
 /// `part-b{batch:08}.parquet`.

@@ -1,9 +1,11 @@
 //! `cdpr status`: how far a sweep's lake is, per shard and overall, read from the lake
 //! alone (the jobs files' `job_id` column and key-value metadata), so it works while a
 //! job array writes into the lake and after it.
+//!
+//! The lake layer does not parse specs: the caller passes the facts of the sweep's plan
+//! it needs as a [`SweepFacts`] (see `cli::status::read_lake_status`).
 use super::compact::{self, META_STARTED, META_WRITTEN};
-use super::{JobSet, LakeDir, LakeError, META_ELAPSED, META_POSES, META_SHARD};
-use crate::sweep::{Plan, Spec, SpecError};
+use super::{JobSet, LakeDir, LakeError, META_ELAPSED, META_POSES, META_SHARD, Unreadable};
 use arrow::array::AsArray;
 use arrow::datatypes::UInt64Type;
 use serde::{Deserialize, Serialize};
@@ -16,8 +18,6 @@ use thiserror::Error;
 pub enum StatusError {
     #[error(transparent)]
     Lake(#[from] LakeError),
-    #[error(transparent)]
-    Spec(#[from] SpecError),
     #[error(
         "{0}: no spec.toml (and no slurm/spec.toml): not a sweep's lake folder, or no task has started yet; give the folder OUT/<name> that `cdpr sweep` or `cdpr slurm` wrote"
     )]
@@ -64,6 +64,46 @@ impl SlurmRecord {
         let text = toml::to_string(self).expect("record serialises");
         super::write_bytes_atomic(&p, text.as_bytes())
     }
+}
+
+/// What `status` needs to know of a sweep besides its lake: values from its spec and
+/// plan. Batch `b` holds the job ids `b * batch_jobs .. min((b + 1) * batch_jobs, n_jobs)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepFacts {
+    /// The sweep's name.
+    pub name: String,
+    /// The spec hash every part file must carry.
+    pub spec_hash: String,
+    /// Jobs of the whole sweep.
+    pub n_jobs: u64,
+    /// Jobs per batch (at least 1).
+    pub batch_jobs: u64,
+    /// Grid poses per job.
+    pub poses_per_job: u64,
+}
+
+impl SweepFacts {
+    /// Batches of the sweep.
+    pub fn n_batches(&self) -> u64 {
+        self.n_jobs.div_ceil(self.batch_jobs.max(1))
+    }
+    /// Job ids of batch `b`.
+    pub fn batch_range(&self, b: u64) -> std::ops::Range<u64> {
+        let s = b * self.batch_jobs;
+        s..(s + self.batch_jobs).min(self.n_jobs)
+    }
+}
+
+/// The spec file of the lake folder `root`: `spec.toml`, else `slurm/spec.toml` (written by
+/// `cdpr slurm` before any task has started).
+pub fn spec_file(root: &Path) -> Result<PathBuf, StatusError> {
+    let lake = LakeDir {
+        root: root.to_path_buf(),
+    };
+    [lake.spec_path(), root.join("slurm").join("spec.toml")]
+        .into_iter()
+        .find(|p| p.exists())
+        .ok_or_else(|| StatusError::NotALake(root.to_path_buf()))
 }
 
 /// Where the shard count came from.
@@ -138,6 +178,10 @@ pub struct LakeStatus {
     pub superseded_files: usize,
     /// Leftover temp files (killed writers or compactions; ignored).
     pub temp_files: usize,
+    /// Part files that cannot be read; their jobs count as missing.
+    pub unreadable: Vec<Unreadable>,
+    /// Readable jobs files whose poses file is unreadable; their jobs count as missing.
+    pub orphaned: Vec<PathBuf>,
 }
 
 impl LakeStatus {
@@ -182,19 +226,21 @@ impl LakeStatus {
 }
 
 fn meta_f64(meta: &[(String, String)], key: &str) -> Option<f64> {
-    meta.iter()
-        .find(|(k, _)| k == key)
-        .and_then(|(_, v)| v.parse().ok())
+    super::meta_value(meta, key).and_then(|v| v.parse().ok())
 }
 
-/// Reads the progress of the lake folder `root` (`OUT/<name>`). The shard count is
-/// `tasks` when given, else the `cdpr slurm` record, else the files' metadata, else 1.
-/// A part file that vanishes while it is read (a compaction swapping files in) makes it
-/// list the folder again.
-pub fn read_status(root: &Path, tasks: Option<u64>) -> Result<LakeStatus, StatusError> {
+/// Reads the progress of the lake folder `root` (`OUT/<name>`) of the sweep `facts`
+/// describes. The shard count is `tasks` when given, else the `cdpr slurm` record, else
+/// the files' metadata, else 1. A part file that vanishes while it is read (a compaction
+/// swapping files in) makes it list the folder again.
+pub fn read_status(
+    root: &Path,
+    facts: &SweepFacts,
+    tasks: Option<u64>,
+) -> Result<LakeStatus, StatusError> {
     let mut attempt = 0;
     loop {
-        match read_status_once(root, tasks) {
+        match read_status_once(root, facts, tasks) {
             Err(StatusError::Lake(LakeError::Io { source, .. }))
                 if source.kind() == std::io::ErrorKind::NotFound && attempt < 5 =>
             {
@@ -206,28 +252,50 @@ pub fn read_status(root: &Path, tasks: Option<u64>) -> Result<LakeStatus, Status
     }
 }
 
-fn read_status_once(root: &Path, tasks: Option<u64>) -> Result<LakeStatus, StatusError> {
+fn read_status_once(
+    root: &Path,
+    facts: &SweepFacts,
+    tasks: Option<u64>,
+) -> Result<LakeStatus, StatusError> {
     let lake = LakeDir {
         root: root.to_path_buf(),
     };
-    let spec_path = [lake.spec_path(), root.join("slurm").join("spec.toml")]
-        .into_iter()
-        .find(|p| p.exists())
-        .ok_or_else(|| StatusError::NotALake(root.to_path_buf()))?;
-    let spec = Spec::from_file(&spec_path)?;
-    let plan = Plan::new(&spec)?;
-    let hash = spec.hash();
     let record = SlurmRecord::read(&lake)?;
+    let parts = lake.scan_parts()?;
+    let tally = JobsTally::read(&parts.jobs.effective, facts)?;
+    let (shards, shards_from) = shard_count(tasks, record.as_ref(), tally.meta_shards);
+    let progress = ShardProgress::count(facts, shards, &tally);
+    Ok(LakeStatus {
+        lake: root.to_path_buf(),
+        name: facts.name.clone(),
+        spec_hash: facts.spec_hash.clone(),
+        jobs_total: facts.n_jobs,
+        jobs_done: tally.done.len(),
+        poses_per_job: facts.poses_per_job,
+        batch_jobs: facts.batch_jobs,
+        batches_total: facts.n_batches(),
+        batches_done: progress.batches_done,
+        shards,
+        shards_from,
+        missing: progress.in_state("missing"),
+        incomplete: progress.in_state("incomplete"),
+        per_shard: progress.per_shard,
+        poses_done: tally.poses_done,
+        compute_s: tally.compute_s,
+        started_unix: tally.started,
+        written_unix: tally.written,
+        jobs_files: parts.jobs.effective.len(),
+        poses_files: parts.poses.effective.len(),
+        superseded_files: parts.jobs.superseded.len() + parts.poses.superseded.len(),
+        temp_files: temp_files(&lake),
+        unreadable: parts.unreadable.clone(),
+        orphaned: parts.orphaned.clone(),
+    })
+}
 
-    let super::PartListing {
-        effective: files,
-        superseded,
-    } = super::list_parts(&lake.jobs_dir())?;
-    let super::PartListing {
-        effective: poses_files,
-        superseded: poses_superseded,
-    } = super::list_parts(&lake.poses_dir())?;
-    let temp_files = [lake.jobs_dir(), lake.poses_dir()]
+/// Leftover temp files (dot files named `*.tmp*`) of both tables.
+fn temp_files(lake: &LakeDir) -> usize {
+    [lake.jobs_dir(), lake.poses_dir()]
         .iter()
         .map(|d| {
             std::fs::read_dir(d)
@@ -235,55 +303,79 @@ fn read_status_once(root: &Path, tasks: Option<u64>) -> Result<LakeStatus, Statu
                     rd.flatten()
                         .filter(|e| {
                             let n = e.file_name().to_string_lossy().into_owned();
-                            n.starts_with('.') && (n.contains(".tmp"))
+                            n.starts_with('.') && n.contains(".tmp")
                         })
                         .count()
                 })
                 .unwrap_or(0)
         })
-        .sum();
+        .sum()
+}
 
-    let n_jobs = plan.n_jobs();
-    let mut done = JobSet::new(n_jobs);
-    let mut poses_done = 0u64;
-    let mut compute_s = 0.0;
-    let mut started: Option<f64> = None;
-    let mut written: Option<f64> = None;
-    let mut meta_n: Option<u64> = None;
-    // Per uncompacted part file: (batch, shard N it was written by, compute seconds).
-    let mut part_compute: Vec<(u64, f64)> = Vec::new();
-    for path in &files {
-        super::check_file_hash(path, &hash)?;
-        let meta = super::read_metadata(path)?;
-        let elapsed = meta_f64(&meta, META_ELAPSED).unwrap_or(0.0);
-        compute_s += elapsed;
-        poses_done += meta_f64(&meta, META_POSES).unwrap_or(0.0) as u64;
+/// What the jobs files say: the jobs done and the metadata sums.
+struct JobsTally {
+    done: JobSet,
+    poses_done: u64,
+    compute_s: f64,
+    started: Option<f64>,
+    written: Option<f64>,
+    /// Largest shard count N of the files' `cdpr.shard = K/N`.
+    meta_shards: Option<u64>,
+    /// Per uncompacted part file: (batch, compute seconds).
+    part_compute: Vec<(u64, f64)>,
+}
+
+impl JobsTally {
+    fn read(files: &[PathBuf], facts: &SweepFacts) -> Result<JobsTally, LakeError> {
+        let mut t = JobsTally {
+            done: JobSet::new(facts.n_jobs),
+            poses_done: 0,
+            compute_s: 0.0,
+            started: None,
+            written: None,
+            meta_shards: None,
+            part_compute: Vec::new(),
+        };
+        for path in files {
+            super::check_file_hash(path, &facts.spec_hash)?;
+            t.add_metadata(path, &super::read_metadata(path)?);
+            t.add_job_ids(path, facts.n_jobs)?;
+        }
+        Ok(t)
+    }
+
+    /// Compute time, poses, start / write times and shard count of one file.
+    fn add_metadata(&mut self, path: &Path, meta: &[(String, String)]) {
+        let elapsed = meta_f64(meta, META_ELAPSED).unwrap_or(0.0);
+        self.compute_s += elapsed;
+        self.poses_done += meta_f64(meta, META_POSES).unwrap_or(0.0) as u64;
         let mtime = std::fs::metadata(path)
             .and_then(|m| m.modified())
             .ok()
             .and_then(|t| t.duration_since(UNIX_EPOCH).ok())
             .map(|d| d.as_secs_f64());
-        let s = meta_f64(&meta, META_STARTED).or(mtime.map(|m| m - elapsed));
-        let w = meta_f64(&meta, META_WRITTEN).or(mtime);
-        if let Some(s) = s {
-            started = Some(started.map_or(s, |x: f64| x.min(s)));
+        if let Some(s) = meta_f64(meta, META_STARTED).or(mtime.map(|m| m - elapsed)) {
+            self.started = Some(self.started.map_or(s, |x| x.min(s)));
         }
-        if let Some(w) = w {
-            written = Some(written.map_or(w, |x: f64| x.max(w)));
+        if let Some(w) = meta_f64(meta, META_WRITTEN).or(mtime) {
+            self.written = Some(self.written.map_or(w, |x| x.max(w)));
         }
-        if let Some(n) = meta
-            .iter()
-            .find(|(k, _)| k == META_SHARD)
-            .and_then(|(_, v)| v.split_once('/'))
+        if let Some(n) = super::meta_value(meta, META_SHARD)
+            .and_then(|v| v.split_once('/'))
             .and_then(|(_, n)| n.parse::<u64>().ok())
         {
-            meta_n = Some(meta_n.map_or(n, |m| m.max(n)));
+            self.meta_shards = Some(self.meta_shards.map_or(n, |m| m.max(n)));
         }
         if let Some((a, b)) = compact::batch_span(path)
             && a == b
         {
-            part_compute.push((a, elapsed));
+            self.part_compute.push((a, elapsed));
         }
+    }
+
+    /// The file's job ids; each must be in the sweep and appear once in the lake.
+    fn add_job_ids(&mut self, path: &Path, n_jobs: u64) -> Result<(), LakeError> {
+        let done = &mut self.done;
         super::for_each_batch(path, &["job_id"], |rb| {
             for id in rb.column(0).as_primitive::<UInt64Type>().values().iter() {
                 if *id >= n_jobs {
@@ -298,76 +390,74 @@ fn read_status_once(root: &Path, tasks: Option<u64>) -> Result<LakeStatus, Statu
                 }
             }
             Ok(())
-        })?;
+        })
     }
+}
 
-    let (shards, shards_from) = match (tasks, &record, meta_n) {
+/// The shard count and where it came from: `--tasks`, the slurm record, the files'
+/// metadata, else 1.
+fn shard_count(
+    tasks: Option<u64>,
+    record: Option<&SlurmRecord>,
+    meta_shards: Option<u64>,
+) -> (u64, ShardsFrom) {
+    match (tasks, record, meta_shards) {
         (Some(n), _, _) => (n.max(1), ShardsFrom::Argument),
         (None, Some(r), _) => (r.tasks.max(1), ShardsFrom::SlurmRecord),
         (None, None, Some(n)) => (n.max(1), ShardsFrom::Metadata),
         _ => (1, ShardsFrom::Default),
-    };
-    let mut per_shard: Vec<ShardStatus> = (0..shards)
-        .map(|k| ShardStatus {
-            shard: k,
-            jobs_done: 0,
-            jobs_total: 0,
-            batches_done: 0,
-            batches_total: 0,
-            compute_s: 0.0,
-        })
-        .collect();
-    let mut batches_done = 0;
-    for b in 0..plan.n_batches() {
-        let s = &mut per_shard[(b % shards) as usize];
-        let range = plan.batch_range(b);
-        let total = range.end - range.start;
-        let d = range.filter(|id| done.contains(*id)).count() as u64;
-        s.jobs_total += total;
-        s.jobs_done += d;
-        s.batches_total += 1;
-        if d == total {
-            s.batches_done += 1;
-            batches_done += 1;
+    }
+}
+
+/// Jobs and batches done per shard (batch `b` belongs to shard `b % shards`).
+struct ShardProgress {
+    per_shard: Vec<ShardStatus>,
+    batches_done: u64,
+}
+
+impl ShardProgress {
+    fn count(facts: &SweepFacts, shards: u64, tally: &JobsTally) -> ShardProgress {
+        let mut per_shard: Vec<ShardStatus> = (0..shards)
+            .map(|k| ShardStatus {
+                shard: k,
+                jobs_done: 0,
+                jobs_total: 0,
+                batches_done: 0,
+                batches_total: 0,
+                compute_s: 0.0,
+            })
+            .collect();
+        let mut batches_done = 0;
+        for b in 0..facts.n_batches() {
+            let s = &mut per_shard[(b % shards) as usize];
+            let range = facts.batch_range(b);
+            let total = range.end - range.start;
+            let d = range.filter(|id| tally.done.contains(*id)).count() as u64;
+            s.jobs_total += total;
+            s.jobs_done += d;
+            s.batches_total += 1;
+            if d == total {
+                s.batches_done += 1;
+                batches_done += 1;
+            }
+        }
+        for &(b, e) in &tally.part_compute {
+            if b < facts.n_batches() {
+                per_shard[(b % shards) as usize].compute_s += e;
+            }
+        }
+        ShardProgress {
+            per_shard,
+            batches_done,
         }
     }
-    for (b, e) in part_compute {
-        if b < plan.n_batches() {
-            per_shard[(b % shards) as usize].compute_s += e;
-        }
+
+    /// Shards in `state` (see [`ShardStatus::state`]), ascending.
+    fn in_state(&self, state: &str) -> Vec<u64> {
+        self.per_shard
+            .iter()
+            .filter(|s| s.state() == state)
+            .map(|s| s.shard)
+            .collect()
     }
-    let missing = per_shard
-        .iter()
-        .filter(|s| s.state() == "missing")
-        .map(|s| s.shard)
-        .collect();
-    let incomplete = per_shard
-        .iter()
-        .filter(|s| s.state() == "incomplete")
-        .map(|s| s.shard)
-        .collect();
-    Ok(LakeStatus {
-        lake: root.to_path_buf(),
-        name: spec.name.clone(),
-        spec_hash: hash,
-        jobs_total: n_jobs,
-        jobs_done: done.len(),
-        poses_per_job: spec.grid.points(),
-        batch_jobs: plan.batch_jobs(),
-        batches_total: plan.n_batches(),
-        batches_done,
-        shards,
-        shards_from,
-        per_shard,
-        missing,
-        incomplete,
-        poses_done,
-        compute_s,
-        started_unix: started,
-        written_unix: written,
-        jobs_files: files.len(),
-        poses_files: poses_files.len(),
-        superseded_files: superseded.len() + poses_superseded.len(),
-        temp_files,
-    })
 }

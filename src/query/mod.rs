@@ -102,6 +102,13 @@ pub enum QueryError {
     /// A failure of the arrow-rs Parquet reader.
     #[error("reading {path}: {msg}")]
     Parquet { path: String, msg: String },
+    /// Part files that cannot be read (e.g. truncated).
+    #[error(
+        "unreadable part file(s): {files}. Repair: rerun the sweep (`cdpr sweep SPEC --out OUT`, \
+         or `cdpr slurm --resubmit-missing`); it moves them into {quarantine} and recomputes \
+         their batches"
+    )]
+    Unreadable { files: String, quarantine: String },
     /// A failure of the lake layer (listing or reading part files).
     #[error(transparent)]
     Lake(#[from] crate::lake::LakeError),
@@ -192,9 +199,26 @@ impl Lake {
         t.iter().map(|t| t.name()).collect::<Vec<_>>().join(", ")
     }
 
-    /// A lazy scan of the table's files (nothing is read until collected).
+    /// A lazy scan of the table's files (nothing is read until collected). Fails, naming
+    /// them, when part files cannot be read (see [`QueryError::Unreadable`]).
     pub fn scan(&self, table: Table) -> Result<LazyFrame> {
         let files = self.files(table)?;
+        let mut bad = Vec::new();
+        for f in &files {
+            if let Some(reason) = crate::lake::unreadable_reason(f)? {
+                bad.push(format!("{} ({reason})", f.display()));
+            }
+        }
+        if !bad.is_empty() {
+            return Err(QueryError::Unreadable {
+                files: bad.join(", "),
+                quarantine: self
+                    .dir
+                    .join(crate::lake::QUARANTINE_DIR)
+                    .display()
+                    .to_string(),
+            });
+        }
         if files.is_empty() {
             return Err(match table {
                 Table::Poses => QueryError::NoPoses {

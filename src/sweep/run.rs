@@ -125,6 +125,9 @@ pub struct Outcome {
     pub batches_written: u64,
     pub elapsed_s: f64,
     pub resumed: bool,
+    /// Unreadable part files moved into `<lake>/quarantine/` before the run, `(from, to)`;
+    /// their batches were recomputed (by this shard, or to be by their own shard).
+    pub quarantined: Vec<(PathBuf, PathBuf)>,
 }
 
 /// Progress reports of a run; `poses` is called from worker threads.
@@ -144,7 +147,7 @@ impl Progress for NoProgress {}
 /// Checks everything that can fail before computing: size limit, the lake's spec hash,
 /// that `--out` is writable. On success the lake folders and spec.toml exist and the
 /// returned set holds the jobs already done.
-pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), SweepError> {
+pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<Ready, SweepError> {
     let spec = plan.spec();
     if !cfg.force
         && let Some(e) = spec.too_large(plan.n_jobs())
@@ -195,14 +198,35 @@ pub fn prepare(plan: &Plan, cfg: &RunConfig) -> Result<(LakeDir, JobSet, bool), 
     if !lake.spec_path().exists() {
         lake::write_bytes_atomic(&lake.spec_path(), spec.text.as_bytes())?;
     }
-    let done = if existed && cfg.mode != Mode::Overwrite {
+    let resumed = existed && cfg.mode != Mode::Overwrite;
+    // Unreadable part files (e.g. truncated) are moved aside: their batches are redone.
+    let quarantined = if resumed {
+        lake.quarantine_unreadable()?
+    } else {
+        Vec::new()
+    };
+    let done = if resumed {
         lake.done_jobs(plan.n_jobs(), &hash)?
     } else {
         JobSet::new(0)
     };
     let shard = cfg.shard;
     lake.remove_stale_temps(|b| b % shard.n == shard.k)?;
-    Ok((lake, done, existed && cfg.mode != Mode::Overwrite))
+    Ok(Ready {
+        lake,
+        done,
+        resumed,
+        quarantined,
+    })
+}
+
+/// What [`prepare`] found: the lake, the jobs already done, whether this is a resume,
+/// and the unreadable part files it moved into `quarantine/` (`(from, to)`).
+pub struct Ready {
+    pub lake: LakeDir,
+    pub done: JobSet,
+    pub resumed: bool,
+    pub quarantined: Vec<(PathBuf, PathBuf)>,
 }
 
 struct Written {
@@ -242,7 +266,12 @@ struct Prepared {
 /// Runs this shard's pending batches into the lake (call inside a rayon pool to limit threads).
 pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outcome, SweepError> {
     let t0 = Instant::now();
-    let (lake, done, resumed) = prepare(plan, cfg)?;
+    let Ready {
+        lake,
+        done,
+        resumed,
+        quarantined,
+    } = prepare(plan, cfg)?;
     let spec = plan.spec();
     let hash = spec.hash();
     let grid = spec.grid;
@@ -265,6 +294,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         batches_written: 0,
         elapsed_s: 0.0,
         resumed,
+        quarantined,
     };
     let mut pending = 0u64;
     let mut b = shard.k;

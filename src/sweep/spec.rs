@@ -8,7 +8,6 @@ use crate::model::{
 };
 use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
-use sha2::{Digest, Sha256};
 use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -1347,19 +1346,11 @@ impl Spec {
 }
 
 fn hash_table(table: &toml::Table) -> String {
-    let mut t = table.clone();
-    t.remove("plots");
-    t.remove("optimize");
-    let canon = toml::to_string(&t).unwrap_or_default();
-    let h = Sha256::digest(canon.as_bytes());
-    h.iter().take(8).map(|b| format!("{b:02x}")).collect()
+    crate::lake::spec_hash(table)
 }
 
 /// [`Spec::hash`] of spec text without validating it (e.g. a lake's `spec.toml`).
-pub fn hash_text(text: &str) -> Result<String, String> {
-    let t: toml::Table = toml::from_str(text).map_err(|e| e.message().trim().to_string())?;
-    Ok(hash_table(&t))
-}
+pub use crate::lake::hash_text;
 
 /// One concrete job: anchor positions, orientation, wrench and failure. Independent of
 /// grid indices, so an optimiser can build one from continuous values.
