@@ -58,6 +58,19 @@ pub fn compact(args: CompactArgs) -> Result<()> {
     }
     // Validates the lake first: spec, hashes, no duplicate job.
     let before = read_lake_status(&args.lake, None)?;
+    if !before.unreadable.is_empty() || !before.orphaned.is_empty() {
+        let files: Vec<String> = before
+            .unreadable
+            .iter()
+            .map(|u| u.path.display().to_string())
+            .chain(before.orphaned.iter().map(|p| p.display().to_string()))
+            .collect();
+        bail!(
+            "not compacting: unreadable part files (or jobs files of unreadable poses files): {}; rerun the sweep first (`cdpr sweep SPEC --out OUT` moves them into {} and recomputes their batches)",
+            files.join(", "),
+            args.lake.join(crate::lake::QUARANTINE_DIR).display()
+        );
+    }
     let lake = LakeDir {
         root: args.lake.clone(),
     };

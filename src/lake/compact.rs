@@ -15,11 +15,7 @@
 //! the next compaction. Only batches whose spans are contiguous *and* all present are
 //! merged, so a sweep still writing other batches never writes inside a compacted span.
 use super::{LakeDir, LakeError, META_BATCH, META_ELAPSED, META_POSES, META_SHARD, META_SPEC_HASH};
-use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::basic::Compression;
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -478,6 +474,36 @@ fn compact_table(
     Ok(rep)
 }
 
+/// The record batches of a merge input, after checking its schema equals the first's.
+fn input_batches(
+    i: &Input,
+    first: &Path,
+    schema: &arrow::datatypes::SchemaRef,
+) -> Result<Box<dyn Iterator<Item = Result<arrow::array::RecordBatch, LakeError>>>, LakeError> {
+    let f = fs::File::open(&i.path).map_err(|e| io(&i.path, e))?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| pq(&i.path, e))?;
+    if b.schema().fields() != schema.fields() {
+        return Err(format(
+            &i.path,
+            format!(
+                "its schema differs from {}'s; the lake mixes schema versions — not compacting it",
+                first.display()
+            ),
+        ));
+    }
+    let reader = b
+        .with_batch_size(65536)
+        .build()
+        .map_err(|e| pq(&i.path, e))?;
+    let path = i.path.clone();
+    Ok(Box::new(reader.map(move |rb| {
+        rb.map_err(|source| LakeError::Arrow {
+            path: path.clone(),
+            source,
+        })
+    })))
+}
+
 fn merge_group(dir: &Path, g: &[Input], row_group_rows: usize) -> Result<(), LakeError> {
     let span = (g[0].span.0, g[g.len() - 1].span.1);
     let name = span_name(span.0, span.1);
@@ -491,45 +517,13 @@ fn merge_group(dir: &Path, g: &[Input], row_group_rows: usize) -> Result<(), Lak
             .map_err(|e| pq(&g[0].path, e))?
             .schema()
             .clone();
-        let file = fs::File::create(&tmp).map_err(|e| io(&tmp, e))?;
-        let kv = meta
+        let batches = g
             .iter()
-            .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-            .collect();
-        let props = WriterProperties::builder()
-            .set_compression(Compression::SNAPPY)
-            .set_max_row_group_row_count(Some(row_group_rows.max(1)))
-            .set_key_value_metadata(Some(kv))
-            .build();
-        let mut w =
-            ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| pq(&tmp, e))?;
-        for i in g {
-            let f = fs::File::open(&i.path).map_err(|e| io(&i.path, e))?;
-            let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| pq(&i.path, e))?;
-            if b.schema().fields() != schema.fields() {
-                return Err(format(
-                    &i.path,
-                    format!(
-                        "its schema differs from {}'s; the lake mixes schema versions — not compacting it",
-                        g[0].path.display()
-                    ),
-                ));
-            }
-            let reader = b
-                .with_batch_size(65536)
-                .build()
-                .map_err(|e| pq(&i.path, e))?;
-            for rb in reader {
-                let rb = rb.map_err(|source| LakeError::Arrow {
-                    path: i.path.clone(),
-                    source,
-                })?;
-                w.write(&rb).map_err(|e| pq(&tmp, e))?;
-            }
-        }
-        let file = w.into_inner().map_err(|e| pq(&tmp, e))?;
-        file.sync_all().map_err(|e| io(&tmp, e))?;
-        drop(file);
+            .flat_map(|i| match input_batches(i, &g[0].path, &schema) {
+                Ok(it) => it,
+                Err(e) => Box::new(std::iter::once(Err(e))),
+            });
+        super::write_parquet_synced(&tmp, schema.clone(), batches, &meta, row_group_rows)?;
         // Check what was written before it replaces anything.
         let f = fs::File::open(&tmp).map_err(|e| io(&tmp, e))?;
         let rows = ParquetRecordBatchReaderBuilder::try_new(f)

@@ -182,33 +182,49 @@ pub fn write_parquet_atomic_iter(
     metadata: &[(String, String)],
 ) -> Result<(), LakeError> {
     let tmp = temp_path(path);
-    let res = (|| {
-        let file = fs::File::create(&tmp).map_err(io_err(&tmp))?;
-        let kv = metadata
-            .iter()
-            .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-            .collect();
-        let props = WriterProperties::builder()
-            .set_compression(Compression::SNAPPY)
-            .set_max_row_group_row_count(Some(1 << 20))
-            .set_key_value_metadata(Some(kv))
-            .build();
-        let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err(&tmp))?;
-        for b in batches {
-            let b = b.map_err(|source| LakeError::Arrow {
-                path: tmp.clone(),
-                source,
-            })?;
-            w.write(&b).map_err(pq_err(&tmp))?;
-        }
-        let file = w.into_inner().map_err(pq_err(&tmp))?;
-        file.sync_all().map_err(io_err(&tmp))?;
-        fs::rename(&tmp, path).map_err(io_err(path))
-    })();
+    let batches = batches.into_iter().map(|b| {
+        b.map_err(|source| LakeError::Arrow {
+            path: tmp.clone(),
+            source,
+        })
+    });
+    let res = write_parquet_synced(&tmp, schema, batches, metadata, DEFAULT_ROW_GROUP_ROWS)
+        .and_then(|()| fs::rename(&tmp, path).map_err(io_err(path)));
     if res.is_err() {
         let _ = fs::remove_file(&tmp);
     }
     res
+}
+
+/// Rows per row group of the files sweeps and other writers produce.
+pub const DEFAULT_ROW_GROUP_ROWS: usize = 1 << 20;
+
+/// Writes record batches to a new Parquet file at `path` and fsyncs it: Snappy, row groups
+/// of up to `row_group_rows` rows, `metadata` as key-value metadata. The building block
+/// of every atomic writer (which writes to a temp name, then renames).
+pub fn write_parquet_synced(
+    path: &Path,
+    schema: arrow::datatypes::SchemaRef,
+    batches: impl IntoIterator<Item = Result<RecordBatch, LakeError>>,
+    metadata: &[(String, String)],
+    row_group_rows: usize,
+) -> Result<(), LakeError> {
+    let file = fs::File::create(path).map_err(io_err(path))?;
+    let kv = metadata
+        .iter()
+        .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+        .collect();
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_max_row_group_row_count(Some(row_group_rows.max(1)))
+        .set_key_value_metadata(Some(kv))
+        .build();
+    let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err(path))?;
+    for b in batches {
+        w.write(&b?).map_err(pq_err(path))?;
+    }
+    let file = w.into_inner().map_err(pq_err(path))?;
+    file.sync_all().map_err(io_err(path))
 }
 
 /// Key-value metadata of a Parquet file.

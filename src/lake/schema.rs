@@ -1,4 +1,6 @@
-//! The versioned table schemas of `schemas/*.json`, as Arrow schemas.
+//! The versioned table schemas of `schemas/*.json`, as Arrow schemas. This module is the
+//! one place the schema files are parsed: writers, column documentation (units, CSV
+//! headers) and the optimiser's objective names all read [`TableSchema`].
 use arrow::array::RecordBatch;
 use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
 use serde::Deserialize;
@@ -30,6 +32,7 @@ pub struct TableSchema {
 
 const JOBS_JSON: &str = include_str!("../../schemas/jobs.v1.json");
 const POSES_JSON: &str = include_str!("../../schemas/poses.v1.json");
+const TRAJECTORY_JSON: &str = include_str!("../../schemas/trajectory.v1.json");
 
 /// Arrow type of a schema type name. List elements are nullable `item` fields.
 pub fn arrow_type(ty: &str) -> Option<DataType> {
@@ -64,6 +67,13 @@ impl TableSchema {
     pub fn poses() -> &'static TableSchema {
         static S: OnceLock<TableSchema> = OnceLock::new();
         S.get_or_init(|| TableSchema::from_json(POSES_JSON).expect("schemas/poses.v1.json"))
+    }
+    /// `trajectory.v1` (`cdpr trajectory`'s `trajectory.parquet`).
+    pub fn trajectory() -> &'static TableSchema {
+        static S: OnceLock<TableSchema> = OnceLock::new();
+        S.get_or_init(|| {
+            TableSchema::from_json(TRAJECTORY_JSON).expect("schemas/trajectory.v1.json")
+        })
     }
     /// The id written to `cdpr.schema`, e.g. `jobs.v1`.
     pub fn id(&self) -> String {
@@ -130,5 +140,8 @@ mod tests {
         let p = TableSchema::poses();
         assert_eq!(p.id(), "poses.v1");
         assert!(p.index_of("tau").is_some());
+        let t = TableSchema::trajectory();
+        assert_eq!(t.id(), "trajectory.v1");
+        assert_eq!(t.columns[0].name, "step");
     }
 }

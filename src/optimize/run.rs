@@ -479,16 +479,8 @@ fn write_history(
         source: e,
     })?;
     let ga = &problem.opt.ga;
-    let meta = vec![
-        (
-            lake::META_VERSION.to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-        (lake::META_SPEC_HASH.to_string(), problem.spec.hash()),
-        (
-            lake::META_SCHEMA.to_string(),
-            "optimize_history.v1".to_string(),
-        ),
+    let mut meta = lake::base_metadata("optimize_history.v1", Some(&problem.spec.hash()));
+    meta.extend([
         ("cdpr.objective".into(), problem.opt.objective.clone()),
         (
             "cdpr.sense".into(),
@@ -507,7 +499,7 @@ fn write_history(
                 .collect::<Vec<_>>()
                 .join("; "),
         ),
-    ];
+    ]);
     lake::write_parquet_atomic(path, schema, &[batch], &meta)?;
     Ok(())
 }

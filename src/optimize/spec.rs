@@ -20,7 +20,6 @@ use super::polish::PolishConfig;
 use thiserror::Error;
 
 /// The jobs schema, the source of the objective names.
-const JOBS_SCHEMA: &str = include_str!("../../schemas/jobs.v1.json");
 
 /// A rejected `[optimize]` table; the message names the field and how to fix it.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -88,13 +87,10 @@ pub struct OptimizeSpec {
 
 /// Jobs-table columns an optimisation may target: the numeric map statistics.
 pub fn objective_columns() -> Vec<String> {
-    let v: serde_json::Value = serde_json::from_str(JOBS_SCHEMA).expect("bundled schema is JSON");
-    let cols = v["columns"].as_array().expect("schema has columns");
     let mut after_params = false;
     let mut out = Vec::new();
-    for c in cols {
-        let name = c["name"].as_str().unwrap_or_default();
-        let ty = c["type"].as_str().unwrap_or_default();
+    for c in &crate::lake::TableSchema::jobs().columns {
+        let (name, ty) = (c.name.as_str(), c.ty.as_str());
         if after_params && (ty.starts_with("float") || ty.starts_with("uint")) {
             out.push(name.to_string());
         }

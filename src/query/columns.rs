@@ -1,80 +1,28 @@
 //! Column documentation from `schemas/*.json`: units, descriptions, and the flat
 //! (CSV) names that carry units, e.g. `area` → `area_m2`, `anchor_x[2]` → `anchor2_x_m`.
-use std::collections::HashMap;
-use std::sync::OnceLock;
-
 use super::Table;
+use crate::lake::TableSchema;
 
-/// One documented column of a lake table.
-#[derive(Debug, Clone)]
-pub struct ColumnDoc {
-    /// Column name in the Parquet file.
-    pub name: String,
-    /// Schema type, e.g. `float64`, `list<float64>`.
-    pub dtype: String,
-    /// Unit as the schema writes it (`N/m`, `m^2`, `""` for none).
-    pub unit: String,
-    /// One-line description.
-    pub description: String,
-}
+/// One documented column of a lake table: name, schema type, unit and description, as
+/// `lake::schema` parsed them from `schemas/*.json`.
+pub type ColumnDoc = crate::lake::ColumnDef;
 
-struct Docs {
-    jobs: Vec<ColumnDoc>,
-    poses: Vec<ColumnDoc>,
-    by_name: HashMap<(Table, String), usize>,
-}
-
-fn parse(json: &str) -> Vec<ColumnDoc> {
-    let v: serde_json::Value = serde_json::from_str(json).expect("embedded schema is valid JSON");
-    v["columns"]
-        .as_array()
-        .expect("schema has columns")
-        .iter()
-        .map(|c| ColumnDoc {
-            name: c["name"].as_str().unwrap_or_default().to_string(),
-            dtype: c["type"].as_str().unwrap_or_default().to_string(),
-            unit: c["unit"].as_str().unwrap_or_default().to_string(),
-            description: c["description"].as_str().unwrap_or_default().to_string(),
-        })
-        .collect()
-}
-
-fn docs() -> &'static Docs {
-    static DOCS: OnceLock<Docs> = OnceLock::new();
-    DOCS.get_or_init(|| {
-        let jobs = parse(include_str!("../../schemas/jobs.v1.json"));
-        let poses = parse(include_str!("../../schemas/poses.v1.json"));
-        let mut by_name = HashMap::new();
-        for (i, c) in jobs.iter().enumerate() {
-            by_name.insert((Table::Jobs, c.name.clone()), i);
-        }
-        for (i, c) in poses.iter().enumerate() {
-            by_name.insert((Table::Poses, c.name.clone()), i);
-        }
-        Docs {
-            jobs,
-            poses,
-            by_name,
-        }
-    })
+fn schema(table: Table) -> &'static TableSchema {
+    match table {
+        Table::Jobs => TableSchema::jobs(),
+        Table::Poses => TableSchema::poses(),
+    }
 }
 
 /// The documented columns of `table`, in schema order.
 pub fn documented(table: Table) -> &'static [ColumnDoc] {
-    match table {
-        Table::Jobs => &docs().jobs,
-        Table::Poses => &docs().poses,
-    }
+    &schema(table).columns
 }
 
 /// The documentation of one column, if the schema has it.
 pub fn doc(table: Table, name: &str) -> Option<&'static ColumnDoc> {
-    let d = docs();
-    let i = *d.by_name.get(&(table, name.to_string()))?;
-    Some(match table {
-        Table::Jobs => &d.jobs[i],
-        Table::Poses => &d.poses[i],
-    })
+    let s = schema(table);
+    s.index_of(name).map(|i| &s.columns[i])
 }
 
 /// The unit of a column (`""` when unitless or undocumented).

@@ -202,23 +202,38 @@ impl Lake {
     /// A lazy scan of the table's files (nothing is read until collected). Fails, naming
     /// them, when part files cannot be read (see [`QueryError::Unreadable`]).
     pub fn scan(&self, table: Table) -> Result<LazyFrame> {
-        let files = self.files(table)?;
+        self.check_readable(&[table])?;
+        self.lazy_scan(table)
+    }
+
+    /// Fails with [`QueryError::Unreadable`] naming the part files of `tables` whose
+    /// Parquet footer cannot be read.
+    pub fn check_readable(&self, tables: &[Table]) -> Result<()> {
         let mut bad = Vec::new();
-        for f in &files {
-            if let Some(reason) = crate::lake::unreadable_reason(f)? {
-                bad.push(format!("{} ({reason})", f.display()));
+        for t in tables {
+            for f in self.files(*t)? {
+                if let Some(reason) = crate::lake::unreadable_reason(&f)? {
+                    bad.push(format!("{} ({reason})", f.display()));
+                }
             }
         }
-        if !bad.is_empty() {
-            return Err(QueryError::Unreadable {
-                files: bad.join(", "),
-                quarantine: self
-                    .dir
-                    .join(crate::lake::QUARANTINE_DIR)
-                    .display()
-                    .to_string(),
-            });
+        if bad.is_empty() {
+            return Ok(());
         }
+        Err(QueryError::Unreadable {
+            files: bad.join(", "),
+            quarantine: self
+                .dir
+                .join(crate::lake::QUARANTINE_DIR)
+                .display()
+                .to_string(),
+        })
+    }
+
+    /// [`Lake::scan`] without the footer check: nothing at all is opened until the frame
+    /// is planned or collected.
+    fn lazy_scan(&self, table: Table) -> Result<LazyFrame> {
+        let files = self.files(table)?;
         if files.is_empty() {
             return Err(match table {
                 Table::Poses => QueryError::NoPoses {
@@ -510,20 +525,28 @@ fn id_filter(ids: &[u64]) -> Expr {
 }
 
 /// Runs an SQL query over the lake's tables (polars SQL). Every table the lake has is
-/// registered; the scans are lazy, so a table is read only when the query uses it. A
+/// registered; the scans are lazy (not even footers are checked), so a table is read
+/// only when the query uses it. A
 /// table the lake lacks is reported from polars' own planner error, with the tables the
 /// lake has.
 pub fn sql(lake: &Lake, query: &str) -> Result<DataFrame> {
     let mut ctx = polars::sql::SQLContext::new();
-    for table in lake.tables()? {
-        ctx.register(table.name(), lake.scan(table)?);
+    let tables = lake.tables()?;
+    for table in &tables {
+        ctx.register(table.name(), lake.lazy_scan(*table)?);
     }
-    let lf = ctx.execute(query).map_err(|e| map_sql_error(lake, e))?;
-    lf.collect().map_err(|e| map_sql_error(lake, e))
+    let lf = ctx
+        .execute(query)
+        .map_err(|e| map_sql_error(lake, &tables, e))?;
+    lf.collect().map_err(|e| map_sql_error(lake, &tables, e))
 }
 
-/// Adds the lake's tables to a planner error about a missing relation.
-fn map_sql_error(lake: &Lake, e: PolarsError) -> QueryError {
+/// An SQL failure: unreadable part files are named (the scans were not checked up
+/// front, see [`sql`]); a missing relation gets the lake's tables.
+fn map_sql_error(lake: &Lake, tables: &[Table], e: PolarsError) -> QueryError {
+    if let Err(unreadable) = lake.check_readable(tables) {
+        return unreadable;
+    }
     let msg = e.to_string();
     if msg.contains("relation") && msg.contains("not found") {
         let no_poses = !lake.has(Table::Poses).unwrap_or(false);

@@ -245,15 +245,14 @@ fn metadata(
     elapsed: f64,
     poses: u64,
 ) -> Vec<(String, String)> {
-    vec![
-        (lake::META_VERSION.into(), env!("CARGO_PKG_VERSION").into()),
-        (lake::META_SPEC_HASH.into(), hash.into()),
-        (lake::META_SCHEMA.into(), schema.into()),
+    let mut meta = lake::base_metadata(schema, Some(hash));
+    meta.extend([
         (lake::META_BATCH.into(), batch.to_string()),
         (lake::META_SHARD.into(), shard.to_string()),
         (lake::META_ELAPSED.into(), format!("{elapsed:.6}")),
         (lake::META_POSES.into(), poses.to_string()),
-    ]
+    ]);
+    meta
 }
 
 /// One job of a batch, ready for the kernel (None: degenerate layout).

@@ -1,26 +1,24 @@
 //! `trajectory.parquet` (schema `schemas/trajectory.v1.json`): one row per step.
 //!
-//! Written to a temporary name in the target folder and renamed, so a failed run leaves
-//! no partial file. The file's key-value metadata holds `cdpr.version`,
+//! Written by the lake writer (temporary name in the target folder, fsync, rename), so a
+//! failed run leaves no partial file. The file's key-value metadata holds `cdpr.version`,
 //! `cdpr.schema = trajectory.v1` and `cdpr.spec` (the spec's TOML).
 use super::TrajectoryError;
 use super::plan::StepStatus;
+use crate::lake::{self, TableSchema};
 use arrow::array::{
     Array, ArrayRef, Float64Array, Float64Builder, ListArray, ListBuilder, StringArray,
     StringBuilder, UInt32Array, UInt32Builder, UInt64Array, UInt64Builder,
 };
-use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
-use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::basic::Compression;
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
 use std::path::Path;
 use std::sync::Arc;
 
 /// The schema name stored in `cdpr.schema`.
 pub const SCHEMA: &str = "trajectory.v1";
+/// Metadata key of the spec's TOML text.
+pub const META_SPEC: &str = "cdpr.spec";
 
 /// One step of a planned trajectory (one row of the file).
 #[derive(Clone, Debug, PartialEq)]
@@ -46,167 +44,9 @@ pub struct TrajectoryRow {
     pub evals: u64,
 }
 
-/// Columns: name, type, nullable, unit, description (the JSON schema file mirrors this).
-pub const COLUMNS: [(&str, &str, bool, &str, &str); 19] = [
-    ("step", "uint32", false, "", "Row number, from 0."),
-    (
-        "t",
-        "float64",
-        false,
-        "s",
-        "Clock time of the row (exceeds the path duration after emergency stops).",
-    ),
-    (
-        "path_t",
-        "float64",
-        false,
-        "s",
-        "Path time the platform is at (paused during emergency stops).",
-    ),
-    ("x", "float64", false, "m", "Platform x."),
-    ("y", "float64", false, "m", "Platform y."),
-    (
-        "status",
-        "utf8",
-        false,
-        "",
-        "tracking, emergency_stop (platform holds, anchors recover) or infeasible (no configuration on the rail holds the pose; the last row).",
-    ),
-    (
-        "anchor_deg",
-        "list<float64>",
-        false,
-        "deg",
-        "Rail angle of each anchor, in cable order, unwrapped (continuous in time, not reduced to [0, 360)).",
-    ),
-    (
-        "anchor_x",
-        "list<float64>",
-        false,
-        "m",
-        "Anchor x of each cable: centre_x + R cos(angle).",
-    ),
-    (
-        "anchor_y",
-        "list<float64>",
-        false,
-        "m",
-        "Anchor y of each cable: centre_y + R sin(angle).",
-    ),
-    (
-        "tau",
-        "list<float64>",
-        true,
-        "N",
-        "Cable tensions in cable order (0 for a failed cable); null unless tracking.",
-    ),
-    (
-        "kappa",
-        "float64",
-        false,
-        "1",
-        "Inverse condition number lambda_min/lambda_max of K; 0 unless tracking.",
-    ),
-    (
-        "ellipse_area",
-        "float64",
-        true,
-        "N^2/m^2",
-        "Stiffness-ellipse area pi*lambda_1*lambda_2; null unless tracking.",
-    ),
-    (
-        "kx",
-        "float64",
-        true,
-        "N/m",
-        "Directional stiffness along X, 1/C_xx; null unless tracking.",
-    ),
-    (
-        "ky",
-        "float64",
-        true,
-        "N/m",
-        "Directional stiffness along Y, 1/C_yy; null unless tracking.",
-    ),
-    (
-        "objective",
-        "float64",
-        true,
-        "",
-        "Value of the spec's objective (kappa, directional stiffness or ellipse area); null unless tracking.",
-    ),
-    (
-        "failed_cable",
-        "uint32",
-        true,
-        "",
-        "The failed cable (from 1) once the failure is active; null before.",
-    ),
-    (
-        "fx",
-        "float64",
-        false,
-        "N",
-        "Centrifugal force m v^2/r_c along X added to the load (0 when off or not tracking).",
-    ),
-    (
-        "fy",
-        "float64",
-        false,
-        "N",
-        "Centrifugal force along Y added to the load.",
-    ),
-    (
-        "evals",
-        "uint64",
-        false,
-        "",
-        "Pose evaluations the planner spent on this row.",
-    ),
-];
-
-fn data_type(t: &str) -> DataType {
-    match t {
-        "uint32" => DataType::UInt32,
-        "uint64" => DataType::UInt64,
-        "float64" => DataType::Float64,
-        "utf8" => DataType::Utf8,
-        "list<float64>" => DataType::List(Arc::new(Field::new_list_field(DataType::Float64, true))),
-        other => unreachable!("unknown column type {other}"),
-    }
-}
-
-/// The Arrow schema of `trajectory.v1`.
-pub fn schema() -> Schema {
-    Schema::new(
-        COLUMNS
-            .iter()
-            .map(|(name, t, nullable, _, _)| Field::new(*name, data_type(t), *nullable))
-            .collect::<Vec<_>>(),
-    )
-}
-
-/// The JSON text of `schemas/trajectory.v1.json` (same shape and key order as `jobs.v1.json`).
-pub fn schema_json() -> String {
-    let q = |s: &str| serde_json::to_string(s).expect("json string");
-    let mut out = String::from("{\n");
-    out += " \"table\": \"trajectory\",\n \"version\": 1,\n";
-    out += &format!(
-        " \"description\": {},\n \"columns\": [\n",
-        q("One row per step of a planned trajectory with moving anchors (cdpr trajectory).")
-    );
-    for (k, (name, t, nullable, unit, desc)) in COLUMNS.iter().enumerate() {
-        out += &format!(
-            "  {{\n   \"name\": {},\n   \"type\": {},\n   \"nullable\": {nullable},\n   \"unit\": {},\n   \"description\": {}\n  }}{}\n",
-            q(name),
-            q(t),
-            q(unit),
-            q(desc),
-            if k + 1 < COLUMNS.len() { "," } else { "" }
-        );
-    }
-    out += " ]\n}";
-    out
+/// The Arrow schema of `trajectory.v1` (from `schemas/trajectory.v1.json`).
+pub fn schema() -> arrow::datatypes::SchemaRef {
+    TableSchema::trajectory().arrow()
 }
 
 fn list(rows: &[TrajectoryRow], get: impl Fn(&TrajectoryRow) -> Option<&Vec<f64>>) -> ArrayRef {
@@ -266,10 +106,11 @@ pub fn to_batch(rows: &[TrajectoryRow]) -> RecordBatch {
         f64s(rows, |r| Some(r.fy)),
         Arc::new(evals.finish()),
     ];
-    RecordBatch::try_new(Arc::new(schema()), cols).expect("columns match the schema")
+    RecordBatch::try_new(schema(), cols).expect("columns match the schema")
 }
 
-/// Writes `rows` to `path` atomically (temporary file in the same folder, then rename).
+/// Writes `rows` to `path` atomically through the lake writer (temporary file in the same
+/// folder, fsync, rename), with `cdpr.version`, `cdpr.schema` and `cdpr.spec` metadata.
 pub fn write_trajectory(
     path: &Path,
     rows: &[TrajectoryRow],
@@ -281,50 +122,29 @@ pub fn write_trajectory(
     };
     let dir = path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| err(e.to_string()))?;
-    let file_name = path
-        .file_name()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "trajectory.parquet".into());
-    let tmp = dir.join(format!(".{file_name}.{}.tmp", std::process::id()));
-    let result = (|| -> Result<(), String> {
-        let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
-        let props = WriterProperties::builder()
-            .set_compression(Compression::SNAPPY)
-            .set_key_value_metadata(Some(vec![
-                KeyValue::new("cdpr.version".into(), env!("CARGO_PKG_VERSION").to_string()),
-                KeyValue::new("cdpr.schema".into(), SCHEMA.to_string()),
-                KeyValue::new("cdpr.spec".into(), spec_text.to_string()),
-            ]))
-            .build();
-        let batch = to_batch(rows);
-        let mut w =
-            ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(|e| e.to_string())?;
-        w.write(&batch).map_err(|e| e.to_string())?;
-        w.close().map_err(|e| e.to_string())?;
-        std::fs::rename(&tmp, path).map_err(|e| e.to_string())
-    })();
-    if let Err(m) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(err(m));
-    }
-    Ok(())
+    let mut meta = lake::base_metadata(SCHEMA, None);
+    meta.push((META_SPEC.to_string(), spec_text.to_string()));
+    let batch = to_batch(rows);
+    lake::write_parquet_atomic(path, batch.schema(), &[batch], &meta)
+        .map_err(|e| err(e.to_string()))
+}
+
+/// Key-value metadata of a trajectory file.
+fn metadata(path: &Path) -> Result<Vec<(String, String)>, TrajectoryError> {
+    lake::read_metadata(path).map_err(|e| TrajectoryError::ReadOutput {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
 }
 
 /// The spec TOML stored in a trajectory file's `cdpr.spec` metadata.
 pub fn read_spec_text(path: &Path) -> Result<String, TrajectoryError> {
-    let err = |m: String| TrajectoryError::ReadOutput {
-        path: path.display().to_string(),
-        message: m,
-    };
-    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| err(e.to_string()))?;
-    builder
-        .metadata()
-        .file_metadata()
-        .key_value_metadata()
-        .and_then(|kv| kv.iter().find(|k| k.key == "cdpr.spec"))
-        .and_then(|k| k.value.clone())
-        .ok_or_else(|| err("no cdpr.spec metadata: write the file with cdpr trajectory".into()))
+    lake::meta_value(&metadata(path)?, META_SPEC)
+        .map(str::to_string)
+        .ok_or_else(|| TrajectoryError::ReadOutput {
+            path: path.display().to_string(),
+            message: "no cdpr.spec metadata: write the file with cdpr trajectory".into(),
+        })
 }
 
 /// Reads a `trajectory.v1` file back (checks `cdpr.schema`).
@@ -333,20 +153,17 @@ pub fn read_trajectory(path: &Path) -> Result<Vec<TrajectoryRow>, TrajectoryErro
         path: path.display().to_string(),
         message: m,
     };
-    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| err(e.to_string()))?;
-    let kv = builder
-        .metadata()
-        .file_metadata()
-        .key_value_metadata()
-        .and_then(|kv| kv.iter().find(|k| k.key == "cdpr.schema"))
-        .and_then(|k| k.value.clone());
-    if kv.as_deref() != Some(SCHEMA) {
+    let meta = metadata(path)?;
+    let kv = lake::meta_value(&meta, lake::META_SCHEMA);
+    if kv != Some(SCHEMA) {
         return Err(err(format!(
             "cdpr.schema is {kv:?}, expected \"{SCHEMA}\": this is not a cdpr trajectory file"
         )));
     }
-    let reader = builder.build().map_err(|e| err(e.to_string()))?;
+    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+        .and_then(|b| b.build())
+        .map_err(|e| err(e.to_string()))?;
     let mut rows = Vec::new();
     for batch in reader {
         let b = batch.map_err(|e| err(e.to_string()))?;
@@ -466,32 +283,11 @@ mod tests {
     }
 
     #[test]
-    fn schema_file_matches_the_writer() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/schemas/trajectory.v1.json");
-        let text = std::fs::read_to_string(path).expect("schemas/trajectory.v1.json exists");
-        let file: serde_json::Value = serde_json::from_str(&text).unwrap();
-        let ours: serde_json::Value = serde_json::from_str(&schema_json()).unwrap();
-        assert_eq!(file, ours, "regenerate the file from output::schema_json()");
-        // And the Arrow schema has the same names in the same order.
-        let s = schema();
-        let names: Vec<&str> = s.fields().iter().map(|f| f.name().as_str()).collect();
-        let json_names: Vec<&str> = file["columns"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|c| c["name"].as_str().unwrap())
-            .collect();
-        assert_eq!(names, json_names);
-    }
-}
-
-#[cfg(test)]
-mod regenerate {
-    /// `cargo test regenerate_schema_file -- --ignored` rewrites the schema file.
-    #[test]
-    #[ignore]
-    fn regenerate_schema_file() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/schemas/trajectory.v1.json");
-        std::fs::write(path, super::schema_json() + "\n").unwrap();
+    fn rows_match_the_schema_file() {
+        let rows = vec![row(0, StepStatus::Tracking), row(1, StepStatus::Infeasible)];
+        TableSchema::trajectory()
+            .validate(&to_batch(&rows))
+            .expect("to_batch follows schemas/trajectory.v1.json");
+        assert_eq!(SCHEMA, TableSchema::trajectory().id());
     }
 }
