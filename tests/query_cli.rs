@@ -339,7 +339,7 @@ fn table_output_is_readable_and_errors_name_columns() {
     assert!(e.contains("nope"), "{e}");
     let e = fails(&["query", l, "--sql", "SELECT * FROM robots"]);
     assert!(
-        e.contains("unknown table `robots`") && e.contains("jobs, poses"),
+        e.contains("relation 'robots' was not found") && e.contains("tables: jobs, poses"),
         "{e}"
     );
     let e = fails(&["query", l, "--format", "xml"]);

@@ -190,19 +190,41 @@ pub fn write_frame(
     format: OutputFormat,
     w: &mut dyn Write,
 ) -> Result<(), QueryError> {
-    let io = |source: io::Error| QueryError::Io {
+    let f = Cells {
+        names: df
+            .get_column_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        cols: cells(df)?,
+        rows: df.height(),
+        table,
+    };
+    match format {
+        OutputFormat::Table => f.write_table(w),
+        OutputFormat::Csv => f.write_csv(w),
+        OutputFormat::Json => f.write_json(w),
+    }
+    .map_err(|source| QueryError::Io {
         path: "<output>".into(),
         source,
-    };
-    let names: Vec<String> = df
-        .get_column_names()
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let cols = cells(df)?;
-    let rows = df.height();
-    let unit_of = |n: &str| -> String {
-        let Some(t) = table else {
+    })
+}
+
+/// A frame as cells, column by column, ready to print.
+struct Cells {
+    names: Vec<String>,
+    cols: Vec<Vec<Cell>>,
+    rows: usize,
+    /// Where units and flat CSV names come from (None: no units).
+    table: Option<Table>,
+}
+
+impl Cells {
+    /// The unit of column `n` (`""` for none or dimensionless); list elements such as
+    /// `tau3` take their list's unit.
+    fn unit_of(&self, n: &str) -> String {
+        let Some(t) = self.table else {
             return String::new();
         };
         let u = match columns::list_element(n) {
@@ -214,141 +236,146 @@ pub fn write_frame(
         } else {
             u.to_string()
         }
-    };
-    match format {
-        OutputFormat::Table => {
-            let text: Vec<Vec<String>> = cols
-                .iter()
-                .map(|c| c.iter().map(Cell::human).collect())
-                .collect();
-            let units: Vec<String> = names
-                .iter()
-                .map(|n| {
-                    let u = unit_of(n);
-                    if u.is_empty() {
-                        String::new()
-                    } else {
-                        format!("[{}]", columns::pretty_unit(&u))
-                    }
-                })
-                .collect();
-            let widths: Vec<usize> = (0..names.len())
-                .map(|j| {
-                    text[j]
-                        .iter()
-                        .map(|s| s.chars().count())
-                        .chain([names[j].chars().count(), units[j].chars().count()])
-                        .max()
-                        .unwrap_or(0)
-                })
-                .collect();
-            let numeric: Vec<bool> = cols
-                .iter()
-                .map(|c| c.iter().any(Cell::is_numeric))
-                .collect();
-            let line = |vals: &[String]| -> String {
-                let mut s = String::new();
-                for (j, v) in vals.iter().enumerate() {
-                    if j > 0 {
-                        s.push_str("  ");
-                    }
-                    let pad = widths[j].saturating_sub(v.chars().count());
-                    if numeric[j] {
-                        s.extend(std::iter::repeat_n(' ', pad));
-                        s.push_str(v);
-                    } else {
-                        s.push_str(v);
-                        if j + 1 < vals.len() {
-                            s.extend(std::iter::repeat_n(' ', pad));
-                        }
-                    }
-                }
-                s.trim_end().to_string()
-            };
-            writeln!(w, "{}", line(&names)).map_err(io)?;
-            if units.iter().any(|u| !u.is_empty()) {
-                writeln!(w, "{}", line(&units)).map_err(io)?;
-            }
-            let rule: Vec<String> = widths.iter().map(|&n| "-".repeat(n)).collect();
-            writeln!(w, "{}", rule.join("  ")).map_err(io)?;
-            for i in 0..rows {
-                let vals: Vec<String> = text.iter().map(|c| c[i].clone()).collect();
-                writeln!(w, "{}", line(&vals)).map_err(io)?;
-            }
-        }
-        OutputFormat::Csv => {
-            // Lists are flattened to one column per element, as wide as the longest list.
-            let widths: Vec<Option<usize>> = cols
-                .iter()
-                .map(|c| {
-                    let lens: Vec<usize> = c
-                        .iter()
-                        .filter_map(|v| match v {
-                            Cell::List(l) => Some(l.len()),
-                            _ => None,
-                        })
-                        .collect();
-                    if lens.is_empty() {
-                        None
-                    } else {
-                        lens.into_iter().max()
-                    }
-                })
-                .collect();
-            let mut header = Vec::new();
-            for (j, n) in names.iter().enumerate() {
-                match (widths[j], table) {
-                    (Some(k), Some(t)) => {
-                        header.extend((1..=k).map(|i| columns::flat_list_name(t, n, i)))
-                    }
-                    (Some(k), None) => header.extend((1..=k).map(|i| format!("{n}{i}"))),
-                    (None, Some(t)) if columns::doc(t, n).is_some() => {
-                        header.push(columns::flat_scalar_name(t, n))
-                    }
-                    (None, _) => header.push(n.clone()),
-                }
-            }
-            writeln!(
-                w,
-                "{}",
-                header
+    }
+
+    /// Aligned columns: names, a `[unit]` line when any column has one, a rule, the rows.
+    fn write_table(&self, w: &mut dyn Write) -> io::Result<()> {
+        let text: Vec<Vec<String>> = self
+            .cols
+            .iter()
+            .map(|c| c.iter().map(Cell::human).collect())
+            .collect();
+        let units: Vec<String> = self
+            .names
+            .iter()
+            .map(|n| match self.unit_of(n) {
+                u if u.is_empty() => u,
+                u => format!("[{}]", columns::pretty_unit(&u)),
+            })
+            .collect();
+        let widths: Vec<usize> = (0..self.names.len())
+            .map(|j| {
+                text[j]
                     .iter()
-                    .map(|h| csv_quote(h))
-                    .collect::<Vec<_>>()
-                    .join(",")
-            )
-            .map_err(io)?;
-            for i in 0..rows {
-                let mut fields = Vec::with_capacity(header.len());
-                for (j, c) in cols.iter().enumerate() {
-                    match (widths[j], &c[i]) {
-                        (Some(k), Cell::List(l)) => {
-                            for e in 0..k {
-                                fields.push(l.get(e).map(Cell::exact).unwrap_or_default());
-                            }
-                        }
-                        (Some(k), _) => fields.extend(std::iter::repeat_n(String::new(), k)),
-                        (None, v) => fields.push(v.exact()),
-                    }
+                    .map(|s| s.chars().count())
+                    .chain([self.names[j].chars().count(), units[j].chars().count()])
+                    .max()
+                    .unwrap_or(0)
+            })
+            .collect();
+        let numeric: Vec<bool> = self
+            .cols
+            .iter()
+            .map(|c| c.iter().any(Cell::is_numeric))
+            .collect();
+        let line = |vals: &[String]| aligned_line(vals, &widths, &numeric);
+        writeln!(w, "{}", line(&self.names))?;
+        if units.iter().any(|u| !u.is_empty()) {
+            writeln!(w, "{}", line(&units))?;
+        }
+        let rule: Vec<String> = widths.iter().map(|&n| "-".repeat(n)).collect();
+        writeln!(w, "{}", rule.join("  "))?;
+        for i in 0..self.rows {
+            let vals: Vec<String> = text.iter().map(|c| c[i].clone()).collect();
+            writeln!(w, "{}", line(&vals))?;
+        }
+        Ok(())
+    }
+
+    /// Per column, the length of its longest list (None: not a list column).
+    fn list_widths(&self) -> Vec<Option<usize>> {
+        self.cols
+            .iter()
+            .map(|c| {
+                c.iter()
+                    .filter_map(|v| match v {
+                        Cell::List(l) => Some(l.len()),
+                        _ => None,
+                    })
+                    .max()
+            })
+            .collect()
+    }
+
+    /// CSV header: flat names with units; a list column becomes one column per element.
+    fn csv_header(&self, widths: &[Option<usize>]) -> Vec<String> {
+        let mut header = Vec::new();
+        for (n, width) in self.names.iter().zip(widths) {
+            match (*width, self.table) {
+                (Some(k), Some(t)) => {
+                    header.extend((1..=k).map(|i| columns::flat_list_name(t, n, i)))
                 }
-                writeln!(w, "{}", fields.join(",")).map_err(io)?;
+                (Some(k), None) => header.extend((1..=k).map(|i| format!("{n}{i}"))),
+                (None, Some(t)) if columns::doc(t, n).is_some() => {
+                    header.push(columns::flat_scalar_name(t, n))
+                }
+                (None, _) => header.push(n.clone()),
             }
         }
-        OutputFormat::Json => {
-            let records: Vec<serde_json::Value> = (0..rows)
-                .map(|i| {
-                    let mut m = serde_json::Map::new();
-                    for (j, n) in names.iter().enumerate() {
-                        m.insert(n.clone(), cols[j][i].json());
+        header
+    }
+
+    /// CSV with exact numbers; lists are flattened to one column per element, as wide as
+    /// the longest list (shorter lists leave empty fields).
+    fn write_csv(&self, w: &mut dyn Write) -> io::Result<()> {
+        let widths = self.list_widths();
+        let header = self.csv_header(&widths);
+        let quoted: Vec<String> = header.iter().map(|h| csv_quote(h)).collect();
+        writeln!(w, "{}", quoted.join(","))?;
+        for i in 0..self.rows {
+            let mut fields = Vec::with_capacity(header.len());
+            for (c, width) in self.cols.iter().zip(&widths) {
+                match (*width, &c[i]) {
+                    (Some(k), Cell::List(l)) => {
+                        fields.extend((0..k).map(|e| l.get(e).map(Cell::exact).unwrap_or_default()))
                     }
-                    serde_json::Value::Object(m)
-                })
-                .collect();
-            serde_json::to_writer_pretty(&mut *w, &records).map_err(|e| io(e.into()))?;
-            writeln!(w).map_err(io)?;
+                    (Some(k), _) => fields.extend(std::iter::repeat_n(String::new(), k)),
+                    (None, v) => fields.push(v.exact()),
+                }
+            }
+            writeln!(w, "{}", fields.join(","))?;
+        }
+        Ok(())
+    }
+
+    /// A JSON array of one object per row.
+    fn write_json(&self, w: &mut dyn Write) -> io::Result<()> {
+        let records: Vec<serde_json::Value> = (0..self.rows)
+            .map(|i| {
+                let m: serde_json::Map<String, serde_json::Value> = self
+                    .names
+                    .iter()
+                    .zip(&self.cols)
+                    .map(|(n, c)| (n.clone(), c[i].json()))
+                    .collect();
+                serde_json::Value::Object(m)
+            })
+            .collect();
+        serde_json::to_writer_pretty(&mut *w, &records)?;
+        writeln!(w)
+    }
+}
+
+/// One line of an aligned table: numeric columns right-aligned, others left-aligned (the
+/// last one unpadded), two spaces between columns.
+fn aligned_line(vals: &[String], widths: &[usize], numeric: &[bool]) -> String {
+    let mut s = String::new();
+    for (j, v) in vals.iter().enumerate() {
+        if j > 0 {
+            s.push_str("  ");
+        }
+        let pad = widths[j].saturating_sub(v.chars().count());
+        if numeric[j] {
+            s.extend(std::iter::repeat_n(' ', pad));
+            s.push_str(v);
+        } else {
+            s.push_str(v);
+            if j + 1 < vals.len() {
+                s.extend(std::iter::repeat_n(' ', pad));
+            }
         }
     }
-    Ok(())
+    s.trim_end().to_string()
 }
 
 #[cfg(test)]
