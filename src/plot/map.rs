@@ -13,6 +13,8 @@
 //! - `defl_rz` = |(c_xrz, c_yrz)| [m/(N·m)], deflection under a unit moment (1R2T only).
 use std::path::Path;
 
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use polars::prelude::*;
 
@@ -293,8 +295,54 @@ fn h(v: f64) -> String {
     crate::query::format::human_f64(v)
 }
 
+/// What a map index is: its label and unit (see [`index_doc`]).
+struct IndexDoc {
+    label: &'static str,
+    unit: &'static str,
+}
+
 /// Draws the map of `o.index` for job `o.job` into the PNG `out`.
 pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
+    let (doc, job) = check_request(lake, o)?;
+    let poses = MapPoses::read(lake, o)?;
+    let (dx, dy) = poses.grid_steps();
+    let cells = poses.coloured_cells(o);
+    let scale = Scale::spanning(cells.iter().map(|c| c.2), o.log);
+    let spec = lake.spec()?;
+    let rails = spec.as_ref().map(rails).unwrap_or_default();
+    let size = o.size.check()?;
+    let layout = Layout::new(size, poses.extent(dx, dy, &job.anchors, &rails));
+    let lines = title_lines(&TitleFacts {
+        o,
+        doc: &doc,
+        job: &job,
+        spec: spec.as_ref(),
+        shown_area: cells.len() as f64 * dx * dy,
+        lake_name: lake.name(),
+    });
+    let summary = MapSummary {
+        poses: poses.xs.len(),
+        coloured: cells.len(),
+        range: scale.map(|s| (s.min, s.max)),
+    };
+    let picture = Picture {
+        o,
+        unit: doc.unit,
+        out,
+        layout: &layout,
+        cells: &cells,
+        cell: (dx, dy),
+        scale,
+        rails: &rails,
+        job: &job,
+    };
+    write_png(out, size, |root| picture.draw(root, &lines))?;
+    Ok(summary)
+}
+
+/// Checks the index, that the lake has poses, the job and that the index suits its
+/// robot and the poses table's columns; returns the index's doc and the job.
+fn check_request(lake: &Lake, o: &MapOptions) -> Result<(IndexDoc, JobInfo)> {
     let Some((label, unit, rotational)) = index_doc(&o.index) else {
         return Err(PlotError::BadIndex(format!(
             "unknown map index `{}`; choose one of: {}",
@@ -331,202 +379,293 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
             .into());
         }
     }
-    let df = lake
-        .scan(Table::Poses)?
-        .filter(col("job_id").eq(lit(o.job)))
-        .select([
-            col("x").cast(DataType::Float64),
-            col("y").cast(DataType::Float64),
-            col("ix").cast(DataType::Int64),
-            col("iy").cast(DataType::Int64),
-            col("status"),
-            index_expr(&o.index).cast(DataType::Float64).alias("value"),
-        ])
-        .collect()?;
-    if df.height() == 0 {
-        return Err(PlotError::Empty(format!(
-            "job {} has no rows in the poses table of {}",
-            o.job,
-            lake.dir().display()
-        )));
-    }
-    let xs: Vec<f64> = df
-        .column("x")?
-        .f64()?
-        .iter()
-        .map(|v| v.unwrap_or(f64::NAN))
-        .collect();
-    let ys: Vec<f64> = df
-        .column("y")?
-        .f64()?
-        .iter()
-        .map(|v| v.unwrap_or(f64::NAN))
-        .collect();
-    let ix: Vec<i64> = df
-        .column("ix")?
-        .i64()?
-        .iter()
-        .map(|v| v.unwrap_or(0))
-        .collect();
-    let iy: Vec<i64> = df
-        .column("iy")?
-        .i64()?
-        .iter()
-        .map(|v| v.unwrap_or(0))
-        .collect();
-    let status: Vec<bool> = df
-        .column("status")?
-        .str()?
-        .iter()
-        .map(|s| s == Some("feasible"))
-        .collect();
-    let vals: Vec<f64> = df
-        .column("value")?
-        .f64()?
-        .iter()
-        .map(|v| v.unwrap_or(f64::NAN))
-        .collect();
+    Ok((IndexDoc { label, unit }, job))
+}
 
-    // Grid steps from the index columns (x = x0 + ix*dx).
-    let step = |c: &[f64], i: &[i64]| -> Option<f64> {
-        let (mut a, mut b) = (0usize, 0usize);
-        for k in 0..i.len() {
-            if i[k] < i[a] {
-                a = k;
-            }
-            if i[k] > i[b] {
-                b = k;
-            }
+/// The poses of one job: coordinates, grid indices, feasibility and the index value.
+struct MapPoses {
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    ix: Vec<i64>,
+    iy: Vec<i64>,
+    feasible: Vec<bool>,
+    vals: Vec<f64>,
+}
+
+fn f64s(df: &DataFrame, c: &str) -> Result<Vec<f64>> {
+    Ok(df
+        .column(c)?
+        .f64()?
+        .iter()
+        .map(|v| v.unwrap_or(f64::NAN))
+        .collect())
+}
+
+fn i64s(df: &DataFrame, c: &str) -> Result<Vec<i64>> {
+    Ok(df
+        .column(c)?
+        .i64()?
+        .iter()
+        .map(|v| v.unwrap_or(0))
+        .collect())
+}
+
+impl MapPoses {
+    fn read(lake: &Lake, o: &MapOptions) -> Result<MapPoses> {
+        let df = lake
+            .scan(Table::Poses)?
+            .filter(col("job_id").eq(lit(o.job)))
+            .select([
+                col("x").cast(DataType::Float64),
+                col("y").cast(DataType::Float64),
+                col("ix").cast(DataType::Int64),
+                col("iy").cast(DataType::Int64),
+                col("status"),
+                index_expr(&o.index).cast(DataType::Float64).alias("value"),
+            ])
+            .collect()?;
+        if df.height() == 0 {
+            return Err(PlotError::Empty(format!(
+                "job {} has no rows in the poses table of {}",
+                o.job,
+                lake.dir().display()
+            )));
         }
-        (i[b] > i[a]).then(|| (c[b] - c[a]) / (i[b] - i[a]) as f64)
-    };
-    let (sx, sy) = (step(&xs, &ix), step(&ys, &iy));
-    let dx = sx.or(sy).unwrap_or(0.01).abs();
-    let dy = sy.or(sx).unwrap_or(0.01).abs();
-
-    let cells: Vec<(f64, f64, f64)> = (0..xs.len())
-        .filter(|&k| {
-            status[k]
-                && vals[k].is_finite()
-                && (!o.log || vals[k] > 0.0)
-                && o.min.is_none_or(|m| vals[k] >= m)
+        Ok(MapPoses {
+            xs: f64s(&df, "x")?,
+            ys: f64s(&df, "y")?,
+            ix: i64s(&df, "ix")?,
+            iy: i64s(&df, "iy")?,
+            feasible: df
+                .column("status")?
+                .str()?
+                .iter()
+                .map(|s| s == Some("feasible"))
+                .collect(),
+            vals: f64s(&df, "value")?,
         })
-        .map(|k| (xs[k], ys[k], vals[k]))
-        .collect();
-    let scale = Scale::spanning(cells.iter().map(|c| c.2), o.log);
-
-    let spec = lake.spec()?;
-    let rails = spec.as_ref().map(rails).unwrap_or_default();
-
-    // Extent: the grid, the anchors and the rails.
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    let mut grow = |x: f64, y: f64| {
-        if x.is_finite() && y.is_finite() {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    };
-    for k in 0..xs.len() {
-        grow(xs[k] - dx / 2.0, ys[k] - dy / 2.0);
-        grow(xs[k] + dx / 2.0, ys[k] + dy / 2.0);
-    }
-    for &(ax, ay) in &job.anchors {
-        grow(ax, ay);
-    }
-    for r in rails.iter().flatten() {
-        match r {
-            Rail::Circle(c, rad) => {
-                grow(c[0] - rad, c[1] - rad);
-                grow(c[0] + rad, c[1] + rad);
-            }
-            Rail::Segment(a, b) => {
-                grow(a[0], a[1]);
-                grow(b[0], b[1]);
-            }
-        }
-    }
-    // Layout: title band, then the chart (equal axis scales) and the colour bar.
-    let size = o.size.check()?;
-    let (w, hgt) = (size.width as i32, size.height as i32);
-    let title_h = 84.min(hgt / 4);
-    let bar_w = 140.min(w / 4);
-    let (margin, xlab, ylab) = (14, 48, 72);
-    let pw = (w - bar_w - 2 * margin - ylab).max(10) as f64;
-    let ph = (hgt - title_h - 2 * margin - xlab).max(10) as f64;
-    // Room around the extent for the anchor labels: 6 % of it, and at least ~34 px.
-    let reach = (x1 - x0).max(y1 - y0).max(1e-6);
-    let pad = (0.06 * reach).max(34.0 * reach / (pw.min(ph) - 68.0).max(10.0));
-    let (mut x0, mut x1, mut y0, mut y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-    let (dw, dh) = (x1 - x0, y1 - y0);
-    if dw / dh < pw / ph {
-        let nw = dh * pw / ph;
-        x0 -= (nw - dw) / 2.0;
-        x1 += (nw - dw) / 2.0;
-    } else {
-        let nh = dw * ph / pw;
-        y0 -= (nh - dh) / 2.0;
-        y1 += (nh - dh) / 2.0;
     }
 
-    let lines = {
-        let l1 = o
-            .title
-            .clone()
-            .unwrap_or_else(|| format!("Map of {}: {label}", o.index));
-        let l1 = match o.min {
-            Some(m) => {
-                let (div, u) = super::util::scaled_unit(unit, m.abs());
-                format!("{l1}, where {} ≥ {} {u}", o.index, h(m / div))
+    /// Grid steps (dx, dy) from the index columns (x = x0 + ix*dx); a missing one takes
+    /// the other's, and 0.01 m when neither is known.
+    fn grid_steps(&self) -> (f64, f64) {
+        let step = |c: &[f64], i: &[i64]| -> Option<f64> {
+            let (mut a, mut b) = (0usize, 0usize);
+            for k in 0..i.len() {
+                if i[k] < i[a] {
+                    a = k;
+                }
+                if i[k] > i[b] {
+                    b = k;
+                }
             }
-            None => l1,
+            (i[b] > i[a]).then(|| (c[b] - c[a]) / (i[b] - i[a]) as f64)
         };
-        let mut robot = format!("{} robot, {} cables", job.kind.to_uppercase(), job.n_cables);
-        if let Some(m) = mass_text(spec.as_ref()) {
-            robot.push_str(&format!(", {m}"));
+        let (sx, sy) = (step(&self.xs, &self.ix), step(&self.ys, &self.iy));
+        (
+            sx.or(sy).unwrap_or(0.01).abs(),
+            sy.or(sx).unwrap_or(0.01).abs(),
+        )
+    }
+
+    /// The poses coloured: feasible, finite, positive on a log scale, at least `o.min`.
+    fn coloured_cells(&self, o: &MapOptions) -> Vec<(f64, f64, f64)> {
+        (0..self.xs.len())
+            .filter(|&k| {
+                let v = self.vals[k];
+                self.feasible[k]
+                    && v.is_finite()
+                    && (!o.log || v > 0.0)
+                    && o.min.is_none_or(|m| v >= m)
+            })
+            .map(|k| (self.xs[k], self.ys[k], self.vals[k]))
+            .collect()
+    }
+
+    /// The box holding the grid cells, the anchors and the rails.
+    fn extent(&self, dx: f64, dy: f64, anchors: &[(f64, f64)], rails: &[Option<Rail>]) -> Extent {
+        let mut e = Extent {
+            x0: f64::INFINITY,
+            x1: f64::NEG_INFINITY,
+            y0: f64::INFINITY,
+            y1: f64::NEG_INFINITY,
+        };
+        for (&x, &y) in self.xs.iter().zip(&self.ys) {
+            e.grow(x - dx / 2.0, y - dy / 2.0);
+            e.grow(x + dx / 2.0, y + dy / 2.0);
         }
-        robot.push_str(&format!(", failure: {}", failure_text(&job.failure)));
-        let mut l3 = format!(
-            "φ = {}°, wrench fx = {} N, fy = {} N, mz = {} N·m",
-            h(job.phi_deg),
-            h(job.fx),
-            h(job.fy),
-            h(job.mz)
-        );
-        if let Some(a) = job.area {
-            l3.push_str(&format!(", map area {} m²", h(a)));
-            if o.min.is_some() {
-                let shown = cells.len() as f64 * dx * dy;
-                l3.push_str(&format!(" ({} m² shown)", h(shown)));
+        for &(ax, ay) in anchors {
+            e.grow(ax, ay);
+        }
+        for r in rails.iter().flatten() {
+            match r {
+                Rail::Circle(c, rad) => {
+                    e.grow(c[0] - rad, c[1] - rad);
+                    e.grow(c[0] + rad, c[1] + rad);
+                }
+                Rail::Segment(a, b) => {
+                    e.grow(a[0], a[1]);
+                    e.grow(b[0], b[1]);
+                }
             }
         }
-        l3.push_str(&format!("  ({} job {})", lake.name(), job.job_id));
-        [l1, robot, l3]
-    };
+        e
+    }
+}
 
-    let summary = MapSummary {
-        poses: xs.len(),
-        coloured: cells.len(),
-        range: scale.map(|s| (s.min, s.max)),
-    };
-    write_png(out, size, |root| {
-        let (head, body) = root.split_vertically(title_h);
-        let (main, bar) = body.split_horizontally(w - bar_w);
-        heading(&head, &[&lines[0], &lines[1], &lines[2]], w, out)?;
+/// An axis-aligned box in metres.
+#[derive(Clone, Copy, Debug)]
+struct Extent {
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+}
 
+impl Extent {
+    fn grow(&mut self, x: f64, y: f64) {
+        if x.is_finite() && y.is_finite() {
+            self.x0 = self.x0.min(x);
+            self.x1 = self.x1.max(x);
+            self.y0 = self.y0.min(y);
+            self.y1 = self.y1.max(y);
+        }
+    }
+}
+
+/// Pixel layout of a map: title band, then the chart (equal axis scales) and the colour
+/// bar; `view` is the extent shown, padded for anchor labels and widened to the chart's
+/// aspect ratio.
+struct Layout {
+    w: i32,
+    title_h: i32,
+    bar_w: i32,
+    margin: i32,
+    xlab: i32,
+    ylab: i32,
+    view: Extent,
+}
+
+impl Layout {
+    fn new(size: Size, e: Extent) -> Layout {
+        let (w, hgt) = (size.width as i32, size.height as i32);
+        let title_h = 84.min(hgt / 4);
+        let bar_w = 140.min(w / 4);
+        let (margin, xlab, ylab) = (14, 48, 72);
+        let pw = (w - bar_w - 2 * margin - ylab).max(10) as f64;
+        let ph = (hgt - title_h - 2 * margin - xlab).max(10) as f64;
+        // Room around the extent for the anchor labels: 6 % of it, and at least ~34 px.
+        let reach = (e.x1 - e.x0).max(e.y1 - e.y0).max(1e-6);
+        let pad = (0.06 * reach).max(34.0 * reach / (pw.min(ph) - 68.0).max(10.0));
+        let mut v = Extent {
+            x0: e.x0 - pad,
+            x1: e.x1 + pad,
+            y0: e.y0 - pad,
+            y1: e.y1 + pad,
+        };
+        let (dw, dh) = (v.x1 - v.x0, v.y1 - v.y0);
+        if dw / dh < pw / ph {
+            let nw = dh * pw / ph;
+            v.x0 -= (nw - dw) / 2.0;
+            v.x1 += (nw - dw) / 2.0;
+        } else {
+            let nh = dw * ph / pw;
+            v.y0 -= (nh - dh) / 2.0;
+            v.y1 += (nh - dh) / 2.0;
+        }
+        Layout {
+            w,
+            title_h,
+            bar_w,
+            margin,
+            xlab,
+            ylab,
+            view: v,
+        }
+    }
+}
+
+/// What the title says.
+struct TitleFacts<'a> {
+    o: &'a MapOptions,
+    doc: &'a IndexDoc,
+    job: &'a JobInfo,
+    spec: Option<&'a toml::Table>,
+    /// Area of the coloured cells, m² (told when `o.min` hides some of the map).
+    shown_area: f64,
+    lake_name: String,
+}
+
+/// The three title lines: index (and minimum), robot and failure, orientation, wrench
+/// and map area.
+fn title_lines(t: &TitleFacts) -> [String; 3] {
+    let (o, job) = (t.o, t.job);
+    let l1 = o
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("Map of {}: {}", o.index, t.doc.label));
+    let l1 = match o.min {
+        Some(m) => {
+            let (div, u) = super::util::scaled_unit(t.doc.unit, m.abs());
+            format!("{l1}, where {} ≥ {} {u}", o.index, h(m / div))
+        }
+        None => l1,
+    };
+    let mut robot = format!("{} robot, {} cables", job.kind.to_uppercase(), job.n_cables);
+    if let Some(m) = mass_text(t.spec) {
+        robot.push_str(&format!(", {m}"));
+    }
+    robot.push_str(&format!(", failure: {}", failure_text(&job.failure)));
+    let mut l3 = format!(
+        "φ = {}°, wrench fx = {} N, fy = {} N, mz = {} N·m",
+        h(job.phi_deg),
+        h(job.fx),
+        h(job.fy),
+        h(job.mz)
+    );
+    if let Some(a) = job.area {
+        l3.push_str(&format!(", map area {} m²", h(a)));
+        if o.min.is_some() {
+            l3.push_str(&format!(" ({} m² shown)", h(t.shown_area)));
+        }
+    }
+    l3.push_str(&format!("  ({} job {})", t.lake_name, job.job_id));
+    [l1, robot, l3]
+}
+
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+type Area<'b> = DrawingArea<BitMapBackend<'b>, Shift>;
+
+/// Everything one map picture is drawn from.
+struct Picture<'a> {
+    o: &'a MapOptions,
+    unit: &'a str,
+    out: &'a Path,
+    layout: &'a Layout,
+    /// Coloured cells: (x, y, value).
+    cells: &'a [(f64, f64, f64)],
+    /// Cell size (dx, dy).
+    cell: (f64, f64),
+    scale: Option<Scale>,
+    rails: &'a [Option<Rail>],
+    job: &'a JobInfo,
+}
+
+impl Picture<'_> {
+    fn draw(&self, root: &Area, lines: &[String; 3]) -> Result<()> {
+        let (out, l) = (self.out, self.layout);
+        let (head, body) = root.split_vertically(l.title_h);
+        let (main, bar) = body.split_horizontally(l.w - l.bar_w);
+        heading(&head, &[&lines[0], &lines[1], &lines[2]], l.w, out)?;
+        let v = l.view;
         let mut chart = ChartBuilder::on(&main)
-            .margin(margin)
-            .x_label_area_size(xlab)
-            .y_label_area_size(ylab)
-            .build_cartesian_2d(x0..x1, y0..y1)
+            .margin(l.margin)
+            .x_label_area_size(l.xlab)
+            .y_label_area_size(l.ylab)
+            .build_cartesian_2d(v.x0..v.x1, v.y0..v.y1)
             .map_err(draw_err(out))?;
-        let (xr, yr) = (x1 - x0, y1 - y0);
+        let (xr, yr) = (v.x1 - v.x0, v.y1 - v.y0);
         chart
             .configure_mesh()
             .x_desc("x [m]")
@@ -541,36 +680,62 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
             .light_line_style(RGBColor(246, 246, 246))
             .draw()
             .map_err(draw_err(out))?;
-        if let Some(s) = scale {
+        self.draw_cells(&mut chart, &main)?;
+        self.draw_rails(&mut chart)?;
+        self.draw_anchors(&mut chart, &main)?;
+        if let Some(s) = self.scale {
+            let (_, py) = chart.plotting_area().get_pixel_range();
+            let (_, by) = bar.get_base_pixel();
+            colour_bar(
+                &bar,
+                s,
+                &self.o.index,
+                self.unit,
+                (py.start - by, py.end - by),
+                out,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The coloured cells, or a message when none is coloured.
+    fn draw_cells(&self, chart: &mut Chart, main: &Area) -> Result<()> {
+        let (dx, dy) = self.cell;
+        let out = self.out;
+        if let Some(s) = self.scale {
             chart
-                .draw_series(cells.iter().map(|&(x, y, v)| {
+                .draw_series(self.cells.iter().map(|&(x, y, v)| {
                     Rectangle::new(
                         [(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)],
                         viridis(s.norm(v)).filled(),
                     )
                 }))
                 .map_err(draw_err(out))?;
-        } else {
-            let msg = if o.min.is_some() {
-                "no pose of this job meets the minimum"
-            } else {
-                "no pose of this job is in the stiffness map"
-            };
-            let (cx, cy) = chart.backend_coord(&((x0 + x1) / 2.0, (y0 + y1) / 2.0));
-            let (ox, oy) = main.get_base_pixel();
-            centred_text(
-                &main,
-                msg,
-                (cx - ox, cy - oy),
-                18,
-                (w - bar_w - 40) as u32,
-                &RGBColor(160, 0, 0),
-                out,
-            )?;
+            return Ok(());
         }
-        // Rails, dashed.
+        let msg = if self.o.min.is_some() {
+            "no pose of this job meets the minimum"
+        } else {
+            "no pose of this job is in the stiffness map"
+        };
+        let v = self.layout.view;
+        let (cx, cy) = chart.backend_coord(&((v.x0 + v.x1) / 2.0, (v.y0 + v.y1) / 2.0));
+        let (ox, oy) = main.get_base_pixel();
+        centred_text(
+            main,
+            msg,
+            (cx - ox, cy - oy),
+            18,
+            (self.layout.w - self.layout.bar_w - 40) as u32,
+            &RGBColor(160, 0, 0),
+            out,
+        )
+    }
+
+    /// The rails, dashed.
+    fn draw_rails(&self, chart: &mut Chart) -> Result<()> {
         let rail_style = RGBColor(90, 90, 90).stroke_width(2);
-        for r in rails.iter().flatten() {
+        for r in self.rails.iter().flatten() {
             let pts: Vec<(f64, f64)> = match r {
                 Rail::Circle(c, rad) => (0..=240)
                     .map(|k| {
@@ -582,52 +747,34 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
             };
             chart
                 .draw_series(DashedLineSeries::new(pts, 9, 6, rail_style))
-                .map_err(draw_err(out))?;
+                .map_err(draw_err(self.out))?;
         }
-        // Anchors: circles numbered by cable, labels pushed away from the workspace centre.
-        let (gx, gy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-        let failed = failed_cable(&job.failure);
-        for (i, &(ax, ay)) in job.anchors.iter().enumerate() {
+        Ok(())
+    }
+
+    /// Anchors: circles numbered by cable, labels pushed away from the view's centre; a
+    /// failed (or jammed) cable's anchor is red and crossed (the title says which).
+    fn draw_anchors(&self, chart: &mut Chart, main: &Area) -> Result<()> {
+        let out = self.out;
+        let v = self.layout.view;
+        let (gx, gy) = ((v.x0 + v.x1) / 2.0, (v.y0 + v.y1) / 2.0);
+        let failed = failed_cable(&self.job.failure);
+        for (i, &(ax, ay)) in self.job.anchors.iter().enumerate() {
             if !(ax.is_finite() && ay.is_finite()) {
                 continue;
             }
             let n = i + 1;
-            // A failed (or jammed) cable's anchor: red and crossed; the title says which.
             let is_failed = matches!(failed, Some((f, _)) if f == n);
-            let (color, text) = if is_failed {
-                (RGBColor(200, 0, 0), n.to_string())
+            let color = if is_failed {
+                RGBColor(200, 0, 0)
             } else {
-                (RGBColor(0, 0, 0), n.to_string())
+                RGBColor(0, 0, 0)
             };
-            let (ux, uy) = {
-                let (vx, vy) = (ax - gx, ay - gy);
-                let l = (vx * vx + vy * vy).sqrt();
-                if l > 0.0 {
-                    (vx / l, vy / l)
-                } else {
-                    (1.0, 0.0)
-                }
-            };
+            let text = n.to_string();
             let (tw, th) = main
                 .estimate_text_size(&text, &TextStyle::from((FONT, 16).into_font()))
                 .map_err(draw_err(out))?;
-            let (tw, th) = (tw as i32, th as i32);
-            let off = (
-                if ux < -0.3 {
-                    -12 - tw
-                } else if ux > 0.3 {
-                    12
-                } else {
-                    -tw / 2
-                },
-                if uy > 0.3 {
-                    -12 - th
-                } else if uy < -0.3 {
-                    12
-                } else {
-                    -th / 2
-                },
-            );
+            let off = label_offset((ax - gx, ay - gy), (tw as i32, th as i32));
             let style = TextStyle::from((FONT, 16).into_font()).color(&color);
             chart
                 .draw_series(std::iter::once(
@@ -647,15 +794,35 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
                     .map_err(draw_err(out))?;
             }
         }
-        if let Some(s) = scale {
-            let (_, py) = chart.plotting_area().get_pixel_range();
-            let (py0, py1) = (py.start, py.end);
-            let (_, by) = bar.get_base_pixel();
-            colour_bar(&bar, s, &o.index, unit, (py0 - by, py1 - by), out)?;
-        }
         Ok(())
-    })?;
-    Ok(summary)
+    }
+}
+
+/// Pixel offset of an anchor's label of size `(tw, th)`: away from the centre along the
+/// direction `(vx, vy)` from the view's centre to the anchor.
+fn label_offset((vx, vy): (f64, f64), (tw, th): (i32, i32)) -> (i32, i32) {
+    let l = (vx * vx + vy * vy).sqrt();
+    let (ux, uy) = if l > 0.0 {
+        (vx / l, vy / l)
+    } else {
+        (1.0, 0.0)
+    };
+    (
+        if ux < -0.3 {
+            -12 - tw
+        } else if ux > 0.3 {
+            12
+        } else {
+            -tw / 2
+        },
+        if uy > 0.3 {
+            -12 - th
+        } else if uy < -0.3 {
+            12
+        } else {
+            -th / 2
+        },
+    )
 }
 
 /// The human label of a jobs column, with the rail's unit when the spec tells it.
