@@ -19,8 +19,6 @@ use super::ga::{GaConfig, GaError, Sense};
 use super::polish::PolishConfig;
 use thiserror::Error;
 
-/// The jobs schema, the source of the objective names.
-
 /// A rejected `[optimize]` table; the message names the field and how to fix it.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum OptimizeSpecError {
