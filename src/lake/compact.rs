@@ -3,8 +3,9 @@
 //! Naming is the manifest. A sweep writes one `part-bNNNNNNNN.parquet` per batch; a
 //! compacted file holding the contiguous batches A..=B is `part-bAAAAAAAA-bBBBBBBBB.parquet`
 //! (sorting by name keeps job-id order). A file is *superseded* when another file's batch
-//! span strictly contains its own; [`effective`] drops superseded files, and every lake
-//! reader (resume's done-job scan, `status`, queries) lists files through it.
+//! span strictly contains its own; [`super::list_parts`] drops superseded files, and every
+//! lake reader (resume's done-job scan, `status`, queries, exports, plots) lists files
+//! through it.
 //!
 //! One compaction: (1) write the merged file under a dot temp name (`.compact-…`, never
 //! listed), fsync it and check its row count; (2) rename it to its final name and fsync
@@ -14,11 +15,7 @@
 //! the next compaction. Only batches whose spans are contiguous *and* all present are
 //! merged, so a sweep still writing other batches never writes inside a compacted span.
 use super::{LakeDir, LakeError, META_BATCH, META_ELAPSED, META_POSES, META_SHARD, META_SPEC_HASH};
-use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::basic::Compression;
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -86,28 +83,9 @@ pub fn split_superseded(files: Vec<PathBuf>) -> (Vec<PathBuf>, Vec<PathBuf>) {
     (keep, drop)
 }
 
-/// The files of `files` that readers use: [`split_superseded`]'s first list.
-pub fn effective(files: Vec<PathBuf>) -> Vec<PathBuf> {
-    split_superseded(files).0
-}
-
-/// Every `*.parquet` file of a folder (superseded ones too), sorted; none if it is missing.
+/// Every part file of a folder, superseded ones too, sorted by name.
 pub fn all_parts(dir: &Path) -> Result<Vec<PathBuf>, LakeError> {
-    let rd = match fs::read_dir(dir) {
-        Ok(rd) => rd,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(io(dir, e)),
-    };
-    let mut out = Vec::new();
-    for e in rd {
-        let e = e.map_err(|e| io(dir, e))?;
-        let name = e.file_name().to_string_lossy().into_owned();
-        if !name.starts_with('.') && name.ends_with(".parquet") {
-            out.push(e.path());
-        }
-    }
-    out.sort();
-    Ok(out)
+    Ok(super::list_parts(dir)?.all())
 }
 
 /// Leftover compaction temp files of a folder (a compaction killed before its rename).
@@ -226,7 +204,8 @@ pub fn compact(lake: &LakeDir, opts: &CompactOptions) -> Result<CompactReport, L
         stop_after,
         &mut renames,
     )?;
-    let committed: Vec<(u64, u64)> = effective(all_parts(&lake.jobs_dir())?)
+    let committed: Vec<(u64, u64)> = lake
+        .jobs_parts()?
         .iter()
         .filter_map(|p| batch_span(p))
         .collect();
@@ -278,9 +257,7 @@ fn read_input(path: &Path, span: (u64, u64)) -> Result<Input, LakeError> {
     })
 }
 
-fn get<'a>(meta: &'a [(String, String)], key: &str) -> Option<&'a str> {
-    meta.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
-}
+use super::meta_value as get;
 
 /// The merged file's metadata: keys equal in all inputs are kept; `cdpr.batch` becomes
 /// the span `A-B`, `cdpr.shard` `*/N` (N of the inputs), `cdpr.elapsed_s` and
@@ -449,7 +426,10 @@ fn compact_table(
         fs::remove_file(&t).map_err(|e| io(&t, e))?;
         rep.removed_temps += 1;
     }
-    let (files, superseded) = split_superseded(all_parts(dir)?);
+    let super::PartListing {
+        effective: files,
+        superseded,
+    } = super::list_parts(dir)?;
     for s in &superseded {
         fs::remove_file(s).map_err(|e| io(s, e))?;
         rep.removed_superseded += 1;
@@ -494,6 +474,36 @@ fn compact_table(
     Ok(rep)
 }
 
+/// The record batches of a merge input, after checking its schema equals the first's.
+fn input_batches(
+    i: &Input,
+    first: &Path,
+    schema: &arrow::datatypes::SchemaRef,
+) -> Result<Box<dyn Iterator<Item = Result<arrow::array::RecordBatch, LakeError>>>, LakeError> {
+    let f = fs::File::open(&i.path).map_err(|e| io(&i.path, e))?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| pq(&i.path, e))?;
+    if b.schema().fields() != schema.fields() {
+        return Err(format(
+            &i.path,
+            format!(
+                "its schema differs from {}'s; the lake mixes schema versions — not compacting it",
+                first.display()
+            ),
+        ));
+    }
+    let reader = b
+        .with_batch_size(65536)
+        .build()
+        .map_err(|e| pq(&i.path, e))?;
+    let path = i.path.clone();
+    Ok(Box::new(reader.map(move |rb| {
+        rb.map_err(|source| LakeError::Arrow {
+            path: path.clone(),
+            source,
+        })
+    })))
+}
+
 fn merge_group(dir: &Path, g: &[Input], row_group_rows: usize) -> Result<(), LakeError> {
     let span = (g[0].span.0, g[g.len() - 1].span.1);
     let name = span_name(span.0, span.1);
@@ -507,45 +517,13 @@ fn merge_group(dir: &Path, g: &[Input], row_group_rows: usize) -> Result<(), Lak
             .map_err(|e| pq(&g[0].path, e))?
             .schema()
             .clone();
-        let file = fs::File::create(&tmp).map_err(|e| io(&tmp, e))?;
-        let kv = meta
+        let batches = g
             .iter()
-            .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-            .collect();
-        let props = WriterProperties::builder()
-            .set_compression(Compression::SNAPPY)
-            .set_max_row_group_row_count(Some(row_group_rows.max(1)))
-            .set_key_value_metadata(Some(kv))
-            .build();
-        let mut w =
-            ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| pq(&tmp, e))?;
-        for i in g {
-            let f = fs::File::open(&i.path).map_err(|e| io(&i.path, e))?;
-            let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| pq(&i.path, e))?;
-            if b.schema().fields() != schema.fields() {
-                return Err(format(
-                    &i.path,
-                    format!(
-                        "its schema differs from {}'s; the lake mixes schema versions — not compacting it",
-                        g[0].path.display()
-                    ),
-                ));
-            }
-            let reader = b
-                .with_batch_size(65536)
-                .build()
-                .map_err(|e| pq(&i.path, e))?;
-            for rb in reader {
-                let rb = rb.map_err(|source| LakeError::Arrow {
-                    path: i.path.clone(),
-                    source,
-                })?;
-                w.write(&rb).map_err(|e| pq(&tmp, e))?;
-            }
-        }
-        let file = w.into_inner().map_err(|e| pq(&tmp, e))?;
-        file.sync_all().map_err(|e| io(&tmp, e))?;
-        drop(file);
+            .flat_map(|i| match input_batches(i, &g[0].path, &schema) {
+                Ok(it) => it,
+                Err(e) => Box::new(std::iter::once(Err(e))),
+            });
+        super::write_parquet_synced(&tmp, schema.clone(), batches, &meta, row_group_rows)?;
         // Check what was written before it replaces anything.
         let f = fs::File::open(&tmp).map_err(|e| io(&tmp, e))?;
         let rows = ParquetRecordBatchReaderBuilder::try_new(f)

@@ -39,6 +39,46 @@ pub const META_ELAPSED: &str = "cdpr.elapsed_s";
 /// Metadata key of the number of poses the batch evaluated.
 pub const META_POSES: &str = "cdpr.poses";
 
+/// The spec hash written to `cdpr.spec_hash`: the first 8 bytes (hex) of the SHA-256 of
+/// the spec table re-serialised, without `[[plots]]` and `[optimize]` (they do not change
+/// what is computed). Equal for equal specs whatever their formatting and comments.
+pub fn spec_hash(table: &toml::Table) -> String {
+    use sha2::{Digest, Sha256};
+    let mut t = table.clone();
+    t.remove("plots");
+    t.remove("optimize");
+    let canon = toml::to_string(&t).unwrap_or_default();
+    let h = Sha256::digest(canon.as_bytes());
+    h.iter().take(8).map(|b| format!("{b:02x}")).collect()
+}
+
+/// [`spec_hash`] of spec text without validating it (e.g. a lake's `spec.toml`).
+pub fn hash_text(text: &str) -> Result<String, String> {
+    let t: toml::Table = toml::from_str(text).map_err(|e| e.message().trim().to_string())?;
+    Ok(spec_hash(&t))
+}
+
+/// The key-value metadata every cdpr file starts with: `cdpr.version`, `cdpr.schema`
+/// (e.g. `jobs.v1`) and, when given, `cdpr.spec_hash`.
+pub fn base_metadata(schema_id: &str, spec_hash: Option<&str>) -> Vec<(String, String)> {
+    let mut m = vec![
+        (
+            META_VERSION.to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        (META_SCHEMA.to_string(), schema_id.to_string()),
+    ];
+    if let Some(h) = spec_hash {
+        m.push((META_SPEC_HASH.to_string(), h.to_string()));
+    }
+    m
+}
+
+/// The value of `key` in key-value metadata.
+pub fn meta_value<'a>(meta: &'a [(String, String)], key: &str) -> Option<&'a str> {
+    meta.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+}
+
 /// I/O and format errors of the lake; each names the file.
 #[derive(Debug, Error)]
 pub enum LakeError {
@@ -142,33 +182,49 @@ pub fn write_parquet_atomic_iter(
     metadata: &[(String, String)],
 ) -> Result<(), LakeError> {
     let tmp = temp_path(path);
-    let res = (|| {
-        let file = fs::File::create(&tmp).map_err(io_err(&tmp))?;
-        let kv = metadata
-            .iter()
-            .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-            .collect();
-        let props = WriterProperties::builder()
-            .set_compression(Compression::SNAPPY)
-            .set_max_row_group_row_count(Some(1 << 20))
-            .set_key_value_metadata(Some(kv))
-            .build();
-        let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err(&tmp))?;
-        for b in batches {
-            let b = b.map_err(|source| LakeError::Arrow {
-                path: tmp.clone(),
-                source,
-            })?;
-            w.write(&b).map_err(pq_err(&tmp))?;
-        }
-        let file = w.into_inner().map_err(pq_err(&tmp))?;
-        file.sync_all().map_err(io_err(&tmp))?;
-        fs::rename(&tmp, path).map_err(io_err(path))
-    })();
+    let batches = batches.into_iter().map(|b| {
+        b.map_err(|source| LakeError::Arrow {
+            path: tmp.clone(),
+            source,
+        })
+    });
+    let res = write_parquet_synced(&tmp, schema, batches, metadata, DEFAULT_ROW_GROUP_ROWS)
+        .and_then(|()| fs::rename(&tmp, path).map_err(io_err(path)));
     if res.is_err() {
         let _ = fs::remove_file(&tmp);
     }
     res
+}
+
+/// Rows per row group of the files sweeps and other writers produce.
+pub const DEFAULT_ROW_GROUP_ROWS: usize = 1 << 20;
+
+/// Writes record batches to a new Parquet file at `path` and fsyncs it: Snappy, row groups
+/// of up to `row_group_rows` rows, `metadata` as key-value metadata. The building block
+/// of every atomic writer (which writes to a temp name, then renames).
+pub fn write_parquet_synced(
+    path: &Path,
+    schema: arrow::datatypes::SchemaRef,
+    batches: impl IntoIterator<Item = Result<RecordBatch, LakeError>>,
+    metadata: &[(String, String)],
+    row_group_rows: usize,
+) -> Result<(), LakeError> {
+    let file = fs::File::create(path).map_err(io_err(path))?;
+    let kv = metadata
+        .iter()
+        .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+        .collect();
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_max_row_group_row_count(Some(row_group_rows.max(1)))
+        .set_key_value_metadata(Some(kv))
+        .build();
+    let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err(path))?;
+    for b in batches {
+        w.write(&b?).map_err(pq_err(path))?;
+    }
+    let file = w.into_inner().map_err(pq_err(path))?;
+    file.sync_all().map_err(io_err(path))
 }
 
 /// Key-value metadata of a Parquet file.
@@ -273,7 +329,7 @@ impl LakeDir {
     pub fn spec_hash(&self) -> Result<Option<String>, LakeError> {
         let p = self.spec_path();
         match fs::read_to_string(&p) {
-            Ok(t) => crate::sweep::spec::hash_text(&t)
+            Ok(t) => hash_text(&t)
                 .map(Some)
                 .map_err(|message| LakeError::Format { path: p, message }),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
@@ -286,25 +342,61 @@ impl LakeDir {
             || !self.parts(&self.jobs_dir()).unwrap_or_default().is_empty()
             || !self.parts(&self.poses_dir()).unwrap_or_default().is_empty()
     }
-    /// The `*.parquet` files of a folder (not dot files), sorted by name, without files
-    /// superseded by a compacted one (see [`compact`]); none if the folder is missing.
+    /// The part files readers use: the `*.parquet` files of a folder (not dot files),
+    /// sorted by name, without files superseded by a compacted one (an interrupted
+    /// `cdpr compact`, see [`compact`]); none if the folder is missing. Every reader of the
+    /// lake (resume, `status`, `compact`, queries, exports, plots) lists files through
+    /// this function or [`list_parts`].
     pub fn parts(&self, dir: &Path) -> Result<Vec<PathBuf>, LakeError> {
-        let rd = match fs::read_dir(dir) {
-            Ok(rd) => rd,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-            Err(e) => return Err(io_err(dir)(e)),
-        };
-        let mut out = Vec::new();
-        for e in rd {
-            let e = e.map_err(io_err(dir))?;
-            let name = e.file_name().to_string_lossy().into_owned();
-            if !name.starts_with('.') && name.ends_with(".parquet") {
-                out.push(e.path());
-            }
+        Ok(list_parts(dir)?.effective)
+    }
+    /// `<lake>/quarantine/`.
+    pub fn quarantine_dir(&self) -> PathBuf {
+        self.root.join(QUARANTINE_DIR)
+    }
+    /// Both tables' part files with the unreadable ones set aside (reads every footer).
+    /// A jobs file is orphaned when a poses file of its batches is unreadable and no
+    /// readable poses file holds those batches.
+    pub fn scan_parts(&self) -> Result<LakeParts, LakeError> {
+        let (mut jobs, mut unreadable) = readable_parts(&self.jobs_dir())?;
+        let (poses, bad_poses) = readable_parts(&self.poses_dir())?;
+        let lost: Vec<(u64, u64)> = bad_poses
+            .iter()
+            .filter_map(|u| compact::batch_span(&u.path))
+            .filter(|s| !span_covered(&poses.effective, *s))
+            .collect();
+        let (kept, orphaned): (Vec<PathBuf>, Vec<PathBuf>) =
+            jobs.effective.drain(..).partition(|f| {
+                compact::batch_span(f)
+                    .is_none_or(|(a, b)| !lost.iter().any(|&(c, d)| a <= d && c <= b))
+            });
+        jobs.effective = kept;
+        unreadable.extend(bad_poses);
+        Ok(LakeParts {
+            jobs,
+            poses,
+            unreadable,
+            orphaned,
+        })
+    }
+    /// Moves every unreadable part file (and every orphaned jobs file, see
+    /// [`LakeDir::scan_parts`]) into `quarantine/<table>/`, so their batches count as not
+    /// done and a resumed sweep recomputes them. Returns `(from, to)` per file moved.
+    pub fn quarantine_unreadable(&self) -> Result<Vec<(PathBuf, PathBuf)>, LakeError> {
+        let mut moved = Vec::new();
+        for from in self.scan_parts()?.to_quarantine() {
+            let table = from
+                .parent()
+                .and_then(|d| d.file_name())
+                .map(|n| n.to_os_string())
+                .unwrap_or_default();
+            let dir = self.quarantine_dir().join(table);
+            fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+            let to = free_name(&dir, from.file_name().unwrap_or_default());
+            fs::rename(&from, &to).map_err(io_err(&from))?;
+            moved.push((from, to));
         }
-        out.sort();
-        // Files superseded by a compacted file (an interrupted `cdpr compact`) are not read.
-        Ok(compact::effective(out))
+        Ok(moved)
     }
     /// The jobs part files.
     pub fn jobs_parts(&self) -> Result<Vec<PathBuf>, LakeError> {
@@ -382,6 +474,150 @@ impl LakeDir {
         }
         Ok(top)
     }
+}
+
+/// The part files of a folder, split into those readers use and those superseded.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PartListing {
+    /// Files to read, sorted by name.
+    pub effective: Vec<PathBuf>,
+    /// Files superseded by a compacted file (left by an interrupted compaction; ignored).
+    pub superseded: Vec<PathBuf>,
+}
+
+impl PartListing {
+    /// Every part file, superseded ones too, sorted by name.
+    pub fn all(&self) -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = self
+            .effective
+            .iter()
+            .chain(&self.superseded)
+            .cloned()
+            .collect();
+        v.sort();
+        v
+    }
+}
+
+/// Lists the part files of a folder: every regular `*.parquet` file that is not a dot
+/// file (temp files are dot files), sorted by name and split by [`compact::split_superseded`].
+/// A missing folder (or a path that is not a folder) has no part files.
+pub fn list_parts(dir: &Path) -> Result<PartListing, LakeError> {
+    let rd = match fs::read_dir(dir) {
+        Ok(rd) => rd,
+        Err(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+            ) =>
+        {
+            return Ok(PartListing::default());
+        }
+        Err(e) => return Err(io_err(dir)(e)),
+    };
+    let mut all = Vec::new();
+    for e in rd {
+        let e = e.map_err(io_err(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !name.starts_with('.') && name.ends_with(".parquet") && e.path().is_file() {
+            all.push(e.path());
+        }
+    }
+    all.sort();
+    let (effective, superseded) = compact::split_superseded(all);
+    Ok(PartListing {
+        effective,
+        superseded,
+    })
+}
+
+/// Folder of a lake (`<lake>/quarantine/<table>/`) that resume moves unreadable part
+/// files into; nothing reads it.
+pub const QUARANTINE_DIR: &str = "quarantine";
+
+/// A part file that cannot be read as Parquet: truncated by a disk fault or by a crash on
+/// a filesystem whose rename is not atomic, or not a Parquet file at all.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Unreadable {
+    pub path: PathBuf,
+    /// The Parquet reader's complaint.
+    pub reason: String,
+}
+
+/// `None` when the file's Parquet footer reads, else the reader's complaint. Failing to
+/// open the file (e.g. it vanished under a compaction) is an error, not unreadability.
+pub fn unreadable_reason(path: &Path) -> Result<Option<String>, LakeError> {
+    let f = fs::File::open(path).map_err(io_err(path))?;
+    Ok(ParquetRecordBatchReaderBuilder::try_new(f)
+        .err()
+        .map(|e| e.to_string()))
+}
+
+/// The part files of both tables as readers may use them: unreadable files set aside, the
+/// rest split into effective and superseded files.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LakeParts {
+    /// Readable jobs files, without [`LakeParts::orphaned`] ones.
+    pub jobs: PartListing,
+    /// Readable poses files.
+    pub poses: PartListing,
+    /// Part files (jobs or poses, superseded or not) that cannot be read.
+    pub unreadable: Vec<Unreadable>,
+    /// Readable jobs files whose batches' poses file is unreadable: their jobs count as
+    /// missing, so the batches are recomputed (jobs files are the commit markers).
+    pub orphaned: Vec<PathBuf>,
+}
+
+impl LakeParts {
+    /// Every file resume moves aside: the unreadable and the orphaned ones.
+    pub fn to_quarantine(&self) -> Vec<PathBuf> {
+        self.unreadable
+            .iter()
+            .map(|u| u.path.clone())
+            .chain(self.orphaned.iter().cloned())
+            .collect()
+    }
+}
+
+/// Splits a folder's part files into readable ones (listed as readers list them) and
+/// unreadable ones.
+fn readable_parts(dir: &Path) -> Result<(PartListing, Vec<Unreadable>), LakeError> {
+    let mut readable = Vec::new();
+    let mut unreadable = Vec::new();
+    for path in list_parts(dir)?.all() {
+        match unreadable_reason(&path)? {
+            None => readable.push(path),
+            Some(reason) => unreadable.push(Unreadable { path, reason }),
+        }
+    }
+    let (effective, superseded) = compact::split_superseded(readable);
+    Ok((
+        PartListing {
+            effective,
+            superseded,
+        },
+        unreadable,
+    ))
+}
+
+/// Whether span `s` lies inside one of the `files`' batch spans.
+fn span_covered(files: &[PathBuf], s: (u64, u64)) -> bool {
+    files
+        .iter()
+        .filter_map(|f| compact::batch_span(f))
+        .any(|(a, b)| a <= s.0 && s.1 <= b)
+}
+
+/// `dir/name`, or `dir/name.N` for the first N that is free.
+fn free_name(dir: &Path, name: &std::ffi::OsStr) -> PathBuf {
+    let first = dir.join(name);
+    if !first.exists() {
+        return first;
+    }
+    (1u32..)
+        .map(|n| dir.join(format!("{}.{n}", name.to_string_lossy())))
+        .find(|p| !p.exists())
+        .expect("a free name")
 }
 
 /// `part-b{batch:08}.parquet`.

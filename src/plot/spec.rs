@@ -339,7 +339,7 @@ fn job_column_problem(spec: &Spec, name: &str) -> Option<String> {
     if let Some((base, i)) = list_element(name)
         && docs
             .iter()
-            .any(|c| c.name == base && c.dtype.starts_with("list"))
+            .any(|c| c.name == base && c.ty.starts_with("list"))
     {
         if i >= n {
             return Some(format!(
@@ -358,7 +358,7 @@ fn job_column_problem(spec: &Spec, name: &str) -> Option<String> {
     }
     let scalars: Vec<&str> = docs
         .iter()
-        .filter(|c| !c.dtype.starts_with("list"))
+        .filter(|c| !c.ty.starts_with("list"))
         .map(|c| c.name.as_str())
         .collect();
     Some(format!(

@@ -82,6 +82,14 @@ pub enum QueryError {
     /// A table that the lake does not have.
     #[error("unknown table `{name}`; the lake has the tables: {available}")]
     UnknownTable { name: String, available: String },
+    /// An SQL query names a table the lake does not have (polars' planner message).
+    #[error("{message}; the lake {lake} has the tables: {available}{hint}")]
+    SqlTable {
+        message: String,
+        lake: String,
+        available: String,
+        hint: String,
+    },
     /// A `--where` expression that polars SQL cannot parse.
     #[error("cannot parse the filter `{expr}` as an SQL WHERE expression: {msg}")]
     BadWhere { expr: String, msg: String },
@@ -94,6 +102,16 @@ pub enum QueryError {
     /// A failure of the arrow-rs Parquet reader.
     #[error("reading {path}: {msg}")]
     Parquet { path: String, msg: String },
+    /// Part files that cannot be read (e.g. truncated).
+    #[error(
+        "unreadable part file(s): {files}. Repair: rerun the sweep (`cdpr sweep SPEC --out OUT`, \
+         or `cdpr slurm --resubmit-missing`); it moves them into {quarantine} and recomputes \
+         their batches"
+    )]
+    Unreadable { files: String, quarantine: String },
+    /// A failure of the lake layer (listing or reading part files).
+    #[error(transparent)]
+    Lake(#[from] crate::lake::LakeError),
     /// An I/O failure, with the path involved.
     #[error("{path}: {source}")]
     Io {
@@ -154,34 +172,11 @@ impl Lake {
             .unwrap_or_else(|| self.dir.display().to_string())
     }
 
-    /// The table's Parquet files in name order, skipping hidden and temporary files.
-    /// Empty when the table's folder does not exist.
+    /// The table's part files in name order, as every lake reader lists them
+    /// ([`crate::lake::list_parts`]): no temp files, no files superseded by a compacted
+    /// one. Empty when the table's folder does not exist.
     pub fn files(&self, table: Table) -> Result<Vec<PathBuf>> {
-        let d = self.dir.join(table.name());
-        let rd = match std::fs::read_dir(&d) {
-            Ok(rd) => rd,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-            Err(e) if e.kind() == std::io::ErrorKind::NotADirectory => return Ok(Vec::new()),
-            Err(source) => {
-                return Err(QueryError::Io {
-                    path: d.display().to_string(),
-                    source,
-                });
-            }
-        };
-        let mut files = Vec::new();
-        for entry in rd {
-            let entry = entry.map_err(|source| QueryError::Io {
-                path: d.display().to_string(),
-                source,
-            })?;
-            let name = entry.file_name().to_string_lossy().into_owned();
-            if !name.starts_with('.') && name.ends_with(".parquet") && entry.path().is_file() {
-                files.push(entry.path());
-            }
-        }
-        files.sort();
-        Ok(files)
+        Ok(crate::lake::list_parts(&self.dir.join(table.name()))?.effective)
     }
 
     /// Whether the lake has the table.
@@ -189,17 +184,55 @@ impl Lake {
         Ok(!self.files(table)?.is_empty())
     }
 
-    /// The tables the lake has, comma-separated (for error messages).
-    pub fn available_tables(&self) -> String {
-        let mut t = vec!["jobs"];
-        if self.has(Table::Poses).unwrap_or(false) {
-            t.push("poses");
+    /// The tables the lake has (jobs always: [`Lake::open`] checks it).
+    pub fn tables(&self) -> Result<Vec<Table>> {
+        let mut t = vec![Table::Jobs];
+        if self.has(Table::Poses)? {
+            t.push(Table::Poses);
         }
-        t.join(", ")
+        Ok(t)
     }
 
-    /// A lazy scan of the table's files (nothing is read until collected).
+    /// The tables the lake has, comma-separated (for error messages).
+    pub fn available_tables(&self) -> String {
+        let t = self.tables().unwrap_or_else(|_| vec![Table::Jobs]);
+        t.iter().map(|t| t.name()).collect::<Vec<_>>().join(", ")
+    }
+
+    /// A lazy scan of the table's files (nothing is read until collected). Fails, naming
+    /// them, when part files cannot be read (see [`QueryError::Unreadable`]).
     pub fn scan(&self, table: Table) -> Result<LazyFrame> {
+        self.check_readable(&[table])?;
+        self.lazy_scan(table)
+    }
+
+    /// Fails with [`QueryError::Unreadable`] naming the part files of `tables` whose
+    /// Parquet footer cannot be read.
+    pub fn check_readable(&self, tables: &[Table]) -> Result<()> {
+        let mut bad = Vec::new();
+        for t in tables {
+            for f in self.files(*t)? {
+                if let Some(reason) = crate::lake::unreadable_reason(&f)? {
+                    bad.push(format!("{} ({reason})", f.display()));
+                }
+            }
+        }
+        if bad.is_empty() {
+            return Ok(());
+        }
+        Err(QueryError::Unreadable {
+            files: bad.join(", "),
+            quarantine: self
+                .dir
+                .join(crate::lake::QUARANTINE_DIR)
+                .display()
+                .to_string(),
+        })
+    }
+
+    /// [`Lake::scan`] without the footer check: nothing at all is opened until the frame
+    /// is planned or collected.
+    fn lazy_scan(&self, table: Table) -> Result<LazyFrame> {
         let files = self.files(table)?;
         if files.is_empty() {
             return Err(match table {
@@ -491,56 +524,41 @@ fn id_filter(ids: &[u64]) -> Expr {
     )
 }
 
-/// Whether `sql` names `table` as a word (outside quotes).
-fn mentions(sql: &str, table: &str) -> bool {
-    let mut in_quote = false;
-    let mut word = String::new();
-    let mut hit = false;
-    for ch in sql.chars().chain(std::iter::once(' ')) {
-        if ch == '\'' {
-            in_quote = !in_quote;
-            word.clear();
-            continue;
-        }
-        if in_quote {
-            continue;
-        }
-        if ch.is_alphanumeric() || ch == '_' || ch == '"' {
-            if ch != '"' {
-                word.push(ch);
-            }
-        } else {
-            if word.eq_ignore_ascii_case(table) {
-                hit = true;
-            }
-            word.clear();
-        }
-    }
-    hit
-}
-
-/// Runs an SQL query over the lake's `jobs` and `poses` tables (polars SQL). The poses
-/// table is registered only when the query names it.
+/// Runs an SQL query over the lake's tables (polars SQL). Every table the lake has is
+/// registered; the scans are lazy (not even footers are checked), so a table is read
+/// only when the query uses it. A
+/// table the lake lacks is reported from polars' own planner error, with the tables the
+/// lake has.
 pub fn sql(lake: &Lake, query: &str) -> Result<DataFrame> {
     let mut ctx = polars::sql::SQLContext::new();
-    ctx.register("jobs", lake.scan(Table::Jobs)?);
-    if mentions(query, "poses") {
-        ctx.register("poses", lake.scan(Table::Poses)?);
+    let tables = lake.tables()?;
+    for table in &tables {
+        ctx.register(table.name(), lake.lazy_scan(*table)?);
     }
-    let lf = ctx.execute(query).map_err(|e| map_sql_error(lake, e))?;
-    lf.collect().map_err(|e| map_sql_error(lake, e))
+    let lf = ctx
+        .execute(query)
+        .map_err(|e| map_sql_error(lake, &tables, e))?;
+    lf.collect().map_err(|e| map_sql_error(lake, &tables, e))
 }
 
-fn map_sql_error(lake: &Lake, e: PolarsError) -> QueryError {
+/// An SQL failure: unreadable part files are named (the scans were not checked up
+/// front, see [`sql`]); a missing relation gets the lake's tables.
+fn map_sql_error(lake: &Lake, tables: &[Table], e: PolarsError) -> QueryError {
+    if let Err(unreadable) = lake.check_readable(tables) {
+        return unreadable;
+    }
     let msg = e.to_string();
-    // polars: "relation 'foo' was not found"
-    if let Some(rest) = msg.split("relation '").nth(1)
-        && let Some(name) = rest.split('\'').next()
-        && msg.contains("not found")
-    {
-        return QueryError::UnknownTable {
-            name: name.to_string(),
+    if msg.contains("relation") && msg.contains("not found") {
+        let no_poses = !lake.has(Table::Poses).unwrap_or(false);
+        return QueryError::SqlTable {
+            message: msg,
+            lake: lake.dir.display().to_string(),
             available: lake.available_tables(),
+            hint: if no_poses {
+                " (no poses table: the sweep ran without `[output] poses = true`)".into()
+            } else {
+                String::new()
+            },
         };
     }
     QueryError::Polars(e)
@@ -659,24 +677,21 @@ mod tests {
             .into_no_null_iter()
             .collect();
         assert_eq!(best, vec![4.0, 2.0]);
+        // A column alias that is also a table name is just an alias.
+        let df = sql(&lake, "SELECT SUM(area) AS poses FROM jobs").unwrap();
+        assert_eq!(
+            df.column("poses").unwrap().f64().unwrap().get(0),
+            Some(10.5)
+        );
+        // A table the lake lacks: polars' planner error, plus the tables there are.
         let e = sql(&lake, "SELECT * FROM poses").unwrap_err().to_string();
-        assert!(e.contains("no poses table"), "{e}");
+        assert!(e.contains("'poses'") && e.contains("not found"), "{e}");
+        assert!(e.contains("has the tables: jobs (no poses table"), "{e}");
         let e = sql(&lake, "SELECT * FROM jbos").unwrap_err().to_string();
         assert!(
-            e.contains("unknown table `jbos`") && e.contains("jobs"),
+            e.contains("'jbos'") && e.contains("not found") && e.contains("tables: jobs"),
             "{e}"
         );
-    }
-
-    #[test]
-    fn mentions_ignores_strings_and_parts_of_words() {
-        assert!(mentions("select * from poses p", "poses"));
-        assert!(mentions("SELECT * FROM \"poses\"", "poses"));
-        assert!(!mentions(
-            "select * from jobs where failure = 'poses'",
-            "poses"
-        ));
-        assert!(!mentions("select n_poses from jobs", "poses"));
     }
 
     #[test]

@@ -4,8 +4,9 @@
 //! value `i` is `start + i*step` (stop inclusive within step/1000). The blocks shared with
 //! the other spec kinds (robot, `[cable]`, rails, grid axes, failure modes, policy names)
 //! and the error type come from [`crate::spec`].
+pub use crate::lake::hash_text;
 pub use crate::spec::blocks::Rail;
-pub use crate::spec::{SpecError, Swept, hash_text, range_len};
+pub use crate::spec::{SpecError, Swept, range_len};
 
 use crate::model::{
     Cable, CableDef, Failure, Kind, ModelError, Options, Robot, RobotDef, StiffnessForm,
@@ -15,7 +16,7 @@ use crate::spec::blocks::{
     self, CableEntry, CableProps, Coords, POLICIES, RawAttach, RawAxis, RawRail, RawRobot,
     STIFFNESS_FORMS,
 };
-use crate::spec::{FieldError, Source, hash_table, one_of};
+use crate::spec::{FieldError, Source, one_of};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -724,7 +725,7 @@ impl Spec {
     /// SHA-256 (hex, 16 chars) of the canonical spec without `[[plots]]` and `[optimize]`,
     /// which do not change results. Comments and formatting do not matter.
     pub fn hash(&self) -> String {
-        hash_table(&self.table)
+        crate::lake::spec_hash(&self.table)
     }
 
     /// The error for a sweep over [`FORCE_LIMIT`] job-poses without `--force`.
