@@ -61,6 +61,57 @@ fn attach_radial(angles: &[f64]) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// Rows `[u_x, u_y, b × u]` of J and `[-u_y, u_x, b · u]` of G, with the cable lengths, of
+/// each modelled cable at `pose` (MODEL §2), computed here from the robot's geometry.
+fn jacobian(robot: &Robot, pose: [f64; 3]) -> (Vec<[f64; 3]>, Vec<([f64; 3], f64)>) {
+    let (s, c) = pose[2].sin_cos();
+    let mut j = Vec::new();
+    let mut g = Vec::new();
+    for i in 0..robot.n_active() {
+        let a = robot.anchor(i);
+        let bp = robot.attach(i);
+        let b = [c * bp[0] - s * bp[1], s * bp[0] + c * bp[1]];
+        let d = [pose[0] + b[0] - a[0], pose[1] + b[1] - a[1]];
+        let l = d[0].hypot(d[1]);
+        let u = [d[0] / l, d[1] / l];
+        j.push([u[0], u[1], b[0] * u[1] - b[1] * u[0]]);
+        g.push(([-u[1], u[0], b[0] * u[0] + b[1] * u[1]], l));
+    }
+    (j, g)
+}
+
+/// The complete K of MODEL §4, `Σ k_i j_i j_iᵀ + Σ (τ_i / l_i) g_i g_iᵀ − Σ τ_i (b_i · u_i) e_3 e_3ᵀ`,
+/// summed entry by entry (each of the M² entries on its own).
+fn complete_k(robot: &Robot, pose: [f64; 3], tau: &[f64]) -> [[f64; 3]; 3] {
+    let m = robot.kind().dof();
+    let (j, g) = jacobian(robot, pose);
+    let mut k = [[0.0; 3]; 3];
+    for i in 0..robot.n_active() {
+        let t = tau[robot.original_index(i)];
+        let (gi, l) = g[i];
+        let cb = robot.cable(i);
+        let ki = cb.ea / (l + cb.lc);
+        for p in 0..m {
+            for q in 0..m {
+                k[p][q] += ki * j[i][p] * j[i][q] + t / l * gi[p] * gi[q];
+            }
+        }
+        if m == 3 {
+            k[2][2] -= t * gi[2];
+        }
+    }
+    k
+}
+
+/// Relative tolerance on K and τ of a golden case with redundancy `r` under `policy`.
+fn golden_tolerance(r: usize, policy: TensionPolicy) -> f64 {
+    if r >= 2 && policy == TensionPolicy::MaxStiffness {
+        1e-7
+    } else {
+        1e-9
+    }
+}
+
 /// Every case of `tests/golden/planar_poses.json` (a copy of `shared/golden/`).
 #[test]
 fn golden_poses() {
@@ -155,7 +206,8 @@ fn golden_poses() {
         for (i, l) in f64s(&case["cable_lengths"]).iter().enumerate() {
             assert!(
                 rel_close(res.lengths[i], *l, 1e-12),
-                "{name}: length {i} rel 1e-12"
+                "{name}: length {i} = {} vs {l} (rel 1e-12)",
+                res.lengths[i]
             );
         }
         if !case["feasible"].as_bool().unwrap() {
@@ -163,7 +215,11 @@ fn golden_poses() {
             continue;
         }
         assert_eq!(res.status, Status::Feasible, "{name}");
-        let tol = if name.contains("r2") { 1e-7 } else { 1e-9 };
+        // The golden file's stated tolerance: 1e-9 relative, 1e-7 for r = 2 cases. An r = 2
+        // max-stiffness optimum is found iteratively; min-norm is exact (nearest feasible
+        // projection) and is held to 1e-9 like r <= 1.
+        let r = robot.n_active() - kind.dof();
+        let tol = golden_tolerance(r, policy);
         let tau = f64s(&case["tau"]);
         let tau_scale = tau.iter().fold(0.0f64, |m, t| m.max(t.abs()));
         for (i, t) in tau.iter().enumerate() {
@@ -193,7 +249,9 @@ fn golden_poses() {
                 );
                 assert!(
                     (res.c[(p, q)] - cref[p][q]).abs() <= 10.0 * tol * cscale,
-                    "{name}: C[{p}][{q}] (rel {})",
+                    "{name}: C[{p}][{q}] = {} vs {} (rel {} of max|C|)",
+                    res.c[(p, q)],
+                    cref[p][q],
                     10.0 * tol
                 );
             }
@@ -202,11 +260,15 @@ fn golden_poses() {
         let itol = 10.0 * tol;
         assert!(
             rel_close(res.idx.kx, ds["x"].as_f64().unwrap(), itol),
-            "{name}: kx rel {itol}"
+            "{name}: kx {} vs {} rel {itol}",
+            res.idx.kx,
+            ds["x"]
         );
         assert!(
             rel_close(res.idx.ky, ds["y"].as_f64().unwrap(), itol),
-            "{name}: ky rel {itol}"
+            "{name}: ky {} vs {} rel {itol}",
+            res.idx.ky,
+            ds["y"]
         );
         let ke = case["single_dim_stiffness_x"].as_f64().unwrap();
         assert!(
@@ -218,31 +280,38 @@ fn golden_poses() {
             let kap = case["condition_number"].as_f64().unwrap();
             assert!(
                 rel_close(res.idx.kappa, kap, itol),
-                "{name}: kappa rel {itol}"
+                "{name}: kappa {} vs {kap} rel {itol}",
+                res.idx.kappa
             );
             let area = case["ellipse_area"].as_f64().unwrap();
             assert!(
                 rel_close(res.idx.ellipse_area, area, itol),
-                "{name}: ellipse rel {itol}"
+                "{name}: ellipse {} vs {area} rel {itol}",
+                res.idx.ellipse_area
             );
         } else {
             assert!(
                 rel_close(res.idx.krz, ds["rz"].as_f64().unwrap(), itol),
-                "{name}: krz rel {itol}"
+                "{name}: krz {} vs {} rel {itol}",
+                res.idx.krz,
+                ds["rz"]
             );
             let kap = case["translational_condition_number"].as_f64().unwrap();
             assert!(
                 rel_close(res.idx.kappa, kap, itol),
-                "{name}: kappa rel {itol}"
+                "{name}: kappa {} vs {kap} rel {itol}",
+                res.idx.kappa
             );
             let area = case["translational_ellipse_area"].as_f64().unwrap();
             assert!(
                 rel_close(res.idx.ellipse_area, area, itol),
-                "{name}: ellipse rel {itol}"
+                "{name}: ellipse {} vs {area} rel {itol}",
+                res.idx.ellipse_area
             );
             assert_eq!(
                 res.idx.positive_definite,
-                case["positive_definite"].as_bool().unwrap()
+                case["positive_definite"].as_bool().unwrap(),
+                "{name}: positive_definite"
             );
         }
     }
@@ -525,24 +594,31 @@ fn k_symmetric_and_tensions_within_bounds() {
                         "tau within [5, 500] exactly"
                     );
                 }
-                assert_eq!(r.k, r.k.transpose(), "K symmetric to the bit");
-                // Statics: J^T tau = F.
-                let mut w = [0.0; 3];
-                let (s, c) = pose[2].sin_cos();
-                for i in 0..robot.n_active() {
-                    let a = robot.anchor(i);
-                    let bp = robot.attach(i);
-                    let b = [c * bp[0] - s * bp[1], s * bp[0] + c * bp[1]];
-                    let d = [pose[0] + b[0] - a[0], pose[1] + b[1] - a[1]];
-                    let l = d[0].hypot(d[1]);
-                    w[0] += r.tau[i] * d[0] / l;
-                    w[1] += r.tau[i] * d[1] / l;
-                    w[2] += r.tau[i] * (b[0] * d[1] - b[1] * d[0]) / l;
+                // Both triangles of the kernel's K equal one K summed here from MODEL §4.
+                let m = robot.kind().dof();
+                let kref = complete_k(robot, pose, &r.tau);
+                let scale = kref.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs()));
+                for p in 0..m {
+                    for q in 0..m {
+                        assert!(
+                            (r.k[(p, q)] - kref[p][q]).abs() <= 1e-12 * scale
+                                && (r.k[(q, p)] - kref[p][q]).abs() <= 1e-12 * scale,
+                            "{policy:?} at {pose:?}: K[{p}][{q}] = {}, K[{q}][{p}] = {} vs {} \
+                             (1e-12 of max|K|)",
+                            r.k[(p, q)],
+                            r.k[(q, p)],
+                            kref[p][q]
+                        );
+                    }
                 }
-                for p in 0..robot.kind().dof() {
+                // Statics: J^T tau = F.
+                let (j, _) = jacobian(robot, pose);
+                for p in 0..m {
+                    let w: f64 = (0..robot.n_active()).map(|i| r.tau[i] * j[i][p]).sum();
                     assert!(
-                        (w[p] - robot.load()[p]).abs() < 1e-8 * 500.0,
-                        "statics abs 5e-6"
+                        (w - robot.load()[p]).abs() < 1e-8 * 500.0,
+                        "statics {p}: {w} vs {} (abs 5e-6 N)",
+                        robot.load()[p]
                     );
                 }
             }
@@ -657,54 +733,126 @@ fn r2_policy_no_worse_than_dense_sampling() {
             if !best.status.has_tensions() {
                 continue;
             }
-            checked += 1;
-            // Dense sampling of τ = τ_any + N h: sample tensions in the box and project onto
-            // the affine solution set by adding a null-space combination (via the kernel's
-            // own min-norm solution + random h over a grid of the two null directions).
-            let base = robot.evaluate(
-                pose,
-                &Options {
-                    policy: TensionPolicy::MinNorm,
-                    ..Options::default()
-                },
-            );
-            let cen = robot.evaluate(
-                pose,
-                &Options {
-                    policy: TensionPolicy::Centroid,
-                    ..Options::default()
-                },
-            );
-            // Two null directions from differences of feasible solutions.
-            let d1: Vec<f64> = (0..n).map(|i| best.tau[i] - base.tau[i]).collect();
-            let d2: Vec<f64> = (0..n).map(|i| cen.tau[i] - base.tau[i]).collect();
-            let geo_k = |tau: &[f64]| -> f64 { objective_for(&robot, pose, tau) };
-            let fbest = geo_k(&best.tau[..n]);
-            for a in -40..=40 {
-                for b in -40..=40 {
-                    let (sa, sb) = (a as f64 / 20.0, b as f64 / 20.0);
-                    let t: Vec<f64> = (0..n)
-                        .map(|i| base.tau[i] + sa * d1[i] + sb * d2[i])
-                        .collect();
-                    if t.iter().all(|v| (5.0..=500.0).contains(v)) {
-                        let f = geo_k(&t);
-                        assert!(
-                            f <= fbest * (1.0 + 1e-9),
-                            "sample beats policy: {f} > {fbest} (rel 1e-9)"
-                        );
+            // The feasible polygon {h : τ_min ≤ τ0 + N h ≤ τ_max}, built here: τ0 the
+            // min-norm solution of Jᵀτ = F and N an orthonormal basis of null(Jᵀ), both from
+            // the test's own J; sampled on a grid, never along the kernel's outputs.
+            let (tau0, null) = null_space_form(&robot, pose);
+            let feasible = |h: [f64; 2]| -> Option<Vec<f64>> {
+                let t: Vec<f64> = (0..n)
+                    .map(|i| tau0[i] + null[0][i] * h[0] + null[1][i] * h[1])
+                    .collect();
+                t.iter().all(|v| (5.0..=500.0).contains(v)).then_some(t)
+            };
+            // |h| = |τ − τ0| (N orthonormal) is at most the distance from τ0 to the box's
+            // farthest corner. A coarse grid over that square finds the polygon; a dense one
+            // over the polygon's bounding box (one coarse cell wider) samples it.
+            let radius = tau0
+                .iter()
+                .map(|t| (500.0 - t).abs().max((t - 5.0).abs()).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let grid = |lo: [f64; 2], hi: [f64; 2], k: i32| {
+                (0..=k).flat_map(move |a| {
+                    (0..=k).map(move |b| {
+                        [
+                            lo[0] + (hi[0] - lo[0]) * a as f64 / k as f64,
+                            lo[1] + (hi[1] - lo[1]) * b as f64 / k as f64,
+                        ]
+                    })
+                })
+            };
+            let cell = 2.0 * radius / 400.0;
+            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for h in grid([-radius; 2], [radius; 2], 400) {
+                if feasible(h).is_some() {
+                    for d in 0..2 {
+                        lo[d] = lo[d].min(h[d] - cell);
+                        hi[d] = hi[d].max(h[d] + cell);
                     }
                 }
             }
+            assert!(
+                lo[0].is_finite(),
+                "the kernel found tensions at {pose:?} but the grid found no feasible h"
+            );
+            let fbest = objective_for(&robot, pose, &best.lengths, &best.tau[..n]);
+            let (mut inside, mut fmax) = (0, f64::NEG_INFINITY);
+            for h in grid(lo, hi, 120) {
+                let Some(t) = feasible(h) else { continue };
+                inside += 1;
+                let f = objective_for(&robot, pose, &best.lengths, &t);
+                fmax = fmax.max(f);
+                assert!(
+                    f <= fbest * (1.0 + 1e-9),
+                    "at {pose:?} the sample tau = {t:?} beats the policy's {:?}: {f} > {fbest} \
+                     (rel 1e-9)",
+                    &best.tau[..n]
+                );
+            }
+            assert!(
+                inside >= 100,
+                "{inside} samples inside the polygon at {pose:?}"
+            );
+            // The optimum is close to the best sample (a vertex or an interior critical point).
+            assert!(
+                fbest <= fmax * (1.0 + 1e-2),
+                "policy {fbest} vs best sample {fmax} at {pose:?} (rel 1e-2)"
+            );
+            checked += 1;
         }
         assert!(checked > 10);
     }
 }
 
+/// `(τ0, [N_1, N_2])`: the least-norm solution of Jᵀτ = F and an orthonormal basis of
+/// null(Jᵀ) of an r = 2 robot, by Gram–Schmidt on J's columns and the unit vectors.
+fn null_space_form(robot: &Robot, pose: [f64; 3]) -> (Vec<f64>, [Vec<f64>; 2]) {
+    let m = robot.kind().dof();
+    let n = robot.n_active();
+    let (j, _) = jacobian(robot, pose);
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    // Orthonormal basis: first of J's column space, then its complement.
+    let mut basis: Vec<Vec<f64>> = Vec::new();
+    let cols = (0..m).map(|p| (0..n).map(|i| j[i][p]).collect::<Vec<f64>>());
+    let units = (0..n).map(|e| (0..n).map(|i| f64::from(u8::from(i == e))).collect());
+    let mut range = 0;
+    for (k, mut v) in cols.chain(units).enumerate() {
+        for b in &basis {
+            let c = dot(&v, b);
+            v.iter_mut().zip(b).for_each(|(x, y)| *x -= c * y);
+        }
+        let norm = dot(&v, &v).sqrt();
+        if norm > 1e-6 {
+            v.iter_mut().for_each(|x| *x /= norm);
+            basis.push(v);
+            range += usize::from(k < m);
+        }
+    }
+    assert_eq!(range, m, "J has full column rank at {pose:?}");
+    assert_eq!(basis.len(), n);
+    // τ0 = Q (Jᵀ Q)⁻¹ F with Q the first m basis vectors: solve the m × m system.
+    let f = robot.load();
+    let mut a = nalgebra::DMatrix::<f64>::zeros(m, m);
+    for p in 0..m {
+        for q in 0..m {
+            a[(p, q)] = (0..n).map(|i| j[i][p] * basis[q][i]).sum();
+        }
+    }
+    let y = a
+        .lu()
+        .solve(&nalgebra::DVector::from_column_slice(&f[..m]))
+        .expect("JᵀQ is invertible");
+    let tau0 = (0..n)
+        .map(|i| (0..m).map(|q| y[q] * basis[q][i]).sum())
+        .collect();
+    (tau0, [basis[m].clone(), basis[m + 1].clone()])
+}
+
 /// Ellipse-area objective (det K for 2T, det(G_f G_fᵀ) for 1R2T) for given tensions,
 /// from a spring-model K computed by finite differences (independent of the kernel).
-fn objective_for(robot: &Robot, pose: [f64; 3], tau: &[f64]) -> f64 {
+/// `lengths` are the cable lengths at `pose` (the springs' rest point).
+fn objective_for(robot: &Robot, pose: [f64; 3], lengths: &[f64], tau: &[f64]) -> f64 {
     let m = robot.kind().dof();
-    let res = robot.evaluate(pose, &Options::default());
     let active = vec![true; robot.n_cables()];
     let h = 1e-6;
     let mut k = [[0.0; 3]; 3];
@@ -713,8 +861,8 @@ fn objective_for(robot: &Robot, pose: [f64; 3], tau: &[f64]) -> f64 {
         let mut p0 = pose;
         p1[q] += h;
         p0[q] -= h;
-        let wp = spring_wrench(robot, p1, tau, &res.lengths, &active);
-        let wm = spring_wrench(robot, p0, tau, &res.lengths, &active);
+        let wp = spring_wrench(robot, p1, tau, lengths, &active);
+        let wm = spring_wrench(robot, p0, tau, lengths, &active);
         for p in 0..m {
             k[p][q] = (wp[p] - wm[p]) / (2.0 * h);
         }

@@ -254,8 +254,10 @@ mod tests {
     #[test]
     fn respects_the_box_and_the_barrier_and_finds_the_global_peak() {
         // Two peaks: a low one at x = -0.5 and the global one at x = 0.8; x > 0.9 infeasible.
+        let calls = std::cell::Cell::new(0u64);
         let mut f = Counted {
             f: |x: &[f64]| {
+                calls.set(calls.get() + 1);
                 if x[0] > 0.9 {
                     return None;
                 }
@@ -270,7 +272,16 @@ mod tests {
         let b = maximize(&mut f, &[-1.0, -1.0], &[1.0, 1.0], &SearchConfig::default()).unwrap();
         assert!((b.x[0] - 0.8).abs() < 1e-3, "{:?}", b.x);
         assert!(b.x[1].abs() < 1e-3, "{:?}", b.x);
-        assert!(f.evals > 0);
+        // `evals` counts every call: each candidate once, plus the polish steps (at most
+        // 400 m per start, and one poll of the 8 directions past that budget).
+        let cfg = SearchConfig::default();
+        let n_cand = candidates(&[-1.0, -1.0], &[1.0, 1.0], cfg.samples).len() as u64;
+        assert_eq!(f.evals, calls.get(), "evals = calls of the objective");
+        assert!(
+            f.evals > n_cand && f.evals <= n_cand + cfg.polish as u64 * (400 * 2 + 8),
+            "evals {} outside ({n_cand}, {n_cand} + polish budget]",
+            f.evals
+        );
         // Nothing feasible at all.
         let mut none = Counted {
             f: |_: &[f64]| None,
