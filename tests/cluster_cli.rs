@@ -1,30 +1,26 @@
 //! The cluster commands without a cluster: the script `cdpr slurm` writes, its refusals,
 //! `cdpr status` of a partly sharded lake, and `cdpr sweep --shard auto` under Slurm's
 //! array variables.
-mod cluster_common;
+mod common;
 
-use cluster_common::*;
+use common::cluster::*;
+use common::*;
 use std::path::Path;
 
-fn err(args: &[&str], env: &[(&str, &str)]) -> String {
-    let o = cdpr_env(args, env);
-    assert!(!o.status.success(), "cdpr {args:?} should fail");
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn write_spec(dir: &Path) -> String {
+/// Writes the 32-job spec `tiny.toml` into `dir`; returns its path.
+fn tiny_spec(dir: &Path) -> String {
     let p = dir.join("tiny.toml");
     // 32 jobs of 39 x 29 poses, 2 per batch: 16 batches.
-    std::fs::write(&p, cluster_common::spec("tiny", 0.45, 0.05, false, 2)).unwrap();
+    std::fs::write(&p, rect_2t_batches("tiny", 0.45, 0.05, false, 2)).unwrap();
     p.to_string_lossy().into_owned()
 }
 
 #[test]
 fn slurm_writes_a_ready_script_with_absolute_paths() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path());
+    let spec = tiny_spec(dir.path());
     // A relative --out, run from the temp folder.
-    let o = std::process::Command::new(BIN)
+    let o = std::process::Command::new(bin())
         .current_dir(dir.path())
         .args([
             "slurm",
@@ -69,7 +65,7 @@ fn slurm_writes_a_ready_script_with_absolute_paths() {
         ),
         format!(
             "'{}' sweep '{}/slurm/spec.toml' --out '{}' --shard auto/4 --resume --quiet\n",
-            std::fs::canonicalize(BIN).unwrap().display(),
+            std::fs::canonicalize(bin()).unwrap().display(),
             lake.display(),
             lake.parent().unwrap().display()
         ),
@@ -120,7 +116,7 @@ fn slurm_writes_a_ready_script_with_absolute_paths() {
         fake.display(),
         std::env::var("PATH").unwrap_or_default()
     );
-    let o = std::process::Command::new(BIN)
+    let o = std::process::Command::new(bin())
         .current_dir(dir.path())
         .args(["slurm", &spec, "--out", "lake", "--resubmit-missing"])
         .env("PATH", &path)
@@ -148,29 +144,29 @@ fn slurm_writes_a_ready_script_with_absolute_paths() {
 #[test]
 fn slurm_refuses_bad_task_counts_and_a_foreign_lake() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path());
+    let spec = tiny_spec(dir.path());
     let out = dir.path().join("lake");
     let o = out.to_str().unwrap();
-    let e = err(&["slurm", &spec, "--out", o], &[]);
+    let e = fails_env(&["slurm", &spec, "--out", o], &[]);
     assert!(e.contains("--tasks N is required"), "{e}");
-    let e = err(&["slurm", &spec, "--out", o, "--tasks", "0"], &[]);
+    let e = fails_env(&["slurm", &spec, "--out", o, "--tasks", "0"], &[]);
     assert!(e.contains("--tasks 0"), "{e}");
-    let e = err(&["slurm", &spec, "--out", o, "--tasks", "17"], &[]);
+    let e = fails_env(&["slurm", &spec, "--out", o, "--tasks", "17"], &[]);
     assert!(
         e.contains("only 16 batches") && e.contains("--tasks 16 or fewer"),
         "{e}"
     );
     // A lake of another spec with the same name is refused.
-    ok(&["sweep", &spec, "--out", o, "--quiet"], &[]);
+    ok_env(&["sweep", &spec, "--out", o, "--quiet"], &[]);
     let other = dir.path().join("other.toml");
-    std::fs::write(&other, cluster_common::spec("tiny", 0.5, 0.05, false, 2)).unwrap();
-    let e = err(
+    std::fs::write(&other, rect_2t_batches("tiny", 0.5, 0.05, false, 2)).unwrap();
+    let e = fails_env(
         &["slurm", other.to_str().unwrap(), "--out", o, "--tasks", "2"],
         &[],
     );
     assert!(e.contains("holds a sweep of a different spec"), "{e}");
     // --resubmit-missing on the finished lake submits nothing (sbatch is not needed).
-    let so = ok(
+    let so = ok_env(
         &[
             "slurm",
             &spec,
@@ -191,10 +187,10 @@ fn slurm_refuses_bad_task_counts_and_a_foreign_lake() {
 #[test]
 fn status_of_a_partly_sharded_lake_and_of_a_non_lake() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path());
+    let spec = tiny_spec(dir.path());
     let out = dir.path().join("lake");
     let o = out.to_str().unwrap();
-    ok(
+    ok_env(
         &["sweep", &spec, "--out", o, "--shard", "0/3", "--quiet"],
         &[],
     );
@@ -207,27 +203,27 @@ fn status_of_a_partly_sharded_lake_and_of_a_non_lake() {
     assert_eq!(st["missing"], serde_json::json!([1, 2]), "{st}");
     assert_eq!(st["per_shard"][0]["batches_done"], 6, "{st}");
     assert_eq!(st["per_shard"][1]["jobs_total"], 10, "{st}");
-    let text = ok(&["status", lake.to_str().unwrap()], &[]);
+    let text = ok_env(&["status", lake.to_str().unwrap()], &[]);
     assert!(text.contains("jobs        12 / 32 done (37.5 %)"), "{text}");
     assert!(text.contains("missing     1,2\n"), "{text}");
     assert!(text.contains("eta "), "{text}");
     // Against another shard count: --tasks.
     let st = status_json(&lake, &[]);
     assert!(st["poses_per_compute_s"].as_f64().unwrap() > 0.0, "{st}");
-    let o2 = ok(
+    let o2 = ok_env(
         &["status", lake.to_str().unwrap(), "--tasks", "2", "--json"],
         &[],
     );
     let st2: serde_json::Value = serde_json::from_str(&o2).unwrap();
     assert_eq!(st2["incomplete"], serde_json::json!([0, 1]), "{st2}");
-    let e = err(&["status", dir.path().to_str().unwrap()], &[]);
+    let e = fails_env(&["status", dir.path().to_str().unwrap()], &[]);
     assert!(e.contains("no spec.toml"), "{e}");
 }
 
 #[test]
 fn sweep_shard_auto_reads_the_array_variables() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path());
+    let spec = tiny_spec(dir.path());
     let out = dir.path().join("lake");
     let o = out.to_str().unwrap();
     let env = [
@@ -237,7 +233,7 @@ fn sweep_shard_auto_reads_the_array_variables() {
         ("SLURM_ARRAY_TASK_MAX", "2"),
         ("SLURM_CPUS_PER_TASK", "1"),
     ];
-    let so = ok(&["sweep", &spec, "--out", o, "--shard", "auto"], &env);
+    let so = ok_env(&["sweep", &spec, "--out", o, "--shard", "auto"], &env);
     assert!(so.contains("shard 1/3"), "{so}");
     assert!(so.contains("on 1 threads"), "{so}");
     // A resubmission array (--array=2): auto/3 keeps N.
@@ -247,11 +243,11 @@ fn sweep_shard_auto_reads_the_array_variables() {
         ("SLURM_ARRAY_TASK_MIN", "2"),
         ("SLURM_ARRAY_TASK_MAX", "2"),
     ];
-    let e = err(&["sweep", &spec, "--out", o, "--shard", "auto"], &env);
+    let e = fails_env(&["sweep", &spec, "--out", o, "--shard", "auto"], &env);
     assert!(e.contains("--shard auto/N"), "{e}");
-    let so = ok(&["sweep", &spec, "--out", o, "--shard", "auto/3"], &env);
+    let so = ok_env(&["sweep", &spec, "--out", o, "--shard", "auto/3"], &env);
     assert!(so.contains("shard 2/3"), "{so}");
-    let e = err(&["sweep", &spec, "--out", o, "--shard", "auto"], &[]);
+    let e = fails_env(&["sweep", &spec, "--out", o, "--shard", "auto"], &[]);
     assert!(e.contains("SLURM_ARRAY_TASK_ID is not set"), "{e}");
     let st = status_json(&out.join("tiny"), &[]);
     assert_eq!(st["missing"], serde_json::json!([0]), "{st}");

@@ -2,11 +2,11 @@
 //! schema and metadata are kept, and a compaction interrupted at any moment (stale temp
 //! file, stop between rename and removal, kill -9) leaves a valid lake in which every job
 //! appears exactly once — for readers, `cdpr status` and `cdpr sweep --resume`.
-mod cluster_common;
-mod sweep_common;
+mod common;
 
 use cdpr::lake::LakeDir;
-use cluster_common::*;
+use common::cluster::*;
+use common::*;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,11 +16,11 @@ use std::time::Duration;
 /// shards 0/3, 1/3, 2/3 running at the same time. Returns (spec path, lake folder).
 fn sharded_lake(dir: &Path) -> (PathBuf, PathBuf) {
     let spec = dir.join("c.toml");
-    std::fs::write(&spec, cluster_common::spec("c", 0.45, 0.05, true, 1)).unwrap();
+    std::fs::write(&spec, rect_2t_batches("c", 0.45, 0.05, true, 1)).unwrap();
     let out = dir.join("lake");
     let kids: Vec<_> = (0..3)
         .map(|k| {
-            Command::new(BIN)
+            Command::new(bin())
                 .args([
                     "sweep",
                     spec.to_str().unwrap(),
@@ -80,8 +80,8 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     let before = summary(&root);
     assert_eq!(before.jobs_rows, 32);
     assert_eq!(before.poses_rows, 32 * 39 * 29);
-    let jobs_before = sweep_common::read_table(&root, "jobs", &["job_id"]);
-    let poses_before = sweep_common::read_table(&root, "poses", &["job_id", "iy", "ix"]);
+    let jobs_before = read_table(&root, "jobs", &["job_id"]);
+    let poses_before = read_table(&root, "poses", &["job_id", "iy", "ix"]);
     let part0 = lake.jobs_parts().unwrap()[0].clone();
     let m0 = meta(&part0);
     let poses_meta_sum: u64 = lake
@@ -93,7 +93,7 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     assert_eq!(lake.jobs_parts().unwrap().len(), 32);
 
     // Files of at most 20 rows with row groups of 5: batches 0-19 and 20-31.
-    let out = ok(
+    let out = ok_env(
         &[
             "compact",
             root.to_str().unwrap(),
@@ -129,17 +129,17 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     assert_eq!(poses_files.len(), 1);
     assert_eq!(row_groups(&poses_files[0]), [10000, 10000, 10000, 6192]);
     // Nothing else is left in the folders (no temp files, no old parts).
-    assert_eq!(sweep_common::files(&lake.jobs_dir()).len(), 2);
-    assert_eq!(sweep_common::files(&lake.poses_dir()).len(), 1);
+    assert_eq!(common::files(&lake.jobs_dir()).len(), 2);
+    assert_eq!(common::files(&lake.poses_dir()).len(), 1);
 
     // Same answers, through polars over the folder and through the parquet crate.
     assert_eq!(summary(&root), before);
-    let jobs_after = sweep_common::read_table(&root, "jobs", &["job_id"]);
+    let jobs_after = read_table(&root, "jobs", &["job_id"]);
     assert!(
         jobs_after.equals_missing(&jobs_before),
         "jobs table changed"
     );
-    let poses_after = sweep_common::read_table(&root, "poses", &["job_id", "iy", "ix"]);
+    let poses_after = read_table(&root, "poses", &["job_id", "iy", "ix"]);
     assert!(
         poses_after.equals_missing(&poses_before),
         "poses table changed"
@@ -176,7 +176,7 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     );
 
     // Resume sees every job; status too (throughput from the summed metadata).
-    let out = ok(
+    let out = ok_env(
         &[
             "sweep",
             spec.to_str().unwrap(),
@@ -192,7 +192,7 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     assert!(st["poses_per_compute_s"].as_f64().unwrap() > 0.0, "{st}");
 
     // Compacting compacted files: one jobs file, same answers.
-    let out = ok(&["compact", root.to_str().unwrap()], &[]);
+    let out = ok_env(&["compact", root.to_str().unwrap()], &[]);
     assert!(out.contains("jobs  2 files -> 1 files (32 rows)"), "{out}");
     assert_eq!(summary(&root), before);
     let m = meta(&lake.jobs_parts().unwrap()[0]);
@@ -221,7 +221,7 @@ fn interrupted_compaction_leaves_a_valid_lake() {
 
     // (2) Stopped after the first rename, before removing its inputs: the inputs are
     // superseded, readers and resume ignore them, status says so.
-    let o = cdpr_env(
+    let o = run_env(
         &[
             "compact",
             root.to_str().unwrap(),
@@ -243,9 +243,9 @@ fn interrupted_compaction_leaves_a_valid_lake() {
     // Each compaction starts by removing stale temp files.
     assert!(cdpr::lake::compact::stale_temps(&lake.jobs_dir()).is_empty());
     assert_valid(&root, &want, "stopped after rename");
-    let text = ok(&["status", root.to_str().unwrap()], &[]);
+    let text = ok_env(&["status", root.to_str().unwrap()], &[]);
     assert!(text.contains("10 part files are superseded"), "{text}");
-    let o = ok(
+    let o = ok_env(
         &[
             "sweep",
             spec.to_str().unwrap(),
@@ -256,7 +256,7 @@ fn interrupted_compaction_leaves_a_valid_lake() {
     );
     assert!(o.contains("0 computed, 32 already in the lake"), "{o}");
     // The next compaction finishes the job.
-    let o = ok(
+    let o = ok_env(
         &[
             "compact",
             root.to_str().unwrap(),
@@ -277,7 +277,7 @@ fn interrupted_compaction_leaves_a_valid_lake() {
 
     // (3) kill -9 at several moments of a full compaction: valid every time.
     for delay_ms in [0u64, 40, 120, 300, 700] {
-        let mut child = Command::new(BIN)
+        let mut child = Command::new(bin())
             .args([
                 "compact",
                 root.to_str().unwrap(),
@@ -291,7 +291,7 @@ fn interrupted_compaction_leaves_a_valid_lake() {
         let _ = child.wait();
         assert_valid(&root, &want, &format!("kill -9 after {delay_ms} ms"));
         // Dot temp files may be left; no reader ever sees them.
-        let o = ok(
+        let o = ok_env(
             &[
                 "sweep",
                 spec.to_str().unwrap(),
@@ -302,7 +302,7 @@ fn interrupted_compaction_leaves_a_valid_lake() {
         );
         assert!(o.contains("0 computed"), "{o}");
     }
-    ok(&["compact", root.to_str().unwrap()], &[]);
+    ok_env(&["compact", root.to_str().unwrap()], &[]);
     assert_valid(&root, &want, "final");
     assert_eq!(lake.jobs_parts().unwrap().len(), 1);
     assert_eq!(lake.poses_parts().unwrap().len(), 1);

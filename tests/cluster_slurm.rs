@@ -1,24 +1,26 @@
 //! A sweep as a real Slurm job array (single-node cluster from tests/slurm/cluster.sh):
 //! the array equals the unsharded run row for row; a cancelled task and a never-started
 //! one are completed by `cdpr slurm --resubmit-missing`, a requeued task resumes;
-//! `cdpr status` reports each state.
-mod cluster_common;
-mod sweep_common;
+//! `cdpr status` reports each state. The tests are `#[ignore]`d (a plain `cargo test` may
+//! run where Slurm is not installed, and says "ignored"); `.ci/run` installs Slurm and runs
+//! them, and a run without Slurm fails.
+mod common;
 
-use cluster_common::*;
+use common::cluster::*;
+use common::*;
 use std::path::Path;
 use std::time::Duration;
 
 const WAIT: Duration = Duration::from_secs(240);
 
 fn assert_same_lake(a: &Path, b: &Path, poses: bool) {
-    let ja = sweep_common::read_table(a, "jobs", &["job_id"]);
-    let jb = sweep_common::read_table(b, "jobs", &["job_id"]);
+    let ja = read_table(a, "jobs", &["job_id"]);
+    let jb = read_table(b, "jobs", &["job_id"]);
     assert_eq!(ja.height(), jb.height(), "jobs rows");
     assert!(ja.equals_missing(&jb), "jobs tables differ\n{ja}\n{jb}");
     if poses {
-        let pa = sweep_common::read_table(a, "poses", &["job_id", "iy", "ix"]);
-        let pb = sweep_common::read_table(b, "poses", &["job_id", "iy", "ix"]);
+        let pa = read_table(a, "poses", &["job_id", "iy", "ix"]);
+        let pb = read_table(b, "poses", &["job_id", "iy", "ix"]);
         assert_eq!(pa.height(), pb.height(), "poses rows");
         assert!(pa.equals_missing(&pb), "poses tables differ");
     }
@@ -35,25 +37,24 @@ fn job_id(stdout: &str) -> String {
 }
 
 #[test]
-fn array_of_four_tasks_equals_the_unsharded_run() {
-    let Some((cl, _serial)) = cluster() else {
-        return;
-    };
+#[ignore = "needs Slurm (sbatch, slurmctld, munged); .ci/run runs it"]
+fn real_slurm_array_of_four_tasks_equals_the_unsharded_run() {
+    let (cl, _serial) = cluster();
     let env = cl.env();
     let dir = tempfile::tempdir().unwrap();
     let bin = private_bin(dir.path());
     let spec = dir.path().join("tiny.toml");
     // 8 at x 2 fx x 2 failures = 32 jobs of 39 x 29 poses, 2 jobs per batch: 16 batches.
-    std::fs::write(&spec, cluster_common::spec("tiny", 0.45, 0.05, true, 2)).unwrap();
+    std::fs::write(&spec, rect_2t_batches("tiny", 0.45, 0.05, true, 2)).unwrap();
     let s = spec.to_str().unwrap();
     let reference = dir.path().join("ref");
-    ok(
+    ok_env(
         &["sweep", s, "--out", reference.to_str().unwrap(), "--quiet"],
         &[],
     );
 
     let out = dir.path().join("arr");
-    let o = ok(
+    let o = ok_env(
         &[
             "slurm",
             s,
@@ -109,7 +110,7 @@ fn array_of_four_tasks_equals_the_unsharded_run() {
         assert_eq!(shard, &format!("{}/4", b % 4), "{}", p.display());
     }
     assert_same_lake(&reference.join("tiny"), &lake, true);
-    let text = ok(&["status", lake.to_str().unwrap()], &env);
+    let text = ok_env(&["status", lake.to_str().unwrap()], &env);
     assert!(
         text.contains("jobs        32 / 32 done (100.0 %), complete"),
         "{text}"
@@ -121,10 +122,9 @@ fn array_of_four_tasks_equals_the_unsharded_run() {
 }
 
 #[test]
-fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
-    let Some((cl, _serial)) = cluster() else {
-        return;
-    };
+#[ignore = "needs Slurm (sbatch, slurmctld, munged); .ci/run runs it"]
+fn real_slurm_cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
+    let (cl, _serial) = cluster();
     let env = cl.env();
     let dir = tempfile::tempdir().unwrap();
     let bin = private_bin(dir.path());
@@ -132,10 +132,10 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
     // 12 at x 2 fx x 2 failures = 48 jobs of ~317 x 234 poses, one job per batch: each of
     // the 4 shards has 12 batches and runs for seconds even on an idle machine, so the
     // cancel below lands mid-shard.
-    std::fs::write(&spec, cluster_common::spec("slow", 0.65, 0.006, false, 1)).unwrap();
+    std::fs::write(&spec, rect_2t_batches("slow", 0.65, 0.006, false, 1)).unwrap();
     let s = spec.to_str().unwrap();
     let out = dir.path().join("arr");
-    let o = ok(
+    let o = ok_env(
         &[
             "slurm",
             s,
@@ -163,7 +163,7 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
         shard1 >= 1
     });
     // While the array runs, status shows the running tasks next to their shards.
-    let running = ok(&["status", lake.to_str().unwrap()], &env);
+    let running = ok_env(&["status", lake.to_str().unwrap()], &env);
     assert!(
         running.contains(&format!("{id}_1 RUNNING")) && running.contains("incomplete"),
         "{running}"
@@ -194,7 +194,7 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
     assert_eq!(st["missing"], serde_json::json!([3]), "{st}");
     assert_eq!(st["incomplete"], serde_json::json!([1]), "{st}");
     assert_eq!(st["complete"], false, "{st}");
-    let text = ok(&["status", lake.to_str().unwrap()], &env);
+    let text = ok_env(&["status", lake.to_str().unwrap()], &env);
     assert!(
         text.contains(&format!("jobs        {} / 48 done", 24 + done1)),
         "{text}"
@@ -205,7 +205,7 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
     );
 
     // The shard count must stay 4.
-    let bad = cdpr_env(
+    let bad = run_env(
         &[
             "slurm",
             s,
@@ -223,7 +223,7 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
         "{}",
         String::from_utf8_lossy(&bad.stderr)
     );
-    let o = ok(
+    let o = ok_env(
         &[
             "slurm",
             s,
@@ -254,12 +254,12 @@ fn cancelled_requeued_and_unstarted_tasks_all_end_with_every_job_once() {
     assert_eq!(sum.job_ids, (0..48).collect::<Vec<u64>>());
     // Equal to the unsharded run, row for row.
     let reference = dir.path().join("ref");
-    ok(
+    ok_env(
         &["sweep", s, "--out", reference.to_str().unwrap(), "--quiet"],
         &[],
     );
     assert_same_lake(&reference.join("slow"), &lake, false);
-    let o = ok(
+    let o = ok_env(
         &[
             "slurm",
             s,

@@ -1,12 +1,12 @@
 //! `cdpr plot`: valid PNGs of the requested size on small real lakes, and clear errors.
 mod common;
 
-use common::{CIRCLE_SPEC, RECT_SPEC, fails, ok, png_size, sweep};
+use common::{circle_spec, fails, ok, png_size, rect_spec, sweep};
 
 #[test]
 fn every_map_index_draws_a_png_of_the_requested_size() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), RECT_SPEC);
+    let lake = sweep(t.path(), &rect_spec());
     let l = lake.to_str().unwrap();
     for index in [
         "kx",
@@ -56,7 +56,7 @@ fn every_map_index_draws_a_png_of_the_requested_size() {
 #[test]
 fn map_errors_are_clear() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), RECT_SPEC);
+    let lake = sweep(t.path(), &rect_spec());
     let l = lake.to_str().unwrap();
     let out = t.path().join("m.png");
     let o = out.to_str().unwrap();
@@ -94,7 +94,7 @@ fn map_errors_are_clear() {
     assert!(e.contains("does not exist"), "{e}");
 
     // 2T: no rotation indices.
-    let circle = sweep(t.path(), CIRCLE_SPEC);
+    let circle = sweep(t.path(), &circle_spec());
     let c = circle.to_str().unwrap();
     let e = fails(&["plot", "map", c, "--job", "0", "--index", "krz", "-o", o]);
     assert!(e.contains("2T") && e.contains("kx"), "{e}");
@@ -119,7 +119,7 @@ fn map_errors_are_clear() {
 #[test]
 fn curves_and_surfaces() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), CIRCLE_SPEC);
+    let lake = sweep(t.path(), &circle_spec());
     let l = lake.to_str().unwrap();
     let out = t.path().join("c.png");
     let o = out.to_str().unwrap();
@@ -194,7 +194,8 @@ fn curves_and_surfaces() {
 fn spec_plots_are_drawn_into_the_lake() {
     let t = tempfile::tempdir().unwrap();
     let spec = format!(
-        "{CIRCLE_SPEC}\n{}",
+        "{}\n{}",
+        circle_spec(),
         r#"
 [[plots]]
 kind = "map"
@@ -252,7 +253,10 @@ file = "best.png"
 #[test]
 fn bad_plots_fail_plan_before_any_work() {
     let t = tempfile::tempdir().unwrap();
-    let spec = format!("{CIRCLE_SPEC}\n[[plots]]\nkind = \"map\"\nindex = \"kz\"\n");
+    let spec = format!(
+        "{}\n[[plots]]\nkind = \"map\"\nindex = \"kz\"\n",
+        circle_spec()
+    );
     let p = t.path().join("bad.toml");
     std::fs::write(&p, spec).unwrap();
     let e = fails(&["plan", p.to_str().unwrap()]);

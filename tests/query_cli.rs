@@ -3,31 +3,14 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
-use common::{CIRCLE_SPEC, RECT_SPEC, fails, ok, sweep};
+use common::python::duckdb;
+use common::{circle_spec, fails, ok, rect_spec, sweep};
 use polars::prelude::*;
 
 fn scan(lake: &Path, table: &str) -> LazyFrame {
     let glob = format!("{}/{table}/*.parquet", lake.display());
     LazyFrame::scan_parquet(PlRefPath::new(glob.as_str()), ScanArgsParquet::default()).unwrap()
-}
-
-/// Runs DuckDB (Python package, installed by .ci/run) and returns rows as JSON arrays.
-fn duckdb(sql: &str) -> Vec<Vec<serde_json::Value>> {
-    let script = format!(
-        "import duckdb, json\nrows = duckdb.sql({sql:?}).fetchall()\nprint(json.dumps([list(r) for r in rows]))"
-    );
-    let o = Command::new("python3")
-        .args(["-c", &script])
-        .output()
-        .expect("python3 runs");
-    assert!(
-        o.status.success(),
-        "DuckDB query failed (is the duckdb Python package installed? .ci/run installs it): {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    serde_json::from_slice(&o.stdout).unwrap()
 }
 
 fn duckdb_max_kx(lake: &Path) -> f64 {
@@ -47,9 +30,10 @@ fn json(out: &str) -> Vec<serde_json::Value> {
 }
 
 #[test]
+#[ignore = "needs DuckDB (Python); .ci/run runs it"]
 fn top_by_area_matches_polars_and_duckdb() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), CIRCLE_SPEC);
+    let lake = sweep(t.path(), &circle_spec());
     let l = lake.to_str().unwrap();
     // CSV carries exact floats (shortest round-trip form); serde_json's parser may not.
     let out = ok(&[
@@ -121,9 +105,10 @@ fn top_by_area_matches_polars_and_duckdb() {
 }
 
 #[test]
+#[ignore = "needs DuckDB (Python); .ci/run runs it"]
 fn group_by_and_where_match_duckdb() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), CIRCLE_SPEC);
+    let lake = sweep(t.path(), &circle_spec());
     let l = lake.to_str().unwrap();
     // Best layout per external force.
     let out = ok(&[
@@ -163,11 +148,20 @@ fn group_by_and_where_match_duckdb() {
         })
         .collect();
     assert_eq!(got.len(), 2);
+    assert_eq!(duck.len(), 2, "DuckDB groups: {duck:?}");
     for (g, d) in got.iter().zip(&duck) {
-        assert_eq!(g.0, d.0);
+        assert_eq!(g.0, d.0, "fx of the group");
         assert!(
             (g.1 - d.1).abs() <= 1e-15 * d.1.abs(),
-            "best area per fx equals DuckDB within 1e-15 relative (JSON parsing)"
+            "best area per fx: {} vs DuckDB {} (1e-15 relative, JSON parsing)",
+            g.1,
+            d.1
+        );
+        // The grid values of `at` are exact decimals: the same layout, to the bit.
+        assert_eq!(
+            g.2, d.2,
+            "rail3_at of the best layout at fx = {}: query {} vs DuckDB {}",
+            g.0, g.2, d.2
         );
     }
 
@@ -198,9 +192,10 @@ fn group_by_and_where_match_duckdb() {
 }
 
 #[test]
+#[ignore = "needs DuckDB (Python); .ci/run runs it"]
 fn sql_over_jobs_and_poses_matches_duckdb() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), RECT_SPEC);
+    let lake = sweep(t.path(), &rect_spec());
     let l = lake.to_str().unwrap();
     let out = ok(&[
         "query",
@@ -268,7 +263,7 @@ fn sql_over_jobs_and_poses_matches_duckdb() {
 #[test]
 fn table_output_is_readable_and_errors_name_columns() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), RECT_SPEC);
+    let lake = sweep(t.path(), &rect_spec());
     let l = lake.to_str().unwrap();
     let out = ok(&["query", l, "--group-by", "failure", "--by", "area_req"]);
     let lines: Vec<&str> = out.lines().collect();
@@ -319,11 +314,6 @@ fn table_output_is_readable_and_errors_name_columns() {
         rows.windows(2).all(|w| w[0] >= w[1]),
         "sorted by kx: {rows:?}"
     );
-    let best = duckdb_max_kx(&lake);
-    assert!(
-        (rows[0] - best).abs() <= 1e-9 * best,
-        "top kx within 1e-9 of DuckDB's max"
-    );
 
     let e = fails(&["query", l, "--by", "aera"]);
     assert!(
@@ -349,9 +339,46 @@ fn table_output_is_readable_and_errors_name_columns() {
 }
 
 #[test]
+#[ignore = "needs DuckDB (Python); .ci/run runs it"]
+fn top_kx_of_the_poses_table_matches_duckdb() {
+    let t = tempfile::tempdir().unwrap();
+    let lake = sweep(t.path(), &rect_spec());
+    let out = ok(&[
+        "query",
+        lake.to_str().unwrap(),
+        "--table",
+        "poses",
+        "--where",
+        "status = 'feasible'",
+        "--by",
+        "kx",
+        "--top",
+        "1",
+        "--format",
+        "csv",
+        "--columns",
+        "job_id",
+    ]);
+    let top: f64 = out
+        .lines()
+        .nth(1)
+        .unwrap()
+        .rsplit(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let best = duckdb_max_kx(&lake);
+    assert!(
+        (top - best).abs() <= 1e-9 * best,
+        "top kx {top} vs DuckDB's max {best} (1e-9 relative)"
+    );
+}
+
+#[test]
 fn jobs_queries_never_open_the_poses_table() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), RECT_SPEC);
+    let lake = sweep(t.path(), &rect_spec());
     let l = lake.to_str().unwrap();
     // Corrupt every poses file: jobs queries (and SQL not naming poses) still answer.
     for f in std::fs::read_dir(lake.join("poses")).unwrap() {

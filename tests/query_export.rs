@@ -6,7 +6,7 @@ use std::path::Path;
 
 use arrow::array::{Array, AsArray};
 use arrow::datatypes::{DataType, Float64Type, UInt32Type, UInt64Type};
-use common::{RECT_SPEC, fails, ok, sweep};
+use common::{fails, ok, rect_spec, sweep};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 /// Every value of a table, flattened to strings the way a reader would compare them:
@@ -127,7 +127,7 @@ fn check_round_trip(lake: &Path, table: &str, out: &Path) {
 #[test]
 fn jobs_and_poses_round_trip_exactly() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), RECT_SPEC);
+    let lake = sweep(t.path(), &rect_spec());
     let l = lake.to_str().unwrap();
 
     let jobs = t.path().join("jobs.csv");
@@ -189,7 +189,7 @@ fn jobs_and_poses_round_trip_exactly() {
 #[test]
 fn filtered_export_counts_match_and_failures_leave_no_file() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), RECT_SPEC);
+    let lake = sweep(t.path(), &rect_spec());
     let l = lake.to_str().unwrap();
     let out = t.path().join("feasible.csv");
     ok(&[

@@ -1,7 +1,7 @@
 //! Bad specs and bad flags: each fails before computing, names the file, the field and
 //! (where TOML gives it) the line, exits non-zero and writes nothing.
-mod sweep_common;
-use sweep_common::*;
+mod common;
+use common::*;
 
 /// Line numbers below refer to this text (line 1 is `name = ...`).
 const BASE: &str = r#"name = "bad"
@@ -36,7 +36,20 @@ fn fails(from: &str, to: &str, expect: &[&str]) {
     fails_with(from, to, &[], expect);
 }
 
+/// What `cdpr plan` does with a spec that `cdpr sweep` refuses.
+#[derive(Clone, Copy, PartialEq)]
+enum Plan {
+    /// Refuses it too: exit status 2, every expected message on stderr.
+    Refuses,
+    /// Shows the plan (nothing is computed) with every expected message as a note.
+    Notes,
+}
+
 fn fails_with(from: &str, to: &str, extra: &[&str], expect: &[&str]) {
+    fails_with_plan(from, to, extra, expect, Plan::Refuses);
+}
+
+fn fails_with_plan(from: &str, to: &str, extra: &[&str], expect: &[&str], plan: Plan) {
     assert!(BASE.contains(from), "test bug: {from:?} not in BASE");
     let dir = tempfile::tempdir().unwrap();
     let spec = write_spec(dir.path(), "bad.toml", &BASE.replacen(from, to, 1));
@@ -48,7 +61,7 @@ fn fails_with(from: &str, to: &str, extra: &[&str], expect: &[&str]) {
         out.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    let o = cdpr(&args);
+    let o = run(&args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(
         o.status.code(),
@@ -68,12 +81,23 @@ fn fails_with(from: &str, to: &str, extra: &[&str], expect: &[&str]) {
         "nothing may be written on failure: {}",
         out.display()
     );
-    // `plan` rejects spec errors the same way.
+    // `plan` rejects spec errors the same way: exit status 2 and the same messages.
     if extra.is_empty() {
-        let o = cdpr(&["plan", spec.to_str().unwrap()]);
-        let perr = String::from_utf8_lossy(&o.stderr);
-        if expect.iter().all(|e| perr.contains(e)) {
-            assert_eq!(o.status.code(), Some(2));
+        let o = run(&["plan", spec.to_str().unwrap()]);
+        let (want, text) = match plan {
+            Plan::Refuses => (Some(2), String::from_utf8_lossy(&o.stderr)),
+            Plan::Notes => (Some(0), String::from_utf8_lossy(&o.stdout)),
+        };
+        assert_eq!(
+            o.status.code(),
+            want,
+            "plan exit status, got {:?}:\nstdout: {}\nstderr: {}",
+            o.status,
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        for e in expect {
+            assert!(text.contains(e), "plan: expected {e:?} in: {text}");
         }
     }
 }
@@ -82,7 +106,7 @@ fn fails_with(from: &str, to: &str, extra: &[&str], expect: &[&str]) {
 fn the_base_spec_is_valid() {
     let dir = tempfile::tempdir().unwrap();
     let spec = write_spec(dir.path(), "ok.toml", BASE);
-    let s = cdpr_ok(&["plan", spec.to_str().unwrap()]);
+    let s = ok(&["plan", spec.to_str().unwrap()]);
     // 4 rail positions x 2 fx x 2 failure modes.
     assert!(
         s.contains("jobs     16 = cables[1].at 4 x wrench.fx 2 x failure.modes 2"),
@@ -233,14 +257,16 @@ fn toml_syntax_error() {
 
 #[test]
 fn too_many_job_poses_needs_force() {
-    // 16 jobs x 2e5^2 poses = 6.4e11 job-poses.
-    fails(
+    // 16 jobs x 2e5^2 poses = 6.4e11 job-poses. `plan` computes nothing: it notes it.
+    fails_with_plan(
         "x = { start = -1.0, stop = 1.0, step = 0.5 }\ny = { start = -1.0, stop = 1.0, step = 0.5 }",
         "x = { start = -1.0, stop = 1.0, step = 1e-5 }\ny = { start = -1.0, stop = 1.0, step = 1e-5 }",
+        &[],
         &[
             "16 jobs x 40000400001 poses = 6.400e11 job-poses",
             "pass --force",
         ],
+        Plan::Notes,
     );
 }
 
@@ -251,7 +277,7 @@ fn unwritable_out() {
     let file = dir.path().join("file.txt");
     std::fs::write(&file, "not a folder").unwrap();
     let out = file.join("lake");
-    let o = cdpr(&[
+    let o = run(&[
         "sweep",
         spec.to_str().unwrap(),
         "--out",
@@ -276,7 +302,7 @@ fn bad_shard() {
         ("1/0", "N must be >= 1"),
         ("two", "write K/N"),
     ] {
-        let o = cdpr(&[
+        let o = run(&[
             "sweep",
             spec.to_str().unwrap(),
             "--out",
@@ -296,7 +322,7 @@ fn zero_threads_and_zero_coarsen() {
     let dir = tempfile::tempdir().unwrap();
     let spec = write_spec(dir.path(), "ok.toml", BASE);
     let out = dir.path().join("lake");
-    let o = cdpr(&[
+    let o = run(&[
         "sweep",
         spec.to_str().unwrap(),
         "--out",
@@ -305,7 +331,7 @@ fn zero_threads_and_zero_coarsen() {
         "0",
     ]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("--threads 0"));
-    let o = cdpr(&[
+    let o = run(&[
         "sweep",
         spec.to_str().unwrap(),
         "--out",

@@ -1,10 +1,10 @@
 //! The lake a sweep writes: polars readback against direct model evaluation, the schema
 //! files, the anchor-triangle area, and a DuckDB cross-check.
-mod sweep_common;
+mod common;
 use cdpr::model::{Cable, CableDef, Failure, Kind, Options, Robot, RobotDef, Status};
+use common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use polars::prelude::*;
-use sweep_common::*;
 
 /// Direct model evaluation of one rect job: (feasible, map count, max kx, mean kx, max kappa).
 fn direct(at: f64, fx: f64, failure: Failure) -> (u64, u64, f64, f64, f64) {
@@ -52,9 +52,9 @@ fn direct(at: f64, fx: f64, failure: Failure) -> (u64, u64, f64, f64, f64) {
 #[test]
 fn polars_readback_matches_direct_model_evaluation() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path(), "rect.toml", RECT_2T);
+    let spec = write_spec(dir.path(), "rect.toml", &rect_2t());
     let out = dir.path().join("lake");
-    cdpr_ok(&[
+    ok(&[
         "sweep",
         spec.to_str().unwrap(),
         "--out",
@@ -140,9 +140,9 @@ fn polars_readback_matches_direct_model_evaluation() {
 #[test]
 fn written_files_match_the_schema_json() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path(), "rect.toml", RECT_2T);
+    let spec = write_spec(dir.path(), "rect.toml", &rect_2t());
     let out = dir.path().join("lake");
-    cdpr_ok(&[
+    ok(&[
         "sweep",
         spec.to_str().unwrap(),
         "--out",
@@ -254,7 +254,7 @@ y = {{ start = -1.0, stop = 1.0, step = {step} }}
         );
         let spec = write_spec(dir.path(), "tri.toml", &text);
         let out = dir.path().join(format!("lake{step}"));
-        cdpr_ok(&[
+        ok(&[
             "sweep",
             spec.to_str().unwrap(),
             "--out",
@@ -277,11 +277,12 @@ y = {{ start = -1.0, stop = 1.0, step = {step} }}
 }
 
 #[test]
+#[ignore = "needs DuckDB (Python); .ci/run runs it"]
 fn duckdb_reads_the_lake_like_polars() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path(), "rect.toml", RECT_2T);
+    let spec = write_spec(dir.path(), "rect.toml", &rect_2t());
     let out = dir.path().join("lake");
-    cdpr_ok(&[
+    ok(&[
         "sweep",
         spec.to_str().unwrap(),
         "--out",
@@ -295,13 +296,14 @@ fn duckdb_reads_the_lake_like_polars() {
         "import duckdb\nr = duckdb.sql(\"select max(area), count(*), count(distinct job_id) from read_parquet('{}/jobs/*.parquet')\").fetchall()[0]\nprint(repr(r[0]), r[1], r[2])\n",
         lake.display()
     );
-    let o = std::process::Command::new("python3")
+    let py = common::python::python();
+    let o = std::process::Command::new(&py)
         .args(["-c", &script])
         .output()
-        .expect("python3");
+        .unwrap_or_else(|e| panic!("{py}: {e}"));
     assert!(
         o.status.success(),
-        "duckdb failed (pip install duckdb): {}",
+        "duckdb failed with {py} (set CDPR_PYTHON; .ci/run makes one): {}",
         String::from_utf8_lossy(&o.stderr)
     );
     let s = String::from_utf8_lossy(&o.stdout);
@@ -318,7 +320,7 @@ fn rigid_body_sweep_matches_the_library_and_min_stiffness() {
     let dir = tempfile::tempdir().unwrap();
     let spec_path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/rail-1r2t.toml");
     let out = dir.path().join("lake");
-    cdpr_ok(&[
+    ok(&[
         "sweep",
         spec_path.to_str().unwrap(),
         "--out",
@@ -419,7 +421,7 @@ y = { start = -1.0, stop = 1.0, step = 0.1 }
 "#;
     let spec = write_spec(dir.path(), "c.toml", text);
     let out = dir.path().join("lake");
-    let s = cdpr_ok(&[
+    let s = ok(&[
         "sweep",
         spec.to_str().unwrap(),
         "--out",

@@ -1,22 +1,20 @@
 //! Reliability: kill -9 and resume, shards, reruns into an existing lake.
-mod sweep_common;
+mod common;
+use common::*;
 use polars::prelude::*;
 use std::collections::HashSet;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
-use sweep_common::*;
 
-/// RECT_2T with more jobs and one job per batch: many small commits.
-fn many_batches(jobs_per_batch: u32) -> String {
-    RECT_2T
-        .replace(
-            "at = [0.25, 0.5, 0.75]",
-            "at = { start = 0.05, stop = 0.95, step = 0.05 }",
-        )
-        .replace(
-            "poses = true",
-            &format!("poses = true\nbatch_jobs = {jobs_per_batch}"),
-        )
+/// The rect 2T robot with 19 rail positions (76 jobs), grid step `step`, and
+/// `jobs_per_batch` jobs per batch: many small commits.
+fn many_batches(step: f64, jobs_per_batch: u32) -> String {
+    rect_2t_rail(
+        "rect",
+        "{ start = 0.05, stop = 0.95, step = 0.05 }",
+        step,
+        &format!("poses = true\nbatch_jobs = {jobs_per_batch}"),
+    )
 }
 
 fn assert_same(a: &DataFrame, b: &DataFrame, what: &str) {
@@ -59,22 +57,28 @@ fn assert_complete(lake: &std::path::Path, n_jobs: usize, poses_per_job: usize) 
 
 #[test]
 fn kill_9_then_rerun_finishes_every_job_exactly_once() {
+    use std::os::unix::process::ExitStatusExt;
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path(), "rect.toml", &many_batches(1));
+    // 48 x 36 = 1,728 poses per job, one job per batch: a run of many commits that lasts
+    // seconds on one thread, so a kill after a few commits lands mid-run.
+    let spec = write_spec(dir.path(), "rect.toml", &many_batches(0.04, 1));
     let spec = spec.to_str().unwrap();
     let n_jobs = 19 * 2 * 2;
+    let poses_per_job = 48 * 36;
     // Reference: one uninterrupted run.
     let ref_out = dir.path().join("ref");
-    cdpr_ok(&["sweep", spec, "--out", ref_out.to_str().unwrap(), "--quiet"]);
+    ok(&["sweep", spec, "--out", ref_out.to_str().unwrap(), "--quiet"]);
     let reference = read_table(&ref_out.join("rect"), "jobs", &["job_id"]);
     assert_eq!(reference.height(), n_jobs);
 
     let out = dir.path().join("lake");
-    let jobs_dir = out.join("rect").join("jobs");
-    let mut killed_mid_run = false;
-    // Kill at a few different moments; each rerun continues where the last one stopped.
-    for wait_for in [2usize, 20] {
-        let mut child = Command::new(bin())
+    let lake = out.join("rect");
+    let jobs_dir = lake.join("jobs");
+    // Kill twice; each kill must land mid-run (some but not all batches committed, and
+    // more than before it), and the next run continues where the last one stopped.
+    let mut before = 0;
+    for target in [2usize, 20] {
+        let mut child = cmd()
             .args([
                 "sweep",
                 spec,
@@ -89,31 +93,33 @@ fn kill_9_then_rerun_finishes_every_job_exactly_once() {
             .spawn()
             .unwrap();
         let t0 = Instant::now();
-        while files(&jobs_dir).len() < wait_for && t0.elapsed() < Duration::from_secs(60) {
-            if child.try_wait().unwrap().is_some() {
-                break;
-            }
+        while parquet_files(&jobs_dir).len() < target {
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "the sweep ended before {target} batches were committed: make it bigger"
+            );
+            assert!(t0.elapsed() < Duration::from_secs(300), "no progress");
             std::thread::sleep(Duration::from_millis(2));
         }
         child.kill().unwrap(); // SIGKILL
         let status = child.wait().unwrap();
-        let done = files(&jobs_dir)
-            .iter()
-            .filter(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.'))
-            .count();
-        if !status.success() && done < n_jobs {
-            killed_mid_run = true;
-        }
+        assert_eq!(status.signal(), Some(9), "killed, not finished: {status:?}");
+        // The state at the kill: a partial run.
+        let at_kill = parquet_files(&jobs_dir).len();
+        assert!(
+            at_kill >= target && at_kill > before && at_kill < n_jobs,
+            "kill after {target} commits: {at_kill} of {n_jobs} batches (before: {before})"
+        );
+        let st = common::cluster::status_json(&lake, &[]);
+        assert_eq!(st["jobs_done"], at_kill as u64, "{st}");
+        assert_eq!(st["complete"], false, "{st}");
+        before = at_kill;
     }
-    assert!(
-        killed_mid_run,
-        "the sweep always finished before the kill; make it bigger"
-    );
     // Rerun with the same command: finishes the rest.
-    let s = cdpr_ok(&["sweep", spec, "--out", out.to_str().unwrap()]);
+    let s = ok(&["sweep", spec, "--out", out.to_str().unwrap()]);
     assert!(s.contains("already in the lake"), "{s}");
     assert!(s.contains(", resumed"), "{s}");
-    assert_complete(&out.join("rect"), n_jobs, 300);
+    assert_complete(&out.join("rect"), n_jobs, poses_per_job);
     assert_same(
         &read_table(&out.join("rect"), "jobs", &["job_id"]),
         &reference,
@@ -125,23 +131,23 @@ fn kill_9_then_rerun_finishes_every_job_exactly_once() {
         "poses after resume",
     );
     // A further rerun (explicit --resume) has nothing left to do.
-    let s = cdpr_ok(&["sweep", spec, "--out", out.to_str().unwrap(), "--resume"]);
+    let s = ok(&["sweep", spec, "--out", out.to_str().unwrap(), "--resume"]);
     assert!(s.contains("jobs    0 computed"), "{s}");
 }
 
 #[test]
 fn three_shards_together_equal_the_unsharded_run() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path(), "rect.toml", &many_batches(7));
+    let spec = write_spec(dir.path(), "rect.toml", &many_batches(0.1, 7));
     let spec = spec.to_str().unwrap();
     let n_jobs = 19 * 2 * 2;
     let full = dir.path().join("full");
-    cdpr_ok(&["sweep", spec, "--out", full.to_str().unwrap(), "--quiet"]);
+    ok(&["sweep", spec, "--out", full.to_str().unwrap(), "--quiet"]);
     // The three shards run at the same time into one lake.
     let sharded = dir.path().join("sharded");
     let children: Vec<_> = (0..3)
         .map(|k| {
-            Command::new(bin())
+            cmd()
                 .args([
                     "sweep",
                     spec,
@@ -186,17 +192,20 @@ fn three_shards_together_equal_the_unsharded_run() {
 #[test]
 fn a_different_spec_is_refused_unless_overwrite() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path(), "rect.toml", RECT_2T);
+    let spec = write_spec(dir.path(), "rect.toml", &rect_2t());
     let out = dir.path().join("lake");
     let (spec, out_s) = (spec.to_str().unwrap(), out.to_str().unwrap());
-    cdpr_ok(&["sweep", spec, "--out", out_s, "--quiet"]);
+    ok(&["sweep", spec, "--out", out_s, "--quiet"]);
     // A comment or a [[plots]] table changes nothing: same hash, nothing to do.
     let same = write_spec(
         dir.path(),
         "rect.toml",
-        &format!("# a comment\n{RECT_2T}\n[[plots]]\nkind = \"curve\"\nx = \"fx\"\ny = \"area\"\n"),
+        &format!(
+            "# a comment\n{}\n[[plots]]\nkind = \"curve\"\nx = \"fx\"\ny = \"area\"\n",
+            rect_2t()
+        ),
     );
-    let s = cdpr_ok(&["sweep", same.to_str().unwrap(), "--out", out_s]);
+    let s = ok(&["sweep", same.to_str().unwrap(), "--out", out_s]);
     assert!(
         s.contains("jobs    0 computed, 12 already in the lake"),
         "{s}"
@@ -205,10 +214,10 @@ fn a_different_spec_is_refused_unless_overwrite() {
     write_spec(
         dir.path(),
         "rect.toml",
-        &RECT_2T.replace("mass = 2.0", "mass = 1.0"),
+        &rect_2t().replace("mass = 2.0", "mass = 1.0"),
     );
     let before = files(&out.join("rect").join("jobs"));
-    let o = cdpr(&["sweep", spec, "--out", out_s]);
+    let o = run(&["sweep", spec, "--out", out_s]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2));
     assert!(
@@ -221,7 +230,7 @@ fn a_different_spec_is_refused_unless_overwrite() {
         "nothing touched"
     );
     // --overwrite replaces it.
-    cdpr_ok(&["sweep", spec, "--out", out_s, "--overwrite", "--quiet"]);
+    ok(&["sweep", spec, "--out", out_s, "--overwrite", "--quiet"]);
     let spec_toml = std::fs::read_to_string(out.join("rect").join("spec.toml")).unwrap();
     assert!(spec_toml.contains("mass = 1.0"));
     assert_eq!(
@@ -233,12 +242,12 @@ fn a_different_spec_is_refused_unless_overwrite() {
 #[test]
 fn coarsen_multiplies_the_grid_steps() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path(), "rect.toml", RECT_2T);
+    let spec = write_spec(dir.path(), "rect.toml", &rect_2t());
     let out = dir.path().join("lake");
-    let p = cdpr_ok(&["plan", spec.to_str().unwrap(), "--coarsen", "2"]);
+    let p = ok(&["plan", spec.to_str().unwrap(), "--coarsen", "2"]);
     // x: -0.95..0.95 by 0.2 -> 10 points; y: -0.7..0.7 by 0.2 -> 8 points.
     assert!(p.contains("10 x 8 = 80 poses per job"), "{p}");
-    cdpr_ok(&[
+    ok(&[
         "sweep",
         spec.to_str().unwrap(),
         "--out",
@@ -260,7 +269,7 @@ fn coarsen_multiplies_the_grid_steps() {
     assert!((cell - 0.04).abs() < 1e-15, "cell {cell}");
     // The lake's spec.toml is the coarsened spec: rerunning it resumes (same hash).
     let lake_spec = out.join("rect").join("spec.toml");
-    let s = cdpr_ok(&[
+    let s = ok(&[
         "sweep",
         lake_spec.to_str().unwrap(),
         "--out",
@@ -272,11 +281,11 @@ fn coarsen_multiplies_the_grid_steps() {
 #[test]
 fn output_does_not_depend_on_threads_and_stderr_is_quiet_off_a_terminal() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path(), "rect.toml", RECT_2T);
+    let spec = write_spec(dir.path(), "rect.toml", &rect_2t());
     let mut tables = Vec::new();
     for t in ["1", "2", "3"] {
         let out = dir.path().join(format!("lake{t}"));
-        let o = cdpr(&[
+        let o = run(&[
             "sweep",
             spec.to_str().unwrap(),
             "--out",

@@ -1,44 +1,20 @@
-//! Helpers of the `cluster_*` tests: a real single-node Slurm (tests/slurm/cluster.sh),
-//! running the binary, and lake queries through the parquet crate over the files readers
-//! use (superseded parts of an interrupted compaction excluded).
-#![allow(dead_code)]
+//! A real single-node Slurm (tests/slurm/cluster.sh) for the `real_slurm_*` tests, and
+//! lake summaries through the parquet crate over the files readers use (superseded parts
+//! of an interrupted compaction excluded).
+use super::ok_env;
 use arrow::array::AsArray;
 use arrow::datatypes::{Float64Type, UInt64Type};
 use cdpr::lake::LakeDir;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::{Mutex, MutexGuard, OnceLock};
 use std::time::{Duration, Instant};
 
-pub const BIN: &str = env!("CARGO_BIN_EXE_cdpr");
-
-/// Runs `cdpr ARGS` with extra environment.
-pub fn cdpr_env(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(BIN);
-    c.args(args);
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().expect("run cdpr")
-}
-
-/// Runs `cdpr ARGS`, panicking with its output unless it succeeds; returns stdout.
-pub fn ok(args: &[&str], env: &[(&str, &str)]) -> String {
-    let o = cdpr_env(args, env);
-    assert!(
-        o.status.success(),
-        "cdpr {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
 /// `cdpr status LAKE --json` parsed.
 pub fn status_json(lake: &Path, env: &[(&str, &str)]) -> serde_json::Value {
-    let out = ok(&["status", lake.to_str().unwrap(), "--json"], env);
+    let out = ok_env(&["status", lake.to_str().unwrap(), "--json"], env);
     serde_json::from_str(&out).unwrap_or_else(|e| panic!("status --json: {e}\n{out}"))
 }
 
@@ -158,7 +134,7 @@ pub fn read_logs(dir: &Path) -> String {
     s
 }
 
-static CLUSTER: OnceLock<Option<Cluster>> = OnceLock::new();
+static CLUSTER: OnceLock<Cluster> = OnceLock::new();
 static CLUSTER_DIR: OnceLock<PathBuf> = OnceLock::new();
 static SERIAL: Mutex<()> = Mutex::new(());
 
@@ -195,18 +171,18 @@ fn free_port_pair() -> u16 {
 }
 
 /// The test process's cluster (started on first use, stopped at exit by PID through
-/// `cluster.sh stop`), and a guard that runs the cluster tests one at a time. `None`
-/// (after printing why) when Slurm is not installed.
-pub fn cluster() -> Option<(&'static Cluster, MutexGuard<'static, ()>)> {
+/// `cluster.sh stop`), and a guard that runs the cluster tests one at a time. Panics when
+/// Slurm is not installed: the `real_slurm_*` tests are `#[ignore]`d, and `.ci/run` runs
+/// them only where Slurm is (and fails under CI=true where it is not).
+pub fn cluster() -> (&'static Cluster, MutexGuard<'static, ()>) {
     let guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let c = CLUSTER.get_or_init(|| {
         let have = Command::new("sbatch").arg("--version").output().is_ok();
-        if !have {
-            eprintln!(
-                "SKIPPED: sbatch not found; install Slurm (apt-get install -y slurm-wlm munge) to run the cluster tests"
-            );
-            return None;
-        }
+        assert!(
+            have,
+            "sbatch not found: this test needs Slurm (as root on Debian: apt-get install -y \
+             slurm-wlm munge; .ci/run does it)"
+        );
         let dir = PathBuf::from(format!("/tmp/cdpr-slurm-test-{}", std::process::id()));
         let port = free_port_pair();
         CLUSTER_DIR.set(dir.clone()).unwrap();
@@ -231,9 +207,9 @@ pub fn cluster() -> Option<(&'static Cluster, MutexGuard<'static, ()>)> {
             .find_map(|l| l.strip_prefix("export SLURM_CONF="))
             .expect("cluster.sh prints SLURM_CONF")
             .to_string();
-        Some(Cluster { slurm_conf: conf })
+        Cluster { slurm_conf: conf }
     });
-    c.as_ref().map(|c| (c, guard))
+    (c, guard)
 }
 
 /// A copy of the cdpr binary in `dir` (the tasks run it; a rebuild during the test cannot
@@ -243,56 +219,10 @@ pub fn private_bin(dir: &Path) -> String {
     // Copied by a child process, so no write handle to the new executable is ever
     // inherited by processes other test threads fork (ETXTBSY when a task execs it).
     let ok = Command::new("cp")
-        .arg(BIN)
+        .arg(super::bin())
         .arg(&p)
         .status()
         .expect("run cp");
     assert!(ok.success(), "copy the cdpr binary");
     p.to_string_lossy().into_owned()
-}
-
-/// A 2T robot, 4 cables, the last on a rail: `at` values x 2 fx x 2 failures jobs,
-/// `batch_jobs` per batch, grid step `step`.
-pub fn spec(name: &str, at_stop: f64, step: f64, poses: bool, batch_jobs: u32) -> String {
-    format!(
-        r#"name = "{name}"
-[robot]
-kind = "2t"
-mass = 2.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
-anchor = [-1.0, -0.75]
-[[cables]]
-anchor = [1.0, -0.75]
-[[cables]]
-anchor = [1.0, 0.75]
-[[cables]]
-rail = {{ segment = {{ from = [-1.0, -0.75], to = [-1.0, 0.75] }} }}
-at = {{ start = 0.1, stop = {at_stop}, step = 0.05 }}
-[wrench]
-fx = [0.0, 5.0]
-[failure]
-modes = ["none", "cable:2"]
-[grid]
-x = {{ start = -0.95, stop = 0.95, step = {step} }}
-y = {{ start = -0.7, stop = 0.7, step = {step} }}
-[output]
-poses = {poses}
-batch_jobs = {batch_jobs}
-"#
-    )
-}
-
-/// Polls `f` every 20 ms until it returns true; panics with `what` after `timeout`.
-pub fn wait_for(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
-    let t0 = Instant::now();
-    while !f() {
-        assert!(t0.elapsed() < timeout, "timed out waiting for {what}");
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }

@@ -1,0 +1,66 @@
+//! The thesis robots (MODEL.md §8), defined once: plain numbers, and the TOML a spec
+//! writes for them. Used by the integration tests (`tests/common`) and, through
+//! `#[path]`, by the model's unit tests (`src/model/tests.rs`), so it depends on nothing.
+#![allow(dead_code)]
+
+/// The thesis cable: 7×7 stainless rope, E = 57.3 GPa, d = 1.5 mm, l_c = 0.3 m.
+pub const E: f64 = 57.3e9;
+pub const DIAMETER: f64 = 0.0015;
+pub const LC: f64 = 0.3;
+/// Tension bounds in newtons.
+pub const TAU_MIN: f64 = 5.0;
+pub const TAU_MAX: f64 = 500.0;
+/// Platform mass when gravity is on, kg.
+pub const MASS: f64 = 2.0;
+
+/// Rectangle anchors; cable i goes to anchor i.
+pub const RECT: [[f64; 2]; 4] = [[-1.0, -0.75], [1.0, -0.75], [1.0, 0.75], [-1.0, 0.75]];
+/// Platform radius of the rectangle robots' attachments.
+pub const RADIUS: f64 = 0.125;
+/// Attachment angles (degrees) of the rectangle robots: (a) "two cable attachments",
+/// (b) "symmetrical", (c) "crossed".
+pub const RECT_A: [f64; 4] = [180.0, 0.0, 0.0, 180.0];
+pub const RECT_B: [f64; 4] = [225.0, 315.0, 45.0, 135.0];
+pub const RECT_C: [f64; 4] = [135.0, 45.0, 315.0, 225.0];
+/// Anchor angles (degrees) of the 2T 3-cable robot on the unit circle.
+pub const CIRCLE3: [f64; 3] = [45.0, 165.0, 285.0];
+
+/// Point `radius·(cos, sin)` of angle `deg`.
+pub fn polar(radius: f64, deg: f64) -> [f64; 2] {
+    let r = deg.to_radians();
+    [radius * r.cos(), radius * r.sin()]
+}
+
+/// Attachment points of a rectangle robot with angles `deg`.
+pub fn attachments(deg: &[f64]) -> Vec<[f64; 2]> {
+    deg.iter().map(|d| polar(RADIUS, *d)).collect()
+}
+
+/// Points of the unit circle at angles `deg`.
+pub fn on_unit_circle(deg: &[f64]) -> Vec<[f64; 2]> {
+    deg.iter().map(|d| polar(1.0, *d)).collect()
+}
+
+/// The `[cable]` table of the thesis cable.
+pub fn cable_toml() -> String {
+    format!(
+        "[cable]\nE = {E:e}\ndiameter = {DIAMETER}\nlc = {LC}\ntau_min = {TAU_MIN:.1}\ntau_max = {TAU_MAX:.1}\n"
+    )
+}
+
+/// `[[cables]]` entries of the rectangle anchors `which` (0-based), each with the
+/// attachment of angle `attach_deg[i]` when given (1R2T) and `anchor = [...]`.
+pub fn rect_cables_toml(which: &[usize], attach_deg: Option<&[f64; 4]>) -> String {
+    let mut s = String::new();
+    for &i in which {
+        let a = RECT[i];
+        s.push_str(&format!("[[cables]]\nanchor = [{:.1}, {}]\n", a[0], a[1]));
+        if let Some(deg) = attach_deg {
+            s.push_str(&format!(
+                "attach = {{ radius = {RADIUS}, angle_deg = {} }}\n",
+                deg[i]
+            ));
+        }
+    }
+    s
+}
