@@ -200,6 +200,84 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     assert_eq!(get(&m, "cdpr.compacted_parts"), Some("32"));
 }
 
+/// A stage of a compaction that a kill can interrupt, seen in the lake's files.
+#[derive(Clone, Copy, Debug)]
+enum Stage {
+    /// A merged file is being written: a compaction temp file exists.
+    Writing,
+    /// A merged file was renamed in and its inputs are not all removed yet.
+    Superseded,
+}
+
+impl Stage {
+    fn seen(self, root: &Path) -> bool {
+        let lake = lake_of(root);
+        match self {
+            Stage::Writing => [lake.jobs_dir(), lake.poses_dir()]
+                .iter()
+                .any(|d| !cdpr::lake::compact::stale_temps(d).is_empty()),
+            Stage::Superseded => [
+                (lake.jobs_dir(), lake.jobs_parts().unwrap()),
+                (lake.poses_dir(), lake.poses_parts().unwrap()),
+            ]
+            .iter()
+            .any(|(d, read)| cdpr::lake::compact::all_parts(d).unwrap().len() > read.len()),
+        }
+    }
+}
+
+/// Copies the lake folder `pristine` into `work/<stage><k>/lake/c`, starts `cdpr compact`
+/// on it, polls its files until `stage` is seen, and kills it (SIGKILL). The kill landed
+/// in the stage when the process was still running at the kill and the files after it
+/// still show the stage; any other attempt (the stage ended, or the compaction finished,
+/// before the kill) is retried on a fresh copy, up to 40 times. Returns the killed lake folder and the attempt number.
+fn kill_mid_compaction(pristine: &Path, work: &Path, stage: Stage) -> (PathBuf, usize) {
+    use std::os::unix::process::ExitStatusExt;
+    for attempt in 1..=40 {
+        let out = work.join(format!("{stage:?}{attempt}")).join("lake");
+        std::fs::create_dir_all(&out).unwrap();
+        let root = out.join("c");
+        let cp = Command::new("cp")
+            .arg("-a")
+            .arg(pristine)
+            .arg(&root)
+            .status()
+            .unwrap();
+        assert!(cp.success());
+        let mut child = cmd()
+            .args([
+                "compact",
+                root.to_str().unwrap(),
+                "--poses-row-group",
+                "1000",
+            ])
+            .args(["--jobs-rows-per-file", "4"])
+            .spawn()
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        let mut seen = false;
+        while child.try_wait().unwrap().is_none() && t0.elapsed() < Duration::from_secs(60) {
+            if stage.seen(&root) {
+                seen = true;
+                break;
+            }
+            std::thread::yield_now();
+        }
+        let _ = child.kill();
+        let status = child.wait().unwrap();
+        // Landed in the stage: killed while running, and the files still show the stage
+        // (a kill that came after the stage ended is retried).
+        if seen && status.signal() == Some(9) && stage.seen(&root) {
+            return (root, attempt);
+        }
+        assert!(
+            status.success() || status.signal() == Some(9),
+            "compact failed: {status:?}"
+        );
+    }
+    panic!("no kill landed in stage {stage:?} in 40 attempts: the compaction is too fast to catch");
+}
+
 #[test]
 fn interrupted_compaction_leaves_a_valid_lake() {
     let dir = tempfile::tempdir().unwrap();
@@ -207,6 +285,15 @@ fn interrupted_compaction_leaves_a_valid_lake() {
     let lake = lake_of(&root);
     let want = summary(&root);
     let out_dir = dir.path().join("lake");
+    // An untouched copy for the kill tests of (3).
+    let pristine = dir.path().join("pristine");
+    let cp = Command::new("cp")
+        .arg("-a")
+        .arg(&root)
+        .arg(&pristine)
+        .status()
+        .unwrap();
+    assert!(cp.success(), "cp -a {}", root.display());
 
     // (1) Killed while writing: a stale temp file is ignored, then removed.
     std::fs::write(
@@ -275,32 +362,32 @@ fn interrupted_compaction_leaves_a_valid_lake() {
         "0-9, 10-19, 20-29, 30-31"
     );
 
-    // (3) kill -9 at several moments of a full compaction: valid every time.
-    for delay_ms in [0u64, 40, 120, 300, 700] {
-        let mut child = Command::new(bin())
-            .args([
-                "compact",
-                root.to_str().unwrap(),
-                "--poses-row-group",
-                "1000",
-            ])
-            .spawn()
-            .unwrap();
-        std::thread::sleep(Duration::from_millis(delay_ms));
-        let _ = child.kill();
-        let _ = child.wait();
-        assert_valid(&root, &want, &format!("kill -9 after {delay_ms} ms"));
-        // Dot temp files may be left; no reader ever sees them.
+    // (3) kill -9 in the middle of a full compaction, at each stage a kill can interrupt,
+    // each kill proven by the files at kill time (see `kill_mid_compaction`).
+    for stage in [Stage::Writing, Stage::Superseded] {
+        let (copy, attempts) = kill_mid_compaction(&pristine, &dir.path().join("kills"), stage);
+        let what = format!("kill -9 {stage:?} (attempt {attempts})");
+        assert_valid(&copy, &want, &what);
+        // Dot temp files may be left; no reader ever sees them, and resume has nothing to do.
         let o = ok_env(
             &[
                 "sweep",
                 spec.to_str().unwrap(),
                 "--out",
-                out_dir.to_str().unwrap(),
+                copy.parent().unwrap().to_str().unwrap(),
             ],
             &[],
         );
-        assert!(o.contains("0 computed"), "{o}");
+        assert!(
+            o.contains("0 computed, 32 already in the lake"),
+            "{what}: {o}"
+        );
+        // The next compaction finishes the job.
+        ok_env(&["compact", copy.to_str().unwrap()], &[]);
+        assert_valid(&copy, &want, &format!("{what}, then compacted"));
+        let l = lake_of(&copy);
+        assert_eq!(l.jobs_parts().unwrap().len(), 1, "{what}");
+        assert_eq!(l.poses_parts().unwrap().len(), 1, "{what}");
     }
     ok_env(&["compact", root.to_str().unwrap()], &[]);
     assert_valid(&root, &want, "final");

@@ -100,14 +100,19 @@ fn map_errors_are_clear() {
     assert!(e.contains("2T") && e.contains("kx"), "{e}");
     ok(&["plot", "map", c, "--job", "3", "--index", "kappa", "-o", o]);
 
-    // No poses table.
+    // No poses table: an error, and no file (the PNG of the call above is removed first).
     std::fs::remove_dir_all(lake.join("poses")).unwrap();
+    std::fs::remove_file(&out).unwrap();
     let e = fails(&["plot", "map", l, "--job", "0", "-o", o]);
     assert!(
         e.contains("no poses table") && e.contains("poses = true"),
         "{e}"
     );
-    assert!(!out.exists() || png_size(&out).0 > 0);
+    assert!(
+        !out.exists(),
+        "a failed plot leaves no file: {}",
+        out.display()
+    );
     let stray: Vec<_> = std::fs::read_dir(t.path())
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

@@ -34,9 +34,21 @@ fn every_spec_passes_plan() {
             continue;
         }
         let out = ok(&["plan", s.to_str().unwrap(), "--show", "1"]);
-        assert!(out.contains("jobs"), "{}: {out}", s.display());
-        // Each thesis spec says what its figure shows and draws it.
+        // The plan names the spec's own name, and shows exactly one job.
         let text = std::fs::read_to_string(s).unwrap();
+        let spec: toml::Table = toml::from_str(&text).unwrap();
+        let name = spec["name"].as_str().unwrap();
+        assert!(
+            out.contains(&format!("(name {name}, ")),
+            "{}: plan does not name {name:?}: {out}",
+            s.display()
+        );
+        let first = out
+            .split("first jobs:\n")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{}: no first jobs: {out}", s.display()));
+        assert_eq!(first.lines().count(), 1, "{}: --show 1: {out}", s.display());
+        // Each thesis spec says what its figure shows and draws it.
         if s.parent().unwrap().ends_with("thesis") {
             assert!(
                 text.starts_with("# Thesis"),
@@ -59,14 +71,8 @@ fn every_thesis_spec_runs_coarsened_and_draws_its_figures() {
     let script = root().join("sweeps/thesis/run_all.sh");
     let o = std::process::Command::new("bash")
         .arg(&script)
-        .args([
-            "--coarsen",
-            "8",
-            "--maps-only",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .env("CDPR", env!("CARGO_BIN_EXE_cdpr"))
+        .args(["--coarsen", "8", "--out", out.to_str().unwrap()])
+        .env("CDPR", common::bin())
         .output()
         .unwrap();
     assert!(
@@ -75,9 +81,83 @@ fn every_thesis_spec_runs_coarsened_and_draws_its_figures() {
         String::from_utf8_lossy(&o.stderr)
     );
     let listed = String::from_utf8(o.stdout).unwrap();
-    let maps = specs(&root().join("sweeps/thesis"))
-        .into_iter()
-        .filter(|s| s.parent().unwrap().ends_with("thesis"));
+    let all = specs(&root().join("sweeps/thesis"));
+    let in_dir = |d: &str| {
+        all.iter()
+            .filter(|s| s.parent().unwrap().ends_with(d))
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    let name_of = |s: &Path| -> (String, toml::Table) {
+        let spec: toml::Table = toml::from_str(&std::fs::read_to_string(s).unwrap()).unwrap();
+        (spec["name"].as_str().unwrap().to_string(), spec)
+    };
+    // Optimisations: the history covers every generation of the spec's budget, and the
+    // best layout is a valid sweep spec.
+    let opts = in_dir("thesis/optimize");
+    assert!(opts.len() >= 7, "{opts:?}");
+    for s in &opts {
+        let (name, spec) = name_of(s);
+        let dir = out.join(&name).join("optimize");
+        let hist = common::read_parquet(&dir.join("history.parquet"));
+        let gens = spec["optimize"]["generations"].as_integer().unwrap();
+        // README: one row per generation (stage "ga", generation 0 the initial
+        // population), then at most one "polish" row.
+        let stage: Vec<String> = hist
+            .column("stage")
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+            .str()
+            .unwrap()
+            .iter()
+            .map(|v| v.unwrap_or("<null>").to_string())
+            .collect();
+        let generation: Vec<u64> = hist
+            .column("generation")
+            .unwrap()
+            .u64()
+            .unwrap()
+            .into_no_null_iter()
+            .collect();
+        let ga: Vec<u64> = (0..stage.len())
+            .filter(|&i| stage[i] == "ga")
+            .map(|i| generation[i])
+            .collect();
+        assert_eq!(
+            ga,
+            (0..=gens as u64).collect::<Vec<_>>(),
+            "{name}: GA generations in history.parquet"
+        );
+        assert!(stage.len() - ga.len() <= 1, "{name}: stages {stage:?}");
+        ok(&[
+            "plan",
+            dir.join("best.toml").to_str().unwrap(),
+            "--show",
+            "1",
+        ]);
+    }
+    // Trajectories: one row per time step from 0 to the path's end, and their plots.
+    let trajs = in_dir("thesis/trajectory");
+    assert!(trajs.len() >= 18, "{trajs:?}");
+    for s in &trajs {
+        let (name, spec) = name_of(s);
+        let df = common::read_parquet(&out.join(&name).join("trajectory.parquet"));
+        let t = common::f64s(&df, "t");
+        let dt = spec["dt"].as_float().unwrap();
+        assert!(t.len() >= 2, "{name}: {} rows", t.len());
+        for (k, tk) in t.iter().enumerate() {
+            assert!(
+                (tk - k as f64 * dt).abs() <= 1e-9 * (1.0 + tk.abs()),
+                "{name}: t[{k}] = {tk} vs {} (abs 1e-9)",
+                k as f64 * dt
+            );
+        }
+        let kappa = out.join(&name).join("plots/kappa.png");
+        assert!(
+            listed.contains(kappa.to_str().unwrap()),
+            "{name}: kappa.png listed"
+        );
+    }
+    let maps = in_dir("thesis");
     for s in maps {
         let text = std::fs::read_to_string(&s).unwrap();
         let spec: toml::Table = toml::from_str(&text).unwrap();
