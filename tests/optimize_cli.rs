@@ -1,57 +1,9 @@
 //! `cdpr optimize` end to end: the GA against an exhaustive `cdpr sweep`, determinism over
 //! thread counts, bad `[optimize]` input, and the best layout's spec.
+mod common;
+
+use common::{f64s, ok, read_parquet, run, write_spec};
 use polars::prelude::*;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-/// The binary under test; `CDPR_BIN` overrides it (e.g. a copy, when a target dir shared
-/// between worktrees may be rebuilt while these tests run).
-fn bin() -> PathBuf {
-    std::env::var_os("CDPR_BIN")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_cdpr")))
-}
-
-fn cdpr(args: &[&str]) -> Output {
-    Command::new(bin()).args(args).output().expect("run cdpr")
-}
-
-fn cdpr_ok(args: &[&str]) -> String {
-    let o = cdpr(args);
-    assert!(
-        o.status.success(),
-        "cdpr {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn read(glob: &Path) -> DataFrame {
-    LazyFrame::scan_parquet(
-        PlRefPath::new(glob.to_str().unwrap()),
-        ScanArgsParquet::default(),
-    )
-    .unwrap()
-    .collect()
-    .unwrap()
-}
-
-fn f64s(df: &DataFrame, col: &str) -> Vec<f64> {
-    df.column(col)
-        .unwrap()
-        .f64()
-        .unwrap()
-        .iter()
-        .map(|v| v.unwrap_or(f64::NAN))
-        .collect()
-}
 
 /// A 2T robot, 2 kg under gravity: anchor 1 fixed at the top of the unit circle, anchors 2
 /// and 3 on the circle's left and right halves. 17 × 17 poses keep a map cheap; the 2°
@@ -88,11 +40,11 @@ crossover = 0.8
 #[test]
 fn ga_at_thesis_budget_reaches_the_exhaustive_best() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write(dir.path(), "ga.toml", GA_CHECK);
+    let spec = write_spec(dir.path(), "ga.toml", GA_CHECK);
     let lake = dir.path().join("lake");
     let (spec_s, lake_s) = (spec.to_str().unwrap(), lake.to_str().unwrap());
-    cdpr_ok(&["sweep", spec_s, "--out", lake_s, "--quiet"]);
-    let jobs = read(&lake.join("ga-check/jobs/*.parquet"));
+    ok(&["sweep", spec_s, "--out", lake_s, "--quiet"]);
+    let jobs = read_parquet(&lake.join("ga-check/jobs/*.parquet"));
     assert_eq!(jobs.height(), 91 * 91);
     let exhaustive = f64s(&jobs, "area")
         .into_iter()
@@ -102,8 +54,8 @@ fn ga_at_thesis_budget_reaches_the_exhaustive_best() {
     let mut ratios = Vec::new();
     for seed in 0..10 {
         let s = seed.to_string();
-        cdpr_ok(&["optimize", spec_s, "--out", lake_s, "--seed", &s, "--quiet"]);
-        let h = read(&lake.join("ga-check/optimize/history.parquet"));
+        ok(&["optimize", spec_s, "--out", lake_s, "--seed", &s, "--quiet"]);
+        let h = read_parquet(&lake.join("ga-check/optimize/history.parquet"));
         assert_eq!(h.height(), 101, "generations 0..=100, no polish row");
         let best = *f64s(&h, "best").last().unwrap();
         ratios.push(best / exhaustive);
@@ -159,10 +111,10 @@ min_separation = { cables = [2, 3], deg = 100 }
 #[test]
 fn same_seed_same_history_for_one_and_two_threads() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write(dir.path(), "small.toml", SMALL);
+    let spec = write_spec(dir.path(), "small.toml", SMALL);
     let run = |threads: &str, seed: &str| {
         let out = dir.path().join(format!("t{threads}-s{seed}"));
-        cdpr_ok(&[
+        ok(&[
             "optimize",
             spec.to_str().unwrap(),
             "--out",
@@ -175,7 +127,7 @@ fn same_seed_same_history_for_one_and_two_threads() {
         ]);
         let d = out.join("small/optimize");
         (
-            read(&d.join("history.parquet")),
+            read_parquet(&d.join("history.parquet")),
             std::fs::read_to_string(d.join("best.toml")).unwrap(),
         )
     };
@@ -233,10 +185,10 @@ fn same_seed_same_history_for_one_and_two_threads() {
 #[test]
 fn best_toml_maps_the_best_layout() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write(dir.path(), "small.toml", SMALL);
+    let spec = write_spec(dir.path(), "small.toml", SMALL);
     let lake = dir.path().join("lake");
     let lake_s = lake.to_str().unwrap();
-    let out = cdpr_ok(&["optimize", spec.to_str().unwrap(), "--out", lake_s]);
+    let out = ok(&["optimize", spec.to_str().unwrap(), "--out", lake_s]);
     for want in [
         "best mean_kx = ",
         "at_2",
@@ -250,18 +202,18 @@ fn best_toml_maps_the_best_layout() {
     }
     let best_toml = lake.join("small/optimize/best.toml");
     let b = best_toml.to_str().unwrap();
-    let plan = cdpr_ok(&["plan", b]);
+    let plan = ok(&["plan", b]);
     assert!(plan.contains("jobs     1 "), "{plan}");
-    cdpr_ok(&["sweep", b, "--out", lake_s, "--quiet"]);
-    let jobs = read(&lake.join("small-best/jobs/*.parquet"));
+    ok(&["sweep", b, "--out", lake_s, "--quiet"]);
+    let jobs = read_parquet(&lake.join("small-best/jobs/*.parquet"));
     assert_eq!(jobs.height(), 1);
-    let h = read(&lake.join("small/optimize/history.parquet"));
+    let h = read_parquet(&lake.join("small/optimize/history.parquet"));
     // The sweep of best.toml reproduces the optimum to the bit (same map evaluation).
     assert_eq!(
         f64s(&jobs, "mean_kx")[0].to_bits(),
         f64s(&h, "best").last().unwrap().to_bits()
     );
-    let poses = read(&lake.join("small-best/poses/*.parquet"));
+    let poses = read_parquet(&lake.join("small-best/poses/*.parquet"));
     assert_eq!(poses.height(), 121);
 }
 
@@ -312,9 +264,9 @@ fn bad_optimize_input_fails_before_any_work() {
     for (from, to, want) in cases {
         let dir = tempfile::tempdir().unwrap();
         assert!(SMALL.contains(from), "{from}");
-        let spec = write(dir.path(), "bad.toml", &SMALL.replacen(from, to, 1));
+        let spec = write_spec(dir.path(), "bad.toml", &SMALL.replacen(from, to, 1));
         let lake = dir.path().join("lake");
-        let o = cdpr(&[
+        let o = run(&[
             "optimize",
             spec.to_str().unwrap(),
             "--out",
@@ -329,8 +281,8 @@ fn bad_optimize_input_fails_before_any_work() {
     // A spec without an [optimize] table says how to add one.
     let dir = tempfile::tempdir().unwrap();
     let text = &SMALL[..SMALL.find("[optimize]").unwrap()];
-    let spec = write(dir.path(), "none.toml", text);
-    let o = cdpr(&[
+    let spec = write_spec(dir.path(), "none.toml", text);
+    let o = run(&[
         "optimize",
         spec.to_str().unwrap(),
         "--out",

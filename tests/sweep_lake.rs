@@ -8,12 +8,9 @@ use polars::prelude::*;
 
 /// Direct model evaluation of one rect job: (feasible, map count, max kx, mean kx, max kappa).
 fn direct(at: f64, fx: f64, failure: Failure) -> (u64, u64, f64, f64, f64) {
-    let anchors = [
-        [-1.0, -0.75],
-        [1.0, -0.75],
-        [1.0, 0.75],
-        [-1.0, -0.75 + 1.5 * at],
-    ];
+    let mut anchors = common::robots::RECT;
+    // Cable 4 on the left side's rail, at the fraction `at` from the bottom.
+    anchors[3] = [-1.0, -0.75 + 1.5 * at];
     let def = RobotDef {
         kind: Kind::T2,
         cables: anchors
@@ -21,7 +18,13 @@ fn direct(at: f64, fx: f64, failure: Failure) -> (u64, u64, f64, f64, f64) {
             .map(|a| CableDef {
                 anchor: *a,
                 attach: [0.0, 0.0],
-                cable: Cable::from_diameter(57.3e9, 0.0015, 0.3, 5.0, 500.0),
+                cable: Cable::from_diameter(
+                    common::robots::E,
+                    common::robots::DIAMETER,
+                    common::robots::LC,
+                    common::robots::TAU_MIN,
+                    common::robots::TAU_MAX,
+                ),
             })
             .collect(),
         mass: 2.0,

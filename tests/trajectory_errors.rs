@@ -1,6 +1,6 @@
 //! Bad trajectory specs fail before any work, with a message naming the field, a
 //! non-zero exit status and no output folder.
-use std::process::Command;
+mod common;
 
 const GOOD: &str = r#"
 name = "bad"
@@ -30,7 +30,7 @@ fn run(text: &str) -> (bool, String, bool) {
     let spec = tmp.path().join("spec.toml");
     std::fs::write(&spec, text).unwrap();
     let out = tmp.path().join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+    let o = common::cmd()
         .args(["trajectory", "--quiet", "--no-plots", "--out"])
         .arg(&out)
         .arg(&spec)
@@ -134,7 +134,7 @@ fn malformed_specs() {
         &["name"],
     );
     // A missing spec file.
-    let o = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+    let o = common::cmd()
         .args(["trajectory", "/nonexistent/spec.toml"])
         .output()
         .unwrap();

@@ -1,8 +1,8 @@
 //! `cdpr trajectory` on the thesis specs (real binary, temp dirs); assertions read the
 //! output Parquet with polars, independently of the crate's own reader.
+mod common;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const RATE: f64 = 3.0;
 
@@ -14,7 +14,7 @@ fn thesis(name: &str) -> PathBuf {
 
 /// Runs the binary on a thesis spec; returns (output dir, stderr).
 fn run(name: &str, out: &Path, plots: bool) -> (PathBuf, String) {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_cdpr"));
+    let mut cmd = common::cmd();
     cmd.arg("trajectory")
         .arg(thesis(name))
         .arg("--out")
@@ -206,7 +206,7 @@ fn line_three_cables_keeps_kappa_above_095_within_the_rate_limit() {
     }
     // `cdpr plot trajectory` redraws them from the file alone, at other snapshot times.
     let figs = tmp.path().join("figs");
-    let o = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+    let o = common::cmd()
         .args(["plot", "trajectory"])
         .arg(&dir)
         .args(["--snapshots", "10"])
@@ -219,7 +219,7 @@ fn line_three_cables_keeps_kappa_above_095_within_the_rate_limit() {
         let bytes = std::fs::read(figs.join(format!("{png}.png"))).unwrap();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{png}.png is a PNG");
     }
-    let o = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+    let o = common::cmd()
         .args(["plot", "trajectory"])
         .arg(tmp.path())
         .output()

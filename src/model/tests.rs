@@ -4,6 +4,10 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde_json::Value;
 
+/// The thesis robots, defined once for these tests and the integration tests.
+#[path = "../../tests/common/robots.rs"]
+mod robots;
+
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
 fn rel_close(a: f64, b: f64, tol: f64) -> bool {
@@ -19,7 +23,13 @@ fn f64s(v: &Value) -> Vec<f64> {
 }
 
 fn thesis_cable() -> Cable {
-    Cable::from_diameter(57.3e9, 0.0015, 0.3, 5.0, 500.0)
+    Cable::from_diameter(
+        robots::E,
+        robots::DIAMETER,
+        robots::LC,
+        robots::TAU_MIN,
+        robots::TAU_MAX,
+    )
 }
 
 fn def(
@@ -46,20 +56,9 @@ fn def(
     }
 }
 
-fn circle(deg: &[f64]) -> Vec<[f64; 2]> {
-    deg.iter()
-        .map(|d| [(d * DEG).cos(), (d * DEG).sin()])
-        .collect()
-}
-
-const RECT: [[f64; 2]; 4] = [[-1.0, -0.75], [1.0, -0.75], [1.0, 0.75], [-1.0, 0.75]];
-
-fn attach_radial(angles: &[f64]) -> Vec<[f64; 2]> {
-    angles
-        .iter()
-        .map(|a| [0.125 * (a * DEG).cos(), 0.125 * (a * DEG).sin()])
-        .collect()
-}
+use robots::{
+    RECT, RECT_A, RECT_B, RECT_C, attachments as attach_radial, on_unit_circle as circle,
+};
 
 /// Rows `[u_x, u_y, b × u]` of J and `[-u_y, u_x, b · u]` of G, with the cable lengths, of
 /// each modelled cable at `pose` (MODEL §2), computed here from the robot's geometry.
@@ -425,7 +424,7 @@ fn check_fd(robot: &Robot, rng: &mut StdRng, want: usize, span: f64) {
 #[test]
 fn stiffness_is_the_wrench_derivative() {
     let mut rng = StdRng::seed_from_u64(7);
-    let anchors = circle(&[45.0, 165.0, 285.0]);
+    let anchors = circle(&robots::CIRCLE3);
     let t2 = Robot::new(&def(Kind::T2, &anchors, &[], 2.0, [3.0, -2.0, 0.0])).unwrap();
     check_fd(&t2, &mut rng, 100, 0.6);
     let t2_4 = Robot::new(&def(
@@ -443,11 +442,7 @@ fn stiffness_is_the_wrench_derivative() {
         100,
         0.6,
     );
-    for angles in [
-        [180.0, 0.0, 0.0, 180.0],
-        [225.0, 315.0, 45.0, 135.0],
-        [135.0, 45.0, 315.0, 225.0],
-    ] {
+    for angles in [RECT_A, RECT_B, RECT_C] {
         let r = Robot::new(&def(
             Kind::R1T2,
             &RECT,
@@ -461,7 +456,7 @@ fn stiffness_is_the_wrench_derivative() {
     let a = Robot::new(&def(
         Kind::R1T2,
         &RECT,
-        &attach_radial(&[180.0, 0.0, 0.0, 180.0]),
+        &attach_radial(&RECT_A),
         2.0,
         [0.0; 3],
     ))
@@ -543,7 +538,7 @@ fn k_symmetric_and_tensions_within_bounds() {
     let robots = [
         Robot::new(&def(
             Kind::T2,
-            &circle(&[45.0, 165.0, 285.0]),
+            &circle(&robots::CIRCLE3),
             &[],
             2.0,
             [0.0; 3],
@@ -560,7 +555,7 @@ fn k_symmetric_and_tensions_within_bounds() {
         Robot::new(&def(
             Kind::R1T2,
             &RECT,
-            &attach_radial(&[225.0, 315.0, 45.0, 135.0]),
+            &attach_radial(&RECT_B),
             2.0,
             [0.0, 0.0, 1.0],
         ))
@@ -630,7 +625,7 @@ fn k_symmetric_and_tensions_within_bounds() {
 /// Mirroring the robot about the Y axis mirrors the pose and swaps nothing but signs.
 #[test]
 fn mirrored_robot_gives_mirrored_indices() {
-    let attach = attach_radial(&[225.0, 315.0, 45.0, 135.0]);
+    let attach = attach_radial(&RECT_B);
     let robot = Robot::new(&def(Kind::R1T2, &RECT, &attach, 2.0, [3.0, 0.0, 0.5])).unwrap();
     // Mirror x → −x: anchor i ↦ (−a_x, a_y), attachment likewise, F_x and M_z flip, φ flips.
     let m_anchor: Vec<[f64; 2]> = RECT.iter().map(|a| [-a[0], a[1]]).collect();
@@ -645,7 +640,7 @@ fn mirrored_robot_gives_mirrored_indices() {
     .unwrap();
     let t2 = Robot::new(&def(
         Kind::T2,
-        &circle(&[45.0, 165.0, 285.0]),
+        &circle(&robots::CIRCLE3),
         &[],
         2.0,
         [1.0, 0.0, 0.0],
@@ -706,20 +701,12 @@ fn r2_policy_no_worse_than_dense_sampling() {
         [1.0, 1.0, 0.0],
     ))
     .unwrap();
-    let body = Robot::new(&def(
-        Kind::R1T2,
-        &[
-            [-1.0, -0.75],
-            [1.0, -0.75],
-            [1.0, 0.75],
-            [-1.0, 0.75],
-            [0.0, 0.9],
-        ],
-        &attach_radial(&[225.0, 315.0, 45.0, 135.0, 90.0]),
-        2.0,
-        [0.0; 3],
-    ))
-    .unwrap();
+    // Robot (b) with a fifth cable from above: r = 2.
+    let mut anchors = RECT.to_vec();
+    anchors.push([0.0, 0.9]);
+    let mut attach = attach_radial(&RECT_B);
+    attach.push(robots::polar(robots::RADIUS, 90.0));
+    let body = Robot::new(&def(Kind::R1T2, &anchors, &attach, 2.0, [0.0; 3])).unwrap();
     for robot in [t2, body] {
         let n = robot.n_cables();
         let mut checked = 0;
@@ -883,7 +870,7 @@ fn objective_for(robot: &Robot, pose: [f64; 3], lengths: &[f64], tau: &[f64]) ->
 
 #[test]
 fn motor_failure_masks_per_pose() {
-    let anchors = circle(&[45.0, 165.0, 285.0]);
+    let anchors = circle(&robots::CIRCLE3);
     let robot = Robot::new(&def(Kind::T2, &anchors, &[], 2.0, [0.0; 3])).unwrap();
     let jam = robot
         .with_failure(Failure::Motor {
@@ -925,7 +912,7 @@ fn conventional_form_drops_k_tau() {
     let robot = Robot::new(&def(
         Kind::R1T2,
         &RECT,
-        &attach_radial(&[135.0, 45.0, 315.0, 225.0]),
+        &attach_radial(&RECT_C),
         2.0,
         [0.0; 3],
     ))
@@ -974,7 +961,7 @@ fn conventional_form_drops_k_tau() {
 
 #[test]
 fn constructors_reject_bad_input() {
-    let anchors = circle(&[45.0, 165.0, 285.0]);
+    let anchors = circle(&robots::CIRCLE3);
     let ok = def(Kind::T2, &anchors, &[], 2.0, [0.0; 3]);
     assert!(Robot::new(&ok).is_ok());
 
@@ -984,13 +971,7 @@ fn constructors_reject_bad_input() {
     assert!(matches!(e, ModelError::NotFinite { .. }));
     assert!(e.to_string().contains("cable 2: anchor[0]"), "{e}");
 
-    let mut d = def(
-        Kind::R1T2,
-        &RECT,
-        &attach_radial(&[180.0, 0.0, 0.0, 180.0]),
-        0.0,
-        [0.0; 3],
-    );
+    let mut d = def(Kind::R1T2, &RECT, &attach_radial(&RECT_A), 0.0, [0.0; 3]);
     d.cables[2].anchor = d.cables[2].attach;
     let e = Robot::new(&d).unwrap_err();
     assert_eq!(e, ModelError::CoincidentAnchor { cable: 3 });
@@ -1065,7 +1046,7 @@ fn constructors_reject_bad_input() {
 fn infeasible_and_singular_are_statuses() {
     let robot = Robot::new(&def(
         Kind::T2,
-        &circle(&[45.0, 165.0, 285.0]),
+        &circle(&robots::CIRCLE3),
         &[],
         2.0,
         [0.0; 3],
@@ -1088,7 +1069,7 @@ fn infeasible_and_singular_are_statuses() {
 /// balanced tensions are zero, which τ_min = 1 N excludes.
 #[test]
 fn bound_tolerance_is_per_bound() {
-    let mut d = def(Kind::T2, &circle(&[45.0, 165.0, 285.0]), &[], 0.0, [0.0; 3]);
+    let mut d = def(Kind::T2, &circle(&robots::CIRCLE3), &[], 0.0, [0.0; 3]);
     for c in &mut d.cables {
         c.cable.tau_min = 1.0;
         c.cable.tau_max = 1e12;
