@@ -328,7 +328,8 @@ fn interrupted_compaction_leaves_a_valid_lake() {
         "inputs left"
     );
     // Each compaction starts by removing stale temp files.
-    assert!(cdpr::lake::compact::stale_temps(&lake.jobs_dir()).is_empty());
+    let stale = cdpr::lake::compact::stale_temps(&lake.jobs_dir());
+    assert!(stale.is_empty(), "stale temp files: {stale:?}");
     assert_valid(&root, &want, "stopped after rename");
     let text = ok_env(&["status", root.to_str().unwrap()], &[]);
     assert!(text.contains("10 part files are superseded"), "{text}");
@@ -393,6 +394,8 @@ fn interrupted_compaction_leaves_a_valid_lake() {
     assert_valid(&root, &want, "final");
     assert_eq!(lake.jobs_parts().unwrap().len(), 1);
     assert_eq!(lake.poses_parts().unwrap().len(), 1);
-    assert!(cdpr::lake::compact::stale_temps(&lake.jobs_dir()).is_empty());
-    assert!(cdpr::lake::compact::stale_temps(&lake.poses_dir()).is_empty());
+    let stale = cdpr::lake::compact::stale_temps(&lake.jobs_dir());
+    assert!(stale.is_empty(), "stale temp files: {stale:?}");
+    let stale = cdpr::lake::compact::stale_temps(&lake.poses_dir());
+    assert!(stale.is_empty(), "stale temp files: {stale:?}");
 }

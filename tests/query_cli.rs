@@ -98,7 +98,10 @@ fn top_by_area_matches_polars_and_duckdb() {
         // Python's json module prints floats exactly; serde_json may parse 1 ulp off.
         assert!(
             (g.1 - d.1).abs() <= 1e-15 * d.1.abs(),
-            "area within 1e-15 relative"
+            "area of job {}: {} vs DuckDB {} (1e-15 relative)",
+            g.0,
+            g.1,
+            d.1
         );
     }
     assert!(got[0].1 > got[13].1, "areas differ across layouts");
@@ -215,7 +218,7 @@ fn sql_over_jobs_and_poses_matches_duckdb() {
         let (a, b) = (g["best"].as_f64().unwrap(), r[1].as_f64().unwrap());
         assert!(
             (a - b).abs() <= 1e-15 * b.abs(),
-            "max(area) within 1e-15 relative (JSON parsing)"
+            "max(area) {a} vs DuckDB {b} (1e-15 relative, JSON parsing)"
         );
         assert_eq!(g["n"].as_u64(), r[2].as_u64());
     }

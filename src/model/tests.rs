@@ -414,7 +414,9 @@ fn check_fd(robot: &Robot, rng: &mut StdRng, want: usize, span: f64) {
         for p in 0..m {
             assert!(
                 (w0[p] - robot.load()[p]).abs() <= 1e-9 * 500.0,
-                "equilibrium {p} (abs 5e-7 N)"
+                "equilibrium {p} at {pose:?}: {} vs load {} (abs 5e-7 N)",
+                w0[p],
+                robot.load()[p]
             );
         }
         done += 1;
@@ -512,19 +514,25 @@ fn centred_attachments_reproduce_2t() {
                     assert!(
                         rel_close(a.k[(p, q)], b.k[(p, q)], 1e-7)
                             || (a.k[(p, q)] - b.k[(p, q)]).abs() < 1e-7 * a.k[(0, 0)],
-                        "K[{p}][{q}] rel 1e-7"
+                        "K[{p}][{q}] 2T {} vs 1R2T {} at ({x}, {y}) (rel 1e-7)",
+                        a.k[(p, q)],
+                        b.k[(p, q)]
                     );
                 }
             }
             for i in 0..4 {
                 assert!(
                     (a.tau[i] - b.tau[i]).abs() <= 1e-7 * 500.0,
-                    "tau {i} abs 5e-5 N"
+                    "tau {i} 2T {} vs 1R2T {} at ({x}, {y}) (abs 5e-5 N)",
+                    a.tau[i],
+                    b.tau[i]
                 );
             }
             assert!(
                 b.k[(2, 2)].abs() < 1e-9 * a.k[(0, 0)],
-                "no rotational stiffness"
+                "no rotational stiffness: K[2][2] = {} vs K[0][0] = {} (rel 1e-9)",
+                b.k[(2, 2)],
+                a.k[(0, 0)]
             );
             compared += 1;
         }
@@ -676,12 +684,19 @@ fn mirrored_robot_gives_mirrored_indices() {
                     assert!(rel_close(u, v, 1e-9), "mirrored index {u} vs {v} rel 1e-9");
                 }
                 if a.kind() == Kind::R1T2 {
-                    assert!(rel_close(ra.idx.krz, rb.idx.krz, 1e-9), "krz rel 1e-9");
+                    assert!(
+                        rel_close(ra.idx.krz, rb.idx.krz, 1e-9),
+                        "krz {} vs mirrored {} (rel 1e-9)",
+                        ra.idx.krz,
+                        rb.idx.krz
+                    );
                 }
                 // K_xy flips sign under the mirror.
                 assert!(
                     (ra.k[(0, 1)] + rb.k[(0, 1)]).abs() <= 1e-9 * ra.k[(0, 0)],
-                    "K_xy antisymmetric (rel 1e-9)"
+                    "K_xy {} vs mirrored {} at ({x}, {y}): opposite (1e-9 of K_xx)",
+                    ra.k[(0, 1)],
+                    rb.k[(0, 1)]
                 );
             }
         }
@@ -897,7 +912,9 @@ fn motor_failure_masks_per_pose() {
                     assert_eq!(b.tau[0], 0.0, "a broken cable reports tension 0");
                     assert!(
                         (r.k - b.k).abs().max() <= 1e-12 * b.k.abs().max(),
-                        "same K (rel 1e-12)"
+                        "jammed K {} vs broken K {} at {pose:?} (rel 1e-12)",
+                        r.k,
+                        b.k
                     );
                 }
                 slack += 1;
@@ -949,13 +966,16 @@ fn conventional_form_drops_k_tau() {
         for q in 0..3 {
             assert!(
                 (conv.k[(p, q)] - k[p][q]).abs() <= 1e-12 * k[0][0],
-                "conventional K rel 1e-12"
+                "conventional K[{p}][{q}] = {} vs {} (1e-12 of K[0][0])",
+                conv.k[(p, q)],
+                k[p][q]
             );
         }
     }
     assert!(
         (full.k - conv.k).abs().max() > 1.0,
-        "K_tau is not negligible here"
+        "K_tau is not negligible here: max|K - K_conv| = {}",
+        (full.k - conv.k).abs().max()
     );
 }
 
