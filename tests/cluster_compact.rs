@@ -368,6 +368,7 @@ fn interrupted_compaction_leaves_a_valid_lake() {
     for stage in [Stage::Writing, Stage::Superseded] {
         let (copy, attempts) = kill_mid_compaction(&pristine, &dir.path().join("kills"), stage);
         let what = format!("kill -9 {stage:?} (attempt {attempts})");
+        eprintln!("{what}: landed");
         assert_valid(&copy, &want, &what);
         // Dot temp files may be left; no reader ever sees them, and resume has nothing to do.
         let o = ok_env(

@@ -21,6 +21,26 @@ fn duckdb_max_kx(lake: &Path) -> f64 {
     r[0][0].as_f64().unwrap()
 }
 
+/// `cdpr query LAKE --table poses` of the `top` feasible poses by kx, as CSV.
+fn top_feasible_by_kx(lake: &str, top: &str, columns: &str) -> String {
+    ok(&[
+        "query",
+        lake,
+        "--table",
+        "poses",
+        "--where",
+        "status = 'feasible'",
+        "--by",
+        "kx",
+        "--top",
+        top,
+        "--format",
+        "csv",
+        "--columns",
+        columns,
+    ])
+}
+
 fn json(out: &str) -> Vec<serde_json::Value> {
     serde_json::from_str::<serde_json::Value>(out)
         .unwrap()
@@ -290,22 +310,7 @@ fn table_output_is_readable_and_errors_name_columns() {
     assert!(header.contains("area_m2"), "{header}");
 
     // The poses table, on request: the stiffest feasible poses, by kx.
-    let out = ok(&[
-        "query",
-        l,
-        "--table",
-        "poses",
-        "--where",
-        "status = 'feasible'",
-        "--by",
-        "kx",
-        "--top",
-        "3",
-        "--format",
-        "csv",
-        "--columns",
-        "job_id,x,y",
-    ]);
+    let out = top_feasible_by_kx(l, "3", "job_id,x,y");
     let rows: Vec<f64> = out
         .lines()
         .skip(1)
@@ -346,22 +351,7 @@ fn table_output_is_readable_and_errors_name_columns() {
 fn top_kx_of_the_poses_table_matches_duckdb() {
     let t = tempfile::tempdir().unwrap();
     let lake = sweep(t.path(), &rect_spec());
-    let out = ok(&[
-        "query",
-        lake.to_str().unwrap(),
-        "--table",
-        "poses",
-        "--where",
-        "status = 'feasible'",
-        "--by",
-        "kx",
-        "--top",
-        "1",
-        "--format",
-        "csv",
-        "--columns",
-        "job_id",
-    ]);
+    let out = top_feasible_by_kx(lake.to_str().unwrap(), "1", "job_id");
     let top: f64 = out
         .lines()
         .nth(1)
