@@ -60,43 +60,53 @@ use robots::{
     RECT, RECT_A, RECT_B, RECT_C, attachments as attach_radial, on_unit_circle as circle,
 };
 
-/// Rows `[u_x, u_y, b × u]` of J and `[-u_y, u_x, b · u]` of G, with the cable lengths, of
-/// each modelled cable at `pose` (MODEL §2), computed here from the robot's geometry.
-fn jacobian(robot: &Robot, pose: [f64; 3]) -> (Vec<[f64; 3]>, Vec<([f64; 3], f64)>) {
+/// One modelled cable at a pose (MODEL §2), computed here from the robot's geometry.
+struct CableRow {
+    /// Row of J: `[u_x, u_y, b × u]`.
+    j: [f64; 3],
+    /// Row of G: `[-u_y, u_x, b · u]`.
+    g: [f64; 3],
+    /// Cable length.
+    l: f64,
+}
+
+/// The [`CableRow`] of each modelled cable at `pose`.
+fn jacobian(robot: &Robot, pose: [f64; 3]) -> Vec<CableRow> {
     let (s, c) = pose[2].sin_cos();
-    let mut j = Vec::new();
-    let mut g = Vec::new();
-    for i in 0..robot.n_active() {
-        let a = robot.anchor(i);
-        let bp = robot.attach(i);
-        let b = [c * bp[0] - s * bp[1], s * bp[0] + c * bp[1]];
-        let d = [pose[0] + b[0] - a[0], pose[1] + b[1] - a[1]];
-        let l = d[0].hypot(d[1]);
-        let u = [d[0] / l, d[1] / l];
-        j.push([u[0], u[1], b[0] * u[1] - b[1] * u[0]]);
-        g.push(([-u[1], u[0], b[0] * u[0] + b[1] * u[1]], l));
-    }
-    (j, g)
+    (0..robot.n_active())
+        .map(|i| {
+            let a = robot.anchor(i);
+            let bp = robot.attach(i);
+            let b = [c * bp[0] - s * bp[1], s * bp[0] + c * bp[1]];
+            let d = [pose[0] + b[0] - a[0], pose[1] + b[1] - a[1]];
+            let l = d[0].hypot(d[1]);
+            let u = [d[0] / l, d[1] / l];
+            CableRow {
+                j: [u[0], u[1], b[0] * u[1] - b[1] * u[0]],
+                g: [-u[1], u[0], b[0] * u[0] + b[1] * u[1]],
+                l,
+            }
+        })
+        .collect()
 }
 
 /// The complete K of MODEL §4, `Σ k_i j_i j_iᵀ + Σ (τ_i / l_i) g_i g_iᵀ − Σ τ_i (b_i · u_i) e_3 e_3ᵀ`,
 /// summed entry by entry (each of the M² entries on its own).
 fn complete_k(robot: &Robot, pose: [f64; 3], tau: &[f64]) -> [[f64; 3]; 3] {
     let m = robot.kind().dof();
-    let (j, g) = jacobian(robot, pose);
     let mut k = [[0.0; 3]; 3];
-    for i in 0..robot.n_active() {
+    for (i, row) in jacobian(robot, pose).iter().enumerate() {
         let t = tau[robot.original_index(i)];
-        let (gi, l) = g[i];
+        let (j, g, l) = (row.j, row.g, row.l);
         let cb = robot.cable(i);
         let ki = cb.ea / (l + cb.lc);
         for p in 0..m {
             for q in 0..m {
-                k[p][q] += ki * j[i][p] * j[i][q] + t / l * gi[p] * gi[q];
+                k[p][q] += ki * j[p] * j[q] + t / l * g[p] * g[q];
             }
         }
         if m == 3 {
-            k[2][2] -= t * gi[2];
+            k[2][2] -= t * g[2];
         }
     }
     k
@@ -615,9 +625,13 @@ fn k_symmetric_and_tensions_within_bounds() {
                     }
                 }
                 // Statics: J^T tau = F.
-                let (j, _) = jacobian(robot, pose);
+                let rows = jacobian(robot, pose);
                 for p in 0..m {
-                    let w: f64 = (0..robot.n_active()).map(|i| r.tau[i] * j[i][p]).sum();
+                    let w: f64 = rows
+                        .iter()
+                        .enumerate()
+                        .map(|(i, c)| r.tau[i] * c.j[p])
+                        .sum();
                     assert!(
                         (w - robot.load()[p]).abs() < 1e-8 * 500.0,
                         "statics {p}: {w} vs {} (abs 5e-6 N)",
@@ -811,7 +825,7 @@ fn r2_policy_no_worse_than_dense_sampling() {
 fn null_space_form(robot: &Robot, pose: [f64; 3]) -> (Vec<f64>, [Vec<f64>; 2]) {
     let m = robot.kind().dof();
     let n = robot.n_active();
-    let (j, _) = jacobian(robot, pose);
+    let j: Vec<[f64; 3]> = jacobian(robot, pose).iter().map(|c| c.j).collect();
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     // Orthonormal basis: first of J's column space, then its complement.
     let mut basis: Vec<Vec<f64>> = Vec::new();
