@@ -2,11 +2,11 @@
 //! schema and metadata are kept, and a compaction interrupted at any moment (stale temp
 //! file, stop between rename and removal, kill -9) leaves a valid lake in which every job
 //! appears exactly once — for readers, `cdpr status` and `cdpr sweep --resume`.
-mod cluster_common;
-mod sweep_common;
+mod common;
 
 use cdpr::lake::LakeDir;
-use cluster_common::*;
+use common::cluster::*;
+use common::*;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,11 +16,11 @@ use std::time::Duration;
 /// shards 0/3, 1/3, 2/3 running at the same time. Returns (spec path, lake folder).
 fn sharded_lake(dir: &Path) -> (PathBuf, PathBuf) {
     let spec = dir.join("c.toml");
-    std::fs::write(&spec, cluster_common::spec("c", 0.45, 0.05, true, 1)).unwrap();
+    std::fs::write(&spec, rect_2t_batches("c", 0.45, 0.05, true, 1)).unwrap();
     let out = dir.join("lake");
     let kids: Vec<_> = (0..3)
         .map(|k| {
-            Command::new(BIN)
+            Command::new(bin())
                 .args([
                     "sweep",
                     spec.to_str().unwrap(),
@@ -80,8 +80,8 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     let before = summary(&root);
     assert_eq!(before.jobs_rows, 32);
     assert_eq!(before.poses_rows, 32 * 39 * 29);
-    let jobs_before = sweep_common::read_table(&root, "jobs", &["job_id"]);
-    let poses_before = sweep_common::read_table(&root, "poses", &["job_id", "iy", "ix"]);
+    let jobs_before = read_table(&root, "jobs", &["job_id"]);
+    let poses_before = read_table(&root, "poses", &["job_id", "iy", "ix"]);
     let part0 = lake.jobs_parts().unwrap()[0].clone();
     let m0 = meta(&part0);
     let poses_meta_sum: u64 = lake
@@ -93,7 +93,7 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     assert_eq!(lake.jobs_parts().unwrap().len(), 32);
 
     // Files of at most 20 rows with row groups of 5: batches 0-19 and 20-31.
-    let out = ok(
+    let out = ok_env(
         &[
             "compact",
             root.to_str().unwrap(),
@@ -129,17 +129,17 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     assert_eq!(poses_files.len(), 1);
     assert_eq!(row_groups(&poses_files[0]), [10000, 10000, 10000, 6192]);
     // Nothing else is left in the folders (no temp files, no old parts).
-    assert_eq!(sweep_common::files(&lake.jobs_dir()).len(), 2);
-    assert_eq!(sweep_common::files(&lake.poses_dir()).len(), 1);
+    assert_eq!(common::files(&lake.jobs_dir()).len(), 2);
+    assert_eq!(common::files(&lake.poses_dir()).len(), 1);
 
     // Same answers, through polars over the folder and through the parquet crate.
     assert_eq!(summary(&root), before);
-    let jobs_after = sweep_common::read_table(&root, "jobs", &["job_id"]);
+    let jobs_after = read_table(&root, "jobs", &["job_id"]);
     assert!(
         jobs_after.equals_missing(&jobs_before),
         "jobs table changed"
     );
-    let poses_after = sweep_common::read_table(&root, "poses", &["job_id", "iy", "ix"]);
+    let poses_after = read_table(&root, "poses", &["job_id", "iy", "ix"]);
     assert!(
         poses_after.equals_missing(&poses_before),
         "poses table changed"
@@ -176,7 +176,7 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     );
 
     // Resume sees every job; status too (throughput from the summed metadata).
-    let out = ok(
+    let out = ok_env(
         &[
             "sweep",
             spec.to_str().unwrap(),
@@ -192,12 +192,90 @@ fn compact_keeps_every_query_result_schema_and_metadata() {
     assert!(st["poses_per_compute_s"].as_f64().unwrap() > 0.0, "{st}");
 
     // Compacting compacted files: one jobs file, same answers.
-    let out = ok(&["compact", root.to_str().unwrap()], &[]);
+    let out = ok_env(&["compact", root.to_str().unwrap()], &[]);
     assert!(out.contains("jobs  2 files -> 1 files (32 rows)"), "{out}");
     assert_eq!(summary(&root), before);
     let m = meta(&lake.jobs_parts().unwrap()[0]);
     assert_eq!(get(&m, "cdpr.batch"), Some("0-31"));
     assert_eq!(get(&m, "cdpr.compacted_parts"), Some("32"));
+}
+
+/// A stage of a compaction that a kill can interrupt, seen in the lake's files.
+#[derive(Clone, Copy, Debug)]
+enum Stage {
+    /// A merged file is being written: a compaction temp file exists.
+    Writing,
+    /// A merged file was renamed in and its inputs are not all removed yet.
+    Superseded,
+}
+
+impl Stage {
+    fn seen(self, root: &Path) -> bool {
+        let lake = lake_of(root);
+        match self {
+            Stage::Writing => [lake.jobs_dir(), lake.poses_dir()]
+                .iter()
+                .any(|d| !cdpr::lake::compact::stale_temps(d).is_empty()),
+            Stage::Superseded => [
+                (lake.jobs_dir(), lake.jobs_parts().unwrap()),
+                (lake.poses_dir(), lake.poses_parts().unwrap()),
+            ]
+            .iter()
+            .any(|(d, read)| cdpr::lake::compact::all_parts(d).unwrap().len() > read.len()),
+        }
+    }
+}
+
+/// Copies the lake folder `pristine` into `work/<stage><k>/lake/c`, starts `cdpr compact`
+/// on it, polls its files until `stage` is seen, and kills it (SIGKILL). The kill landed
+/// in the stage when the process was still running at the kill and the files after it
+/// still show the stage; any other attempt (the stage ended, or the compaction finished,
+/// before the kill) is retried on a fresh copy, up to 40 times. Returns the killed lake folder and the attempt number.
+fn kill_mid_compaction(pristine: &Path, work: &Path, stage: Stage) -> (PathBuf, usize) {
+    use std::os::unix::process::ExitStatusExt;
+    for attempt in 1..=40 {
+        let out = work.join(format!("{stage:?}{attempt}")).join("lake");
+        std::fs::create_dir_all(&out).unwrap();
+        let root = out.join("c");
+        let cp = Command::new("cp")
+            .arg("-a")
+            .arg(pristine)
+            .arg(&root)
+            .status()
+            .unwrap();
+        assert!(cp.success());
+        let mut child = cmd()
+            .args([
+                "compact",
+                root.to_str().unwrap(),
+                "--poses-row-group",
+                "1000",
+            ])
+            .args(["--jobs-rows-per-file", "4"])
+            .spawn()
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        let mut seen = false;
+        while child.try_wait().unwrap().is_none() && t0.elapsed() < Duration::from_secs(60) {
+            if stage.seen(&root) {
+                seen = true;
+                break;
+            }
+            std::thread::yield_now();
+        }
+        let _ = child.kill();
+        let status = child.wait().unwrap();
+        // Landed in the stage: killed while running, and the files still show the stage
+        // (a kill that came after the stage ended is retried).
+        if seen && status.signal() == Some(9) && stage.seen(&root) {
+            return (root, attempt);
+        }
+        assert!(
+            status.success() || status.signal() == Some(9),
+            "compact failed: {status:?}"
+        );
+    }
+    panic!("no kill landed in stage {stage:?} in 40 attempts: the compaction is too fast to catch");
 }
 
 #[test]
@@ -207,6 +285,15 @@ fn interrupted_compaction_leaves_a_valid_lake() {
     let lake = lake_of(&root);
     let want = summary(&root);
     let out_dir = dir.path().join("lake");
+    // An untouched copy for the kill tests of (3).
+    let pristine = dir.path().join("pristine");
+    let cp = Command::new("cp")
+        .arg("-a")
+        .arg(&root)
+        .arg(&pristine)
+        .status()
+        .unwrap();
+    assert!(cp.success(), "cp -a {}", root.display());
 
     // (1) Killed while writing: a stale temp file is ignored, then removed.
     std::fs::write(
@@ -221,7 +308,7 @@ fn interrupted_compaction_leaves_a_valid_lake() {
 
     // (2) Stopped after the first rename, before removing its inputs: the inputs are
     // superseded, readers and resume ignore them, status says so.
-    let o = cdpr_env(
+    let o = run_env(
         &[
             "compact",
             root.to_str().unwrap(),
@@ -241,11 +328,12 @@ fn interrupted_compaction_leaves_a_valid_lake() {
         "inputs left"
     );
     // Each compaction starts by removing stale temp files.
-    assert!(cdpr::lake::compact::stale_temps(&lake.jobs_dir()).is_empty());
+    let stale = cdpr::lake::compact::stale_temps(&lake.jobs_dir());
+    assert!(stale.is_empty(), "stale temp files: {stale:?}");
     assert_valid(&root, &want, "stopped after rename");
-    let text = ok(&["status", root.to_str().unwrap()], &[]);
+    let text = ok_env(&["status", root.to_str().unwrap()], &[]);
     assert!(text.contains("10 part files are superseded"), "{text}");
-    let o = ok(
+    let o = ok_env(
         &[
             "sweep",
             spec.to_str().unwrap(),
@@ -256,7 +344,7 @@ fn interrupted_compaction_leaves_a_valid_lake() {
     );
     assert!(o.contains("0 computed, 32 already in the lake"), "{o}");
     // The next compaction finishes the job.
-    let o = ok(
+    let o = ok_env(
         &[
             "compact",
             root.to_str().unwrap(),
@@ -275,37 +363,40 @@ fn interrupted_compaction_leaves_a_valid_lake() {
         "0-9, 10-19, 20-29, 30-31"
     );
 
-    // (3) kill -9 at several moments of a full compaction: valid every time.
-    for delay_ms in [0u64, 40, 120, 300, 700] {
-        let mut child = Command::new(BIN)
-            .args([
-                "compact",
-                root.to_str().unwrap(),
-                "--poses-row-group",
-                "1000",
-            ])
-            .spawn()
-            .unwrap();
-        std::thread::sleep(Duration::from_millis(delay_ms));
-        let _ = child.kill();
-        let _ = child.wait();
-        assert_valid(&root, &want, &format!("kill -9 after {delay_ms} ms"));
-        // Dot temp files may be left; no reader ever sees them.
-        let o = ok(
+    // (3) kill -9 in the middle of a full compaction, at each stage a kill can interrupt,
+    // each kill proven by the files at kill time (see `kill_mid_compaction`).
+    for stage in [Stage::Writing, Stage::Superseded] {
+        let (copy, attempts) = kill_mid_compaction(&pristine, &dir.path().join("kills"), stage);
+        let what = format!("kill -9 {stage:?} (attempt {attempts})");
+        eprintln!("{what}: landed");
+        assert_valid(&copy, &want, &what);
+        // Dot temp files may be left; no reader ever sees them, and resume has nothing to do.
+        let o = ok_env(
             &[
                 "sweep",
                 spec.to_str().unwrap(),
                 "--out",
-                out_dir.to_str().unwrap(),
+                copy.parent().unwrap().to_str().unwrap(),
             ],
             &[],
         );
-        assert!(o.contains("0 computed"), "{o}");
+        assert!(
+            o.contains("0 computed, 32 already in the lake"),
+            "{what}: {o}"
+        );
+        // The next compaction finishes the job.
+        ok_env(&["compact", copy.to_str().unwrap()], &[]);
+        assert_valid(&copy, &want, &format!("{what}, then compacted"));
+        let l = lake_of(&copy);
+        assert_eq!(l.jobs_parts().unwrap().len(), 1, "{what}");
+        assert_eq!(l.poses_parts().unwrap().len(), 1, "{what}");
     }
-    ok(&["compact", root.to_str().unwrap()], &[]);
+    ok_env(&["compact", root.to_str().unwrap()], &[]);
     assert_valid(&root, &want, "final");
     assert_eq!(lake.jobs_parts().unwrap().len(), 1);
     assert_eq!(lake.poses_parts().unwrap().len(), 1);
-    assert!(cdpr::lake::compact::stale_temps(&lake.jobs_dir()).is_empty());
-    assert!(cdpr::lake::compact::stale_temps(&lake.poses_dir()).is_empty());
+    let stale = cdpr::lake::compact::stale_temps(&lake.jobs_dir());
+    assert!(stale.is_empty(), "stale temp files: {stale:?}");
+    let stale = cdpr::lake::compact::stale_temps(&lake.poses_dir());
+    assert!(stale.is_empty(), "stale temp files: {stale:?}");
 }

@@ -3,31 +3,14 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
-use common::{CIRCLE_SPEC, RECT_SPEC, fails, ok, sweep};
+use common::python::duckdb;
+use common::{circle_spec, fails, ok, rect_spec, sweep};
 use polars::prelude::*;
 
 fn scan(lake: &Path, table: &str) -> LazyFrame {
     let glob = format!("{}/{table}/*.parquet", lake.display());
     LazyFrame::scan_parquet(PlRefPath::new(glob.as_str()), ScanArgsParquet::default()).unwrap()
-}
-
-/// Runs DuckDB (Python package, installed by .ci/run) and returns rows as JSON arrays.
-fn duckdb(sql: &str) -> Vec<Vec<serde_json::Value>> {
-    let script = format!(
-        "import duckdb, json\nrows = duckdb.sql({sql:?}).fetchall()\nprint(json.dumps([list(r) for r in rows]))"
-    );
-    let o = Command::new("python3")
-        .args(["-c", &script])
-        .output()
-        .expect("python3 runs");
-    assert!(
-        o.status.success(),
-        "DuckDB query failed (is the duckdb Python package installed? .ci/run installs it): {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    serde_json::from_slice(&o.stdout).unwrap()
 }
 
 fn duckdb_max_kx(lake: &Path) -> f64 {
@@ -36,6 +19,26 @@ fn duckdb_max_kx(lake: &Path) -> f64 {
         lake.display()
     ));
     r[0][0].as_f64().unwrap()
+}
+
+/// `cdpr query LAKE --table poses` of the `top` feasible poses by kx, as CSV.
+fn top_feasible_by_kx(lake: &str, top: &str, columns: &str) -> String {
+    ok(&[
+        "query",
+        lake,
+        "--table",
+        "poses",
+        "--where",
+        "status = 'feasible'",
+        "--by",
+        "kx",
+        "--top",
+        top,
+        "--format",
+        "csv",
+        "--columns",
+        columns,
+    ])
 }
 
 fn json(out: &str) -> Vec<serde_json::Value> {
@@ -47,9 +50,10 @@ fn json(out: &str) -> Vec<serde_json::Value> {
 }
 
 #[test]
+#[ignore = "needs DuckDB (Python); .ci/run runs it"]
 fn top_by_area_matches_polars_and_duckdb() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), CIRCLE_SPEC);
+    let lake = sweep(t.path(), &circle_spec());
     let l = lake.to_str().unwrap();
     // CSV carries exact floats (shortest round-trip form); serde_json's parser may not.
     let out = ok(&[
@@ -114,16 +118,20 @@ fn top_by_area_matches_polars_and_duckdb() {
         // Python's json module prints floats exactly; serde_json may parse 1 ulp off.
         assert!(
             (g.1 - d.1).abs() <= 1e-15 * d.1.abs(),
-            "area within 1e-15 relative"
+            "area of job {}: {} vs DuckDB {} (1e-15 relative)",
+            g.0,
+            g.1,
+            d.1
         );
     }
     assert!(got[0].1 > got[13].1, "areas differ across layouts");
 }
 
 #[test]
+#[ignore = "needs DuckDB (Python); .ci/run runs it"]
 fn group_by_and_where_match_duckdb() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), CIRCLE_SPEC);
+    let lake = sweep(t.path(), &circle_spec());
     let l = lake.to_str().unwrap();
     // Best layout per external force.
     let out = ok(&[
@@ -163,11 +171,20 @@ fn group_by_and_where_match_duckdb() {
         })
         .collect();
     assert_eq!(got.len(), 2);
+    assert_eq!(duck.len(), 2, "DuckDB groups: {duck:?}");
     for (g, d) in got.iter().zip(&duck) {
-        assert_eq!(g.0, d.0);
+        assert_eq!(g.0, d.0, "fx of the group");
         assert!(
             (g.1 - d.1).abs() <= 1e-15 * d.1.abs(),
-            "best area per fx equals DuckDB within 1e-15 relative (JSON parsing)"
+            "best area per fx: {} vs DuckDB {} (1e-15 relative, JSON parsing)",
+            g.1,
+            d.1
+        );
+        // The grid values of `at` are exact decimals: the same layout, to the bit.
+        assert_eq!(
+            g.2, d.2,
+            "rail3_at of the best layout at fx = {}: query {} vs DuckDB {}",
+            g.0, g.2, d.2
         );
     }
 
@@ -198,9 +215,10 @@ fn group_by_and_where_match_duckdb() {
 }
 
 #[test]
+#[ignore = "needs DuckDB (Python); .ci/run runs it"]
 fn sql_over_jobs_and_poses_matches_duckdb() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), RECT_SPEC);
+    let lake = sweep(t.path(), &rect_spec());
     let l = lake.to_str().unwrap();
     let out = ok(&[
         "query",
@@ -220,7 +238,7 @@ fn sql_over_jobs_and_poses_matches_duckdb() {
         let (a, b) = (g["best"].as_f64().unwrap(), r[1].as_f64().unwrap());
         assert!(
             (a - b).abs() <= 1e-15 * b.abs(),
-            "max(area) within 1e-15 relative (JSON parsing)"
+            "max(area) {a} vs DuckDB {b} (1e-15 relative, JSON parsing)"
         );
         assert_eq!(g["n"].as_u64(), r[2].as_u64());
     }
@@ -268,7 +286,7 @@ fn sql_over_jobs_and_poses_matches_duckdb() {
 #[test]
 fn table_output_is_readable_and_errors_name_columns() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), RECT_SPEC);
+    let lake = sweep(t.path(), &rect_spec());
     let l = lake.to_str().unwrap();
     let out = ok(&["query", l, "--group-by", "failure", "--by", "area_req"]);
     let lines: Vec<&str> = out.lines().collect();
@@ -292,22 +310,7 @@ fn table_output_is_readable_and_errors_name_columns() {
     assert!(header.contains("area_m2"), "{header}");
 
     // The poses table, on request: the stiffest feasible poses, by kx.
-    let out = ok(&[
-        "query",
-        l,
-        "--table",
-        "poses",
-        "--where",
-        "status = 'feasible'",
-        "--by",
-        "kx",
-        "--top",
-        "3",
-        "--format",
-        "csv",
-        "--columns",
-        "job_id,x,y",
-    ]);
+    let out = top_feasible_by_kx(l, "3", "job_id,x,y");
     let rows: Vec<f64> = out
         .lines()
         .skip(1)
@@ -318,11 +321,6 @@ fn table_output_is_readable_and_errors_name_columns() {
     assert!(
         rows.windows(2).all(|w| w[0] >= w[1]),
         "sorted by kx: {rows:?}"
-    );
-    let best = duckdb_max_kx(&lake);
-    assert!(
-        (rows[0] - best).abs() <= 1e-9 * best,
-        "top kx within 1e-9 of DuckDB's max"
     );
 
     let e = fails(&["query", l, "--by", "aera"]);
@@ -349,9 +347,31 @@ fn table_output_is_readable_and_errors_name_columns() {
 }
 
 #[test]
+#[ignore = "needs DuckDB (Python); .ci/run runs it"]
+fn top_kx_of_the_poses_table_matches_duckdb() {
+    let t = tempfile::tempdir().unwrap();
+    let lake = sweep(t.path(), &rect_spec());
+    let out = top_feasible_by_kx(lake.to_str().unwrap(), "1", "job_id");
+    let top: f64 = out
+        .lines()
+        .nth(1)
+        .unwrap()
+        .rsplit(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let best = duckdb_max_kx(&lake);
+    assert!(
+        (top - best).abs() <= 1e-9 * best,
+        "top kx {top} vs DuckDB's max {best} (1e-9 relative)"
+    );
+}
+
+#[test]
 fn jobs_queries_never_open_the_poses_table() {
     let t = tempfile::tempdir().unwrap();
-    let lake = sweep(t.path(), RECT_SPEC);
+    let lake = sweep(t.path(), &rect_spec());
     let l = lake.to_str().unwrap();
     // Corrupt every poses file: jobs queries (and SQL not naming poses) still answer.
     for f in std::fs::read_dir(lake.join("poses")).unwrap() {
