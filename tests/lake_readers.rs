@@ -4,12 +4,12 @@
 //! jobs compacted but poses not, and the finished compaction.
 mod common;
 
-use common::{RECT_SPEC, ok, run};
+use common::{ok, rect_spec, run};
 use std::path::{Path, PathBuf};
 
 /// RECT_SPEC (4 jobs, poses) with one job per batch: 4 jobs files and 4 poses files.
 fn four_batch_spec() -> String {
-    format!("{RECT_SPEC}batch_jobs = 1\n")
+    format!("{}batch_jobs = 1\n", rect_spec())
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -95,7 +95,7 @@ fn answers(lake: &Path, scratch: &Path) -> Answers {
 /// A copy of `base` compacted with `CDPR_COMPACT_STOP_AFTER_RENAMES=stop` (None: to the end).
 fn compacted(base: &Path, to: &Path, stop: Option<usize>, extra: &[&str]) -> PathBuf {
     copy_dir(base, to);
-    let mut cmd = common::cdpr();
+    let mut cmd = common::cmd();
     cmd.arg("compact").arg(to).args(extra);
     if let Some(n) = stop {
         cmd.env("CDPR_COMPACT_STOP_AFTER_RENAMES", n.to_string());
@@ -245,7 +245,7 @@ fn sql_sees_exactly_the_tables_the_lake_has() {
     let dir = tempfile::tempdir().unwrap();
     let no_poses = common::sweep(
         dir.path(),
-        &common::CIRCLE_SPEC.replace("poses = true", "poses = false"),
+        &common::circle_spec().replace("poses = true", "poses = false"),
     );
     assert!(!no_poses.join("poses").exists());
     let l = no_poses.to_str().unwrap();
@@ -280,7 +280,7 @@ fn sql_sees_exactly_the_tables_the_lake_has() {
 
     // With poses, both tables are there.
     let other = tempfile::tempdir().unwrap();
-    let with_poses = common::sweep(other.path(), common::CIRCLE_SPEC);
+    let with_poses = common::sweep(other.path(), &common::circle_spec());
     let out = ok(&[
         "query",
         with_poses.to_str().unwrap(),
@@ -383,7 +383,7 @@ fn truncated_parts_are_named_counted_missing_and_recomputed_on_resume() {
 
     // Resume: both files (and the jobs file of the broken poses batch) are moved aside,
     // batches 1 and 2 are recomputed, and the lake is whole again.
-    let o = common::cdpr()
+    let o = common::cmd()
         .args(["sweep", dir.path().join("rect.toml").to_str().unwrap()])
         .args(["--out", dir.path().join("lake").to_str().unwrap()])
         .output()

@@ -377,7 +377,7 @@ fn shipped_spec_fails(spec: &str, from: &str, to: &str, expect: &[&str]) {
             "--quiet",
         ],
     ] {
-        let o = cdpr(&args);
+        let o = run(&args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{} {to:?}: {err}", args[0]);
         for e in expect {
