@@ -1,0 +1,33 @@
+//! README's spec reference is a spec that `cdpr plan` accepts, as written.
+mod common;
+use common::{ok, write_spec};
+
+/// The first ```toml block after `heading` in README.md.
+fn toml_block_after(heading: &str) -> String {
+    let readme = include_str!("../README.md");
+    let at = readme
+        .find(heading)
+        .unwrap_or_else(|| panic!("README has no {heading:?}"));
+    let rest = &readme[at..];
+    let start = rest.find("```toml\n").expect("a ```toml block") + "```toml\n".len();
+    let len = rest[start..].find("```").expect("the block's end");
+    rest[start..start + len].to_string()
+}
+
+#[test]
+fn spec_reference_plans() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(
+        dir.path(),
+        "reference.toml",
+        &toml_block_after("### Spec reference"),
+    );
+    let out = ok(&["plan", spec.to_str().unwrap()]);
+    // 72 circle positions x 3 segment fractions x 2 fy values x 3 failure modes.
+    assert!(
+        out.contains(
+            "jobs     1,296 = cables[1].at 72 x cables[2].at 3 x wrench.fy 2 x failure.modes 3"
+        ),
+        "plan output does not report the 1296 jobs of the reference spec:\n{out}"
+    );
+}
