@@ -41,6 +41,10 @@ pub enum ModelError {
     )]
     AttachOn2T { cable: usize },
     #[error(
+        "cable {cable}: attach is given for a 3T (point-mass) robot; remove it or use kind = \"3r3t\""
+    )]
+    AttachOn3T { cable: usize },
+    #[error(
         "failure names cable {cable}, but the robot has cables 1..={n}; use a cable number in that range"
     )]
     FailureIndex { cable: usize, n: usize },

@@ -271,7 +271,7 @@ impl Oriented {
             return;
         }
         let mut ten = Tensions::default();
-        let st = tension::distribute::<M>(&geo, &r.load, opts.policy, &mut ten);
+        let st = tension::distribute::<M, _>(&geo, &r.load, opts.policy, &mut ten);
         if st != Status::Feasible {
             out.status = st;
             return;

@@ -21,10 +21,14 @@ pub(crate) fn axpy(a: &mut Col, f: f64, b: &Col, n: usize) {
     }
 }
 
-/// Solves the SPD system `a x = b` of size `m ≤ 3` by Cholesky; `None` if not SPD or if
+/// Solves the SPD system `a x = b` of size `m ≤ M` by Cholesky; `None` if not SPD or if
 /// a pivot falls below 1e-20 of its diagonal entry (rank lost to round-off).
-pub(crate) fn cholesky_solve(a: &[[f64; 3]; 3], b: &[f64; 3], m: usize) -> Option<[f64; 3]> {
-    let mut l = [[0.0f64; 3]; 3];
+pub(crate) fn cholesky_solve<const M: usize>(
+    a: &[[f64; M]; M],
+    b: &[f64; M],
+    m: usize,
+) -> Option<[f64; M]> {
+    let mut l = [[0.0f64; M]; M];
     for i in 0..m {
         for j in 0..=i {
             let mut s = a[i][j];
@@ -41,7 +45,7 @@ pub(crate) fn cholesky_solve(a: &[[f64; 3]; 3], b: &[f64; 3], m: usize) -> Optio
             }
         }
     }
-    let mut y = [0.0f64; 3];
+    let mut y = [0.0f64; M];
     for i in 0..m {
         let mut s = b[i];
         for k in 0..i {
@@ -49,7 +53,7 @@ pub(crate) fn cholesky_solve(a: &[[f64; 3]; 3], b: &[f64; 3], m: usize) -> Optio
         }
         y[i] = s / l[i][i];
     }
-    let mut x = [0.0f64; 3];
+    let mut x = [0.0f64; M];
     for i in (0..m).rev() {
         let mut s = y[i];
         for k in i + 1..m {
@@ -60,7 +64,7 @@ pub(crate) fn cholesky_solve(a: &[[f64; 3]; 3], b: &[f64; 3], m: usize) -> Optio
     Some(x)
 }
 
-/// Solves the square system `a x = b` (size ≤ 8) by Gaussian elimination with partial
+/// Solves the square system `a x = b` (size ≤ MAX_CABLES) by Gaussian elimination with partial
 /// pivoting; `None` when (numerically) singular.
 pub(crate) fn gauss_solve(
     a: &mut [[f64; MAX_CABLES]; MAX_CABLES],

@@ -1,7 +1,13 @@
-//! The science of MODEL.md as pure code: no I/O, no allocation in the pose loop.
+//! The science of MODEL.md and MODEL-SPATIAL.md as pure code: no I/O, no allocation in
+//! the pose loop.
 //!
-//! Build a [`Robot`] from a [`RobotDef`], optionally apply a [`Failure`], fix the
-//! orientation with [`Robot::at_phi`], then call [`Oriented::evaluate`] per pose.
+//! Planar (2T, 1R2T): build a [`Robot`] from a [`RobotDef`], optionally apply a
+//! [`Failure`], fix the orientation with [`Robot::at_phi`], then call
+//! [`Oriented::evaluate`] per pose.
+//!
+//! Spatial (3T, 3R3T; see [`spatial`]): the same steps with [`SpatialRobot`],
+//! [`SpatialRobotDef`], [`SpatialRobot::at_rpy`] and [`SpatialOriented::evaluate`].
+//! Both share the tension distribution (generic over the degrees of freedom M).
 // Index loops mirror the matrix notation of MODEL.md; iterator chains would obscure it.
 #![allow(clippy::needless_range_loop)]
 
@@ -10,12 +16,19 @@ mod eval;
 mod indices;
 mod linalg;
 mod robot;
+pub mod spatial;
 mod tension;
 
 pub use error::ModelError;
 pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
 pub use robot::{Cable, CableDef, Failure, Kind, MAX_CABLES, Robot, RobotDef};
+pub use spatial::{
+    SpatialCableDef, SpatialIndices, SpatialKind, SpatialOriented, SpatialPoseResult, SpatialRobot,
+    SpatialRobotDef,
+};
 pub use tension::TensionPolicy;
 
+#[cfg(test)]
+mod spatial_tests;
 #[cfg(test)]
 mod tests;

@@ -4,7 +4,7 @@ use std::fmt;
 use std::str::FromStr;
 
 /// Largest number of cables a robot may have (fixed-size pose kernel).
-pub const MAX_CABLES: usize = 8;
+pub const MAX_CABLES: usize = 12;
 
 /// Robot kind: 2T point mass (M = 2) or 1R2T planar rigid body (M = 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -175,7 +175,75 @@ pub struct Robot {
     pub(crate) jam: Option<(usize, f64)>,
 }
 
-fn finite(field: impl Fn() -> String, v: f64) -> Result<f64, ModelError> {
+/// Checks one cable's numbers (finite, EA > 0, l_c ≥ 0, τ_min ≤ τ_max; `no` counts from 1)
+/// and returns the round-off tolerance on its lower and upper bound.
+pub(crate) fn check_cable(no: usize, cb: &Cable) -> Result<[f64; 2], ModelError> {
+    finite(|| format!("cable {no}: EA"), cb.ea)?;
+    finite(|| format!("cable {no}: lc"), cb.lc)?;
+    finite(|| format!("cable {no}: tau_min"), cb.tau_min)?;
+    finite(|| format!("cable {no}: tau_max"), cb.tau_max)?;
+    if cb.ea <= 0.0 {
+        return Err(ModelError::NotPositive {
+            field: format!("cable {no}: EA (E times area)"),
+            value: cb.ea,
+        });
+    }
+    if cb.lc < 0.0 {
+        return Err(ModelError::Negative {
+            field: format!("cable {no}: lc"),
+            value: cb.lc,
+        });
+    }
+    if cb.tau_min > cb.tau_max {
+        return Err(ModelError::TensionBounds {
+            cable: no,
+            tau_min: cb.tau_min,
+            tau_max: cb.tau_max,
+        });
+    }
+    Ok([
+        1e-12 * cb.tau_min.abs().max(1.0),
+        1e-12 * cb.tau_max.abs().max(1.0),
+    ])
+}
+
+/// Checks a failure against a robot with `n` modelled cables and failure `current`;
+/// returns the failed cable's index (`None` for [`Failure::None`]).
+pub(crate) fn check_failure(
+    current: Failure,
+    failure: Failure,
+    n: usize,
+) -> Result<Option<usize>, ModelError> {
+    let i = match failure {
+        Failure::None => return Ok(None),
+        Failure::Cable(i) => i,
+        Failure::Motor { cable, .. } => cable,
+    };
+    if current != Failure::None {
+        return Err(ModelError::AlreadyFailed {
+            existing: current.to_string(),
+        });
+    }
+    if i >= n {
+        return Err(ModelError::FailureIndex { cable: i + 1, n });
+    }
+    if let Failure::Motor { length, .. } = failure
+        && (!length.is_finite() || length <= 0.0)
+    {
+        return Err(ModelError::NotPositive {
+            field: format!("motor {} jam length", i + 1),
+            value: length,
+        });
+    }
+    Ok(Some(i))
+}
+
+/// Drops entry `i` of the first `n` entries of `a` (the later ones move up).
+pub(crate) fn remove_at<T: Copy>(a: &mut [T; MAX_CABLES], n: usize, i: usize) {
+    a.copy_within(i + 1..n, i);
+}
+
+pub(crate) fn finite(field: impl Fn() -> String, v: f64) -> Result<f64, ModelError> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -244,29 +312,7 @@ impl Robot {
                 return Err(ModelError::AttachOn2T { cable: no });
             }
             let cb = c.cable;
-            finite(|| format!("cable {no}: EA"), cb.ea)?;
-            finite(|| format!("cable {no}: lc"), cb.lc)?;
-            finite(|| format!("cable {no}: tau_min"), cb.tau_min)?;
-            finite(|| format!("cable {no}: tau_max"), cb.tau_max)?;
-            if cb.ea <= 0.0 {
-                return Err(ModelError::NotPositive {
-                    field: format!("cable {no}: EA (E times area)"),
-                    value: cb.ea,
-                });
-            }
-            if cb.lc < 0.0 {
-                return Err(ModelError::Negative {
-                    field: format!("cable {no}: lc"),
-                    value: cb.lc,
-                });
-            }
-            if cb.tau_min > cb.tau_max {
-                return Err(ModelError::TensionBounds {
-                    cable: no,
-                    tau_min: cb.tau_min,
-                    tau_max: cb.tau_max,
-                });
-            }
+            let tol = check_cable(no, &cb)?;
             // The reference pose is the origin at phi = 0: a cable of length zero there
             // means anchor and attachment coincide.
             let d = [c.attach[0] - c.anchor[0], c.attach[1] - c.anchor[1]];
@@ -285,10 +331,7 @@ impl Robot {
             robot.anchor[i] = c.anchor;
             robot.attach[i] = c.attach;
             robot.cable[i] = cb;
-            robot.tol[i] = [
-                1e-12 * cb.tau_min.abs().max(1.0),
-                1e-12 * cb.tau_max.abs().max(1.0),
-            ];
+            robot.tol[i] = tol;
         }
         Ok(robot)
     }
@@ -296,51 +339,21 @@ impl Robot {
     /// Applies a failure (MODEL §6): a broken cable is removed (n−1 ≥ M cables remain);
     /// a jammed motor keeps the cable and masks it per pose.
     pub fn with_failure(&self, failure: Failure) -> Result<Robot, ModelError> {
-        if failure == Failure::None {
+        let Some(i) = check_failure(self.failure, failure, self.n)? else {
             return Ok(*self);
-        }
-        if self.failure != Failure::None {
-            return Err(ModelError::AlreadyFailed {
-                existing: self.failure.to_string(),
-            });
-        }
-        let (i, _) = match failure {
-            Failure::Cable(i) => (i, 0.0),
-            Failure::Motor { cable, length } => (cable, length),
-            Failure::None => unreachable!(),
         };
-        if i >= self.n {
-            return Err(ModelError::FailureIndex {
-                cable: i + 1,
-                n: self.n,
-            });
-        }
         let mut r = *self;
         r.failure = failure;
         match failure {
             Failure::Cable(_) => {
-                let mut k = 0;
-                for j in 0..self.n {
-                    if j != i {
-                        r.orig[k] = self.orig[j];
-                        r.anchor[k] = self.anchor[j];
-                        r.attach[k] = self.attach[j];
-                        r.cable[k] = self.cable[j];
-                        r.tol[k] = self.tol[j];
-                        k += 1;
-                    }
-                }
+                remove_at(&mut r.orig, self.n, i);
+                remove_at(&mut r.anchor, self.n, i);
+                remove_at(&mut r.attach, self.n, i);
+                remove_at(&mut r.cable, self.n, i);
+                remove_at(&mut r.tol, self.n, i);
                 r.n = self.n - 1;
             }
-            Failure::Motor { length, .. } => {
-                if !length.is_finite() || length <= 0.0 {
-                    return Err(ModelError::NotPositive {
-                        field: format!("motor {} jam length", i + 1),
-                        value: length,
-                    });
-                }
-                r.jam = Some((i, length));
-            }
+            Failure::Motor { length, .. } => r.jam = Some((i, length)),
             Failure::None => {}
         }
         Ok(r)

@@ -55,14 +55,43 @@ pub(crate) struct Tensions {
 const MAX_POLY: usize = 2 * MAX_CABLES + 4;
 
 /// Null-space coordinates: `τ_s = τ₀_s + Σ_c nb[c][s] h_c`.
-struct Affine {
-    n: usize,
-    r: usize,
-    tau0: Col,
-    nb: [Col; MAX_CABLES],
+pub(crate) struct Affine {
+    pub(crate) n: usize,
+    pub(crate) r: usize,
+    pub(crate) tau0: Col,
+    pub(crate) nb: [Col; MAX_CABLES],
     lo: Col,
     hi: Col,
     tol: [[f64; 2]; MAX_CABLES],
+}
+
+/// What the tension distribution needs from one pose's geometry with M degrees of
+/// freedom. The planar [`Geometry`] and the spatial `SpatialGeometry` implement it, so
+/// one distribution (r = 0, 1, 2 polygon, r ≥ 3 polytope) serves M = 2, 3 and 6.
+pub(crate) trait CableGeometry<const M: usize> {
+    /// The max-stiffness objective as a function of h.
+    type Objective: Objective;
+    /// Modelled cables.
+    fn n(&self) -> usize;
+    /// Entry (s, p) of J (row s is cable s).
+    fn j(&self, s: usize, p: usize) -> f64;
+    fn lo(&self) -> &Col;
+    fn hi(&self) -> &Col;
+    /// Round-off tolerance on each lower and upper bound.
+    fn tol(&self) -> &[[f64; 2]; MAX_CABLES];
+    /// `d tr(K) / d τ_s` of the complete K (the r = 1 max-stiffness rule).
+    fn trace_weight(&self, s: usize) -> f64;
+    /// The objective for `τ = τ₀ + N h`.
+    fn objective(&self, aff: &Affine) -> Self::Objective;
+}
+
+/// The max-stiffness objective (monotone in the stiffness-ellipse area or ellipsoid
+/// volume) as a function of the null-space coordinates h.
+pub(crate) trait Objective {
+    /// Value at h (`h.len()` = r).
+    fn value(&self, h: &[f64]) -> f64;
+    /// Its maximiser over the feasible polygon (r = 2).
+    fn argmax_polygon(&self, poly: &Polygon) -> [f64; 2];
 }
 
 impl Affine {
@@ -89,45 +118,46 @@ impl Affine {
 /// `Infeasible` when none lies within bounds, and `Singular` when `Jᵀτ = F` has no
 /// solution because J lost rank. A rank-deficient but consistent pose yields tensions
 /// with `full_rank = false`.
-pub(crate) fn distribute<const M: usize>(
-    geo: &Geometry,
-    load: &[f64; 3],
+pub(crate) fn distribute<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
+    load: &[f64],
     policy: TensionPolicy,
     out: &mut Tensions,
 ) -> Status {
-    let n = geo.n;
+    let n = geo.n();
     if n == 0 {
         return Status::Singular;
     }
-    if n == M + 1
-        && let Some(st) = fast_r1::<M>(geo, load, policy, out)
+    if M <= 3
+        && n == M + 1
+        && let Some(st) = fast_r1::<M, G>(geo, load, policy, out)
     {
         if st == Status::Feasible {
             for s in 0..n {
-                out.tau[s] = out.tau[s].clamp(geo.lo[s], geo.hi[s]);
+                out.tau[s] = out.tau[s].clamp(geo.lo()[s], geo.hi()[s]);
             }
         }
         return st;
     }
-    distribute_general::<M>(geo, load, policy, out)
+    distribute_general::<M, G>(geo, load, policy, out)
 }
 
 /// Any n, any rank: the rank-revealing route.
-fn distribute_general<const M: usize>(
-    geo: &Geometry,
-    load: &[f64; 3],
+fn distribute_general<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
+    load: &[f64],
     policy: TensionPolicy,
     out: &mut Tensions,
 ) -> Status {
-    let (n, m) = (geo.n, M);
+    let (n, m) = (geo.n(), M);
     // Rank-revealing modified Gram–Schmidt on the m columns of J (n-vectors).
-    let mut q = [[0.0f64; MAX_CABLES]; 3];
-    let mut rr = [[0.0f64; 3]; 3]; // rr[t][p]: R is rho × m
+    let mut q = [[0.0f64; MAX_CABLES]; M];
+    let mut rr = [[0.0f64; M]; M]; // rr[t][p]: R is rho × m
     let mut rho = 0;
     for p in 0..m {
         let mut v = [0.0f64; MAX_CABLES];
         for s in 0..n {
-            v[s] = geo.j[s][p];
+            v[s] = geo.j(s, p);
         }
         let norm0 = dot(&v, &v, n).sqrt();
         for _pass in 0..2 {
@@ -147,8 +177,8 @@ fn distribute_general<const M: usize>(
         }
     }
     // Jᵀ τ = F with J = Q R:  Rᵀ z = F, τ₀ = Q z; solve (R Rᵀ) z = R F (rho × rho).
-    let mut a = [[0.0f64; 3]; 3];
-    let mut rhs = [0.0f64; 3];
+    let mut a = [[0.0f64; M]; M];
+    let mut rhs = [0.0f64; M];
     for t in 0..rho {
         for u in 0..rho {
             let mut s = 0.0;
@@ -188,9 +218,9 @@ fn distribute_general<const M: usize>(
         r: n - rho,
         tau0: [0.0; MAX_CABLES],
         nb: [[0.0; MAX_CABLES]; MAX_CABLES],
-        lo: geo.lo,
-        hi: geo.hi,
-        tol: geo.tol,
+        lo: *geo.lo(),
+        hi: *geo.hi(),
+        tol: *geo.tol(),
     };
     for t in 0..rho {
         for s in 0..n {
@@ -234,9 +264,9 @@ fn distribute_general<const M: usize>(
                 aff.tau0[s] >= aff.lo[s] - el && aff.tau0[s] <= aff.hi[s] + eh
             })
         }
-        1 => solve_r1::<M>(geo, &aff.tau0, &aff.nb[0], policy, &mut out.tau),
-        2 => solve_r2(geo, &aff, policy, &mut out.tau),
-        _ => solve_polytope(geo, &aff, policy, &mut out.tau),
+        1 => solve_r1::<M, G>(geo, &aff.tau0, &aff.nb[0], policy, &mut out.tau),
+        2 => solve_r2::<M, G>(geo, &aff, policy, &mut out.tau),
+        _ => solve_polytope::<M, G>(geo, &aff, policy, &mut out.tau),
     };
     if !ok {
         return Status::Infeasible;
@@ -248,37 +278,64 @@ fn distribute_general<const M: usize>(
     Status::Feasible
 }
 
-/// `d tr(K) / d τ_s` for the complete K (MODEL §4): `|g|²/l − [M = 3] b·u`.
-#[inline]
-fn trace_weight<const M: usize>(geo: &Geometry, s: usize) -> f64 {
-    let g = &geo.gr[s];
-    let mut w = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) * geo.il[s];
-    if M == 3 {
-        w -= g[2];
+impl<const M: usize> CableGeometry<M> for Geometry {
+    type Objective = AffineK;
+    #[inline]
+    fn n(&self) -> usize {
+        self.n
     }
-    w
+    #[inline]
+    fn j(&self, s: usize, p: usize) -> f64 {
+        self.j[s][p]
+    }
+    #[inline]
+    fn lo(&self) -> &Col {
+        &self.lo
+    }
+    #[inline]
+    fn hi(&self) -> &Col {
+        &self.hi
+    }
+    #[inline]
+    fn tol(&self) -> &[[f64; 2]; MAX_CABLES] {
+        &self.tol
+    }
+    /// MODEL §4: `|g|²/l − [M = 3] b·u`.
+    #[inline]
+    fn trace_weight(&self, s: usize) -> f64 {
+        let g = &self.gr[s];
+        let mut w = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) * self.il[s];
+        if M == 3 {
+            w -= g[2];
+        }
+        w
+    }
+    fn objective(&self, aff: &Affine) -> AffineK {
+        AffineK::new(self, aff)
+    }
 }
 
 /// r = 1: the feasible interval of h for `τ = τ_p + h v` (any particular solution τ_p and
 /// any non-zero null vector v), then the policy's point of it. The bounds are widened by
 /// the round-off tolerance; the caller clamps τ back onto them.
-fn solve_r1<const M: usize>(
-    geo: &Geometry,
+fn solve_r1<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
     tau_p: &Col,
     v: &Col,
     policy: TensionPolicy,
     tau: &mut [f64; MAX_CABLES],
 ) -> bool {
     // (The min lets the compiler drop bounds checks.)
-    let n = geo.n.min(MAX_CABLES);
+    let n = geo.n().min(MAX_CABLES);
+    let (glo, ghi, gtol) = (geo.lo(), geo.hi(), geo.tol());
     let mut vmax = 0.0f64;
     for s in 0..n {
         vmax = vmax.max(v[s].abs());
     }
     let (mut hmin, mut hmax) = (f64::NEG_INFINITY, f64::INFINITY);
     for s in 0..n {
-        let [el, eh] = geo.tol[s];
-        let (lo, hi) = (geo.lo[s] - el - tau_p[s], geo.hi[s] + eh - tau_p[s]);
+        let [el, eh] = gtol[s];
+        let (lo, hi) = (glo[s] - el - tau_p[s], ghi[s] + eh - tau_p[s]);
         if v[s].abs() <= 1e-12 * vmax {
             if lo > 0.0 || hi < 0.0 {
                 return false;
@@ -301,7 +358,7 @@ fn solve_r1<const M: usize>(
         TensionPolicy::MaxStiffness => {
             let mut slope = 0.0;
             for s in 0..n {
-                slope += v[s] * trace_weight::<M>(geo, s);
+                slope += v[s] * geo.trace_weight(s);
             }
             if slope >= 0.0 { hmax } else { hmin }
         }
@@ -358,16 +415,27 @@ fn solve_normal(a: &[[f64; 3]; 3], f: &[f64; 3], m: usize) -> Option<[f64; 3]> {
 /// The common case n = M + 1 with J of full rank: τ_p from the normal equations and the
 /// null vector from cofactors, with no orthogonalisation. `None` hands over to the general
 /// rank-revealing path.
-fn fast_r1<const M: usize>(
-    geo: &Geometry,
-    load: &[f64; 3],
+fn fast_r1<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
+    load: &[f64],
     policy: TensionPolicy,
     out: &mut Tensions,
 ) -> Option<Status> {
-    let (n, m) = (geo.n.min(MAX_CABLES), M);
+    let (n, m) = (geo.n().min(MAX_CABLES), M);
+    if m > 3 || n > 4 {
+        return None;
+    }
+    // The (at most 4) rows of J, padded to three columns.
+    let mut rows = [[0.0f64; 3]; 4];
+    for s in 0..n {
+        for p in 0..m {
+            rows[s][p] = geo.j(s, p);
+        }
+    }
+    let f = [load[0], load[1], if m == 3 { load[2] } else { 0.0 }];
     let mut a = [[0.0f64; 3]; 3];
     for s in 0..n {
-        let j = &geo.j[s];
+        let j = &rows[s];
         for p in 0..m {
             for q in p..m {
                 a[p][q] += j[p] * j[q];
@@ -379,14 +447,14 @@ fn fast_r1<const M: usize>(
             a[p][q] = a[q][p];
         }
     }
-    let w = solve_normal(&a, load, m)?;
+    let w = solve_normal(&a, &f, m)?;
     let mut tau_p = [0.0f64; MAX_CABLES];
     let mut v = [0.0f64; MAX_CABLES];
     for s in 0..n {
-        let j = &geo.j[s];
+        let j = &rows[s];
         tau_p[s] = j[0] * w[0] + j[1] * w[1] + if m == 3 { j[2] * w[2] } else { 0.0 };
     }
-    let j = &geo.j;
+    let j = &rows;
     if m == 2 {
         // Null vector of the 2×3 Jᵀ: cross product of J's two columns.
         v[0] = j[1][0] * j[2][1] - j[2][0] * j[1][1];
@@ -404,7 +472,7 @@ fn fast_r1<const M: usize>(
         v[3] = -det3(&j[0], &j[1], &j[2]);
     }
     out.full_rank = true;
-    if !solve_r1::<M>(geo, &tau_p, &v, policy, &mut out.tau) {
+    if !solve_r1::<M, G>(geo, &tau_p, &v, policy, &mut out.tau) {
         return Some(Status::Infeasible);
     }
     Some(Status::Feasible)
@@ -412,9 +480,9 @@ fn fast_r1<const M: usize>(
 
 /// Convex polygon in the (h₁, h₂) plane.
 #[derive(Clone, Copy)]
-struct Polygon {
-    v: [[f64; 2]; MAX_POLY],
-    len: usize,
+pub(crate) struct Polygon {
+    pub(crate) v: [[f64; 2]; MAX_POLY],
+    pub(crate) len: usize,
 }
 
 impl Polygon {
@@ -444,7 +512,7 @@ impl Polygon {
     }
 
     /// Area centroid, or the vertex mean for a degenerate polygon.
-    fn centroid(&self) -> [f64; 2] {
+    pub(crate) fn centroid(&self) -> [f64; 2] {
         let (mut a2, mut cx, mut cy) = (0.0, 0.0, 0.0);
         let o = self.v[0];
         for i in 1..self.len.saturating_sub(1) {
@@ -470,7 +538,7 @@ impl Polygon {
         [o[0] + cx / (3.0 * a2), o[1] + cy / (3.0 * a2)]
     }
 
-    fn contains(&self, h: [f64; 2], eps: f64) -> bool {
+    pub(crate) fn contains(&self, h: [f64; 2], eps: f64) -> bool {
         // Works for either orientation: all edge cross products share a sign.
         let (mut pos, mut neg) = (false, false);
         for i in 0..self.len {
@@ -489,7 +557,7 @@ impl Polygon {
 }
 
 /// K as an affine function of h: `K(h) = K₀ + h₁K₁ + h₂K₂ (+ …)`, complete form.
-struct AffineK {
+pub(crate) struct AffineK {
     m: usize,
     k: [[[f64; 3]; 3]; MAX_CABLES + 1],
 }
@@ -539,6 +607,20 @@ impl AffineK {
     }
 }
 
+impl Objective for AffineK {
+    #[inline]
+    fn value(&self, h: &[f64]) -> f64 {
+        self.objective(h, h.len())
+    }
+    fn argmax_polygon(&self, poly: &Polygon) -> [f64; 2] {
+        if self.m == 2 {
+            max_quadratic(self, poly)
+        } else {
+            max_numeric(|h| self.objective(&h, 2), poly)
+        }
+    }
+}
+
 /// Monotone in the ellipse area where K is positive definite.
 #[inline]
 fn objective_of(m: usize, k: &[[f64; 3]; 3]) -> f64 {
@@ -557,8 +639,8 @@ fn objective_of(m: usize, k: &[[f64; 3]; 3]) -> f64 {
     }
 }
 
-fn solve_r2(
-    geo: &Geometry,
+fn solve_r2<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
     aff: &Affine,
     policy: TensionPolicy,
     tau: &mut [f64; MAX_CABLES],
@@ -588,14 +670,7 @@ fn solve_r2(
     let h = match policy {
         TensionPolicy::Centroid => poly.centroid(),
         TensionPolicy::MinNorm => min_norm_point(&poly),
-        TensionPolicy::MaxStiffness => {
-            let ak = AffineK::new(geo, aff);
-            if geo.m == 2 {
-                max_quadratic(&ak, &poly)
-            } else {
-                max_numeric(&ak, &poly)
-            }
-        }
+        TensionPolicy::MaxStiffness => geo.objective(aff).argmax_polygon(&poly),
     };
     aff.tau_at(&h, tau);
     true
@@ -686,10 +761,10 @@ fn max_quadratic(ak: &AffineK, poly: &Polygon) -> [f64; 2] {
     best
 }
 
-/// Maximum of the quartic det(G_f G_fᵀ) (1R2T) over the polygon: vertices, edge
-/// samples and interior fan samples, then a shrinking pattern search inside the polygon.
-fn max_numeric(ak: &AffineK, poly: &Polygon) -> [f64; 2] {
-    let f = |h: [f64; 2]| ak.objective(&h, 2);
+/// Maximum of a smooth objective `f` (the 1R2T quartic det(G_f G_fᵀ), the spatial ones)
+/// over the polygon: vertices, edge samples and interior fan samples, then a shrinking
+/// pattern search inside the polygon.
+pub(crate) fn max_numeric(f: impl Fn([f64; 2]) -> f64, poly: &Polygon) -> [f64; 2] {
     let c = poly.centroid();
     let mut best = c;
     let mut best_f = f(c);
@@ -829,15 +904,15 @@ fn within_bounds(aff: &Affine, h: &[f64; MAX_CABLES]) -> bool {
 /// r ≥ 3: vertex enumeration (every choice of r active bounds) for max-stiffness
 /// (best vertex) and centroid (vertex mean); min-norm is exact, as the nearest feasible
 /// projection of h = 0 onto the affine hull of every candidate active set.
-fn solve_polytope(
-    geo: &Geometry,
+fn solve_polytope<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
     aff: &Affine,
     policy: TensionPolicy,
     tau: &mut [f64; MAX_CABLES],
 ) -> bool {
     let r = aff.r;
     let total = 2 * aff.n;
-    let ak = AffineK::new(geo, aff);
+    let ak = geo.objective(aff);
     let mut idx = [0usize; MAX_CABLES];
     let (first, last) = match policy {
         TensionPolicy::MinNorm => (0, r),
@@ -861,7 +936,7 @@ fn solve_polytope(
                 }
                 let v = match policy {
                     TensionPolicy::MinNorm => -h[..r].iter().map(|x| x * x).sum::<f64>(),
-                    _ => ak.objective(&h[..r], r),
+                    _ => ak.value(&h[..r]),
                 };
                 if v > best_f {
                     best_f = v;
@@ -950,13 +1025,13 @@ mod tests {
                     let (mut a, mut b) = (Tensions::default(), Tensions::default());
                     let (sa, sb) = if robot.kind() == Kind::T2 {
                         (
-                            distribute::<2>(&geo, &load, policy, &mut a),
-                            distribute_general::<2>(&geo, &load, policy, &mut b),
+                            distribute::<2, _>(&geo, &load, policy, &mut a),
+                            distribute_general::<2, _>(&geo, &load, policy, &mut b),
                         )
                     } else {
                         (
-                            distribute::<3>(&geo, &load, policy, &mut a),
-                            distribute_general::<3>(&geo, &load, policy, &mut b),
+                            distribute::<3, _>(&geo, &load, policy, &mut a),
+                            distribute_general::<3, _>(&geo, &load, policy, &mut b),
                         )
                     };
                     assert_eq!(sa, sb, "status at ({x}, {y})");

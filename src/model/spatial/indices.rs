@@ -1,0 +1,189 @@
+//! Spatial stiffness indices of MODEL-SPATIAL §5 from K.
+//!
+//! Directional stiffness and deflections use `C = K⁻¹` of K itself; eigenvalues, κ, the
+//! ellipsoid, k_e and positive definiteness use `K_s = ½ (K + Kᵀ)`.
+use nalgebra::Matrix6;
+use std::f64::consts::PI;
+
+/// Stiffness indices of one spatial pose. NaN where undefined (rotational entries for
+/// 3T, compliance-based entries when K is singular, everything when infeasible).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialIndices {
+    /// Directional stiffness `1/(e_jᵀ C e_j)` along X, Y, Z (N/m) and about X, Y, Z
+    /// (N·m/rad; NaN for 3T).
+    pub k_dir: [f64; 6],
+    /// Single-dimensional stiffness along X, Y, Z (N/m): `1/|C e_j|` (3T); from the
+    /// unit-homogenised translational ellipsoid `K11 K11ᵀ + K12 K12ᵀ` of K_s (3R3T).
+    pub k_e: [f64; 3],
+    /// `λ_min/λ_max` of K_s (3T), `σ_min/σ_max` of the translational part (3R3T).
+    pub kappa: f64,
+    /// `(4/3) π λ₁λ₂λ₃` (3T), `(4/3) π σ₁σ₂σ₃` (3R3T).
+    pub ellipsoid_volume: f64,
+    /// `½ K_jj`: elastic energy of a unit deflection along X, Y, Z, about X, Y, Z.
+    pub energy: [f64; 6],
+    /// K_s positive definite.
+    pub positive_definite: bool,
+}
+
+impl Default for SpatialIndices {
+    fn default() -> Self {
+        SpatialIndices {
+            k_dir: [f64::NAN; 6],
+            k_e: [f64::NAN; 3],
+            kappa: f64::NAN,
+            ellipsoid_volume: f64::NAN,
+            energy: [f64::NAN; 6],
+            positive_definite: false,
+        }
+    }
+}
+
+#[inline]
+pub(crate) fn det3(a: &[[f64; 3]; 3]) -> f64 {
+    a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+        - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+}
+
+/// Cofactor matrix: `cof[p][q] = (−1)^{p+q} M_pq`, so `adj = cofᵀ` and
+/// `det = Σ_q a[p][q] cof[p][q]`.
+#[inline]
+pub(crate) fn cofactors3(a: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut c = [[0.0; 3]; 3];
+    for p in 0..3 {
+        let (p1, p2) = ((p + 1) % 3, (p + 2) % 3);
+        for q in 0..3 {
+            let (q1, q2) = ((q + 1) % 3, (q + 2) % 3);
+            // Cyclic indices carry the sign (−1)^{p+q} themselves.
+            c[p][q] = a[p1][q1] * a[p2][q2] - a[p1][q2] * a[p2][q1];
+        }
+    }
+    c
+}
+
+/// Eigenvalues of a symmetric 3 × 3 matrix, ascending (closed form, Smith 1961).
+pub(crate) fn sym3_eigenvalues(a: &[[f64; 3]; 3]) -> [f64; 3] {
+    let p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    let (d0, d1, d2) = (a[0][0] - q, a[1][1] - q, a[2][2] - q);
+    let p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1;
+    if p2 == 0.0 {
+        return [q; 3];
+    }
+    let p = (p2 / 6.0).sqrt();
+    let ip = 1.0 / p;
+    let b = [
+        [d0 * ip, a[0][1] * ip, a[0][2] * ip],
+        [a[1][0] * ip, d1 * ip, a[1][2] * ip],
+        [a[2][0] * ip, a[2][1] * ip, d2 * ip],
+    ];
+    let r = (0.5 * det3(&b)).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let hi = q + 2.0 * p * phi.cos();
+    let lo = q + 2.0 * p * (phi + 2.0 * PI / 3.0).cos();
+    [lo, 3.0 * q - hi - lo, hi]
+}
+
+/// Cholesky test of positive definiteness of the symmetric m × m leading block.
+fn is_pd(s: &[[f64; 6]; 6], m: usize) -> bool {
+    let mut l = [[0.0f64; 6]; 6];
+    for i in 0..m {
+        for j in 0..=i {
+            let mut v = s[i][j];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            if i == j {
+                if v <= 0.0 {
+                    return false;
+                }
+                l[i][i] = v.sqrt();
+            } else {
+                l[i][j] = v / l[j][j];
+            }
+        }
+    }
+    true
+}
+
+/// Indices of K (the M × M block of `k`); writes `C = K⁻¹` into `c` (NaN when singular).
+pub(crate) fn compute<const M: usize>(k: &Matrix6<f64>, c: &mut Matrix6<f64>) -> SpatialIndices {
+    let mut ks = [[0.0f64; 6]; 6];
+    for p in 0..M {
+        for q in 0..M {
+            ks[p][q] = 0.5 * (k[(p, q)] + k[(q, p)]);
+        }
+    }
+    let mut idx = SpatialIndices {
+        positive_definite: is_pd(&ks, M),
+        ..SpatialIndices::default()
+    };
+    for j in 0..M {
+        idx.energy[j] = 0.5 * k[(j, j)];
+    }
+    if M == 3 {
+        let mut k3 = [[0.0; 3]; 3];
+        let mut s3 = [[0.0; 3]; 3];
+        for p in 0..3 {
+            for q in 0..3 {
+                k3[p][q] = k[(p, q)];
+                s3[p][q] = ks[p][q];
+            }
+        }
+        let det = det3(&k3);
+        if det != 0.0 {
+            let cof = cofactors3(&k3);
+            let inv = 1.0 / det;
+            for p in 0..3 {
+                for q in 0..3 {
+                    c[(p, q)] = cof[q][p] * inv;
+                }
+            }
+            for j in 0..3 {
+                idx.k_dir[j] = 1.0 / c[(j, j)];
+                let col =
+                    (c[(0, j)] * c[(0, j)] + c[(1, j)] * c[(1, j)] + c[(2, j)] * c[(2, j)]).sqrt();
+                idx.k_e[j] = 1.0 / col;
+            }
+        }
+        let ev = sym3_eigenvalues(&s3);
+        idx.kappa = if ev[2] != 0.0 {
+            ev[0] / ev[2]
+        } else {
+            f64::NAN
+        };
+        idx.ellipsoid_volume = 4.0 / 3.0 * PI * det3(&s3);
+    } else {
+        if let Some(inv) = k.try_inverse() {
+            *c = inv;
+            for j in 0..6 {
+                idx.k_dir[j] = 1.0 / c[(j, j)];
+            }
+        }
+        // S = G Gᵀ = K11 K11ᵀ + K12 K12ᵀ with G = K_s[0:3, 0:6].
+        let mut s = [[0.0; 3]; 3];
+        for p in 0..3 {
+            for q in p..3 {
+                let mut v = 0.0;
+                for r in 0..6 {
+                    v += ks[p][r] * ks[q][r];
+                }
+                s[p][q] = v;
+                s[q][p] = v;
+            }
+        }
+        let ev = sym3_eigenvalues(&s);
+        let (smin, smax) = (ev[0].max(0.0).sqrt(), ev[2].max(0.0).sqrt());
+        idx.kappa = if smax > 0.0 { smin / smax } else { f64::NAN };
+        let det = det3(&s);
+        idx.ellipsoid_volume = 4.0 / 3.0 * PI * det.max(0.0).sqrt();
+        if det > 0.0 {
+            // k_e(e_j) = 1/sqrt(e_jᵀ S⁻¹ e_j) = sqrt(det S / cof_jj).
+            let cof = cofactors3(&s);
+            for j in 0..3 {
+                idx.k_e[j] = (det / cof[j][j]).sqrt();
+            }
+        }
+    }
+    idx
+}
