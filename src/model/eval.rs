@@ -1,6 +1,6 @@
 //! The pose kernel: geometry, tensions, stiffness and indices for one pose (MODEL §2–§6).
 use super::indices;
-use super::robot::{Kind, MAX_CABLES, Robot};
+use super::robot::{JamState, Kind, MAX_CABLES, Robot, jam_state};
 use super::tension::{self, TensionPolicy, Tensions};
 use nalgebra::Matrix3;
 
@@ -230,15 +230,10 @@ impl Oriented {
             let dy = y + b[1] - a[1];
             let l = (dx * dx + dy * dy).sqrt();
             out.lengths[r.orig[i]] = l;
-            if let Some((jam, lf)) = r.jam
-                && jam == i
-            {
-                // Jammed motor (MODEL §6): longer than l_f is unreachable, shorter is slack.
-                let tol = 1e-12 * lf.max(1.0);
-                if l > lf + tol {
-                    unreachable = true;
-                }
-                if l < lf - tol {
+            match jam_state(r.jam, i, l) {
+                JamState::Taut => {}
+                JamState::Unreachable => unreachable = true,
+                JamState::Slack => {
                     out.tau[r.orig[i]] = 0.0;
                     continue;
                 }

@@ -175,6 +175,75 @@ pub struct Robot {
     pub(crate) jam: Option<(usize, f64)>,
 }
 
+/// The checks every robot shares: `min_cables ≤ n ≤ MAX_CABLES` (the message asks for
+/// M + 1), finite mass ≥ 0, finite g and wrench (`names` are the wrench fields).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn check_robot(
+    kind: &'static str,
+    dof: usize,
+    n: usize,
+    min_cables: usize,
+    mass: f64,
+    g: f64,
+    wrench: &[f64],
+    names: &[&str],
+) -> Result<(), ModelError> {
+    if n < min_cables {
+        return Err(ModelError::TooFewCables {
+            kind,
+            needed: dof + 1,
+            got: n,
+        });
+    }
+    if n > MAX_CABLES {
+        return Err(ModelError::TooManyCables {
+            got: n,
+            max: MAX_CABLES,
+        });
+    }
+    let mass = finite(|| "robot.mass".into(), mass)?;
+    if mass < 0.0 {
+        return Err(ModelError::Negative {
+            field: "robot.mass".into(),
+            value: mass,
+        });
+    }
+    finite(|| "robot.g".into(), g)?;
+    for (w, name) in wrench.iter().zip(names) {
+        finite(|| format!("wrench.{name}"), *w)?;
+    }
+    Ok(())
+}
+
+/// A cable of length `l` whose motor may be jammed (MODEL §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum JamState {
+    /// Not jammed, or exactly at the jammed length: modelled as usual.
+    Taut,
+    /// Longer than the jammed length: the pose is unreachable.
+    Unreachable,
+    /// Shorter than the jammed length: the cable is slack and left out.
+    Slack,
+}
+
+/// The state of modelled cable `i` at length `l` under `jam` (cable, length).
+#[inline]
+pub(crate) fn jam_state(jam: Option<(usize, f64)>, i: usize, l: f64) -> JamState {
+    match jam {
+        Some((j, lf)) if j == i => {
+            let tol = 1e-12 * lf.max(1.0);
+            if l > lf + tol {
+                JamState::Unreachable
+            } else if l < lf - tol {
+                JamState::Slack
+            } else {
+                JamState::Taut
+            }
+        }
+        _ => JamState::Taut,
+    }
+}
+
 /// Checks one cable's numbers (finite, EA > 0, l_c ≥ 0, τ_min ≤ τ_max; `no` counts from 1)
 /// and returns the round-off tolerance on its lower and upper bound.
 pub(crate) fn check_cable(no: usize, cb: &Cable) -> Result<[f64; 2], ModelError> {
@@ -259,30 +328,17 @@ impl Robot {
     pub fn new(def: &RobotDef) -> Result<Robot, ModelError> {
         let m = def.kind.dof();
         let n = def.cables.len();
-        if n < m + 1 {
-            return Err(ModelError::TooFewCables {
-                kind: def.kind.as_str(),
-                needed: m + 1,
-                got: n,
-            });
-        }
-        if n > MAX_CABLES {
-            return Err(ModelError::TooManyCables {
-                got: n,
-                max: MAX_CABLES,
-            });
-        }
-        let mass = finite(|| "robot.mass".into(), def.mass)?;
-        if mass < 0.0 {
-            return Err(ModelError::Negative {
-                field: "robot.mass".into(),
-                value: mass,
-            });
-        }
-        let g = finite(|| "robot.g".into(), def.g)?;
-        for (k, w) in def.wrench.iter().enumerate() {
-            finite(|| format!("wrench.{}", ["fx", "fy", "mz"][k]), *w)?;
-        }
+        let (mass, g) = (def.mass, def.g);
+        check_robot(
+            def.kind.as_str(),
+            m,
+            n,
+            m + 1,
+            mass,
+            g,
+            &def.wrench,
+            &["fx", "fy", "mz"],
+        )?;
         let mut robot = Robot {
             kind: def.kind,
             n_def: n,

@@ -930,8 +930,18 @@ fn rotating_the_robot_rotates_k() {
     assert_eq!(seen, 60);
 }
 
+/// The load `F = [f, f_z − m g, m]` from the robot's inputs (3T: no moment).
+fn load_of(r: &SpatialRobot) -> [f64; 6] {
+    let mut f = r.wrench();
+    f[2] -= r.mass() * r.g();
+    if r.kind() == SpatialKind::T3 {
+        f[3..].fill(0.0);
+    }
+    f
+}
+
 /// Feasible tensions lie within their bounds and balance the load, `Jᵀτ = F` (J from raw
-/// geometry), for every kind, policy and failure tried.
+/// geometry, F from the inputs), for every kind, policy and failure tried.
 #[test]
 fn feasible_tensions_are_in_bounds_and_balance_the_load() {
     let mut rng = StdRng::seed_from_u64(13);
@@ -943,7 +953,7 @@ fn feasible_tensions_are_in_bounds_and_balance_the_load() {
     ];
     for robot in robots {
         let raw = raw(&robot);
-        let load = robot.load();
+        let load = load_of(&robot);
         let m = robot.kind().dof();
         for policy in [
             TensionPolicy::MaxStiffness,
@@ -1059,7 +1069,7 @@ fn r2_max_stiffness_beats_dense_sampling() {
                     }
                 }
             }
-            let load = robot.load();
+            let load = load_of(&robot);
             let f = DMatrix::from_column_slice(m, 1, &load[..m]);
             let svd = jt.clone().svd(true, true);
             let tau0 = svd.solve(&f, 1e-12).unwrap();
@@ -1136,11 +1146,20 @@ fn r2_max_stiffness_beats_dense_sampling() {
                 100,
                 &mut best,
             );
-            let got = out.idx.ellipsoid_volume;
+            // The kernel's tensions, judged by the tests' own objective.
+            let taus: Vec<f64> = out.tau[..n].to_vec();
+            let got = volume_of(
+                &k_formula(&raw, &all_active, &taus, &pv, &o.rotation()),
+                m == 6,
+            );
             assert!(
                 got >= best * (1.0 - 1e-9),
                 "{}: kernel {got:e} < grid {best:e} (rel 1e-9)",
                 robot.kind()
+            );
+            assert!(
+                (out.idx.ellipsoid_volume - got).abs() <= 1e-9 * got,
+                "the kernel's volume is the tests' (rel 1e-9)"
             );
         }
     }

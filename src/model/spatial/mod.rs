@@ -24,7 +24,10 @@ pub(crate) mod stiffness;
 use super::ModelError;
 use super::eval::{Options, Status};
 use super::linalg::Col;
-use super::robot::{Cable, Failure, MAX_CABLES, check_cable, check_failure, finite, remove_at};
+use super::robot::{
+    Cable, Failure, JamState, MAX_CABLES, check_cable, check_failure, check_robot, finite,
+    jam_state, remove_at,
+};
 use super::tension::{self, Affine, CableGeometry, Objective, Polygon, Tensions};
 use nalgebra::{Matrix3, Matrix6};
 use std::fmt;
@@ -105,8 +108,6 @@ pub struct SpatialRobot {
     jam: Option<(usize, f64)>,
 }
 
-const WRENCH: [&str; 6] = ["fx", "fy", "fz", "mx", "my", "mz"];
-
 impl SpatialRobot {
     /// Validates a definition: finite numbers, EA > 0, τ_min ≤ τ_max, M + 1 ≤ n ≤
     /// [`MAX_CABLES`], no attachment on a 3T robot, no zero-length cable at the reference
@@ -123,32 +124,18 @@ impl SpatialRobot {
     }
 
     fn build(def: &SpatialRobotDef, min_cables: usize) -> Result<SpatialRobot, ModelError> {
-        let m = def.kind.dof();
         let n = def.cables.len();
-        if n < min_cables {
-            return Err(ModelError::TooFewCables {
-                kind: def.kind.as_str(),
-                needed: m + 1,
-                got: n,
-            });
-        }
-        if n > MAX_CABLES {
-            return Err(ModelError::TooManyCables {
-                got: n,
-                max: MAX_CABLES,
-            });
-        }
-        let mass = finite(|| "robot.mass".into(), def.mass)?;
-        if mass < 0.0 {
-            return Err(ModelError::Negative {
-                field: "robot.mass".into(),
-                value: mass,
-            });
-        }
-        let g = finite(|| "robot.g".into(), def.g)?;
-        for (k, w) in def.wrench.iter().enumerate() {
-            finite(|| format!("wrench.{}", WRENCH[k]), *w)?;
-        }
+        let (mass, g) = (def.mass, def.g);
+        check_robot(
+            def.kind.as_str(),
+            def.kind.dof(),
+            n,
+            min_cables,
+            mass,
+            g,
+            &def.wrench,
+            &["fx", "fy", "fz", "mx", "my", "mz"],
+        )?;
         let mut robot = SpatialRobot {
             kind: def.kind,
             n_def: n,
@@ -477,15 +464,13 @@ impl SpatialOriented {
             let d = [p[0] + b[0] - a[0], p[1] + b[1] - a[1], p[2] + b[2] - a[2]];
             let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             lengths[r.orig[i]] = l;
-            if let Some((jam, lf)) = r.jam
-                && jam == i
-            {
-                // Jammed motor (MODEL §6): longer than l_f is unreachable, shorter is slack.
-                let tol = 1e-12 * lf.max(1.0);
-                if l > lf + tol && outcome == GeometryOutcome::Ok {
-                    outcome = GeometryOutcome::Unreachable;
+            match jam_state(r.jam, i, l) {
+                JamState::Taut => {}
+                JamState::Unreachable if outcome == GeometryOutcome::Ok => {
+                    outcome = GeometryOutcome::Unreachable
                 }
-                if l < lf - tol {
+                JamState::Unreachable => {}
+                JamState::Slack => {
                     tau[r.orig[i]] = 0.0;
                     continue;
                 }
