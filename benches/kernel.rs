@@ -1,7 +1,10 @@
 //! Pose-kernel throughput: poses/s for one core, all indices computed.
 //!
 //! `cargo bench --bench kernel` — reports elements/s (= poses/s) per robot.
-use cdpr::model::{Cable, CableDef, Kind, Options, PoseResult, Robot, RobotDef};
+use cdpr::model::{
+    Cable, CableDef, Kind, Options, PoseResult, Robot, RobotDef, SpatialCableDef, SpatialKind,
+    SpatialPoseResult, SpatialRobot, SpatialRobotDef,
+};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -69,5 +72,123 @@ fn kernel(c: &mut Criterion) {
     grid_bench(c, "1r2t_4cable_all_indices", &body, 5.0 * DEG, [0.9, 0.65]);
 }
 
-criterion_group!(benches, kernel);
+fn spatial_robot(kind: SpatialKind, anchors: &[[f64; 3]], attach: &[[f64; 3]]) -> SpatialRobot {
+    SpatialRobot::new(&SpatialRobotDef {
+        kind,
+        cables: anchors
+            .iter()
+            .zip(attach)
+            .map(|(a, b)| SpatialCableDef {
+                anchor: *a,
+                attach: *b,
+                cable: Cable::thesis(),
+            })
+            .collect(),
+        mass: 10.0,
+        g: 9.81,
+        wrench: [0.0; 6],
+    })
+    .unwrap()
+}
+
+/// A 16 × 16 × 4 grid over `lo..hi` at a fixed orientation, pose by pose; also prints
+/// the share of feasible poses once.
+fn spatial_bench(
+    c: &mut Criterion,
+    name: &str,
+    robot: &SpatialRobot,
+    rpy: [f64; 3],
+    lo: [f64; 3],
+    hi: [f64; 3],
+) {
+    const N: [usize; 3] = [16, 16, 4];
+    let oriented = robot.at_rpy(rpy[0], rpy[1], rpy[2]);
+    let opts = Options::default();
+    let mut out = SpatialPoseResult::default();
+    let at = |k: usize, i: usize| lo[k] + i as f64 * ((hi[k] - lo[k]) / (N[k] - 1) as f64);
+    let mut feasible = 0;
+    for i in 0..N[0] {
+        for j in 0..N[1] {
+            for l in 0..N[2] {
+                oriented.evaluate(at(0, i), at(1, j), at(2, l), &opts, &mut out);
+                feasible += out.status.has_tensions() as usize;
+            }
+        }
+    }
+    eprintln!(
+        "{name}: {feasible} of {} poses feasible",
+        N[0] * N[1] * N[2]
+    );
+    let mut group = c.benchmark_group("kernel");
+    group.throughput(Throughput::Elements((N[0] * N[1] * N[2]) as u64));
+    group.bench_function(name, |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for i in 0..N[0] {
+                for j in 0..N[1] {
+                    for l in 0..N[2] {
+                        oriented.evaluate(
+                            black_box(at(0, i)),
+                            black_box(at(1, j)),
+                            black_box(at(2, l)),
+                            &opts,
+                            &mut out,
+                        );
+                        acc += out.idx.k_dir[0];
+                    }
+                }
+            }
+            black_box(acc)
+        })
+    });
+    group.finish();
+}
+
+/// IPAnema 1 (MODEL-SPATIAL §7; 8 cables, r = 2, max-stiffness, all indices) and the
+/// suspended 3T point mass on 4 cables (r = 1).
+fn spatial(c: &mut Criterion) {
+    let ipanema_anchors = [
+        [-2.0, 1.5, 2.0],
+        [2.0, 1.5, 2.0],
+        [2.0, -1.5, 2.0],
+        [-2.0, -1.5, 2.0],
+        [-2.0, 1.5, 0.0],
+        [2.0, 1.5, 0.0],
+        [2.0, -1.5, 0.0],
+        [-2.0, -1.5, 0.0],
+    ];
+    let b = [
+        [-0.06, 0.06, 0.0],
+        [0.06, 0.06, 0.0],
+        [0.06, -0.06, 0.0],
+        [-0.06, -0.06, 0.0],
+    ];
+    let ipanema_attach = [b[0], b[1], b[2], b[3], b[0], b[1], b[2], b[3]];
+    let ipanema = spatial_robot(SpatialKind::R3T3, &ipanema_anchors, &ipanema_attach);
+    spatial_bench(
+        c,
+        "spatial_ipanema1_8cable_r2_max_stiffness_all_indices",
+        &ipanema,
+        [3.0 * DEG, -4.0 * DEG, 6.0 * DEG],
+        [-1.2, -0.9, 0.6],
+        [1.2, 0.9, 1.4],
+    );
+    let top = [
+        [-2.0, -1.5, 3.0],
+        [2.0, -1.5, 3.0],
+        [2.0, 1.5, 3.0],
+        [-2.0, 1.5, 3.0],
+    ];
+    let crane = spatial_robot(SpatialKind::T3, &top, &[[0.0; 3]; 4]);
+    spatial_bench(
+        c,
+        "spatial_3t_4cable_all_indices",
+        &crane,
+        [0.0; 3],
+        [-1.5, -1.1, 0.5],
+        [1.5, 1.1, 2.5],
+    );
+}
+
+criterion_group!(benches, kernel, spatial);
 criterion_main!(benches);

@@ -139,7 +139,99 @@ pub(crate) fn distribute<const M: usize, G: CableGeometry<M>>(
         }
         return st;
     }
+    if M > 3
+        && let Some(aff) = householder::<M, G>(geo, load)
+    {
+        return solve_affine::<M, G>(geo, &aff, true, policy, out);
+    }
     distribute_general::<M, G>(geo, load, policy, out)
+}
+
+/// J of full rank with M > 3 (3R3T): τ₀ and an orthonormal N from a Householder QR of J
+/// (`J = Q [R; 0]`, `τ₀ = Q [R⁻ᵀF; 0]`, `N = Q [0; I]`), far cheaper than completing a
+/// Gram–Schmidt basis. `None` when a pivot falls to 1e-10 of its column's norm (the rank is
+/// in doubt): the rank-revealing path decides.
+fn householder<const M: usize, G: CableGeometry<M>>(geo: &G, load: &[f64]) -> Option<Affine> {
+    let n = geo.n().min(MAX_CABLES);
+    if n < M {
+        return None;
+    }
+    let mut a = [[0.0f64; M]; MAX_CABLES];
+    let mut cn = [0.0f64; M];
+    for s in 0..n {
+        for p in 0..M {
+            let v = geo.j(s, p);
+            a[s][p] = v;
+            cn[p] += v * v;
+        }
+    }
+    let mut v = [[0.0f64; MAX_CABLES]; M];
+    let mut beta = [0.0f64; M];
+    for p in 0..M {
+        let mut sig = 0.0;
+        for s in p..n {
+            sig += a[s][p] * a[s][p];
+        }
+        let norm = sig.sqrt();
+        if norm.is_nan() || norm <= 1e-10 * cn[p].sqrt() {
+            return None;
+        }
+        let alpha = if a[p][p] > 0.0 { -norm } else { norm };
+        for s in p..n {
+            v[p][s] = a[s][p];
+        }
+        v[p][p] -= alpha;
+        let vv = sig - a[p][p] * a[p][p] + v[p][p] * v[p][p];
+        beta[p] = 2.0 / vv;
+        for q in p..M {
+            let mut d = 0.0;
+            for s in p..n {
+                d += v[p][s] * a[s][q];
+            }
+            let f = beta[p] * d;
+            for s in p..n {
+                a[s][q] -= f * v[p][s];
+            }
+        }
+    }
+    // Q x = H_0 H_1 ⋯ H_{M−1} x.
+    let apply_q = |x: &mut Col| {
+        for p in (0..M).rev() {
+            let mut d = 0.0;
+            for s in p..n {
+                d += v[p][s] * x[s];
+            }
+            let f = beta[p] * d;
+            for s in p..n {
+                x[s] -= f * v[p][s];
+            }
+        }
+    };
+    // Rᵀ y = F by forward substitution.
+    let mut tau0 = [0.0f64; MAX_CABLES];
+    for p in 0..M {
+        let mut t = load[p];
+        for q in 0..p {
+            t -= a[q][p] * tau0[q];
+        }
+        tau0[p] = t / a[p][p];
+    }
+    apply_q(&mut tau0);
+    let r = n - M;
+    let mut nb = [[0.0f64; MAX_CABLES]; MAX_CABLES];
+    for (c, col) in nb.iter_mut().enumerate().take(r) {
+        col[M + c] = 1.0;
+        apply_q(col);
+    }
+    Some(Affine {
+        n,
+        r,
+        tau0,
+        nb,
+        lo: *geo.lo(),
+        hi: *geo.hi(),
+        tol: *geo.tol(),
+    })
 }
 
 /// Any n, any rank: the rank-revealing route.
@@ -255,7 +347,19 @@ fn distribute_general<const M: usize, G: CableGeometry<M>>(
             aff.nb[c][s] = best[s] * inv;
         }
     }
-    out.full_rank = rho == m;
+    solve_affine::<M, G>(geo, &aff, rho == m, policy, out)
+}
+
+/// The policy's point of the feasible set of `τ = τ₀ + N h` (interval, polygon, polytope).
+fn solve_affine<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
+    aff: &Affine,
+    full_rank: bool,
+    policy: TensionPolicy,
+    out: &mut Tensions,
+) -> Status {
+    let n = aff.n;
+    out.full_rank = full_rank;
     let ok = match aff.r {
         0 => {
             out.tau = aff.tau0;
@@ -265,8 +369,8 @@ fn distribute_general<const M: usize, G: CableGeometry<M>>(
             })
         }
         1 => solve_r1::<M, G>(geo, &aff.tau0, &aff.nb[0], policy, &mut out.tau),
-        2 => solve_r2::<M, G>(geo, &aff, policy, &mut out.tau),
-        _ => solve_polytope::<M, G>(geo, &aff, policy, &mut out.tau),
+        2 => solve_r2::<M, G>(geo, aff, policy, &mut out.tau),
+        _ => solve_polytope::<M, G>(geo, aff, policy, &mut out.tau),
     };
     if !ok {
         return Status::Infeasible;
