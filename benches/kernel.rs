@@ -170,8 +170,8 @@ fn spatial(c: &mut Criterion) {
         "spatial_ipanema1_8cable_r2_max_stiffness_all_indices",
         &ipanema,
         [3.0 * DEG, -4.0 * DEG, 6.0 * DEG],
-        [-1.2, -0.9, 0.6],
-        [1.2, 0.9, 1.4],
+        [-0.6, -0.45, 0.8],
+        [0.6, 0.45, 1.2],
     );
     let top = [
         [-2.0, -1.5, 3.0],
