@@ -520,6 +520,9 @@ fn active_of(r: &SpatialRobot, out: &SpatialPoseResult) -> (Vec<bool>, Vec<f64>)
     (active, taus)
 }
 
+/// Name, robot, pose box (low, high corner) and angle range of one FD case.
+type FdCase = (&'static str, SpatialRobot, [f64; 3], [f64; 3], f64);
+
 /// K equals −∂w/∂r of the spring-cable wrench (MODEL-SPATIAL §4) at ≥ 100 random feasible
 /// poses per robot and case, within 1e-8 of max|K|.
 #[test]
@@ -528,7 +531,7 @@ fn finite_differences_of_the_cable_wrench() {
     let s4 = suspended4();
     let f8 = frame8();
     let ip = ipanema();
-    let cases: Vec<(&str, SpatialRobot, [f64; 3], [f64; 3], f64)> = vec![
+    let cases: Vec<FdCase> = vec![
         ("3t 4-cable", s4, [-1.5, -1.0, 0.5], [1.5, 1.0, 2.5], 0.0),
         (
             "3t 4-cable, force",
