@@ -6,6 +6,7 @@
 //! jobs are read from the `job_id` column of every jobs file, so merged (compacted) part
 //! files keep working.
 pub mod compact;
+pub mod encode;
 pub mod schema;
 pub mod status;
 
@@ -194,6 +195,23 @@ pub fn write_parquet_atomic_iter(
         let _ = fs::remove_file(&tmp);
     }
     res
+}
+
+/// The bytes of a Parquet file of `batches` (all of `schema`), each row group's columns
+/// encoded in parallel on the current rayon pool; `props` gives the layout (e.g.
+/// [`encode::poses_properties`]), Snappy when None. Errors name `path`, the file the bytes
+/// are for; write them with [`write_bytes_atomic`].
+pub fn encode_parquet(
+    path: &Path,
+    schema: arrow::datatypes::SchemaRef,
+    batches: &[RecordBatch],
+    props: Option<parquet::file::properties::WriterPropertiesBuilder>,
+    metadata: &[(String, String)],
+) -> Result<Vec<u8>, LakeError> {
+    let props =
+        props.unwrap_or_else(|| WriterProperties::builder().set_compression(Compression::SNAPPY));
+    encode::encode_parallel(schema, batches, props, metadata, DEFAULT_ROW_GROUP_ROWS)
+        .map_err(pq_err(path))
 }
 
 /// Rows per row group of the files sweeps and other writers produce.

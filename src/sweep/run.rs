@@ -2,16 +2,20 @@
 //!
 //! Work inside a batch is split into (job, chunk of grid rows) items evaluated with rayon
 //! (`map_init` scratch per thread) and collected in order, so the output never depends on
-//! thread timing. A writer thread writes each finished batch (poses part, then jobs part,
-//! each atomically) while the next batch computes; at most two batches are in memory.
+//! thread timing. While batch b computes, batch b-1 is encoded to Parquet bytes on the same
+//! pool (every column on its own task), and a writer thread writes the files of earlier
+//! batches (poses part, then jobs part, each atomically); a few batches at most are in
+//! memory.
 pub use super::eval::{JobStats, PoseRows, Scratch, evaluate_map};
 
 use super::eval::{Acc, chunk_range, evaluate_rows, n_chunks};
 use super::plan::Plan;
 use super::spec::{JobParams, SpecError};
 use super::tables::{JobRow, jobs_batch, poses_batch};
+use crate::lake::encode::{PosesLayout, poses_properties};
 use crate::lake::{self, JobSet, LakeDir, LakeError, TableSchema};
 use crate::model::Oriented;
+use arrow::array::RecordBatch;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -229,12 +233,25 @@ pub struct Ready {
     pub quarantined: Vec<(PathBuf, PathBuf)>,
 }
 
-struct Written {
+/// A batch's tables, computed and not yet encoded.
+struct Computed {
     batch: u64,
-    jobs: arrow::array::RecordBatch,
-    poses: Option<Vec<PoseRows>>,
+    n_jobs: u64,
+    n_poses: u64,
+    degenerate: u64,
+    jobs: RecordBatch,
+    poses: Option<Vec<RecordBatch>>,
     meta: Vec<(String, String)>,
     poses_meta: Vec<(String, String)>,
+}
+
+/// A batch's part files as bytes, ready to be written.
+struct Encoded {
+    batch: u64,
+    n_jobs: u64,
+    n_poses: u64,
+    poses: Option<Vec<u8>>,
+    jobs: Vec<u8>,
 }
 
 fn metadata(
@@ -302,132 +319,185 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         b += shard.n;
     }
     progress.start(pending, pending * grid.points());
-    let (tx, rx) = mpsc::sync_channel::<Written>(1);
+    let want_poses = spec.poses;
+    // Evaluates batch `b`'s pending jobs `ids` into its tables (pose chunks converted to
+    // Arrow on the worker that computed them).
+    let compute = |b: u64, ids: Vec<u64>| -> Result<Computed, SweepError> {
+        let tb = Instant::now();
+        let jobs: Vec<Prepared> = ids
+            .iter()
+            .map(|&id| {
+                let params = plan.params(id);
+                let oriented = spec
+                    .robot(&params)
+                    .ok()
+                    .map(|r| r.at_phi(params.phi_deg.to_radians()));
+                Prepared {
+                    id,
+                    params,
+                    oriented,
+                }
+            })
+            .collect();
+        let degenerate = jobs.iter().filter(|j| j.oriented.is_none()).count() as u64;
+        type Part = (Acc, Option<Result<RecordBatch, arrow::error::ArrowError>>);
+        let parts: Vec<Part> = (0..jobs.len() * n_ch)
+            .into_par_iter()
+            .map_init(Scratch::default, |scratch, w| {
+                let job = &jobs[w / n_ch];
+                let rows = chunk_range(&grid, (w % n_ch) as u32);
+                let n_poses = (rows.end - rows.start) as u64 * grid.nx as u64;
+                let mut pr = want_poses.then(|| {
+                    let mut p = PoseRows::with_capacity(n_cables, n_poses as usize);
+                    p.job = job.id;
+                    p
+                });
+                let acc = match &job.oriented {
+                    Some(or) => evaluate_rows(or, &grid, &analysis, rows, scratch, pr.as_mut()),
+                    None => {
+                        if let Some(p) = pr.as_mut() {
+                            p.push_degenerate(&grid, rows);
+                        }
+                        Acc::default()
+                    }
+                };
+                progress.poses(n_poses);
+                (acc, pr.map(poses_batch))
+            })
+            .collect();
+        let mut stats = Vec::with_capacity(jobs.len());
+        for j in 0..jobs.len() {
+            let mut acc = Acc::default();
+            for p in &parts[j * n_ch..(j + 1) * n_ch] {
+                acc.merge(&p.0);
+            }
+            stats.push(acc.finish(&grid, spec.kind));
+        }
+        let rows: Vec<JobRow> = jobs
+            .iter()
+            .zip(&stats)
+            .map(|(j, s)| JobRow {
+                job_id: j.id,
+                params: &j.params,
+                stats: s,
+            })
+            .collect();
+        let jobs_rb = jobs_batch(spec.kind, &rows)?;
+        let poses = if want_poses {
+            let v: Result<Vec<RecordBatch>, _> = parts.into_iter().filter_map(|p| p.1).collect();
+            Some(v?)
+        } else {
+            None
+        };
+        let batch_poses = jobs.len() as u64 * grid.points();
+        let elapsed = tb.elapsed().as_secs_f64();
+        Ok(Computed {
+            batch: b,
+            n_jobs: jobs.len() as u64,
+            n_poses: batch_poses,
+            degenerate,
+            jobs: jobs_rb,
+            poses,
+            meta: metadata(&hash, &jobs_schema, b, shard, elapsed, batch_poses),
+            poses_meta: metadata(&hash, &poses_schema, b, shard, elapsed, batch_poses),
+        })
+    };
+    // Encodes a computed batch into the bytes of its part files (columns in parallel).
+    let encode = |c: Computed| -> Result<Encoded, SweepError> {
+        let poses = match &c.poses {
+            Some(p) => Some(lake::encode_parquet(
+                &lake.poses_part(c.batch),
+                TableSchema::poses().arrow(),
+                p,
+                Some(poses_properties(PosesLayout::CHOSEN)),
+                &c.poses_meta,
+            )?),
+            None => None,
+        };
+        let jobs = lake::encode_parquet(
+            &lake.jobs_part(c.batch),
+            TableSchema::jobs().arrow(),
+            std::slice::from_ref(&c.jobs),
+            None,
+            &c.meta,
+        )?;
+        Ok(Encoded {
+            batch: c.batch,
+            n_jobs: c.n_jobs,
+            n_poses: c.n_poses,
+            poses,
+            jobs,
+        })
+    };
+    // Batch b computes while batch b-1 is encoded (rayon::join: both on this pool, so idle
+    // workers steal column-encoding tasks) and earlier batches are written and fsynced by
+    // the writer thread (one more waits in the channel): at most two batches in memory as
+    // Arrow arrays and three as encoded bytes.
+    let (tx, rx) = mpsc::sync_channel::<Encoded>(1);
     let writer_lake = lake.clone();
     let result: Result<(), SweepError> = std::thread::scope(|s| {
         let writer = s.spawn(move || -> Result<(), SweepError> {
-            for w in rx {
-                if let Some(p) = w.poses {
-                    // Converted here, one chunk at a time, while the next batch computes.
-                    lake::write_parquet_atomic_iter(
-                        &writer_lake.poses_part(w.batch),
-                        TableSchema::poses().arrow(),
-                        p.into_iter().map(poses_batch),
-                        &w.poses_meta,
-                    )?;
+            for e in rx {
+                // The poses part first: the jobs part is the batch's commit marker.
+                if let Some(p) = &e.poses {
+                    lake::write_bytes_atomic(&writer_lake.poses_part(e.batch), p)?;
                 }
-                let path = writer_lake.jobs_part(w.batch);
-                lake::write_parquet_atomic(
-                    &path,
-                    TableSchema::jobs().arrow(),
-                    std::slice::from_ref(&w.jobs),
-                    &w.meta,
-                )?;
+                lake::write_bytes_atomic(&writer_lake.jobs_part(e.batch), &e.jobs)?;
             }
             Ok(())
         });
         let mut send_failed = false;
         let mut b = shard.k;
-        while b < plan.n_batches() {
-            let range = plan.batch_range(b);
-            out.jobs_shard += range.end - range.start;
-            let ids: Vec<u64> = range.filter(|id| !done.contains(*id)).collect();
-            let batch_n = plan.batch_range(b).count() as u64;
-            out.jobs_before += batch_n - ids.len() as u64;
-            if ids.is_empty() {
-                b += shard.n;
-                continue;
-            }
-            let tb = Instant::now();
-            let jobs: Vec<Prepared> = ids
-                .iter()
-                .map(|&id| {
-                    let params = plan.params(id);
-                    let oriented = spec
-                        .robot(&params)
-                        .ok()
-                        .map(|r| r.at_phi(params.phi_deg.to_radians()));
-                    Prepared {
-                        id,
-                        params,
-                        oriented,
-                    }
-                })
-                .collect();
-            out.degenerate += jobs.iter().filter(|j| j.oriented.is_none()).count() as u64;
-            let want_poses = spec.poses;
-            let parts: Vec<(Acc, Option<Box<PoseRows>>)> = (0..jobs.len() * n_ch)
-                .into_par_iter()
-                .map_init(Scratch::default, |scratch, w| {
-                    let job = &jobs[w / n_ch];
-                    let rows = chunk_range(&grid, (w % n_ch) as u32);
-                    let n_poses = (rows.end - rows.start) as u64 * grid.nx as u64;
-                    let mut pr = want_poses.then(|| {
-                        let mut p = Box::new(PoseRows::with_capacity(n_cables, n_poses as usize));
-                        p.job = job.id;
-                        p
-                    });
-                    let acc = match &job.oriented {
-                        Some(or) => {
-                            evaluate_rows(or, &grid, &analysis, rows, scratch, pr.as_deref_mut())
-                        }
-                        None => {
-                            if let Some(p) = pr.as_mut() {
-                                p.push_degenerate(&grid, rows);
-                            }
-                            Acc::default()
-                        }
-                    };
-                    progress.poses(n_poses);
-                    (acc, pr)
-                })
-                .collect();
-            let mut stats = Vec::with_capacity(jobs.len());
-            for j in 0..jobs.len() {
-                let mut acc = Acc::default();
-                for p in &parts[j * n_ch..(j + 1) * n_ch] {
-                    acc.merge(&p.0);
+        let mut prev: Option<Computed> = None;
+        let res = loop {
+            // The next batch with pending jobs.
+            let mut next = None;
+            while b < plan.n_batches() && next.is_none() {
+                let range = plan.batch_range(b);
+                out.jobs_shard += range.end - range.start;
+                let ids: Vec<u64> = range.clone().filter(|id| !done.contains(*id)).collect();
+                out.jobs_before += range.end - range.start - ids.len() as u64;
+                if !ids.is_empty() {
+                    next = Some((b, ids));
                 }
-                stats.push(acc.finish(&grid, spec.kind));
+                b += shard.n;
             }
-            let rows: Vec<JobRow> = jobs
-                .iter()
-                .zip(&stats)
-                .map(|(j, s)| JobRow {
-                    job_id: j.id,
-                    params: &j.params,
-                    stats: s,
-                })
-                .collect();
-            let jobs_rb = jobs_batch(spec.kind, &rows)?;
-            let poses_rb = want_poses.then(|| {
-                parts
-                    .into_iter()
-                    .filter_map(|(_, p)| p.map(|b| *b))
-                    .collect()
-            });
-            let batch_poses = jobs.len() as u64 * grid.points();
-            let elapsed = tb.elapsed().as_secs_f64();
-            let w = Written {
-                batch: b,
-                jobs: jobs_rb,
-                poses: poses_rb,
-                meta: metadata(&hash, &jobs_schema, b, shard, elapsed, batch_poses),
-                poses_meta: metadata(&hash, &poses_schema, b, shard, elapsed, batch_poses),
-            };
-            if tx.send(w).is_err() {
-                send_failed = true;
-                break;
+            if next.is_none() && prev.is_none() {
+                break Ok(());
             }
-            out.jobs_computed += jobs.len() as u64;
-            out.poses_computed += batch_poses;
-            out.batches_written += 1;
-            progress.jobs(jobs.len() as u64);
-            b += shard.n;
-        }
+            let (computed, encoded) = rayon::join(
+                || next.map(|(b, ids)| compute(b, ids)).transpose(),
+                || prev.take().map(encode).transpose(),
+            );
+            // Finished work is handed on before an error of the next batch is reported.
+            match encoded {
+                Ok(Some(e)) => {
+                    let (n_jobs, n_poses) = (e.n_jobs, e.n_poses);
+                    if tx.send(e).is_err() {
+                        send_failed = true;
+                        break Ok(());
+                    }
+                    out.jobs_computed += n_jobs;
+                    out.poses_computed += n_poses;
+                    out.batches_written += 1;
+                    progress.jobs(n_jobs);
+                }
+                Ok(None) => {}
+                Err(e) => break Err(e),
+            }
+            match computed {
+                Ok(c) => {
+                    out.degenerate += c.as_ref().map_or(0, |c| c.degenerate);
+                    prev = c;
+                }
+                Err(e) => break Err(e),
+            }
+        };
         drop(tx);
         let w = writer.join().expect("writer thread panicked");
+        // The writer's error explains a failed send; otherwise the loop's error.
         w?;
+        res?;
         if send_failed {
             return Err(SweepError::Refused(
                 "the writer stopped unexpectedly".into(),

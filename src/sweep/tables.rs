@@ -4,10 +4,11 @@ use super::spec::JobParams;
 use crate::lake::TableSchema;
 use crate::model::Kind;
 use arrow::array::{
-    ArrayRef, Float64Array, Float64Builder, ListBuilder, RecordBatch, StringArray, UInt32Array,
-    UInt64Array,
+    ArrayRef, Float64Array, Float64Builder, ListArray, ListBuilder, RecordBatch, StringArray,
+    UInt32Array, UInt64Array,
 };
-use arrow::buffer::{NullBuffer, ScalarBuffer};
+use arrow::buffer::{BooleanBuffer, NullBuffer, OffsetBuffer, ScalarBuffer};
+use arrow::datatypes::{DataType, Field};
 use std::sync::Arc;
 
 fn opt(v: f64) -> Option<f64> {
@@ -95,8 +96,7 @@ pub fn jobs_batch(kind: Kind, rows: &[JobRow]) -> Result<RecordBatch, arrow::err
 
 /// A nullable Float64 column from values (NaN = null), without copying the values.
 fn nullable_vec(v: Vec<f64>) -> ArrayRef {
-    let valid: Vec<bool> = v.iter().map(|x| !x.is_nan()).collect();
-    let nulls = NullBuffer::from(valid);
+    let nulls = NullBuffer::new(BooleanBuffer::collect_bool(v.len(), |i| !v[i].is_nan()));
     let nulls = (nulls.null_count() > 0).then_some(nulls);
     Arc::new(Float64Array::new(ScalarBuffer::from(v), nulls))
 }
@@ -118,17 +118,17 @@ pub fn poses_batch(rows: PoseRows) -> Result<RecordBatch, arrow::error::ArrowErr
     for v in rows.vals {
         cols.push(nullable_vec(v));
     }
-    let mut b = ListBuilder::with_capacity(Float64Builder::with_capacity(rows.tau.len()), len);
-    for (i, ok) in rows.tau_valid.iter().enumerate() {
-        if *ok {
-            for t in &rows.tau[i * n..(i + 1) * n] {
-                b.values().append_option(opt(*t));
-            }
-            b.append(true);
-        } else {
-            b.append(false);
-        }
-    }
-    cols.push(Arc::new(b.finish()));
+    // Every row holds n tensions (NaN for infeasible rows, whose list is null): the list
+    // is the tau vector itself with fixed offsets, no copy.
+    let valid = NullBuffer::from(rows.tau_valid);
+    let valid = (valid.null_count() > 0).then_some(valid);
+    let offsets = OffsetBuffer::from_lengths(std::iter::repeat_n(n, len));
+    let item = Arc::new(Field::new_list_field(DataType::Float64, true));
+    cols.push(Arc::new(ListArray::try_new(
+        item,
+        offsets,
+        nullable_vec(rows.tau),
+        valid,
+    )?));
     RecordBatch::try_new(TableSchema::poses().arrow(), cols)
 }
