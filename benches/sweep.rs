@@ -4,14 +4,25 @@
 //! * `sweep/kernel_only`: `evaluate_map` of every job in parallel (rayon), nothing written;
 //! * `sweep/end_to_end`: `cdpr sweep`'s engine (plan, parallel batches, Parquet writer)
 //!   into a temp lake, jobs table only;
-//! * `sweep/end_to_end_poses`: the same with the poses table written.
+//! * `sweep/end_to_end_poses`: the same with the poses table written;
+//! * `poses_writer/*`: one W1 batch (3 jobs of 201 x 201 poses, `../shared/bench/w1.toml`)
+//!   of poses rows encoded to Parquet bytes in memory, per layout: `chosen` (what sweeps
+//!   write: dictionary for ids, grid and status, plain floats, Snappy), `bss_snappy`
+//!   (byte-stream-split floats), `plain_uncompressed`, `dict_everywhere` (parquet's default
+//!   with Snappy, i.e. what sweeps wrote before) on all threads, and `before_serial` (the
+//!   previous writer: one ArrowWriter on one thread, dictionary everywhere). Each variant
+//!   prints its bytes per pose once.
 //!
 //! The issue's target: end_to_end >= 80 % of kernel_only. For the full-size run
 //! (1.16e8 poses) use `target/release/cdpr sweep sweeps/bench-1e8.toml --out /tmp/cdpr-bench
 //! --overwrite`, whose summary prints poses/s.
+use cdpr::lake::TableSchema;
+use cdpr::lake::encode::{PosesLayout, encode_parallel, poses_properties};
 use cdpr::sweep::run::{self, Mode, NoProgress, RunConfig, Shard};
-use cdpr::sweep::{Plan, Scratch, Spec, evaluate_map};
+use cdpr::sweep::tables::poses_batch;
+use cdpr::sweep::{Plan, PoseRows, Scratch, Spec, evaluate_map};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use parquet::basic::{Compression, Encoding};
 use rayon::prelude::*;
 use std::hint::black_box;
 use std::path::Path;
@@ -94,5 +105,111 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// W1's spec (../shared/bench/w1.toml) with the poses table: 3 jobs per batch.
+const W1: &str = r#"
+name = "w1"
+poses = true
+[robot]
+kind = "2t"
+mass = 2.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = { start = 0, stop = 45, step = 5 }
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = { start = 120, stop = 165, step = 5 }
+[[cables]]
+anchor = [0.2588, -0.9659]
+[grid]
+x = { start = -2.0, stop = 2.0, step = 0.02 }
+y = { start = -2.0, stop = 2.0, step = 0.02 }
+"#;
+
+/// The poses rows of W1's first batch, one record batch per job.
+fn w1_batch() -> Vec<arrow::array::RecordBatch> {
+    let spec = Spec::from_str_at(W1, Path::new("w1.toml")).unwrap();
+    let plan = Plan::new(&spec).unwrap();
+    let mut scratch = Scratch::default();
+    plan.batch_range(0)
+        .map(|id| {
+            let p = plan.params(id);
+            let robot = spec.robot(&p).unwrap();
+            let mut rows = PoseRows::with_capacity(robot.n_cables(), spec.grid.points() as usize);
+            rows.job = id;
+            evaluate_map(
+                &robot,
+                p.phi_deg.to_radians(),
+                &spec.grid,
+                &spec.analysis,
+                &mut scratch,
+                Some(&mut rows),
+            );
+            poses_batch(rows).unwrap()
+        })
+        .collect()
+}
+
+fn poses_writer(c: &mut Criterion) {
+    let batches = w1_batch();
+    let schema = TableSchema::poses().arrow();
+    let n: usize = batches.iter().map(|b| b.num_rows()).sum();
+    let mut g = c.benchmark_group("poses_writer");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(n as u64));
+    let variants = [
+        ("chosen", PosesLayout::CHOSEN),
+        (
+            "bss_snappy",
+            PosesLayout {
+                floats: Encoding::BYTE_STREAM_SPLIT,
+                ..PosesLayout::CHOSEN
+            },
+        ),
+        (
+            "plain_uncompressed",
+            PosesLayout {
+                compression: Compression::UNCOMPRESSED,
+                ..PosesLayout::CHOSEN
+            },
+        ),
+        ("dict_everywhere", PosesLayout::DEFAULT),
+    ];
+    let encode = |l: PosesLayout| {
+        encode_parallel(schema.clone(), &batches, poses_properties(l), &[], 1 << 20).unwrap()
+    };
+    for (name, layout) in variants {
+        let bytes = encode(layout).len();
+        eprintln!(
+            "poses_writer/{name}: {bytes} bytes, {:.1} bytes/pose",
+            bytes as f64 / n as f64
+        );
+        g.bench_function(name, |b| b.iter(|| black_box(encode(layout).len())));
+    }
+    let serial = || {
+        let props = parquet::file::properties::WriterProperties::builder()
+            .set_compression(Compression::SNAPPY)
+            .build();
+        let mut w =
+            parquet::arrow::ArrowWriter::try_new(Vec::new(), schema.clone(), Some(props)).unwrap();
+        for b in &batches {
+            w.write(b).unwrap();
+        }
+        w.into_inner().unwrap()
+    };
+    let bytes = serial().len();
+    eprintln!(
+        "poses_writer/before_serial: {bytes} bytes, {:.1} bytes/pose",
+        bytes as f64 / n as f64
+    );
+    g.bench_function("before_serial", |b| b.iter(|| black_box(serial().len())));
+    g.finish();
+}
+
+criterion_group!(benches, bench, poses_writer);
 criterion_main!(benches);
