@@ -233,13 +233,16 @@ pub struct Ready {
     pub quarantined: Vec<(PathBuf, PathBuf)>,
 }
 
+/// Jobs-table rows per record batch (fixed, so the file does not depend on threads).
+const JOBS_SLICE: usize = 1024;
+
 /// A batch's tables, computed and not yet encoded.
 struct Computed {
     batch: u64,
     n_jobs: u64,
     n_poses: u64,
     degenerate: u64,
-    jobs: RecordBatch,
+    jobs: Vec<RecordBatch>,
     poses: Option<Vec<RecordBatch>>,
     meta: Vec<(String, String)>,
     poses_meta: Vec<(String, String)>,
@@ -324,8 +327,9 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
     // Arrow on the worker that computed them).
     let compute = |b: u64, ids: Vec<u64>| -> Result<Computed, SweepError> {
         let tb = Instant::now();
+        // Robots are built in parallel: with small grids this is a large part of a job.
         let jobs: Vec<Prepared> = ids
-            .iter()
+            .par_iter()
             .map(|&id| {
                 let params = plan.params(id);
                 let oriented = spec
@@ -382,7 +386,11 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                 stats: s,
             })
             .collect();
-        let jobs_rb = jobs_batch(spec.kind, &rows)?;
+        // The jobs table in fixed slices of rows, built in parallel (one record batch each).
+        let jobs_rb = rows
+            .par_chunks(JOBS_SLICE)
+            .map(|r| jobs_batch(spec.kind, r))
+            .collect::<Result<Vec<_>, _>>()?;
         let poses = if want_poses {
             let v: Result<Vec<RecordBatch>, _> = parts.into_iter().filter_map(|p| p.1).collect();
             Some(v?)
@@ -417,7 +425,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         let jobs = lake::encode_parquet(
             &lake.jobs_part(c.batch),
             TableSchema::jobs().arrow(),
-            std::slice::from_ref(&c.jobs),
+            &c.jobs,
             None,
             &c.meta,
         )?;
