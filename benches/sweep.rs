@@ -108,7 +108,6 @@ fn bench(c: &mut Criterion) {
 /// W1's spec (../shared/bench/w1.toml) with the poses table: 3 jobs per batch.
 const W1: &str = r#"
 name = "w1"
-poses = true
 [robot]
 kind = "2t"
 mass = 2.0
@@ -129,6 +128,8 @@ anchor = [0.2588, -0.9659]
 [grid]
 x = { start = -2.0, stop = 2.0, step = 0.02 }
 y = { start = -2.0, stop = 2.0, step = 0.02 }
+[output]
+poses = true
 "#;
 
 /// The poses rows of W1's first batch, one record batch per job.
