@@ -1,34 +1,14 @@
 //! The lake a sweep writes: polars readback against direct model evaluation, the schema
 //! files, the anchor-triangle area, and a DuckDB cross-check.
 mod sweep_common;
-use cdpr::model::{Cable, CableDef, Failure, Kind, Options, Robot, RobotDef, Status};
+use cdpr::model::{Failure, Options, Status};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use polars::prelude::*;
 use sweep_common::*;
 
 /// Direct model evaluation of one rect job: (feasible, map count, max kx, mean kx, max kappa).
 fn direct(at: f64, fx: f64, failure: Failure) -> (u64, u64, f64, f64, f64) {
-    let anchors = [
-        [-1.0, -0.75],
-        [1.0, -0.75],
-        [1.0, 0.75],
-        [-1.0, -0.75 + 1.5 * at],
-    ];
-    let def = RobotDef {
-        kind: Kind::T2,
-        cables: anchors
-            .iter()
-            .map(|a| CableDef {
-                anchor: *a,
-                attach: [0.0, 0.0],
-                cable: Cable::from_diameter(57.3e9, 0.0015, 0.3, 5.0, 500.0),
-            })
-            .collect(),
-        mass: 2.0,
-        g: 9.81,
-        wrench: [fx, 0.0, 0.0],
-    };
-    let robot = Robot::new(&def).unwrap().with_failure(failure).unwrap();
+    let robot = rect_robot(at, fx, failure);
     let (mut feas, mut map, mut max_kx, mut sum_kx, mut max_kappa) =
         (0, 0, f64::MIN, 0.0, f64::MIN);
     for iy in 0..15 {

@@ -4,7 +4,7 @@
 mod sweep_common;
 use arrow::array::{Array, AsArray, RecordBatch};
 use arrow::datatypes::{Float64Type, UInt32Type, UInt64Type};
-use cdpr::model::{Cable, CableDef, Failure, Kind, Options, Robot, RobotDef};
+use cdpr::model::{Failure, Options, Robot};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::basic::Encoding;
 use parquet::file::reader::{FileReader, SerializedFileReader};
@@ -92,27 +92,7 @@ fn robot(j: usize) -> Robot {
     let at = [0.25, 0.5, 0.75][j / 4];
     let fx = [0.0, 5.0][(j / 2) % 2];
     let failure = [Failure::None, Failure::Cable(1)][j % 2];
-    let anchors = [
-        [-1.0, -0.75],
-        [1.0, -0.75],
-        [1.0, 0.75],
-        [-1.0, -0.75 + 1.5 * at],
-    ];
-    let def = RobotDef {
-        kind: Kind::T2,
-        cables: anchors
-            .iter()
-            .map(|a| CableDef {
-                anchor: *a,
-                attach: [0.0, 0.0],
-                cable: Cable::from_diameter(57.3e9, 0.0015, 0.3, 5.0, 500.0),
-            })
-            .collect(),
-        mass: 2.0,
-        g: 9.81,
-        wrench: [fx, 0.0, 0.0],
-    };
-    Robot::new(&def).unwrap().with_failure(failure).unwrap()
+    rect_robot(at, fx, failure)
 }
 
 /// Relative agreement to 1e-12 (a lane kernel may round differently from the scalar one),

@@ -91,6 +91,33 @@ pub fn files(dir: &Path) -> Vec<PathBuf> {
     v
 }
 
+/// The robot of one RECT_2T job, built directly with the model (not from the spec): rail
+/// coordinate `at` of cable 4, wrench `fx`, `failure`.
+pub fn rect_robot(at: f64, fx: f64, failure: cdpr::model::Failure) -> cdpr::model::Robot {
+    use cdpr::model::{Cable, CableDef, Kind, Robot, RobotDef};
+    let anchors = [
+        [-1.0, -0.75],
+        [1.0, -0.75],
+        [1.0, 0.75],
+        [-1.0, -0.75 + 1.5 * at],
+    ];
+    let def = RobotDef {
+        kind: Kind::T2,
+        cables: anchors
+            .iter()
+            .map(|a| CableDef {
+                anchor: *a,
+                attach: [0.0, 0.0],
+                cable: Cable::from_diameter(57.3e9, 0.0015, 0.3, 5.0, 500.0),
+            })
+            .collect(),
+        mass: 2.0,
+        g: 9.81,
+        wrench: [fx, 0.0, 0.0],
+    };
+    Robot::new(&def).unwrap().with_failure(failure).unwrap()
+}
+
 /// A 2T robot on the thesis rectangle with cable 4 on the left rail, swept.
 pub const RECT_2T: &str = r#"
 name = "rect"
