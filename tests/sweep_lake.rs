@@ -1,37 +1,14 @@
 //! The lake a sweep writes: polars readback against direct model evaluation, the schema
 //! files, the anchor-triangle area, and a DuckDB cross-check.
 mod common;
-use cdpr::model::{Cable, CableDef, Failure, Kind, Options, Robot, RobotDef, Status};
+use cdpr::model::{Failure, Options, Status};
 use common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use polars::prelude::*;
 
 /// Direct model evaluation of one rect job: (feasible, map count, max kx, mean kx, max kappa).
 fn direct(at: f64, fx: f64, failure: Failure) -> (u64, u64, f64, f64, f64) {
-    let mut anchors = common::robots::RECT;
-    // Cable 4 on the left side's rail, at the fraction `at` from the bottom.
-    anchors[3] = [-1.0, -0.75 + 1.5 * at];
-    let def = RobotDef {
-        kind: Kind::T2,
-        cables: anchors
-            .iter()
-            .map(|a| CableDef {
-                anchor: *a,
-                attach: [0.0, 0.0],
-                cable: Cable::from_diameter(
-                    common::robots::E,
-                    common::robots::DIAMETER,
-                    common::robots::LC,
-                    common::robots::TAU_MIN,
-                    common::robots::TAU_MAX,
-                ),
-            })
-            .collect(),
-        mass: 2.0,
-        g: 9.81,
-        wrench: [fx, 0.0, 0.0],
-    };
-    let robot = Robot::new(&def).unwrap().with_failure(failure).unwrap();
+    let robot = rect_robot(at, fx, failure);
     let (mut feas, mut map, mut max_kx, mut sum_kx, mut max_kappa) =
         (0, 0, f64::MIN, 0.0, f64::MIN);
     for iy in 0..15 {

@@ -334,3 +334,34 @@ pub fn rect_2t_batches(
         &format!("poses = {poses}\nbatch_jobs = {batch_jobs}"),
     )
 }
+
+/// The robot of one `rect_2t()` job, built directly with the model (not from the spec):
+/// cable 4 on the left side's rail at the fraction `at` from the bottom, wrench `fx`,
+/// `failure`.
+pub fn rect_robot(at: f64, fx: f64, failure: cdpr::model::Failure) -> cdpr::model::Robot {
+    use cdpr::model::{Cable, CableDef, Kind, Robot, RobotDef};
+    let mut anchors = robots::RECT;
+    anchors[3] = [-1.0, -0.75 + 1.5 * at];
+    let cable = Cable::from_diameter(
+        robots::E,
+        robots::DIAMETER,
+        robots::LC,
+        robots::TAU_MIN,
+        robots::TAU_MAX,
+    );
+    let def = RobotDef {
+        kind: Kind::T2,
+        cables: anchors
+            .iter()
+            .map(|a| CableDef {
+                anchor: *a,
+                attach: [0.0, 0.0],
+                cable,
+            })
+            .collect(),
+        mass: robots::MASS,
+        g: 9.81,
+        wrench: [fx, 0.0, 0.0],
+    };
+    Robot::new(&def).unwrap().with_failure(failure).unwrap()
+}
