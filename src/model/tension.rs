@@ -54,6 +54,11 @@ pub(crate) struct Tensions {
 /// Largest polygon the r = 2 clipper can hold: a box clipped by 2n half-planes.
 const MAX_POLY: usize = 2 * MAX_CABLES + 4;
 
+/// Largest polygon of the four-cable 2T fast path: a box clipped by four half-planes.
+const FAST_POLY: usize = 8;
+
+const IDENTITY2: [[f64; 2]; 2] = [[1.0, 0.0], [0.0, 1.0]];
+
 /// Null-space coordinates: `τ_s = τ₀_s + Σ_c nb[c][s] h_c`.
 pub(crate) struct Affine {
     pub(crate) n: usize,
@@ -83,6 +88,10 @@ pub(crate) trait CableGeometry<const M: usize> {
     fn trace_weight(&self, s: usize) -> f64;
     /// The objective for `τ = τ₀ + N h`.
     fn objective(&self, aff: &Affine) -> Self::Objective;
+    /// The planar geometry, for the four-cable 2T fast path.
+    fn planar(&self) -> Option<&Geometry> {
+        None
+    }
 }
 
 /// The max-stiffness objective (monotone in the stiffness-ellipse area or ellipsoid
@@ -131,6 +140,18 @@ pub(crate) fn distribute<const M: usize, G: CableGeometry<M>>(
     if M <= 3
         && n == M + 1
         && let Some(st) = fast_r1::<M, G>(geo, load, policy, out)
+    {
+        if st == Status::Feasible {
+            for s in 0..n {
+                out.tau[s] = out.tau[s].clamp(geo.lo()[s], geo.hi()[s]);
+            }
+        }
+        return st;
+    }
+    if M == 2
+        && n == 4
+        && let Some(g) = geo.planar()
+        && let Some(st) = fast_r2(g, load, policy, out)
     {
         if st == Status::Feasible {
             for s in 0..n {
@@ -313,6 +334,10 @@ impl<const M: usize> CableGeometry<M> for Geometry {
     fn objective(&self, aff: &Affine) -> AffineK {
         AffineK::new(self, aff)
     }
+    #[inline]
+    fn planar(&self) -> Option<&Geometry> {
+        Some(self)
+    }
 }
 
 /// r = 1: the feasible interval of h for `τ = τ_p + h v` (any particular solution τ_p and
@@ -478,17 +503,141 @@ fn fast_r1<const M: usize, G: CableGeometry<M>>(
     Some(Status::Feasible)
 }
 
-/// Convex polygon in the (h₁, h₂) plane.
+/// The four-cable 2T robot (n = 4, M = 2, r = 2) with J of full rank, without
+/// orthogonalisation: τ₀ from the 2×2 normal equations, and the null space
+/// parametrised by the tensions of two cables a, b, `h = (τ_a − τ₀_a, τ_b − τ₀_b)`, so
+/// that their bounds make the starting box and only the other two cables c, d clip it
+/// (the pair c, d whose directions are the most independent). The feasible polygon,
+/// its area centroid and the maximum of det K over it are affine-invariant, so they
+/// are the same points of τ-space as with an orthonormal basis; min-norm minimises
+/// `‖τ − τ₀‖² = hᵀ NᵀN h`. Min-norm exits early when τ₀ itself is feasible. `None`
+/// hands over to the general path (J close to losing rank).
+fn fast_r2(
+    geo: &Geometry,
+    load: &[f64],
+    policy: TensionPolicy,
+    out: &mut Tensions,
+) -> Option<Status> {
+    let u: [[f64; 2]; 4] = std::array::from_fn(|s| [geo.j[s][0], geo.j[s][1]]);
+    let mut a = [[0.0f64; 3]; 3];
+    for us in &u {
+        a[0][0] += us[0] * us[0];
+        a[0][1] += us[0] * us[1];
+        a[1][1] += us[1] * us[1];
+    }
+    a[1][0] = a[0][1];
+    let w = solve_normal(&a, &[load[0], load[1], 0.0], 2)?;
+    let mut tau0 = [0.0f64; 4];
+    for s in 0..4 {
+        tau0[s] = u[s][0] * w[0] + u[s][1] * w[1];
+    }
+    let (lo, hi, tol) = (&geo.lo, &geo.hi, &geo.tol);
+    out.full_rank = true;
+    let feasible0 = (0..4).all(|s| tau0[s] >= lo[s] - tol[s][0] && tau0[s] <= hi[s] + tol[s][1]);
+    if policy == TensionPolicy::MinNorm && feasible0 {
+        out.tau[..4].copy_from_slice(&tau0);
+        return Some(Status::Feasible);
+    }
+    // (a, b, c, d): the box cables a < b and the clipping cables c < d.
+    const SPLITS: [[usize; 4]; 6] = [
+        [0, 1, 2, 3],
+        [2, 3, 0, 1],
+        [0, 2, 1, 3],
+        [1, 3, 0, 2],
+        [0, 3, 1, 2],
+        [1, 2, 0, 3],
+    ];
+    let cr = |p: usize, q: usize| u[p][0] * u[q][1] - u[p][1] * u[q][0];
+    let (mut best, mut best_det) = (0, 0.0f64);
+    for (i, sp) in SPLITS.iter().enumerate() {
+        let d = cr(sp[2], sp[3]);
+        if d.abs() > best_det.abs() {
+            best = i;
+            best_det = d;
+        }
+    }
+    // Unit directions: |det| is the sine of the angle between cables c and d.
+    if best_det.abs() <= 1e-8 {
+        return None;
+    }
+    let [ia, ib, ic, id] = SPLITS[best];
+    // Null vectors: τ_a (or τ_b) += 1 balanced by τ_c u_c + τ_d u_d = −u_a (or −u_b).
+    let inv = 1.0 / best_det;
+    let mut nb = [[0.0f64; 2]; 4];
+    nb[ia] = [1.0, 0.0];
+    nb[ib] = [0.0, 1.0];
+    nb[ic] = [-cr(ia, id) * inv, -cr(ib, id) * inv];
+    nb[id] = [-cr(ic, ia) * inv, -cr(ic, ib) * inv];
+    let (x0, x1) = (
+        lo[ia] - tol[ia][0] - tau0[ia],
+        hi[ia] + tol[ia][1] - tau0[ia],
+    );
+    let (y0, y1) = (
+        lo[ib] - tol[ib][0] - tau0[ib],
+        hi[ib] + tol[ib][1] - tau0[ib],
+    );
+    let mut poly = Polygon::<FAST_POLY> {
+        v: [[0.0; 2]; FAST_POLY],
+        len: 4,
+    };
+    poly.v[..4].copy_from_slice(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]);
+    for s in [ic, id] {
+        poly.clip(nb[s], hi[s] - tau0[s], tol[s][1]);
+        poly.clip([-nb[s][0], -nb[s][1]], tau0[s] - lo[s], tol[s][0]);
+        if poly.len == 0 {
+            return Some(Status::Infeasible);
+        }
+    }
+    let h = match policy {
+        TensionPolicy::Centroid => poly.centroid(),
+        TensionPolicy::MinNorm => {
+            let mut gm = IDENTITY2;
+            for s in [ic, id] {
+                gm[0][0] += nb[s][0] * nb[s][0];
+                gm[0][1] += nb[s][0] * nb[s][1];
+                gm[1][1] += nb[s][1] * nb[s][1];
+            }
+            gm[1][0] = gm[0][1];
+            min_norm_point(&poly, &gm)
+        }
+        TensionPolicy::MaxStiffness => {
+            // K(h) = K₀ + h₁K₁ + h₂K₂ with T_s = g gᵀ/l the per-unit-tension matrix.
+            let mut k = [[[0.0f64; 3]; 3]; 3];
+            for s in 0..4 {
+                let (us, g, il, kq) = (&u[s], &geo.gr[s], geo.il[s], geo.k[s]);
+                let t = [g[0] * g[0] * il, g[0] * g[1] * il, g[1] * g[1] * il];
+                let e = [us[0] * us[0], us[0] * us[1], us[1] * us[1]];
+                let cf = [tau0[s], nb[s][0], nb[s][1]];
+                for (c, kc) in k.iter_mut().enumerate() {
+                    let stiff = if c == 0 { kq } else { 0.0 };
+                    kc[0][0] += stiff * e[0] + cf[c] * t[0];
+                    kc[0][1] += stiff * e[1] + cf[c] * t[1];
+                    kc[1][1] += stiff * e[2] + cf[c] * t[2];
+                }
+            }
+            for kc in k.iter_mut() {
+                kc[1][0] = kc[0][1];
+            }
+            max_quadratic([&k[0], &k[1], &k[2]], &poly)
+        }
+    };
+    for s in 0..4 {
+        out.tau[s] = tau0[s] + nb[s][0] * h[0] + nb[s][1] * h[1];
+    }
+    Some(Status::Feasible)
+}
+
+/// Convex polygon in the (h₁, h₂) plane, at most P vertices.
 #[derive(Clone, Copy)]
-pub(crate) struct Polygon {
-    pub(crate) v: [[f64; 2]; MAX_POLY],
+pub(crate) struct Polygon<const P: usize = MAX_POLY> {
+    pub(crate) v: [[f64; 2]; P],
     pub(crate) len: usize,
 }
 
-impl Polygon {
+impl<const P: usize> Polygon<P> {
     /// Keeps the part with `a·h ≤ c` (Sutherland–Hodgman, one edge).
     fn clip(&mut self, a: [f64; 2], c: f64, eps: f64) {
-        let mut out = [[0.0f64; 2]; MAX_POLY];
+        let mut out = [[0.0f64; 2]; P];
         let mut k = 0;
         for i in 0..self.len {
             let p = self.v[i];
@@ -497,11 +646,11 @@ impl Polygon {
             let fq = a[0] * qv[0] + a[1] * qv[1] - c;
             let pin = fp <= eps;
             let qin = fq <= eps;
-            if pin && k < MAX_POLY {
+            if pin && k < P {
                 out[k] = p;
                 k += 1;
             }
-            if pin != qin && k < MAX_POLY {
+            if pin != qin && k < P {
                 let t = fp / (fp - fq);
                 out[k] = [p[0] + t * (qv[0] - p[0]), p[1] + t * (qv[1] - p[1])];
                 k += 1;
@@ -614,7 +763,7 @@ impl Objective for AffineK {
     }
     fn argmax_polygon(&self, poly: &Polygon) -> [f64; 2] {
         if self.m == 2 {
-            max_quadratic(self, poly)
+            max_quadratic([&self.k[0], &self.k[1], &self.k[2]], poly)
         } else {
             max_numeric(|h| self.objective(&h, 2), poly)
         }
@@ -669,31 +818,41 @@ fn solve_r2<const M: usize, G: CableGeometry<M>>(
     }
     let h = match policy {
         TensionPolicy::Centroid => poly.centroid(),
-        TensionPolicy::MinNorm => min_norm_point(&poly),
+        TensionPolicy::MinNorm => min_norm_point(&poly, &IDENTITY2),
         TensionPolicy::MaxStiffness => geo.objective(aff).argmax_polygon(&poly),
     };
     aff.tau_at(&h, tau);
     true
 }
 
-fn min_norm_point(poly: &Polygon) -> [f64; 2] {
+/// The point of the polygon nearest to h = 0 in the metric `‖h‖²_G = hᵀ G h`
+/// (G = I for an orthonormal null-space basis, `NᵀN` otherwise).
+fn min_norm_point<const P: usize>(poly: &Polygon<P>, gm: &[[f64; 2]; 2]) -> [f64; 2] {
     if poly.len >= 3 && poly.contains([0.0, 0.0], 0.0) {
         return [0.0, 0.0];
     }
+    let gx = |a: [f64; 2]| {
+        [
+            gm[0][0] * a[0] + gm[0][1] * a[1],
+            gm[1][0] * a[0] + gm[1][1] * a[1],
+        ]
+    };
     let mut best = poly.v[0];
     let mut best_d = f64::INFINITY;
     for i in 0..poly.len {
         let p = poly.v[i];
         let qv = poly.v[(i + 1) % poly.len];
         let d = [qv[0] - p[0], qv[1] - p[1]];
-        let dd = d[0] * d[0] + d[1] * d[1];
+        let gd = gx(d);
+        let dd = d[0] * gd[0] + d[1] * gd[1];
         let t = if dd > 0.0 {
-            (-(p[0] * d[0] + p[1] * d[1]) / dd).clamp(0.0, 1.0)
+            (-(p[0] * gd[0] + p[1] * gd[1]) / dd).clamp(0.0, 1.0)
         } else {
             0.0
         };
         let c = [p[0] + t * d[0], p[1] + t * d[1]];
-        let n2 = c[0] * c[0] + c[1] * c[1];
+        let gc = gx(c);
+        let n2 = c[0] * gc[0] + c[1] * gc[1];
         if n2 < best_d {
             best_d = n2;
             best = c;
@@ -704,14 +863,25 @@ fn min_norm_point(poly: &Polygon) -> [f64; 2] {
 
 /// Exact maximum of the quadratic det K(h) (2T) over the polygon: vertices, the
 /// stationary point of each edge, and the interior stationary point.
-fn max_quadratic(ak: &AffineK, poly: &Polygon) -> [f64; 2] {
-    let f = |h: [f64; 2]| ak.objective(&h, 2);
+fn max_quadratic<const P: usize>(k: [&[[f64; 3]; 3]; 3], poly: &Polygon<P>) -> [f64; 2] {
+    // det K(h) for K(h) = K₀ + h₁K₁ + h₂K₂ (the arithmetic of `AffineK::objective`).
+    let f = |h: [f64; 2]| {
+        let mut kk = *k[0];
+        for c in 0..2 {
+            for p in 0..2 {
+                for qq in 0..2 {
+                    kk[p][qq] += h[c] * k[c + 1][p][qq];
+                }
+            }
+        }
+        objective_of(2, &kk)
+    };
     // q(h) = c0 + g·h + ½ hᵀ H h, recovered exactly from the matrix coefficients.
     let det = |a: &[[f64; 3]; 3]| a[0][0] * a[1][1] - a[0][1] * a[0][1];
     let mixed = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| {
         a[0][0] * b[1][1] + a[1][1] * b[0][0] - 2.0 * a[0][1] * b[0][1]
     };
-    let (k0, k1, k2) = (&ak.k[0], &ak.k[1], &ak.k[2]);
+    let [k0, k1, k2] = k;
     let g = [mixed(k0, k1), mixed(k0, k2)];
     let hess = [
         [2.0 * det(k1), mixed(k1, k2)],
@@ -1048,5 +1218,88 @@ mod tests {
             }
         }
         assert!(compared > 300, "{compared}");
+    }
+
+    /// The W5 robot (MODEL §8 rectangle, anchor 4 at fraction `at` of the left rail).
+    fn w5_robot(at: f64, wrench: [f64; 3]) -> Robot {
+        let anchors = [
+            [-1.0, -0.75],
+            [1.0, -0.75],
+            [1.0, 0.75],
+            [-1.0, -0.75 + 1.5 * at],
+        ];
+        Robot::new(&RobotDef {
+            kind: Kind::T2,
+            cables: anchors
+                .iter()
+                .map(|a| CableDef {
+                    anchor: *a,
+                    attach: [0.0; 2],
+                    cable: Cable::thesis(),
+                })
+                .collect(),
+            mass: 2.0,
+            g: 9.81,
+            wrench,
+        })
+        .unwrap()
+    }
+
+    /// The four-cable 2T fast path (box of two cables' bounds clipped by the other two)
+    /// gives the general path's status and tensions, to 1e-9 of the largest tension, at
+    /// every pose of W5-like grids (the W5 grid at a coarser step, bounds included), for
+    /// every policy and several anchor positions and external wrenches.
+    #[test]
+    fn fast_r2_matches_general_path() {
+        let mut counts = [[0usize; 4]; 3];
+        let policies = [
+            TensionPolicy::MaxStiffness,
+            TensionPolicy::MinNorm,
+            TensionPolicy::Centroid,
+        ];
+        for (at, wrench) in [
+            (0.5, [0.0; 3]),
+            (0.62, [0.0; 3]),
+            (0.75, [3.0, -4.0, 0.0]),
+            (0.885, [0.0; 3]),
+            (0.995, [-20.0, 10.0, 0.0]),
+        ] {
+            let robot = w5_robot(at, wrench);
+            let o = robot.at_phi(0.0);
+            let load = robot.load();
+            for (pi, &policy) in policies.iter().enumerate() {
+                for i in 0..=100 {
+                    for j in 0..=75 {
+                        let (x, y) = (-1.0 + 0.02 * i as f64, -0.75 + 0.02 * j as f64);
+                        let geo = crate::model::eval::tests_support::geometry(&o, x, y);
+                        if geo.l[..4].iter().any(|&l| l <= 0.0) {
+                            continue;
+                        }
+                        let (mut a, mut b) = (Tensions::default(), Tensions::default());
+                        let sa = distribute::<2, _>(&geo, &load, policy, &mut a);
+                        let sb = distribute_general::<2, _>(&geo, &load, policy, &mut b);
+                        assert_eq!(sa, sb, "{policy:?} status at ({x}, {y}), at = {at}");
+                        counts[pi][sa as usize] += 1;
+                        if sa == Status::Feasible {
+                            let scale = b.tau[..4].iter().fold(0.0f64, |m, t| m.max(t.abs()));
+                            for s in 0..4 {
+                                assert!(
+                                    (a.tau[s] - b.tau[s]).abs() <= 1e-9 * scale,
+                                    "{policy:?} tau[{s}] at ({x}, {y}), at = {at}: {} vs {} \
+                                     (tolerance 1e-9 of {scale})",
+                                    a.tau[s],
+                                    b.tau[s]
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // Both outcomes are exercised for every policy.
+        for c in counts {
+            assert!(c[Status::Feasible as usize] > 10_000, "{counts:?}");
+            assert!(c[Status::Infeasible as usize] > 100, "{counts:?}");
+        }
     }
 }
