@@ -635,15 +635,25 @@ pub(crate) struct Polygon<const P: usize = MAX_POLY> {
 }
 
 impl<const P: usize> Polygon<P> {
+    /// The vertex after vertex i (wrapping; no integer division).
+    #[inline]
+    fn next(&self, i: usize) -> usize {
+        if i + 1 == self.len { 0 } else { i + 1 }
+    }
+
     /// Keeps the part with `a·h ≤ c` (Sutherland–Hodgman, one edge).
     fn clip(&mut self, a: [f64; 2], c: f64, eps: f64) {
+        let n = self.len.min(P);
+        let mut f = [0.0f64; P];
+        for i in 0..n {
+            f[i] = a[0] * self.v[i][0] + a[1] * self.v[i][1] - c;
+        }
         let mut out = [[0.0f64; 2]; P];
         let mut k = 0;
-        for i in 0..self.len {
-            let p = self.v[i];
-            let qv = self.v[(i + 1) % self.len];
-            let fp = a[0] * p[0] + a[1] * p[1] - c;
-            let fq = a[0] * qv[0] + a[1] * qv[1] - c;
+        for i in 0..n {
+            let j = self.next(i);
+            let (p, qv) = (self.v[i], self.v[j]);
+            let (fp, fq) = (f[i], f[j]);
             let pin = fp <= eps;
             let qin = fq <= eps;
             if pin && k < P {
@@ -692,7 +702,7 @@ impl<const P: usize> Polygon<P> {
         let (mut pos, mut neg) = (false, false);
         for i in 0..self.len {
             let p = self.v[i];
-            let qv = self.v[(i + 1) % self.len];
+            let qv = self.v[self.next(i)];
             let cr = (qv[0] - p[0]) * (h[1] - p[1]) - (qv[1] - p[1]) * (h[0] - p[0]);
             if cr > eps {
                 pos = true;
@@ -841,7 +851,7 @@ fn min_norm_point<const P: usize>(poly: &Polygon<P>, gm: &[[f64; 2]; 2]) -> [f64
     let mut best_d = f64::INFINITY;
     for i in 0..poly.len {
         let p = poly.v[i];
-        let qv = poly.v[(i + 1) % poly.len];
+        let qv = poly.v[poly.next(i)];
         let d = [qv[0] - p[0], qv[1] - p[1]];
         let gd = gx(d);
         let dd = d[0] * gd[0] + d[1] * gd[1];
@@ -898,7 +908,7 @@ fn max_quadratic<const P: usize>(k: [&[[f64; 3]; 3]; 3], poly: &Polygon<P>) -> [
     };
     for i in 0..poly.len {
         let p = poly.v[i];
-        let qv = poly.v[(i + 1) % poly.len];
+        let qv = poly.v[poly.next(i)];
         consider(p, &mut best, &mut best_f);
         let d = [qv[0] - p[0], qv[1] - p[1]];
         // Along the edge: q(p + t d) has t² coefficient ½ dᵀHd and t coefficient (g + Hp)·d.
@@ -948,7 +958,7 @@ pub(crate) fn max_numeric(f: impl Fn([f64; 2]) -> f64, poly: &Polygon) -> [f64; 
     const S: usize = 8;
     for i in 0..poly.len {
         let p = poly.v[i];
-        let qv = poly.v[(i + 1) % poly.len];
+        let qv = poly.v[poly.next(i)];
         for k in 0..S {
             let t = k as f64 / S as f64;
             let e = [p[0] + t * (qv[0] - p[0]), p[1] + t * (qv[1] - p[1])];
