@@ -14,6 +14,7 @@
 mod error;
 mod eval;
 mod indices;
+mod lanes;
 mod linalg;
 mod robot;
 pub mod spatial;
@@ -21,6 +22,7 @@ mod tension;
 
 pub use error::ModelError;
 pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
+pub use lanes::{LANES, LaneIndices, LaneKernel, LaneOut};
 pub use robot::{Cable, CableDef, Failure, Kind, MAX_CABLES, Robot, RobotDef};
 pub use spatial::{
     SpatialCableDef, SpatialIndices, SpatialKind, SpatialOriented, SpatialPoseResult, SpatialRobot,
@@ -28,6 +30,8 @@ pub use spatial::{
 };
 pub use tension::TensionPolicy;
 
+#[cfg(test)]
+mod lanes_tests;
 #[cfg(test)]
 mod spatial_tests;
 #[cfg(test)]

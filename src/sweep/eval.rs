@@ -1,7 +1,9 @@
 //! Map evaluation of one job over its grid: allocation-free, chunked so that results do not
 //! depend on how chunks are spread over threads.
 use super::spec::{Analysis, Grid};
-use crate::model::{Kind, Oriented, PoseResult, Robot, Status};
+use crate::model::{
+    Indices, Kind, LANES, LaneKernel, LaneOut, Oriented, PoseResult, Robot, Status,
+};
 
 /// Poses per chunk (whole grid rows); the chunking depends only on the grid.
 pub const CHUNK_POSES: u32 = 4096;
@@ -10,6 +12,7 @@ pub const CHUNK_POSES: u32 = 4096;
 #[derive(Clone, Debug, Default)]
 pub struct Scratch {
     pub pose: PoseResult,
+    pub lanes: LaneOut,
 }
 
 /// Running min / max / sum of one index over map poses.
@@ -269,7 +272,38 @@ pub fn chunk_range(grid: &Grid, c: u32) -> std::ops::Range<u32> {
     c * r..((c + 1) * r).min(grid.ny)
 }
 
+impl Acc {
+    /// Adds one pose of status `st` and indices `i` (read only when feasible).
+    #[inline]
+    fn add_pose(&mut self, analysis: &Analysis, t2: bool, st: Status, i: &Indices) {
+        if st.has_tensions() {
+            self.feasible += 1;
+        }
+        if st == Status::Feasible {
+            self.map += 1;
+            self.kx.add(i.kx);
+            self.ky.add(i.ky);
+            if !t2 {
+                self.krz.add(i.krz);
+            }
+            self.kappa.add(i.kappa);
+            self.ellipse.add(i.ellipse_area);
+            let meets = analysis.min_kx.is_none_or(|m| i.kx >= m)
+                && analysis.min_ky.is_none_or(|m| i.ky >= m)
+                && analysis.min_krz.is_none_or(|m| i.krz >= m);
+            if meets {
+                self.req += 1;
+            }
+        }
+    }
+}
+
 /// Evaluates rows `rows` of the grid (y outer, x inner); pushes pose rows if asked.
+///
+/// Robots in the lane case (see [`LaneKernel`]) go [`LANES`] poses of a row at a time
+/// through the lane kernel, the rest pose by pose through the scalar kernel; both give the
+/// same bits per pose, and poses are accumulated in the same order, so the statistics do
+/// not depend on which kernel ran.
 pub fn evaluate_rows(
     or: &Oriented,
     grid: &Grid,
@@ -282,34 +316,35 @@ pub fn evaluate_rows(
     let mut acc = Acc::default();
     let opts = &analysis.options;
     let t2 = kind == Kind::T2;
+    let Some(lk) = LaneKernel::new(or, opts) else {
+        for iy in rows {
+            let y = grid.y(iy);
+            for ix in 0..grid.nx {
+                let x = grid.x(ix);
+                let r = &mut scratch.pose;
+                or.evaluate(x, y, opts, r);
+                acc.add_pose(analysis, t2, r.status, &r.idx);
+                if let Some(p) = poses.as_deref_mut() {
+                    p.push(ix, iy, x, y, kind, r);
+                }
+            }
+        }
+        return acc;
+    };
+    let lo = &mut scratch.lanes;
     for iy in rows {
         let y = grid.y(iy);
-        for ix in 0..grid.nx {
-            let x = grid.x(ix);
-            let r = &mut scratch.pose;
-            or.evaluate(x, y, opts, r);
-            if r.status.has_tensions() {
-                acc.feasible += 1;
-            }
-            if r.status == Status::Feasible {
-                acc.map += 1;
-                let i = &r.idx;
-                acc.kx.add(i.kx);
-                acc.ky.add(i.ky);
-                if !t2 {
-                    acc.krz.add(i.krz);
+        for ix0 in (0..grid.nx).step_by(LANES) {
+            // The last group of a row repeats its last pose in the unused lanes.
+            let used = (grid.nx - ix0).min(LANES as u32) as usize;
+            let xs: [f64; LANES] = std::array::from_fn(|l| grid.x(ix0 + l.min(used - 1) as u32));
+            lk.evaluate(xs, y, lo);
+            for l in 0..used {
+                acc.add_pose(analysis, t2, lo.status[l], &lo.idx.get(l));
+                if let Some(p) = poses.as_deref_mut() {
+                    lo.pose(l, &mut scratch.pose);
+                    p.push(ix0 + l as u32, iy, xs[l], y, kind, &scratch.pose);
                 }
-                acc.kappa.add(i.kappa);
-                acc.ellipse.add(i.ellipse_area);
-                let meets = analysis.min_kx.is_none_or(|m| i.kx >= m)
-                    && analysis.min_ky.is_none_or(|m| i.ky >= m)
-                    && analysis.min_krz.is_none_or(|m| i.krz >= m);
-                if meets {
-                    acc.req += 1;
-                }
-            }
-            if let Some(p) = poses.as_deref_mut() {
-                p.push(ix, iy, x, y, kind, r);
             }
         }
     }
