@@ -400,6 +400,137 @@ mod tests {
         assert_eq!(n_chunks(&g1), 11);
     }
 
+    use crate::model::{Cable, CableDef, Failure, RobotDef};
+
+    /// The scalar kernel pose by pose over the same chunks, in the same order.
+    fn scalar_map(
+        robot: &Robot,
+        phi: f64,
+        grid: &Grid,
+        analysis: &Analysis,
+        poses: &mut PoseRows,
+    ) -> JobStats {
+        let or = robot.at_phi(phi);
+        let t2 = robot.kind() == Kind::T2;
+        let mut acc = Acc::default();
+        let mut r = PoseResult::default();
+        for c in 0..n_chunks(grid) {
+            let mut part = Acc::default();
+            for iy in chunk_range(grid, c) {
+                for ix in 0..grid.nx {
+                    let (x, y) = (grid.x(ix), grid.y(iy));
+                    or.evaluate(x, y, &analysis.options, &mut r);
+                    part.add_pose(analysis, t2, r.status, &r.idx);
+                    poses.push(ix, iy, x, y, robot.kind(), &r);
+                }
+            }
+            acc.merge(&part);
+        }
+        acc.finish(grid, robot.kind())
+    }
+
+    fn robot(kind: Kind, anchors: &[[f64; 2]], attach: &[[f64; 2]]) -> Robot {
+        Robot::new(&RobotDef {
+            kind,
+            cables: anchors
+                .iter()
+                .zip(attach)
+                .map(|(a, b)| CableDef {
+                    anchor: *a,
+                    attach: *b,
+                    cable: Cable::thesis(),
+                })
+                .collect(),
+            mass: 2.0,
+            g: 9.81,
+            wrench: [0.0; 3],
+        })
+        .unwrap()
+    }
+
+    fn same_bits(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+    }
+
+    /// `evaluate_map` (the lane kernel for r = 1 robots) gives the jobs-table statistics and
+    /// pose rows of the scalar kernel bit for bit, on grids whose rows are not a multiple
+    /// of the lane count, for lane-case robots and for robots the lane kernel leaves alone.
+    #[test]
+    fn lane_path_equals_scalar_path() {
+        let d = std::f64::consts::PI / 180.0;
+        let circle: Vec<[f64; 2]> = [45.0f64, 165.0, 285.0]
+            .iter()
+            .map(|a| [(a * d).cos(), (a * d).sin()])
+            .collect();
+        let rect = [[-1.0, -0.75], [1.0, -0.75], [1.0, 0.75], [-1.0, 0.75]];
+        let attach: Vec<[f64; 2]> = [180.0f64, 0.0, 0.0, 180.0]
+            .iter()
+            .map(|a| [0.125 * (a * d).cos(), 0.125 * (a * d).sin()])
+            .collect();
+        let t2 = robot(Kind::T2, &circle, &[[0.0; 2]; 3]);
+        let body = robot(Kind::R1T2, &rect, &attach);
+        let t2r4 = robot(Kind::T2, &rect, &[[0.0; 2]; 4]);
+        let cases = [
+            (t2, 0.0, "2t circle"),
+            (body, 5.0 * d, "1r2t (a)"),
+            (
+                t2r4.with_failure(Failure::Cable(2)).unwrap(),
+                0.0,
+                "2t cable:3",
+            ),
+            (t2r4, 0.0, "2t r = 2 (scalar)"),
+        ];
+        // 103 × 97 poses, 3 chunks; x hits anchors' columns only by chance.
+        let grid = Grid {
+            x0: -1.1,
+            dx: 0.0214,
+            nx: 103,
+            y0: -1.0,
+            dy: 0.0205,
+            ny: 97,
+        };
+        for (robot, phi, name) in cases {
+            let analysis = Analysis {
+                min_kx: Some(1e5),
+                min_krz: (robot.kind() == Kind::R1T2).then_some(10.0),
+                ..Analysis::default()
+            };
+            let n = robot.n_cables();
+            let mut want_rows = PoseRows::with_capacity(n, 0);
+            let want = scalar_map(&robot, phi, &grid, &analysis, &mut want_rows);
+            let mut got_rows = PoseRows::with_capacity(n, 0);
+            let mut scratch = Scratch::default();
+            let got = evaluate_map(
+                &robot,
+                phi,
+                &grid,
+                &analysis,
+                &mut scratch,
+                Some(&mut got_rows),
+            );
+            let jobs_only = evaluate_map(&robot, phi, &grid, &analysis, &mut scratch, None);
+            assert!(
+                want.map_count > 1000 && want.req_count > 0 && want.req_count < want.map_count,
+                "{name}: {want:?}"
+            );
+            for s in [&got, &jobs_only] {
+                let (a, b) = (format!("{s:?}"), format!("{want:?}"));
+                assert_eq!(a, b, "{name}: jobs statistics (bitwise via Debug)");
+            }
+            assert_eq!(got_rows.status, want_rows.status, "{name}: status");
+            assert_eq!((&got_rows.ix, &got_rows.iy), (&want_rows.ix, &want_rows.iy));
+            assert!(same_bits(&got_rows.x, &want_rows.x), "{name}: x");
+            for (k, (g, w)) in got_rows.vals.iter().zip(&want_rows.vals).enumerate() {
+                assert!(same_bits(g, w), "{name}: value column {k}");
+            }
+            assert!(same_bits(&got_rows.tau, &want_rows.tau), "{name}: tau");
+            assert_eq!(got_rows.tau_valid, want_rows.tau_valid, "{name}: tau_valid");
+        }
+    }
+
     #[test]
     fn stat_empty_is_nan() {
         let s = Stat::default();
