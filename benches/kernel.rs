@@ -1,7 +1,14 @@
 //! Pose-kernel throughput: poses/s for one core, all indices computed.
 //!
 //! `cargo bench --bench kernel` — reports elements/s (= poses/s) per robot.
-use cdpr::model::{Cable, CableDef, Kind, Options, PoseResult, Robot, RobotDef};
+//!
+//! `kernel/w1_*` and `kernel/w2_*` run one job of the W1 and W2 workloads
+//! (`shared/bench/w1.toml`, `w2.toml`: the whole grid, all indices) through the scalar kernel
+//! pose by pose and through the lane kernel four poses at a time, side by side.
+use cdpr::model::{
+    Cable, CableDef, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult, Robot,
+    RobotDef,
+};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -52,6 +59,61 @@ fn grid_bench(c: &mut Criterion, name: &str, robot: &Robot, phi: f64, half: [f64
     group.finish();
 }
 
+/// One job's grid `x0 + i dx` (nx × ny, dy = dx) through the scalar and the lane kernel.
+fn lanes_vs_scalar(
+    c: &mut Criterion,
+    name: &str,
+    or: &Oriented,
+    x0: f64,
+    y0: f64,
+    dx: f64,
+    n: [u32; 2],
+) {
+    let opts = Options::default();
+    let lk = LaneKernel::new(or, &opts).expect("r = 1 robot");
+    let [nx, ny] = n;
+    let mut group = c.benchmark_group("kernel");
+    group.throughput(Throughput::Elements(nx as u64 * ny as u64));
+    let mut out = PoseResult::default();
+    group.bench_function(format!("{name}_scalar"), |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for iy in 0..ny {
+                let y = y0 + iy as f64 * dx;
+                for ix in 0..nx {
+                    or.evaluate(black_box(x0 + ix as f64 * dx), y, &opts, &mut out);
+                    if out.status == cdpr::model::Status::Feasible {
+                        acc += out.idx.kx;
+                    }
+                }
+            }
+            black_box(acc)
+        })
+    });
+    let mut lo = LaneOut::default();
+    group.bench_function(format!("{name}_lanes"), |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for iy in 0..ny {
+                let y = y0 + iy as f64 * dx;
+                for ix0 in (0..nx).step_by(LANES) {
+                    let used = (nx - ix0).min(LANES as u32) as usize;
+                    let xs =
+                        std::array::from_fn(|l| x0 + (ix0 + l.min(used - 1) as u32) as f64 * dx);
+                    lk.evaluate(black_box(xs), y, &mut lo);
+                    for l in 0..used {
+                        if lo.status[l] == cdpr::model::Status::Feasible {
+                            acc += lo.idx.kx[l];
+                        }
+                    }
+                }
+            }
+            black_box(acc)
+        })
+    });
+    group.finish();
+}
+
 fn kernel(c: &mut Criterion) {
     let circle: Vec<[f64; 2]> = [45.0f64, 165.0, 285.0]
         .iter()
@@ -67,6 +129,30 @@ fn kernel(c: &mut Criterion) {
         .collect();
     let body = robot(Kind::R1T2, &rect, &attach);
     grid_bench(c, "1r2t_4cable_all_indices", &body, 5.0 * DEG, [0.9, 0.65]);
+
+    // W1: anchors at 20° and 140° on the unit circle, the fixed third, 201 × 201 over [-2, 2]².
+    let w1: Vec<[f64; 2]> = vec![
+        [(20.0 * DEG).cos(), (20.0 * DEG).sin()],
+        [(140.0 * DEG).cos(), (140.0 * DEG).sin()],
+        [0.2588, -0.9659],
+    ];
+    let w1 = robot(Kind::T2, &w1, &[[0.0; 2]; 3]);
+    lanes_vs_scalar(c, "w1", &w1.at_phi(0.0), -2.0, -2.0, 0.02, [201, 201]);
+    // W2: robot (a) at φ = 5°, 161 × 121 over [-1, 1] × [-0.75, 0.75].
+    let attach_a: Vec<[f64; 2]> = [180.0f64, 0.0, 0.0, 180.0]
+        .iter()
+        .map(|a| [0.125 * (a * DEG).cos(), 0.125 * (a * DEG).sin()])
+        .collect();
+    let a = robot(Kind::R1T2, &rect, &attach_a);
+    lanes_vs_scalar(
+        c,
+        "w2",
+        &a.at_phi(5.0 * DEG),
+        -1.0,
+        -0.75,
+        0.0125,
+        [161, 121],
+    );
 }
 
 criterion_group!(benches, kernel);

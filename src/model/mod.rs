@@ -8,6 +8,10 @@
 //! Spatial (3T, 3R3T; see [`spatial`]): the same steps with [`SpatialRobot`],
 //! [`SpatialRobotDef`], [`SpatialRobot::at_rpy`] and [`SpatialOriented::evaluate`].
 //! Both share the tension distribution (generic over the degrees of freedom M).
+//!
+//! [`LaneKernel`] evaluates [`LANES`] poses of a grid row at once for the planar
+//! r = 1 robots (n = M + 1 cables, no jammed motor), bit-identical to
+//! [`Oriented::evaluate`]; the sweep uses it where it applies.
 // Index loops mirror the matrix notation of MODEL.md; iterator chains would obscure it.
 #![allow(clippy::needless_range_loop)]
 

@@ -339,11 +339,11 @@ pub fn evaluate_rows(
             let used = (grid.nx - ix0).min(LANES as u32) as usize;
             let xs: [f64; LANES] = std::array::from_fn(|l| grid.x(ix0 + l.min(used - 1) as u32));
             lk.evaluate(xs, y, lo);
-            for l in 0..used {
+            for (l, &x) in xs.iter().enumerate().take(used) {
                 acc.add_pose(analysis, t2, lo.status[l], &lo.idx.get(l));
                 if let Some(p) = poses.as_deref_mut() {
                     lo.pose(l, &mut scratch.pose);
-                    p.push(ix0 + l as u32, iy, xs[l], y, kind, &scratch.pose);
+                    p.push(ix0 + l as u32, iy, x, y, kind, &scratch.pose);
                 }
             }
         }
