@@ -8,12 +8,17 @@
 //! Spatial (3T, 3R3T; see [`spatial`]): the same steps with [`SpatialRobot`],
 //! [`SpatialRobotDef`], [`SpatialRobot::at_rpy`] and [`SpatialOriented::evaluate`].
 //! Both share the tension distribution (generic over the degrees of freedom M).
+//!
+//! [`LaneKernel`] evaluates [`LANES`] poses of a grid row at once for the planar
+//! r = 1 robots (n = M + 1 cables, no jammed motor), bit-identical to
+//! [`Oriented::evaluate`]; the sweep uses it where it applies.
 // Index loops mirror the matrix notation of MODEL.md; iterator chains would obscure it.
 #![allow(clippy::needless_range_loop)]
 
 mod error;
 mod eval;
 mod indices;
+mod lanes;
 mod linalg;
 mod robot;
 pub mod spatial;
@@ -21,6 +26,7 @@ mod tension;
 
 pub use error::ModelError;
 pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
+pub use lanes::{LANES, LaneIndices, LaneKernel, LaneOut};
 pub use robot::{Cable, CableDef, Failure, Kind, MAX_CABLES, Robot, RobotDef};
 pub use spatial::{
     SpatialCableDef, SpatialIndices, SpatialKind, SpatialOriented, SpatialPoseResult, SpatialRobot,
@@ -28,6 +34,8 @@ pub use spatial::{
 };
 pub use tension::TensionPolicy;
 
+#[cfg(test)]
+mod lanes_tests;
 #[cfg(test)]
 mod spatial_tests;
 #[cfg(test)]

@@ -1,7 +1,9 @@
 //! Map evaluation of one job over its grid: allocation-free, chunked so that results do not
 //! depend on how chunks are spread over threads.
 use super::spec::{Analysis, Grid};
-use crate::model::{Kind, Oriented, PoseResult, Robot, Status};
+use crate::model::{
+    Indices, Kind, LANES, LaneKernel, LaneOut, Oriented, PoseResult, Robot, Status,
+};
 
 /// Poses per chunk (whole grid rows); the chunking depends only on the grid.
 pub const CHUNK_POSES: u32 = 4096;
@@ -10,6 +12,7 @@ pub const CHUNK_POSES: u32 = 4096;
 #[derive(Clone, Debug, Default)]
 pub struct Scratch {
     pub pose: PoseResult,
+    pub lanes: LaneOut,
 }
 
 /// Running min / max / sum of one index over map poses.
@@ -269,7 +272,38 @@ pub fn chunk_range(grid: &Grid, c: u32) -> std::ops::Range<u32> {
     c * r..((c + 1) * r).min(grid.ny)
 }
 
+impl Acc {
+    /// Adds one pose of status `st` and indices `i` (read only when feasible).
+    #[inline]
+    fn add_pose(&mut self, analysis: &Analysis, t2: bool, st: Status, i: &Indices) {
+        if st.has_tensions() {
+            self.feasible += 1;
+        }
+        if st == Status::Feasible {
+            self.map += 1;
+            self.kx.add(i.kx);
+            self.ky.add(i.ky);
+            if !t2 {
+                self.krz.add(i.krz);
+            }
+            self.kappa.add(i.kappa);
+            self.ellipse.add(i.ellipse_area);
+            let meets = analysis.min_kx.is_none_or(|m| i.kx >= m)
+                && analysis.min_ky.is_none_or(|m| i.ky >= m)
+                && analysis.min_krz.is_none_or(|m| i.krz >= m);
+            if meets {
+                self.req += 1;
+            }
+        }
+    }
+}
+
 /// Evaluates rows `rows` of the grid (y outer, x inner); pushes pose rows if asked.
+///
+/// Robots in the lane case (see [`LaneKernel`]) go [`LANES`] poses of a row at a time
+/// through the lane kernel, the rest pose by pose through the scalar kernel; both give the
+/// same bits per pose, and poses are accumulated in the same order, so the statistics do
+/// not depend on which kernel ran.
 pub fn evaluate_rows(
     or: &Oriented,
     grid: &Grid,
@@ -282,34 +316,35 @@ pub fn evaluate_rows(
     let mut acc = Acc::default();
     let opts = &analysis.options;
     let t2 = kind == Kind::T2;
+    let Some(lk) = LaneKernel::new(or, opts) else {
+        for iy in rows {
+            let y = grid.y(iy);
+            for ix in 0..grid.nx {
+                let x = grid.x(ix);
+                let r = &mut scratch.pose;
+                or.evaluate(x, y, opts, r);
+                acc.add_pose(analysis, t2, r.status, &r.idx);
+                if let Some(p) = poses.as_deref_mut() {
+                    p.push(ix, iy, x, y, kind, r);
+                }
+            }
+        }
+        return acc;
+    };
+    let lo = &mut scratch.lanes;
     for iy in rows {
         let y = grid.y(iy);
-        for ix in 0..grid.nx {
-            let x = grid.x(ix);
-            let r = &mut scratch.pose;
-            or.evaluate(x, y, opts, r);
-            if r.status.has_tensions() {
-                acc.feasible += 1;
-            }
-            if r.status == Status::Feasible {
-                acc.map += 1;
-                let i = &r.idx;
-                acc.kx.add(i.kx);
-                acc.ky.add(i.ky);
-                if !t2 {
-                    acc.krz.add(i.krz);
+        for ix0 in (0..grid.nx).step_by(LANES) {
+            // The last group of a row repeats its last pose in the unused lanes.
+            let used = (grid.nx - ix0).min(LANES as u32) as usize;
+            let xs: [f64; LANES] = std::array::from_fn(|l| grid.x(ix0 + l.min(used - 1) as u32));
+            lk.evaluate(xs, y, lo);
+            for (l, &x) in xs.iter().enumerate().take(used) {
+                acc.add_pose(analysis, t2, lo.status[l], &lo.idx.get(l));
+                if let Some(p) = poses.as_deref_mut() {
+                    lo.pose(l, &mut scratch.pose);
+                    p.push(ix0 + l as u32, iy, x, y, kind, &scratch.pose);
                 }
-                acc.kappa.add(i.kappa);
-                acc.ellipse.add(i.ellipse_area);
-                let meets = analysis.min_kx.is_none_or(|m| i.kx >= m)
-                    && analysis.min_ky.is_none_or(|m| i.ky >= m)
-                    && analysis.min_krz.is_none_or(|m| i.krz >= m);
-                if meets {
-                    acc.req += 1;
-                }
-            }
-            if let Some(p) = poses.as_deref_mut() {
-                p.push(ix, iy, x, y, kind, r);
             }
         }
     }
@@ -363,6 +398,137 @@ mod tests {
         let g1 = Grid { nx: 10000, ..g };
         assert_eq!(chunk_rows(&g1), 1);
         assert_eq!(n_chunks(&g1), 11);
+    }
+
+    use crate::model::{Cable, CableDef, Failure, RobotDef};
+
+    /// The scalar kernel pose by pose over the same chunks, in the same order.
+    fn scalar_map(
+        robot: &Robot,
+        phi: f64,
+        grid: &Grid,
+        analysis: &Analysis,
+        poses: &mut PoseRows,
+    ) -> JobStats {
+        let or = robot.at_phi(phi);
+        let t2 = robot.kind() == Kind::T2;
+        let mut acc = Acc::default();
+        let mut r = PoseResult::default();
+        for c in 0..n_chunks(grid) {
+            let mut part = Acc::default();
+            for iy in chunk_range(grid, c) {
+                for ix in 0..grid.nx {
+                    let (x, y) = (grid.x(ix), grid.y(iy));
+                    or.evaluate(x, y, &analysis.options, &mut r);
+                    part.add_pose(analysis, t2, r.status, &r.idx);
+                    poses.push(ix, iy, x, y, robot.kind(), &r);
+                }
+            }
+            acc.merge(&part);
+        }
+        acc.finish(grid, robot.kind())
+    }
+
+    fn robot(kind: Kind, anchors: &[[f64; 2]], attach: &[[f64; 2]]) -> Robot {
+        Robot::new(&RobotDef {
+            kind,
+            cables: anchors
+                .iter()
+                .zip(attach)
+                .map(|(a, b)| CableDef {
+                    anchor: *a,
+                    attach: *b,
+                    cable: Cable::thesis(),
+                })
+                .collect(),
+            mass: 2.0,
+            g: 9.81,
+            wrench: [0.0; 3],
+        })
+        .unwrap()
+    }
+
+    fn same_bits(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+    }
+
+    /// `evaluate_map` (the lane kernel for r = 1 robots) gives the jobs-table statistics and
+    /// pose rows of the scalar kernel bit for bit, on grids whose rows are not a multiple
+    /// of the lane count, for lane-case robots and for robots the lane kernel leaves alone.
+    #[test]
+    fn lane_path_equals_scalar_path() {
+        let d = std::f64::consts::PI / 180.0;
+        let circle: Vec<[f64; 2]> = [45.0f64, 165.0, 285.0]
+            .iter()
+            .map(|a| [(a * d).cos(), (a * d).sin()])
+            .collect();
+        let rect = [[-1.0, -0.75], [1.0, -0.75], [1.0, 0.75], [-1.0, 0.75]];
+        let attach: Vec<[f64; 2]> = [180.0f64, 0.0, 0.0, 180.0]
+            .iter()
+            .map(|a| [0.125 * (a * d).cos(), 0.125 * (a * d).sin()])
+            .collect();
+        let t2 = robot(Kind::T2, &circle, &[[0.0; 2]; 3]);
+        let body = robot(Kind::R1T2, &rect, &attach);
+        let t2r4 = robot(Kind::T2, &rect, &[[0.0; 2]; 4]);
+        let cases = [
+            (t2, 0.0, "2t circle"),
+            (body, 5.0 * d, "1r2t (a)"),
+            (
+                t2r4.with_failure(Failure::Cable(2)).unwrap(),
+                0.0,
+                "2t cable:3",
+            ),
+            (t2r4, 0.0, "2t r = 2 (scalar)"),
+        ];
+        // 103 × 97 poses, 3 chunks; x hits anchors' columns only by chance.
+        let grid = Grid {
+            x0: -1.1,
+            dx: 0.0214,
+            nx: 103,
+            y0: -1.0,
+            dy: 0.0205,
+            ny: 97,
+        };
+        for (robot, phi, name) in cases {
+            let analysis = Analysis {
+                min_kx: Some(1e5),
+                min_krz: (robot.kind() == Kind::R1T2).then_some(10.0),
+                ..Analysis::default()
+            };
+            let n = robot.n_cables();
+            let mut want_rows = PoseRows::with_capacity(n, 0);
+            let want = scalar_map(&robot, phi, &grid, &analysis, &mut want_rows);
+            let mut got_rows = PoseRows::with_capacity(n, 0);
+            let mut scratch = Scratch::default();
+            let got = evaluate_map(
+                &robot,
+                phi,
+                &grid,
+                &analysis,
+                &mut scratch,
+                Some(&mut got_rows),
+            );
+            let jobs_only = evaluate_map(&robot, phi, &grid, &analysis, &mut scratch, None);
+            assert!(
+                want.map_count > 1000 && want.req_count > 0 && want.req_count < want.map_count,
+                "{name}: {want:?}"
+            );
+            for s in [&got, &jobs_only] {
+                let (a, b) = (format!("{s:?}"), format!("{want:?}"));
+                assert_eq!(a, b, "{name}: jobs statistics (bitwise via Debug)");
+            }
+            assert_eq!(got_rows.status, want_rows.status, "{name}: status");
+            assert_eq!((&got_rows.ix, &got_rows.iy), (&want_rows.ix, &want_rows.iy));
+            assert!(same_bits(&got_rows.x, &want_rows.x), "{name}: x");
+            for (k, (g, w)) in got_rows.vals.iter().zip(&want_rows.vals).enumerate() {
+                assert!(same_bits(g, w), "{name}: value column {k}");
+            }
+            assert!(same_bits(&got_rows.tau, &want_rows.tau), "{name}: tau");
+            assert_eq!(got_rows.tau_valid, want_rows.tau_valid, "{name}: tau_valid");
+        }
     }
 
     #[test]
