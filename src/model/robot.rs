@@ -175,19 +175,36 @@ pub struct Robot {
     pub(crate) jam: Option<(usize, f64)>,
 }
 
+/// What every robot definition states, for the checks all kinds share.
+pub(crate) struct RobotShape<'a> {
+    /// The kind's spec spelling (`2t`, `3r3t`, ...).
+    pub kind: &'static str,
+    /// Degrees of freedom M.
+    pub dof: usize,
+    /// Cables given.
+    pub n: usize,
+    /// Fewest cables accepted (M + 1 for a new robot).
+    pub min_cables: usize,
+    pub mass: f64,
+    pub g: f64,
+    /// The external wrench and its field names (`fx`, `fy`, ...).
+    pub wrench: &'a [f64],
+    pub names: &'a [&'a str],
+}
+
 /// The checks every robot shares: `min_cables ≤ n ≤ MAX_CABLES` (the message asks for
-/// M + 1), finite mass ≥ 0, finite g and wrench (`names` are the wrench fields).
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn check_robot(
-    kind: &'static str,
-    dof: usize,
-    n: usize,
-    min_cables: usize,
-    mass: f64,
-    g: f64,
-    wrench: &[f64],
-    names: &[&str],
-) -> Result<(), ModelError> {
+/// M + 1), finite mass ≥ 0, finite g and wrench.
+pub(crate) fn check_robot(shape: &RobotShape) -> Result<(), ModelError> {
+    let RobotShape {
+        kind,
+        dof,
+        n,
+        min_cables,
+        mass,
+        g,
+        wrench,
+        names,
+    } = *shape;
     if n < min_cables {
         return Err(ModelError::TooFewCables {
             kind,
@@ -329,16 +346,16 @@ impl Robot {
         let m = def.kind.dof();
         let n = def.cables.len();
         let (mass, g) = (def.mass, def.g);
-        check_robot(
-            def.kind.as_str(),
-            m,
+        check_robot(&RobotShape {
+            kind: def.kind.as_str(),
+            dof: m,
             n,
-            m + 1,
+            min_cables: m + 1,
             mass,
             g,
-            &def.wrench,
-            &["fx", "fy", "mz"],
-        )?;
+            wrench: &def.wrench,
+            names: &["fx", "fy", "mz"],
+        })?;
         let mut robot = Robot {
             kind: def.kind,
             n_def: n,

@@ -25,8 +25,8 @@ use super::ModelError;
 use super::eval::{Options, Status};
 use super::linalg::Col;
 use super::robot::{
-    Cable, Failure, JamState, MAX_CABLES, check_cable, check_failure, check_robot, finite,
-    jam_state, remove_at,
+    Cable, Failure, JamState, MAX_CABLES, RobotShape, check_cable, check_failure, check_robot,
+    finite, jam_state, remove_at,
 };
 use super::tension::{self, Affine, CableGeometry, Objective, Polygon, Tensions};
 use nalgebra::{Matrix3, Matrix6};
@@ -126,16 +126,16 @@ impl SpatialRobot {
     fn build(def: &SpatialRobotDef, min_cables: usize) -> Result<SpatialRobot, ModelError> {
         let n = def.cables.len();
         let (mass, g) = (def.mass, def.g);
-        check_robot(
-            def.kind.as_str(),
-            def.kind.dof(),
+        check_robot(&RobotShape {
+            kind: def.kind.as_str(),
+            dof: def.kind.dof(),
             n,
             min_cables,
             mass,
             g,
-            &def.wrench,
-            &["fx", "fy", "fz", "mx", "my", "mz"],
-        )?;
+            wrench: &def.wrench,
+            names: &["fx", "fy", "fz", "mx", "my", "mz"],
+        })?;
         let mut robot = SpatialRobot {
             kind: def.kind,
             n_def: n,
