@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-/// A private copy of the cdpr binary, made once per test process: a target dir shared
+/// A private link to (or copy of) the cdpr binary, made once per test process: a target dir shared
 /// with other builds may get a new `target/debug/cdpr` while the tests run.
 pub fn bin() -> &'static Path {
     static BIN: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
@@ -30,14 +30,24 @@ pub fn bin() -> &'static Path {
         }
         let dst = dir.join(format!("cdpr-{tag}-{}", std::process::id()));
         let tmp = dst.with_extension("tmp");
-        // Copied by a child process, so no write handle to the new executable is ever
-        // inherited by the cdpr processes other test threads fork (ETXTBSY).
-        let ok = Command::new("cp")
-            .arg(src)
-            .arg(&tmp)
-            .status()
-            .expect("run cp");
-        assert!(ok.success(), "copy the cdpr binary");
+        // A hard link (no space, and no write handle that a cdpr process forked by another
+        // test thread could inherit: ETXTBSY). A rebuild replaces target/debug/cdpr by a new
+        // file, so the linked inode stays the binary under test. Across filesystems, copy
+        // in a child process (again no write handle in this process).
+        let _ = std::fs::remove_file(&tmp);
+        if std::fs::hard_link(src, &tmp).is_err() {
+            let ok = Command::new("cp")
+                .arg(src)
+                .arg(&tmp)
+                .status()
+                .expect("run cp");
+            assert!(
+                ok.success(),
+                "copy the cdpr binary {} to {}",
+                src.display(),
+                tmp.display()
+            );
+        }
         std::fs::rename(&tmp, &dst).unwrap();
         dst
     })
