@@ -129,7 +129,7 @@ fn malformed_specs() {
     );
     fails_with(
         &GOOD.replace("[45.0, 165.0, 285.0]", "[45.0, 165.0]"),
-        &["spec.toml:17: anchors: has 2 cables: a 2T robot on the rail needs 3 to 8"],
+        &["spec.toml:17: anchors: has 2 cables: a 2T robot on the rail needs 3 to 12"],
     );
     fails_with(
         &format!("{GOOD}[objective]\nkind = \"stiffest\"\n"),
