@@ -253,6 +253,21 @@ file = "best.png"
         png_size(&plots.join("surface_area_rail3_at_fx.png")),
         (640, 700)
     );
+    // A lake whose spec.toml names a job outside its plan in the last entry: refused, naming
+    // the entry's field, before any figure (not even the valid entries') is drawn.
+    let spec_toml = lake.join("spec.toml");
+    let text = std::fs::read_to_string(&spec_toml).unwrap();
+    assert!(
+        text.contains("best = \"area\""),
+        "spec.toml as run:\n{text}"
+    );
+    std::fs::write(&spec_toml, text.replace("best = \"area\"", "job = 99")).unwrap();
+    std::fs::remove_dir_all(&plots).unwrap();
+    let o = common::run(&["plot", "spec", l]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "plot spec accepted job 99: {err}");
+    assert!(err.contains("plots[3].job"), "error names the field: {err}");
+    assert!(!plots.exists(), "nothing drawn before the check: {err}");
 }
 
 #[test]

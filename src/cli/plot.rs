@@ -274,6 +274,9 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
             if plots.is_empty() {
                 anyhow::bail!("{}/spec.toml has no [[plots]] entries", lake.display());
             }
+            // Every entry against the lake's sweep before any figure is drawn.
+            let sweep = crate::sweep::Spec::from_file(&lake.join("spec.toml"))?;
+            crate::plot::check_plots(&sweep, crate::sweep::Plan::new(&sweep)?.n_jobs())?;
             for p in draw_spec_plots(&lake, &plots)? {
                 eprintln!("wrote {}", p.display());
             }
