@@ -324,6 +324,37 @@ pub(crate) fn check_failure(
     Ok(Some(i))
 }
 
+/// `with_failure` (MODEL §6) for a robot type with the per-cable arrays `orig`, `anchor`,
+/// `attach`, `cable`, `tol`, the count `n`, `failure` and `jam`: one definition for the
+/// planar and the spatial robots, whose anchors and attachments differ in dimension.
+macro_rules! with_failure_method {
+    ($robot:ty) => {
+        /// Applies a failure (MODEL §6): a broken cable is removed (n − 1 ≥ M cables
+        /// remain); a jammed motor keeps the cable and masks it per pose.
+        pub fn with_failure(&self, failure: Failure) -> Result<$robot, ModelError> {
+            let Some(i) = check_failure(self.failure, failure, self.n)? else {
+                return Ok(*self);
+            };
+            let mut r = *self;
+            r.failure = failure;
+            match failure {
+                Failure::Cable(_) => {
+                    remove_at(&mut r.orig, self.n, i);
+                    remove_at(&mut r.anchor, self.n, i);
+                    remove_at(&mut r.attach, self.n, i);
+                    remove_at(&mut r.cable, self.n, i);
+                    remove_at(&mut r.tol, self.n, i);
+                    r.n = self.n - 1;
+                }
+                Failure::Motor { length, .. } => r.jam = Some((i, length)),
+                Failure::None => {}
+            }
+            Ok(r)
+        }
+    };
+}
+pub(crate) use with_failure_method;
+
 /// Drops entry `i` of the first `n` entries of `a` (the later ones move up).
 pub(crate) fn remove_at<T: Copy>(a: &mut [T; MAX_CABLES], n: usize, i: usize) {
     a.copy_within(i + 1..n, i);
@@ -409,28 +440,7 @@ impl Robot {
         Ok(robot)
     }
 
-    /// Applies a failure (MODEL §6): a broken cable is removed (n−1 ≥ M cables remain);
-    /// a jammed motor keeps the cable and masks it per pose.
-    pub fn with_failure(&self, failure: Failure) -> Result<Robot, ModelError> {
-        let Some(i) = check_failure(self.failure, failure, self.n)? else {
-            return Ok(*self);
-        };
-        let mut r = *self;
-        r.failure = failure;
-        match failure {
-            Failure::Cable(_) => {
-                remove_at(&mut r.orig, self.n, i);
-                remove_at(&mut r.anchor, self.n, i);
-                remove_at(&mut r.attach, self.n, i);
-                remove_at(&mut r.cable, self.n, i);
-                remove_at(&mut r.tol, self.n, i);
-                r.n = self.n - 1;
-            }
-            Failure::Motor { length, .. } => r.jam = Some((i, length)),
-            Failure::None => {}
-        }
-        Ok(r)
-    }
+    with_failure_method!(Robot);
 
     pub fn kind(&self) -> Kind {
         self.kind

@@ -26,7 +26,7 @@ use super::eval::{Options, Status};
 use super::linalg::Col;
 use super::robot::{
     Cable, Failure, JamState, MAX_CABLES, RobotShape, check_cable, check_failure, check_robot,
-    finite, jam_state, remove_at,
+    finite, jam_state, remove_at, with_failure_method,
 };
 use super::tension::{self, Affine, CableGeometry, Objective, Polygon, Tensions};
 use nalgebra::{Matrix3, Matrix6};
@@ -196,28 +196,7 @@ impl SpatialRobot {
         }
     }
 
-    /// Applies a failure (MODEL §6): a broken cable is removed (n − 1 ≥ M cables remain);
-    /// a jammed motor keeps the cable and masks it per pose.
-    pub fn with_failure(&self, failure: Failure) -> Result<SpatialRobot, ModelError> {
-        let Some(i) = check_failure(self.failure, failure, self.n)? else {
-            return Ok(*self);
-        };
-        let mut r = *self;
-        r.failure = failure;
-        match failure {
-            Failure::Cable(_) => {
-                remove_at(&mut r.orig, self.n, i);
-                remove_at(&mut r.anchor, self.n, i);
-                remove_at(&mut r.attach, self.n, i);
-                remove_at(&mut r.cable, self.n, i);
-                remove_at(&mut r.tol, self.n, i);
-                r.n = self.n - 1;
-            }
-            Failure::Motor { length, .. } => r.jam = Some((i, length)),
-            Failure::None => {}
-        }
-        Ok(r)
-    }
+    with_failure_method!(SpatialRobot);
 
     /// The same robot with a different external wrench (gravity kept).
     pub fn with_wrench(&self, wrench: [f64; 6]) -> SpatialRobot {
