@@ -29,7 +29,7 @@ pub fn sweep_facts(plan: &Plan) -> SweepFacts {
         spec_hash: spec.hash(),
         n_jobs: plan.n_jobs(),
         batch_jobs: plan.batch_jobs(),
-        poses_per_job: spec.grid.points(),
+        poses_per_job: spec.poses_per_job(),
     }
 }
 

@@ -316,10 +316,20 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             crate::plot::plots_dir(&oc.lake.root).display()
         )?;
     }
-    let top = oc.lake.top_by_area(5)?;
+    // Spatial maps are ranked by volume, horizontal slices and planar maps by area.
+    let (col, unit) = match plan.spec().grid_z {
+        Some(z) if z.n > 1 => ("volume", "m^3"),
+        _ => ("area", "m^2"),
+    };
+    let top = oc.lake.top_by(col, 5)?;
     if !top.is_empty() {
-        writeln!(o, "  top {} jobs by area (whole lake):", top.len())?;
-        writeln!(o, "    {:>10}  {:>12}  parameters", "job_id", "area m^2")?;
+        writeln!(o, "  top {} jobs by {col} (whole lake):", top.len())?;
+        writeln!(
+            o,
+            "    {:>10}  {:>12}  parameters",
+            "job_id",
+            format!("{col} {unit}")
+        )?;
         for (id, area) in top {
             writeln!(
                 o,

@@ -471,12 +471,21 @@ impl LakeDir {
     }
     /// The `k` jobs with the largest `area` (ties: smaller job_id first), streaming all files.
     pub fn top_by_area(&self, k: usize) -> Result<Vec<(u64, f64)>, LakeError> {
+        self.top_by("area", k)
+    }
+
+    /// The `k` jobs with the largest value of the Float64 jobs column `column` (e.g.
+    /// `volume` of a spatial lake), ties by lower id; null values are skipped.
+    pub fn top_by(&self, column: &str, k: usize) -> Result<Vec<(u64, f64)>, LakeError> {
         let mut top: Vec<(u64, f64)> = Vec::with_capacity(k + 1);
         for path in self.jobs_parts()? {
-            for_each_batch(&path, &["job_id", "area"], |b| {
+            for_each_batch(&path, &["job_id", column], |b| {
                 let ids = b.column(0).as_primitive::<UInt64Type>();
                 let area = b.column(1).as_primitive::<Float64Type>();
                 for i in 0..b.num_rows() {
+                    if arrow::array::Array::is_null(area, i) {
+                        continue;
+                    }
                     let cand = (ids.value(i), area.value(i));
                     let pos = top
                         .iter()

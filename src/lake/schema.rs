@@ -32,6 +32,8 @@ pub struct TableSchema {
 
 const JOBS_JSON: &str = include_str!("../../schemas/jobs.v1.json");
 const POSES_JSON: &str = include_str!("../../schemas/poses.v1.json");
+const JOBS_V2_JSON: &str = include_str!("../../schemas/jobs.v2.json");
+const POSES_V2_JSON: &str = include_str!("../../schemas/poses.v2.json");
 const TRAJECTORY_JSON: &str = include_str!("../../schemas/trajectory.v1.json");
 
 /// Arrow type of a schema type name. List elements are nullable `item` fields.
@@ -67,6 +69,33 @@ impl TableSchema {
     pub fn poses() -> &'static TableSchema {
         static S: OnceLock<TableSchema> = OnceLock::new();
         S.get_or_init(|| TableSchema::from_json(POSES_JSON).expect("schemas/poses.v1.json"))
+    }
+    /// `jobs.v2`: the jobs table of spatial lakes (every jobs.v1 column in the same order,
+    /// then the spatial ones). Planar lakes keep writing `jobs.v1`.
+    pub fn jobs_v2() -> &'static TableSchema {
+        static S: OnceLock<TableSchema> = OnceLock::new();
+        S.get_or_init(|| TableSchema::from_json(JOBS_V2_JSON).expect("schemas/jobs.v2.json"))
+    }
+    /// `poses.v2`: the poses table of spatial lakes (poses.v1's columns, then the spatial ones).
+    pub fn poses_v2() -> &'static TableSchema {
+        static S: OnceLock<TableSchema> = OnceLock::new();
+        S.get_or_init(|| TableSchema::from_json(POSES_V2_JSON).expect("schemas/poses.v2.json"))
+    }
+    /// The jobs schema a sweep writes: `jobs.v2` for a spatial robot, `jobs.v1` otherwise.
+    pub fn jobs_for(spatial: bool) -> &'static TableSchema {
+        if spatial {
+            TableSchema::jobs_v2()
+        } else {
+            TableSchema::jobs()
+        }
+    }
+    /// The poses schema a sweep writes: `poses.v2` for a spatial robot, `poses.v1` otherwise.
+    pub fn poses_for(spatial: bool) -> &'static TableSchema {
+        if spatial {
+            TableSchema::poses_v2()
+        } else {
+            TableSchema::poses()
+        }
     }
     /// `trajectory.v1` (`cdpr trajectory`'s `trajectory.parquet`).
     pub fn trajectory() -> &'static TableSchema {
@@ -140,8 +169,53 @@ mod tests {
         let p = TableSchema::poses();
         assert_eq!(p.id(), "poses.v1");
         assert!(p.index_of("tau").is_some());
+        assert_eq!(TableSchema::jobs_v2().id(), "jobs.v2");
+        assert_eq!(TableSchema::poses_v2().id(), "poses.v2");
         let t = TableSchema::trajectory();
         assert_eq!(t.id(), "trajectory.v1");
         assert_eq!(t.columns[0].name, "step");
+    }
+
+    /// v2 is a superset of v1: every v1 column at the same index with the same name, type
+    /// and unit (so v2's documentation serves v1 lakes); nullability only relaxed.
+    #[test]
+    fn v2_extends_v1() {
+        for (v1, v2) in [
+            (TableSchema::jobs(), TableSchema::jobs_v2()),
+            (TableSchema::poses(), TableSchema::poses_v2()),
+        ] {
+            assert!(v2.columns.len() > v1.columns.len());
+            for (i, a) in v1.columns.iter().enumerate() {
+                let b = &v2.columns[i];
+                assert_eq!(
+                    (&a.name, &a.ty, &a.unit),
+                    (&b.name, &b.ty, &b.unit),
+                    "{}",
+                    v2.id()
+                );
+                assert!(b.nullable || !a.nullable, "{}: {}", v2.id(), a.name);
+            }
+            let mut names: Vec<&str> = v2.columns.iter().map(|c| c.name.as_str()).collect();
+            names.sort();
+            names.dedup();
+            assert_eq!(
+                names.len(),
+                v2.columns.len(),
+                "{}: duplicate names",
+                v2.id()
+            );
+            assert!(v2.columns.iter().all(|c| c.description.len() > 5));
+        }
+        let p = TableSchema::poses_v2();
+        let k: Vec<&str> = p
+            .columns
+            .iter()
+            .map(|c| c.name.as_str())
+            .filter(|n| n.starts_with("k_"))
+            .collect();
+        assert_eq!(k.len(), 36);
+        assert_eq!(p.columns[p.index_of("k_rxx").unwrap()].unit, "N*m/m");
+        assert_eq!(p.columns[p.index_of("k_xrx").unwrap()].unit, "N/rad");
+        assert_eq!(p.columns[p.index_of("c_rxx").unwrap()].unit, "rad/N");
     }
 }

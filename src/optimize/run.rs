@@ -240,6 +240,7 @@ impl Problem {
                 fy: v[2],
                 mz: v[3],
                 failure: self.failure,
+                ..JobValues::default()
             },
         )
     }
@@ -715,6 +716,7 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
                     fy: 0.0,
                     mz: 0.0,
                     failure: Failure::None,
+                    ..JobValues::default()
                 },
             )
             .unwrap();

@@ -7,10 +7,13 @@ use crate::lake::TableSchema;
 /// `lake::schema` parsed them from `schemas/*.json`.
 pub type ColumnDoc = crate::lake::ColumnDef;
 
+/// The schema documenting `table`: v2, a superset of v1 (every v1 column at the same
+/// place with the same name, type and unit; `lake::schema` tests it), so it documents
+/// planar (v1) and spatial (v2) lakes alike.
 fn schema(table: Table) -> &'static TableSchema {
     match table {
-        Table::Jobs => TableSchema::jobs(),
-        Table::Poses => TableSchema::poses(),
+        Table::Jobs => TableSchema::jobs_v2(),
+        Table::Poses => TableSchema::poses_v2(),
     }
 }
 
@@ -67,6 +70,7 @@ pub fn flat_list_name(table: Table, name: &str, i: usize) -> String {
     match name {
         "anchor_x" => with_suffix(&format!("anchor{i}_x"), u),
         "anchor_y" => with_suffix(&format!("anchor{i}_y"), u),
+        "anchor_z" => with_suffix(&format!("anchor{i}_z"), u),
         "rail_at" => format!("rail{i}_at"),
         "tau" => with_suffix(&format!("tau{i}"), u),
         _ => with_suffix(&format!("{name}{i}"), u),
@@ -97,6 +101,9 @@ pub fn list_element(name: &str) -> Option<(String, usize)> {
         if let Some(d) = rest.strip_suffix("_y") {
             return num(d).map(|i| ("anchor_y".to_string(), i - 1));
         }
+        if let Some(d) = rest.strip_suffix("_z") {
+            return num(d).map(|i| ("anchor_z".to_string(), i - 1));
+        }
     }
     if let Some(rest) = name.strip_prefix("rail")
         && let Some(d) = rest.strip_suffix("_at")
@@ -118,6 +125,7 @@ pub fn pretty_label(table: Table, name: &str) -> String {
         return match base.as_str() {
             "anchor_x" => format!("anchor {} x [m]", i + 1),
             "anchor_y" => format!("anchor {} y [m]", i + 1),
+            "anchor_z" => format!("anchor {} z [m]", i + 1),
             "rail_at" => format!("anchor {} position on its rail", i + 1),
             "tau" => format!("tension of cable {} [N]", i + 1),
             _ => bracket_unit(&format!("{base}[{}]", i + 1), u),
@@ -172,12 +180,24 @@ mod tests {
         assert_eq!(flat_list_name(Table::Jobs, "anchor_x", 2), "anchor2_x_m");
         assert_eq!(flat_list_name(Table::Jobs, "rail_at", 4), "rail4_at");
         assert_eq!(flat_list_name(Table::Poses, "tau", 1), "tau1_N");
+        // Spatial (v2) columns.
+        assert_eq!(flat_list_name(Table::Jobs, "anchor_z", 3), "anchor3_z_m");
+        assert_eq!(flat_scalar_name(Table::Jobs, "volume"), "volume_m3");
+        assert_eq!(flat_scalar_name(Table::Jobs, "fz"), "fz_N");
+        assert_eq!(
+            flat_scalar_name(Table::Jobs, "min_krx"),
+            "min_krx_Nm_per_rad"
+        );
+        assert_eq!(flat_scalar_name(Table::Poses, "k_rxx"), "k_rxx_Nm_per_m");
+        assert_eq!(flat_scalar_name(Table::Poses, "c_ryz"), "c_ryz_rad_per_N");
+        assert_eq!(flat_scalar_name(Table::Poses, "z"), "z_m");
     }
 
     #[test]
     fn list_elements_parse() {
         assert_eq!(list_element("rail4_at"), Some(("rail_at".into(), 3)));
         assert_eq!(list_element("anchor2_y_m"), Some(("anchor_y".into(), 1)));
+        assert_eq!(list_element("anchor8_z_m"), Some(("anchor_z".into(), 7)));
         assert_eq!(list_element("tau3_N"), Some(("tau".into(), 2)));
         assert_eq!(list_element("rail_at[1]"), Some(("rail_at".into(), 0)));
         assert!(list_element("tau0").is_none());

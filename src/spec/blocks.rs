@@ -5,15 +5,71 @@
 //! Points are read as coordinate lists and checked against a dimension `D` chosen by the
 //! caller (2 for the planar kinds), so spatial kinds can reuse the same blocks.
 use super::{FieldError, Source, SpecError, finite_point, one_of};
-use crate::model::{Cable, Failure, Kind, ModelError, StiffnessForm, TensionPolicy};
+use crate::model::{Cable, Failure, Kind, ModelError, SpatialKind, StiffnessForm, TensionPolicy};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use std::fmt;
 use std::ops::Range;
 use toml::Spanned;
 
-/// The planar robot kinds a spec may name.
-pub const KINDS: [Kind; 2] = [Kind::T2, Kind::R1T2];
+/// The robot kinds a sweep spec may name: planar `2t`, `1r2t`, spatial `3t`, `3r3t`.
+pub const KINDS: [RobotKind; 4] = [
+    RobotKind::Planar(Kind::T2),
+    RobotKind::Planar(Kind::R1T2),
+    RobotKind::Spatial(SpatialKind::T3),
+    RobotKind::Spatial(SpatialKind::R3T3),
+];
+
+/// A robot kind of any dimension: planar (points `[x, y]`) or spatial (`[x, y, z]`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RobotKind {
+    Planar(Kind),
+    Spatial(SpatialKind),
+}
+
+impl RobotKind {
+    /// The spec/lake spelling: `2t`, `1r2t`, `3t` or `3r3t`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RobotKind::Planar(k) => k.as_str(),
+            RobotKind::Spatial(k) => k.as_str(),
+        }
+    }
+    /// Degrees of freedom M.
+    pub fn dof(self) -> usize {
+        match self {
+            RobotKind::Planar(k) => k.dof(),
+            RobotKind::Spatial(k) => k.dof(),
+        }
+    }
+    /// Coordinates of a point: 2 (planar) or 3 (spatial).
+    pub fn dim(self) -> usize {
+        match self {
+            RobotKind::Planar(_) => 2,
+            RobotKind::Spatial(_) => 3,
+        }
+    }
+    pub fn is_spatial(self) -> bool {
+        matches!(self, RobotKind::Spatial(_))
+    }
+    /// A point-mass platform (`2t`, `3t`): no attachments, orientation or moments.
+    pub fn is_point_mass(self) -> bool {
+        matches!(
+            self,
+            RobotKind::Planar(Kind::T2) | RobotKind::Spatial(SpatialKind::T3)
+        )
+    }
+    /// The rigid-body kind of the same dimension (`1r2t`, `3r3t`), for messages.
+    pub fn body_kind(self) -> &'static str {
+        if self.is_spatial() { "3r3t" } else { "1r2t" }
+    }
+}
+
+impl fmt::Display for RobotKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
 /// The tension policies a spec may name.
 pub const POLICIES: [TensionPolicy; 3] = [
     TensionPolicy::MaxStiffness,
@@ -59,14 +115,14 @@ pub struct RawRobot {
 /// A validated `[robot]`: kind, mass (kg, >= 0) and g (m/s², default 9.81).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RobotBlock {
-    pub kind: Kind,
+    pub kind: RobotKind,
     pub mass: f64,
     pub g: f64,
 }
 
 impl RawRobot {
     pub fn validate(&self, src: &Source) -> Result<RobotBlock, SpecError> {
-        let kinds = spelled(&KINDS, Kind::as_str);
+        let kinds = spelled(&KINDS, RobotKind::as_str);
         let kind = one_of("robot.kind", "robot kind", self.kind.get_ref(), &kinds)
             .map_err(|e| src.err(e.field, Some(self.kind.span()), e.message))?;
         let mass = src.finite("robot.mass", &self.mass)?;
@@ -211,11 +267,44 @@ impl Coords {
         })?;
         finite_point(field, p).map_err(|e| FieldError::new(field, e.message))
     }
+    /// The point in `dim` (2 or 3) dimensions as `[x, y, z]` (z = 0 when planar).
+    pub fn point_in(&self, field: &str, dim: usize) -> Result<[f64; 3], FieldError> {
+        if dim == 2 {
+            let [x, y] = self.point::<2>(field)?;
+            Ok([x, y, 0.0])
+        } else {
+            self.point::<3>(field)
+        }
+    }
 }
 
-/// `attach = [x, y]` or `attach = { radius, angle_deg }` (planar).
+/// `attach = [x, y]`, `[x, y, z]` or `{ radius, angle_deg }` (in the platform's x-y
+/// plane, z = 0) as written; [`RawAttach::point_in`] checks the dimension.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RawAttach(pub [f64; 2]);
+pub struct RawAttach {
+    pub p: [f64; 3],
+    /// Numbers written (2 or 3); None for the `{ radius, angle_deg }` form.
+    pub written: Option<usize>,
+}
+
+impl RawAttach {
+    /// The attachment of a robot whose points have `dim` coordinates, each finite.
+    pub fn point_in(&self, field: &str, dim: usize) -> Result<[f64; 3], FieldError> {
+        if let Some(n) = self.written
+            && n != dim
+        {
+            let want = if dim == 2 { "[x, y]" } else { "[x, y, z]" };
+            let what = if dim == 2 { "planar" } else { "spatial" };
+            return Err(FieldError::new(
+                field,
+                format!(
+                    "expected {want} ({dim} numbers), got {n} numbers: a {what} robot's points have {dim} coordinates"
+                ),
+            ));
+        }
+        finite_point(field, self.p).map_err(|_| FieldError::new(field, "must be finite"))
+    }
+}
 
 impl<'de> Deserialize<'de> for RawAttach {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
@@ -223,75 +312,149 @@ impl<'de> Deserialize<'de> for RawAttach {
         impl<'de> Visitor<'de> for V {
             type Value = RawAttach;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("[x, y] or { radius, angle_deg }")
+                f.write_str("[x, y], [x, y, z] or { radius, angle_deg }")
             }
             fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawAttach, A::Error> {
                 let mut v = Vec::new();
                 while let Some(x) = seq.next_element::<f64>()? {
                     v.push(x);
                 }
-                if v.len() != 2 {
+                if !(2..=3).contains(&v.len()) {
                     return Err(de::Error::custom(format!(
-                        "expected [x, y] (2 numbers), got {} numbers",
+                        "expected [x, y] or [x, y, z], got {} numbers",
                         v.len()
                     )));
                 }
-                Ok(RawAttach([v[0], v[1]]))
+                Ok(RawAttach {
+                    p: [v[0], v[1], v.get(2).copied().unwrap_or(0.0)],
+                    written: Some(v.len()),
+                })
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RawAttach, A::Error> {
                 let [r, a] = super::swept::number_fields(map, &["radius", "angle_deg"])?;
                 let t = a.to_radians();
-                Ok(RawAttach([r * t.cos(), r * t.sin()]))
+                Ok(RawAttach {
+                    p: [r * t.cos(), r * t.sin(), 0.0],
+                    written: None,
+                })
             }
         }
         d.deserialize_any(V)
     }
 }
 
-/// `{ circle = { center, radius } }` or `{ segment = { from, to } }` as written.
+/// `{ circle = { center, radius, normal } }` or `{ segment = { from, to } }` as written.
 #[derive(Deserialize, Clone, Debug)]
 #[serde(deny_unknown_fields, rename_all = "lowercase")]
 pub enum RawRail {
-    Circle { center: Coords, radius: f64 },
-    Segment { from: Coords, to: Coords },
+    Circle {
+        center: Coords,
+        radius: f64,
+        #[serde(default)]
+        normal: Option<Coords>,
+    },
+    Segment {
+        from: Coords,
+        to: Coords,
+    },
 }
 
-/// A rail an anchor rides on.
+/// A rail an anchor rides on, in space (planar rails lie in z = 0 with normal +Z).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Rail {
-    /// `at` is the angle in degrees from +X, counter-clockwise.
-    Circle { center: [f64; 2], radius: f64 },
+    /// `at` is the angle θ in degrees: `point = center + radius (cos θ u + sin θ v)` with
+    /// the in-plane axis `u = normalise(e_x − (e_x·n)n)` (from e_y instead when n ∥ e_x)
+    /// and `v = n × u`, n the unit normal. Normal +Z gives u = +X, v = +Y: the planar
+    /// convention (degrees from +X, counter-clockwise).
+    Circle {
+        center: [f64; 3],
+        radius: f64,
+        /// Unit normal n.
+        normal: [f64; 3],
+    },
     /// `at` is the fraction from `from` (0) to `to` (1).
-    Segment { from: [f64; 2], to: [f64; 2] },
+    Segment { from: [f64; 3], to: [f64; 3] },
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// The in-plane axes `(u, v)` of a circle with unit normal `n` (see [`Rail::Circle`]).
+pub fn circle_axes(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let e = if (1.0 - n[0].abs()) < 1e-12 {
+        [0.0, 1.0, 0.0]
+    } else {
+        [1.0, 0.0, 0.0]
+    };
+    let d = dot(e, n);
+    let w = [e[0] - d * n[0], e[1] - d * n[1], e[2] - d * n[2]];
+    let l = dot(w, w).sqrt();
+    let u = [w[0] / l, w[1] / l, w[2] / l];
+    let v = [
+        n[1] * u[2] - n[2] * u[1],
+        n[2] * u[0] - n[0] * u[2],
+        n[0] * u[1] - n[1] * u[0],
+    ];
+    (u, v)
 }
 
 impl RawRail {
-    /// The validated rail; `field` is its path (`cables[1].rail`, `rail`).
-    pub fn validate(&self, field: &str) -> Result<Rail, FieldError> {
+    /// The validated rail of a robot whose points have `dim` (2 or 3) coordinates;
+    /// `field` is its path (`cables[1].rail`, `rail`). A `normal` is for spatial robots
+    /// (default +Z).
+    pub fn validate(&self, field: &str, dim: usize) -> Result<Rail, FieldError> {
         match self {
-            RawRail::Circle { center, radius } => {
+            RawRail::Circle {
+                center,
+                radius,
+                normal,
+            } => {
                 let f = format!("{field}.circle");
                 let center = center
-                    .point::<2>(&format!("{f}.center"))
+                    .point_in(&format!("{f}.center"), dim)
                     .map_err(|e| FieldError::new(&f, e.message))?;
                 if !(radius.is_finite() && *radius > 0.0) {
                     return Err(FieldError::new(
-                        f,
-                        format!("radius {radius} must be > 0 and the center finite"),
+                        format!("{f}.radius"),
+                        format!("radius {radius} must be a finite number > 0"),
                     ));
                 }
+                let nf = format!("{f}.normal");
+                let normal = match normal {
+                    None => [0.0, 0.0, 1.0],
+                    Some(_) if dim == 2 => {
+                        return Err(FieldError::new(
+                            nf,
+                            "a planar robot's circle lies in its plane: remove normal (it is for 3t/3r3t robots)",
+                        ));
+                    }
+                    Some(n) => {
+                        let n = n.point::<3>(&nf)?;
+                        let l = dot(n, n).sqrt();
+                        if !(l > 1e-12 && l.is_finite()) {
+                            return Err(FieldError::new(
+                                nf,
+                                format!(
+                                    "{n:?} is a zero vector: give the circle's axis, e.g. [0, 0, 1]"
+                                ),
+                            ));
+                        }
+                        [n[0] / l, n[1] / l, n[2] / l]
+                    }
+                };
                 Ok(Rail::Circle {
                     center,
                     radius: *radius,
+                    normal,
                 })
             }
             RawRail::Segment { from, to } => {
                 let f = format!("{field}.segment");
-                let bad = || FieldError::new(&f, "from and to must be finite and distinct");
-                let a = from.point::<2>(&f).map_err(|_| bad())?;
-                let b = to.point::<2>(&f).map_err(|_| bad())?;
+                let a = from.point_in(&format!("{f}.from"), dim)?;
+                let b = to.point_in(&format!("{f}.to"), dim)?;
                 if a == b {
-                    return Err(bad());
+                    return Err(FieldError::new(&f, "from and to must be distinct"));
                 }
                 Ok(Rail::Segment { from: a, to: b })
             }
@@ -313,16 +476,18 @@ impl Rail {
         }
     }
     /// The anchor position at rail coordinate `at` (degrees on a circle, fraction on a segment).
-    pub fn point(&self, at: f64) -> [f64; 2] {
+    pub fn point(&self, at: f64) -> [f64; 3] {
         match *self {
-            Rail::Circle { center, radius } => {
+            Rail::Circle {
+                center,
+                radius,
+                normal,
+            } => {
                 let (s, c) = at.to_radians().sin_cos();
-                [center[0] + radius * c, center[1] + radius * s]
+                let (u, v) = circle_axes(normal);
+                std::array::from_fn(|k| center[k] + radius * (c * u[k] + s * v[k]))
             }
-            Rail::Segment { from, to } => [
-                from[0] + at * (to[0] - from[0]),
-                from[1] + at * (to[1] - from[1]),
-            ],
+            Rail::Segment { from, to } => std::array::from_fn(|k| from[k] + at * (to[k] - from[k])),
         }
     }
 }
@@ -446,7 +611,7 @@ mod tests {
             from: Coords(vec![0.0, 0.0]),
             to: Coords(vec![0.0, 0.0]),
         };
-        assert_eq!(r.validate("rail").unwrap_err().field, "rail.segment");
+        assert_eq!(r.validate("rail", 2).unwrap_err().field, "rail.segment");
         let m = failure_modes("failure.modes", &["cable:4".into()], 3).unwrap_err();
         assert!(m.message.contains("'cable:4' names cable 4"), "{m}");
         assert_eq!(
@@ -464,19 +629,58 @@ mod tests {
     #[test]
     fn rail_points() {
         let c = Rail::Circle {
-            center: [1.0, 0.0],
+            center: [1.0, 0.0, 0.0],
             radius: 2.0,
+            normal: [0.0, 0.0, 1.0],
         };
         let p = c.point(90.0);
         // Tolerance: one rounding of sin/cos at 90°.
         assert!(
-            (p[0] - 1.0).abs() < 1e-15 && (p[1] - 2.0).abs() < 1e-15,
+            (p[0] - 1.0).abs() < 1e-15 && (p[1] - 2.0).abs() < 1e-15 && p[2] == 0.0,
             "{p:?}"
         );
+        // Normal +Z reproduces the planar formula bit for bit.
+        for at in [0.0, 17.0, 90.0, 200.0, 355.0] {
+            let (s, co) = f64::to_radians(at).sin_cos();
+            let q = c.point(at);
+            assert_eq!([q[0], q[1]], [1.0 + 2.0 * co, 2.0 * s], "at {at}");
+        }
         let s = Rail::Segment {
-            from: [0.0, 0.0],
-            to: [2.0, 4.0],
+            from: [0.0, 0.0, 0.0],
+            to: [2.0, 4.0, 0.0],
         };
-        assert_eq!(s.point(0.25), [0.5, 1.0]);
+        assert_eq!(s.point(0.25), [0.5, 1.0, 0.0]);
+    }
+
+    /// The spatial circle convention: u ⟂ n, v = n × u, u from e_x (e_y when n ∥ e_x);
+    /// a vertical circle with normal +Y starts at +X and goes towards −Z... checked
+    /// against the right-hand rule, tolerance 1e-15 (one rounding).
+    #[test]
+    fn spatial_circle_axes() {
+        let (u, v) = circle_axes([0.0, 1.0, 0.0]);
+        assert_eq!(u, [1.0, 0.0, 0.0]);
+        assert_eq!(v, [0.0, 0.0, -1.0]);
+        let (u, v) = circle_axes([1.0, 0.0, 0.0]);
+        assert_eq!((u, v), ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]));
+        let h = 0.5f64.sqrt();
+        let n = [h, 0.0, h];
+        let (u, v) = circle_axes(n);
+        for (a, b) in [(u, n), (v, n), (u, v)] {
+            assert!(dot(a, b).abs() < 1e-15, "{a:?} {b:?}");
+        }
+        assert!((dot(u, u) - 1.0).abs() < 1e-15 && (dot(v, v) - 1.0).abs() < 1e-15);
+        let raw = RawRail::Circle {
+            center: Coords(vec![0.0, 0.0, 1.0]),
+            radius: 1.0,
+            normal: Some(Coords(vec![0.0, 0.0, 0.0])),
+        };
+        let e = raw.validate("r", 3).unwrap_err();
+        assert_eq!(e.field, "r.circle.normal", "{e}");
+        let flat = RawRail::Circle {
+            center: Coords(vec![0.0, 0.0]),
+            radius: 1.0,
+            normal: Some(Coords(vec![0.0, 0.0, 1.0])),
+        };
+        assert_eq!(flat.validate("r", 2).unwrap_err().field, "r.circle.normal");
     }
 }

@@ -37,7 +37,7 @@ impl Default for Stat {
 
 impl Stat {
     #[inline]
-    fn add(&mut self, v: f64) {
+    pub(crate) fn add(&mut self, v: f64) {
         if v.is_finite() {
             self.min = self.min.min(v);
             self.max = self.max.max(v);
@@ -45,19 +45,19 @@ impl Stat {
             self.n += 1;
         }
     }
-    fn merge(&mut self, o: &Stat) {
+    pub(crate) fn merge(&mut self, o: &Stat) {
         self.min = self.min.min(o.min);
         self.max = self.max.max(o.max);
         self.sum += o.sum;
         self.n += o.n;
     }
-    fn min(&self) -> f64 {
+    pub(crate) fn min(&self) -> f64 {
         if self.n > 0 { self.min } else { f64::NAN }
     }
-    fn max(&self) -> f64 {
+    pub(crate) fn max(&self) -> f64 {
         if self.n > 0 { self.max } else { f64::NAN }
     }
-    fn mean(&self) -> f64 {
+    pub(crate) fn mean(&self) -> f64 {
         if self.n > 0 {
             self.sum / self.n as f64
         } else {

@@ -1,15 +1,22 @@
 //! Sweeps: a TOML [`Spec`] → an odometer [`Plan`] of jobs → parallel map evaluation
 //! ([`run`]) → the Parquet lake.
 pub mod eval;
+pub mod eval_spatial;
 pub mod plan;
 pub mod run;
+pub mod run_spatial;
 pub mod shard;
 pub mod spec;
 pub mod tables;
+pub mod tables_spatial;
 
 pub use eval::{Acc, JobStats, PoseRows, Scratch, evaluate_map};
+pub use eval_spatial::{
+    SpatialAcc, SpatialGrid, SpatialJobStats, SpatialPoseRows, evaluate_map_spatial,
+};
 pub use plan::{Dim, Plan};
 pub use run::{Mode, Outcome, RunConfig, Shard, SweepError};
 pub use spec::{
-    Analysis, CableSpec, Grid, JobParams, JobValues, Mount, Rail, Spec, SpecError, Swept,
+    Analysis, Axis, CableSpec, Grid, JobParams, JobValues, Mount, Rail, RobotKind, Spec, SpecError,
+    Swept,
 };

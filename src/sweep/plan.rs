@@ -1,8 +1,10 @@
 //! The job plan: the Cartesian product of the swept fields as an odometer.
 //!
-//! Digits, most significant first: each rail cable's `at` (cables in order), then
-//! `phi_deg`, `fx`, `fy`, `mz`, `failure.modes`; the last varies fastest. `job_id` is the
-//! odometer reading, so it is stable for a given spec.
+//! Digits, most significant first: each rail cable's `at` (cables in order), then for a
+//! planar spec `phi_deg`, `fx`, `fy`, `mz`, `failure.modes`; for a spatial spec
+//! `roll_deg`, `pitch_deg`, `yaw_deg`, `fx`, `fy`, `fz`, `mx`, `my`, `mz`,
+//! `failure.modes`. The last varies fastest. `job_id` is the odometer reading, so it is
+//! stable for a given spec.
 use super::spec::{JobParams, JobValues, Mount, Spec, SpecError};
 
 /// Poses per batch aimed at when only the jobs table is written.
@@ -42,18 +44,16 @@ impl Plan {
                 });
             }
         }
-        for (f, v) in [
-            ("platform.phi_deg", spec.phi_deg.len()),
-            ("wrench.fx", spec.fx.len()),
-            ("wrench.fy", spec.fy.len()),
-            ("wrench.mz", spec.mz.len()),
-            ("failure.modes", spec.failures.len()),
-        ] {
+        for (f, v) in value_dims(spec) {
             dims.push(Dim {
                 field: f.into(),
-                len: v as u64,
+                len: v.len() as u64,
             });
         }
+        dims.push(Dim {
+            field: "failure.modes".into(),
+            len: spec.failures.len() as u64,
+        });
         let mut n: u64 = 1;
         for d in &dims {
             n = n.checked_mul(d.len).ok_or_else(|| SpecError::Invalid {
@@ -70,7 +70,7 @@ impl Plan {
         };
         let batch_jobs = spec
             .batch_jobs
-            .unwrap_or_else(|| (target / spec.grid.points().max(1)).clamp(1, BATCH_MAX_JOBS));
+            .unwrap_or_else(|| (target / spec.poses_per_job().max(1)).clamp(1, BATCH_MAX_JOBS));
         Ok(Plan {
             spec: spec.clone(),
             dims,
@@ -90,7 +90,7 @@ impl Plan {
     }
     /// Poses of all jobs.
     pub fn n_poses(&self) -> u128 {
-        self.n_jobs as u128 * self.spec.grid.points() as u128
+        self.n_jobs as u128 * self.spec.poses_per_job() as u128
     }
     /// Jobs per batch; depends only on the spec.
     pub fn batch_jobs(&self) -> u64 {
@@ -127,17 +127,60 @@ impl Plan {
                 k += 1;
             }
         }
-        s.params_from_values(
-            &at,
-            JobValues {
-                phi_deg: s.phi_deg[d[k] as usize],
-                fx: s.fx[d[k + 1] as usize],
-                fy: s.fy[d[k + 2] as usize],
-                mz: s.mz[d[k + 3] as usize],
-                failure: s.failures[d[k + 4] as usize],
-            },
-        )
-        .expect("values from a validated spec")
+        let mut v = JobValues::default();
+        for (slot, (_, values)) in value_slots(&mut v, s).into_iter().zip(value_dims(s)) {
+            *slot = values[d[k] as usize];
+            k += 1;
+        }
+        v.failure = s.failures[d[k] as usize];
+        s.params_from_values(&at, v)
+            .expect("values from a validated spec")
+    }
+}
+
+/// The swept value digits after the rails, in odometer order (failure modes follow).
+fn value_dims(s: &Spec) -> Vec<(&'static str, &[f64])> {
+    if s.kind.is_spatial() {
+        vec![
+            ("platform.roll_deg", &s.roll_deg),
+            ("platform.pitch_deg", &s.pitch_deg),
+            ("platform.yaw_deg", &s.yaw_deg),
+            ("wrench.fx", &s.fx),
+            ("wrench.fy", &s.fy),
+            ("wrench.fz", &s.fz),
+            ("wrench.mx", &s.mx),
+            ("wrench.my", &s.my),
+            ("wrench.mz", &s.mz),
+        ]
+    } else {
+        vec![
+            ("platform.phi_deg", &s.phi_deg),
+            ("wrench.fx", &s.fx),
+            ("wrench.fy", &s.fy),
+            ("wrench.mz", &s.mz),
+        ]
+    }
+}
+
+/// The [`JobValues`] fields of [`value_dims`], in the same order.
+fn value_slots<'a>(v: &'a mut JobValues, s: &Spec) -> Vec<&'a mut f64> {
+    let JobValues {
+        phi_deg,
+        fx,
+        fy,
+        mz,
+        roll_deg,
+        pitch_deg,
+        yaw_deg,
+        fz,
+        mx,
+        my,
+        ..
+    } = v;
+    if s.kind.is_spatial() {
+        vec![roll_deg, pitch_deg, yaw_deg, fx, fy, fz, mx, my, mz]
+    } else {
+        vec![phi_deg, fx, fy, mz]
     }
 }
 
@@ -197,7 +240,7 @@ y = { start = 0, stop = 0.1, step = 0.1 }
         assert_eq!(j4.phi_deg, 5.0);
         let j12 = p.params(12);
         assert_eq!(j12.rail_at, vec![None, None, Some(0.5), None]);
-        assert_eq!(j12.anchors[2], [0.5, 1.0]);
+        assert_eq!(j12.anchors[2], [0.5, 1.0, 0.0]);
         assert_eq!(
             p.params(23).describe(),
             "at=[-,-,0.5,-] phi=10 fx=0 fy=0 mz=1 failure=cable:2"

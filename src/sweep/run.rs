@@ -298,8 +298,13 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
     let n_ch = n_chunks(&grid) as usize;
     let shard = cfg.shard;
     let n_cables = spec.cables.len();
-    let jobs_schema = TableSchema::jobs().id();
-    let poses_schema = TableSchema::poses().id();
+    // Planar lakes write jobs.v1 / poses.v1, spatial lakes jobs.v2 / poses.v2.
+    let spatial = spec.kind.is_spatial();
+    let jobs_table = TableSchema::jobs_for(spatial);
+    let poses_table = TableSchema::poses_for(spatial);
+    let jobs_schema = jobs_table.id();
+    let poses_schema = poses_table.id();
+    let poses_per_job = spec.poses_per_job();
 
     let mut out = Outcome {
         lake: lake.clone(),
@@ -321,12 +326,28 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         pending += plan.batch_range(b).filter(|id| !done.contains(*id)).count() as u64;
         b += shard.n;
     }
-    progress.start(pending, pending * grid.points());
+    progress.start(pending, pending * poses_per_job);
     let want_poses = spec.poses;
     // Evaluates batch `b`'s pending jobs `ids` into its tables (pose chunks converted to
     // Arrow on the worker that computed them).
     let compute = |b: u64, ids: Vec<u64>| -> Result<Computed, SweepError> {
         let tb = Instant::now();
+        if spatial {
+            let c =
+                super::run_spatial::compute_batch(plan, &ids, want_poses, progress, JOBS_SLICE)?;
+            let batch_poses = ids.len() as u64 * poses_per_job;
+            let elapsed = tb.elapsed().as_secs_f64();
+            return Ok(Computed {
+                batch: b,
+                n_jobs: ids.len() as u64,
+                n_poses: batch_poses,
+                degenerate: c.degenerate,
+                jobs: c.jobs,
+                poses: c.poses,
+                meta: metadata(&hash, &jobs_schema, b, shard, elapsed, batch_poses),
+                poses_meta: metadata(&hash, &poses_schema, b, shard, elapsed, batch_poses),
+            });
+        }
         // Robots are built in parallel: with small grids this is a large part of a job.
         let jobs: Vec<Prepared> = ids
             .par_iter()
@@ -375,7 +396,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
             for p in &parts[j * n_ch..(j + 1) * n_ch] {
                 acc.merge(&p.0);
             }
-            stats.push(acc.finish(&grid, spec.kind));
+            stats.push(acc.finish(&grid, spec.planar_kind()));
         }
         let rows: Vec<JobRow> = jobs
             .iter()
@@ -389,7 +410,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         // The jobs table in fixed slices of rows, built in parallel (one record batch each).
         let jobs_rb = rows
             .par_chunks(JOBS_SLICE)
-            .map(|r| jobs_batch(spec.kind, r))
+            .map(|r| jobs_batch(spec.planar_kind(), r))
             .collect::<Result<Vec<_>, _>>()?;
         let poses = if want_poses {
             let v: Result<Vec<RecordBatch>, _> = parts.into_iter().filter_map(|p| p.1).collect();
@@ -415,7 +436,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         let poses = match &c.poses {
             Some(p) => Some(lake::encode_parquet(
                 &lake.poses_part(c.batch),
-                TableSchema::poses().arrow(),
+                poses_table.arrow(),
                 p,
                 Some(poses_properties(PosesLayout::CHOSEN)),
                 &c.poses_meta,
@@ -424,7 +445,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         };
         let jobs = lake::encode_parquet(
             &lake.jobs_part(c.batch),
-            TableSchema::jobs().arrow(),
+            jobs_table.arrow(),
             &c.jobs,
             None,
             &c.meta,

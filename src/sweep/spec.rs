@@ -5,12 +5,12 @@
 //! the other spec kinds (robot, `[cable]`, rails, grid axes, failure modes, policy names)
 //! and the error type come from [`crate::spec`].
 pub use crate::lake::hash_text;
-pub use crate::spec::blocks::Rail;
+pub use crate::spec::blocks::{Axis, Rail, RobotKind};
 pub use crate::spec::{SpecError, Swept, range_len};
 
 use crate::model::{
-    Cable, CableDef, Failure, Kind, ModelError, Options, Robot, RobotDef, StiffnessForm,
-    TensionPolicy,
+    Cable, CableDef, Failure, Kind, ModelError, Options, Robot, RobotDef, SpatialCableDef,
+    SpatialKind, SpatialRobot, SpatialRobotDef, StiffnessForm, TensionPolicy,
 };
 use crate::spec::blocks::{
     self, CableEntry, CableProps, Coords, POLICIES, RawAttach, RawAxis, RawRail, RawRobot,
@@ -81,6 +81,9 @@ impl RawCable {
 #[serde(deny_unknown_fields)]
 struct RawPlatform {
     phi_deg: Option<Spanned<Swept<f64>>>,
+    roll_deg: Option<Spanned<Swept<f64>>>,
+    pitch_deg: Option<Spanned<Swept<f64>>>,
+    yaw_deg: Option<Spanned<Swept<f64>>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -88,6 +91,9 @@ struct RawPlatform {
 struct RawWrench {
     fx: Option<Spanned<Swept<f64>>>,
     fy: Option<Spanned<Swept<f64>>>,
+    fz: Option<Spanned<Swept<f64>>>,
+    mx: Option<Spanned<Swept<f64>>>,
+    my: Option<Spanned<Swept<f64>>>,
     mz: Option<Spanned<Swept<f64>>>,
 }
 
@@ -102,6 +108,15 @@ struct RawFailure {
 struct RawGrid {
     x: Spanned<RawAxis>,
     y: Spanned<RawAxis>,
+    z: Option<Spanned<RawZ>>,
+}
+
+/// `[grid] z`: a range, or one height (a horizontal slice).
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawZ {
+    Value(f64),
+    Axis(RawAxis),
 }
 
 #[derive(Deserialize, Default)]
@@ -109,6 +124,9 @@ struct RawGrid {
 struct RawMin {
     kx: Option<f64>,
     ky: Option<f64>,
+    kz: Option<f64>,
+    krx: Option<f64>,
+    kry: Option<f64>,
     krz: Option<f64>,
 }
 
@@ -128,10 +146,11 @@ struct RawOutput {
     batch_jobs: Option<Spanned<i64>>,
 }
 
-/// Where a cable's anchor is: fixed, or on a rail with swept positions `at`.
+/// Where a cable's anchor is: fixed, or on a rail with swept positions `at`. Points are
+/// `[x, y, z]`; planar robots have z = 0.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Mount {
-    Fixed([f64; 2]),
+    Fixed([f64; 3]),
     Rail { rail: Rail, at: Vec<f64> },
 }
 
@@ -139,8 +158,8 @@ pub enum Mount {
 #[derive(Clone, Debug, PartialEq)]
 pub struct CableSpec {
     pub mount: Mount,
-    /// Platform-frame attachment (zero for 2T).
-    pub attach: [f64; 2],
+    /// Platform-frame attachment `[x, y, z]` (zero for 2T and 3T; z = 0 when planar).
+    pub attach: [f64; 3],
     pub cable: Cable,
 }
 
@@ -180,6 +199,10 @@ pub struct Analysis {
     pub min_kx: Option<f64>,
     pub min_ky: Option<f64>,
     pub min_krz: Option<f64>,
+    /// Spatial robots also: along Z (N/m), about X and Y (N·m/rad), for `volume_req`.
+    pub min_kz: Option<f64>,
+    pub min_krx: Option<f64>,
+    pub min_kry: Option<f64>,
 }
 
 /// A validated sweep spec.
@@ -187,16 +210,28 @@ pub struct Analysis {
 pub struct Spec {
     /// The lake folder name.
     pub name: String,
-    pub kind: Kind,
+    pub kind: RobotKind,
     pub mass: f64,
     pub g: f64,
     pub cables: Vec<CableSpec>,
+    /// Planar orientation (`[0]` for spatial kinds).
     pub phi_deg: Vec<f64>,
+    /// Spatial orientation, `R = Rz(yaw) Ry(pitch) Rx(roll)` (`[0]` for planar kinds).
+    pub roll_deg: Vec<f64>,
+    pub pitch_deg: Vec<f64>,
+    pub yaw_deg: Vec<f64>,
     pub fx: Vec<f64>,
     pub fy: Vec<f64>,
+    /// Spatial wrench components (`[0]` for planar kinds).
+    pub fz: Vec<f64>,
+    pub mx: Vec<f64>,
+    pub my: Vec<f64>,
     pub mz: Vec<f64>,
     pub failures: Vec<Failure>,
+    /// The x-y grid (of every z slice for spatial kinds).
     pub grid: Grid,
+    /// The z axis of a spatial grid (None for planar kinds).
+    pub grid_z: Option<Axis>,
     pub analysis: Analysis,
     /// Also write the per-pose table.
     pub poses: bool,
@@ -224,7 +259,7 @@ fn at_span<'a>(src: &'a Source, span: Range<usize>) -> impl Fn(FieldError) -> Sp
 /// The `[[cables]]` entries: between M+1 and [`crate::model::MAX_CABLES`] of them.
 fn read_cables(
     src: &Source,
-    kind: Kind,
+    kind: RobotKind,
     defaults: &CableProps,
     raw: &Spanned<Vec<Spanned<RawCable>>>,
 ) -> Result<Vec<CableSpec>, SpecError> {
@@ -253,7 +288,7 @@ fn read_cables(
 /// One `[[cables]]` entry: its mount, attachment and cable properties.
 fn read_cable(
     src: &Source,
-    kind: Kind,
+    kind: RobotKind,
     defaults: &CableProps,
     i: usize,
     sc: &Spanned<RawCable>,
@@ -266,14 +301,19 @@ fn read_cable(
         span: sc.span(),
     };
     Ok(CableSpec {
-        mount: read_mount(src, &f, sc)?,
+        mount: read_mount(src, kind.dim(), &f, sc)?,
         attach: read_attach(src, kind, &f, sc)?,
         cable: defaults.cable(src, Some(&entry))?,
     })
 }
 
 /// A fixed `anchor` or a `rail` with its positions `at`.
-fn read_mount(src: &Source, f: &str, sc: &Spanned<RawCable>) -> Result<Mount, SpecError> {
+fn read_mount(
+    src: &Source,
+    dim: usize,
+    f: &str,
+    sc: &Spanned<RawCable>,
+) -> Result<Mount, SpecError> {
     let span = Some(sc.span());
     let c = sc.get_ref();
     match (&c.anchor, &c.rail) {
@@ -285,7 +325,11 @@ fn read_mount(src: &Source, f: &str, sc: &Spanned<RawCable>) -> Result<Mount, Sp
         (None, None) => Err(src.err(
             f,
             span,
-            "give anchor = [x, y] or rail = { circle = {...} } / { segment = {...} }",
+            if dim == 2 {
+                "give anchor = [x, y] or rail = { circle = {...} } / { segment = {...} }"
+            } else {
+                "give anchor = [x, y, z] or rail = { circle = {...} } / { segment = {...} }"
+            },
         )),
         (Some(a), None) => {
             if let Some(at) = &c.at {
@@ -297,14 +341,14 @@ fn read_mount(src: &Source, f: &str, sc: &Spanned<RawCable>) -> Result<Mount, Sp
             }
             let p = a
                 .get_ref()
-                .point::<2>(&format!("{f}.anchor"))
+                .point_in(&format!("{f}.anchor"), dim)
                 .map_err(at_span(src, a.span()))?;
             Ok(Mount::Fixed(p))
         }
         (None, Some(r)) => {
             let rail = r
                 .get_ref()
-                .validate(&format!("{f}.rail"))
+                .validate(&format!("{f}.rail"), dim)
                 .map_err(at_span(src, r.span()))?;
             let Some(at) = &c.at else {
                 return Err(src.err(
@@ -322,73 +366,177 @@ fn read_mount(src: &Source, f: &str, sc: &Spanned<RawCable>) -> Result<Mount, Sp
     }
 }
 
-/// The platform attachment: required for 1r2t, refused for 2t (zero).
+/// The platform attachment: required for 1r2t and 3r3t, refused for 2t and 3t (zero).
 fn read_attach(
     src: &Source,
-    kind: Kind,
+    kind: RobotKind,
     f: &str,
     sc: &Spanned<RawCable>,
-) -> Result<[f64; 2], SpecError> {
+) -> Result<[f64; 3], SpecError> {
     let field = format!("{f}.attach");
-    match (&sc.get_ref().attach, kind == Kind::T2) {
+    match (&sc.get_ref().attach, kind.is_point_mass()) {
         (Some(a), true) => Err(src.err(
             field,
             Some(a.span()),
-            "attach is given for a 2t (point-mass) robot; remove it or use kind = \"1r2t\"",
+            format!(
+                "attach is given for a {kind} (point-mass) robot; remove it or use kind = \"{}\"",
+                kind.body_kind()
+            ),
         )),
-        (Some(a), false) => {
-            let p = a.get_ref().0;
-            crate::spec::finite_point(&field, p)
-                .map_err(|_| src.err(&field, Some(a.span()), "must be finite"))
-        }
+        (Some(a), false) => a
+            .get_ref()
+            .point_in(&field, kind.dim())
+            .map_err(at_span(src, a.span())),
         (None, false) => Err(src.err(
             field,
             Some(sc.span()),
-            "a 1r2t robot needs each cable's attachment: attach = [x, y] or { radius, angle_deg }",
+            if kind.is_spatial() {
+                "a 3r3t robot needs each cable's attachment: attach = [x, y, z] (platform frame)"
+            } else {
+                "a 1r2t robot needs each cable's attachment: attach = [x, y] or { radius, angle_deg }"
+            },
         )),
-        (None, true) => Ok([0.0, 0.0]),
+        (None, true) => Ok([0.0; 3]),
     }
 }
 
-/// The swept orientation and wrench values (default 0); a 2t robot takes neither an
-/// orientation nor a moment.
+/// The swept orientation and wrench values (default 0). Each kind takes only its own
+/// fields (planar: phi_deg, fx, fy, mz; spatial: roll/pitch/yaw_deg and all six wrench
+/// components); a point mass takes no orientation and no moment.
 struct Load {
     phi_deg: Vec<f64>,
+    roll_deg: Vec<f64>,
+    pitch_deg: Vec<f64>,
+    yaw_deg: Vec<f64>,
     fx: Vec<f64>,
     fy: Vec<f64>,
+    fz: Vec<f64>,
+    mx: Vec<f64>,
+    my: Vec<f64>,
     mz: Vec<f64>,
 }
 
-fn read_load(src: &Source, kind: Kind, p: &RawPlatform, w: &RawWrench) -> Result<Load, SpecError> {
+fn read_load(
+    src: &Source,
+    kind: RobotKind,
+    p: &RawPlatform,
+    w: &RawWrench,
+) -> Result<Load, SpecError> {
     let sweep_or = |v: &Option<Spanned<Swept<f64>>>, field: &str| match v {
         Some(s) => src.swept(field, s),
         None => Ok(vec![0.0]),
     };
     let load = Load {
         phi_deg: sweep_or(&p.phi_deg, "platform.phi_deg")?,
+        roll_deg: sweep_or(&p.roll_deg, "platform.roll_deg")?,
+        pitch_deg: sweep_or(&p.pitch_deg, "platform.pitch_deg")?,
+        yaw_deg: sweep_or(&p.yaw_deg, "platform.yaw_deg")?,
         fx: sweep_or(&w.fx, "wrench.fx")?,
         fy: sweep_or(&w.fy, "wrench.fy")?,
+        fz: sweep_or(&w.fz, "wrench.fz")?,
+        mx: sweep_or(&w.mx, "wrench.mx")?,
+        my: sweep_or(&w.my, "wrench.my")?,
         mz: sweep_or(&w.mz, "wrench.mz")?,
     };
-    if kind == Kind::T2 {
-        let planar_only = [
+    // Fields of the other dimension: refused when given at all.
+    let other: &[(&Option<Spanned<Swept<f64>>>, &str, &str)] = if kind.is_spatial() {
+        &[(
+            &p.phi_deg,
+            "platform.phi_deg",
+            "a spatial robot's orientation is roll_deg, pitch_deg, yaw_deg: use yaw_deg for the rotation about Z",
+        )]
+    } else {
+        &[
+            (
+                &p.roll_deg,
+                "platform.roll_deg",
+                "a planar robot turns about Z only: remove roll_deg (use phi_deg), or use kind = \"3r3t\"",
+            ),
+            (
+                &p.pitch_deg,
+                "platform.pitch_deg",
+                "a planar robot turns about Z only: remove pitch_deg (use phi_deg), or use kind = \"3r3t\"",
+            ),
+            (
+                &p.yaw_deg,
+                "platform.yaw_deg",
+                "a planar robot's orientation is phi_deg: rename yaw_deg to phi_deg, or use kind = \"3r3t\"",
+            ),
+            (
+                &w.fz,
+                "wrench.fz",
+                "a planar robot has no Z axis: remove fz, or use kind = \"3t\" / \"3r3t\"",
+            ),
+            (
+                &w.mx,
+                "wrench.mx",
+                "a planar robot takes moments about Z only: remove mx, or use kind = \"3r3t\"",
+            ),
+            (
+                &w.my,
+                "wrench.my",
+                "a planar robot takes moments about Z only: remove my, or use kind = \"3r3t\"",
+            ),
+        ]
+    };
+    for (raw, field, msg) in other {
+        if let Some(s) = raw {
+            return Err(src.err(*field, Some(s.span()), *msg));
+        }
+    }
+    if kind.is_point_mass() {
+        let body = kind.body_kind();
+        let orientation = format!("a {kind} (point-mass) robot has no orientation");
+        let moment = format!("a {kind} (point-mass) robot takes no moment");
+        let point_only = [
             (
                 &p.phi_deg,
                 &load.phi_deg,
                 "platform.phi_deg",
-                "a 2t robot has no orientation; remove phi_deg or use kind = \"1r2t\"",
+                &orientation,
+                "phi_deg",
             ),
             (
-                &w.mz,
-                &load.mz,
-                "wrench.mz",
-                "a 2t (point-mass) robot takes no moment; remove mz or use kind = \"1r2t\"",
+                &p.roll_deg,
+                &load.roll_deg,
+                "platform.roll_deg",
+                &orientation,
+                "roll_deg",
             ),
+            (
+                &p.pitch_deg,
+                &load.pitch_deg,
+                "platform.pitch_deg",
+                &orientation,
+                "pitch_deg",
+            ),
+            (
+                &p.yaw_deg,
+                &load.yaw_deg,
+                "platform.yaw_deg",
+                &orientation,
+                "yaw_deg",
+            ),
+            (&w.mx, &load.mx, "wrench.mx", &moment, "mx"),
+            (&w.my, &load.my, "wrench.my", &moment, "my"),
+            (&w.mz, &load.mz, "wrench.mz", &moment, "mz"),
         ];
-        for (raw, vals, field, msg) in planar_only {
+        for (raw, vals, field, what, key) in point_only {
             if let Some(s) = raw
                 && vals.iter().any(|x| *x != 0.0)
             {
+                // The planar 2t messages as before this change.
+                let msg = match (kind, key) {
+                    (RobotKind::Planar(_), "phi_deg") => {
+                        "a 2t robot has no orientation; remove phi_deg or use kind = \"1r2t\""
+                            .to_string()
+                    }
+                    (RobotKind::Planar(_), "mz") => {
+                        "a 2t (point-mass) robot takes no moment; remove mz or use kind = \"1r2t\""
+                            .to_string()
+                    }
+                    _ => format!("{what}; remove {key} or use kind = \"{body}\""),
+                };
                 return Err(src.err(field, Some(s.span()), msg));
             }
         }
@@ -409,7 +557,11 @@ fn read_failures(src: &Source, f: &RawFailure, n: usize) -> Result<Vec<Failure>,
     blocks::failure_modes("failure.modes", &list, n).map_err(at_span(src, s.span()))
 }
 
-fn read_grid(src: &Source, g: &RawGrid) -> Result<Grid, SpecError> {
+fn read_grid(
+    src: &Source,
+    kind: RobotKind,
+    g: &RawGrid,
+) -> Result<(Grid, Option<Axis>), SpecError> {
     let x =
         g.x.get_ref()
             .validate("grid.x")
@@ -418,18 +570,54 @@ fn read_grid(src: &Source, g: &RawGrid) -> Result<Grid, SpecError> {
         g.y.get_ref()
             .validate("grid.y")
             .map_err(at_span(src, g.y.span()))?;
-    Ok(Grid {
-        x0: x.start,
-        dx: x.step,
-        nx: x.n,
-        y0: y.start,
-        dy: y.step,
-        ny: y.n,
-    })
+    let z = match (&g.z, kind.is_spatial()) {
+        (Some(z), false) => {
+            return Err(src.err(
+                "grid.z",
+                Some(z.span()),
+                format!(
+                    "a {kind} robot moves in the plane: remove z, or use kind = \"3t\" / \"3r3t\""
+                ),
+            ));
+        }
+        (None, true) => {
+            return Err(SpecError::Invalid {
+                file: src.file.to_string(),
+                field: "grid.z".into(),
+                line: crate::spec::line_of_path(src.text, "grid"),
+                message: format!(
+                    "missing: a {kind} robot's grid needs z = {{ start, stop, step }} (or z = one height for a horizontal slice)"
+                ),
+            });
+        }
+        (None, false) => None,
+        (Some(z), true) => Some(match z.get_ref() {
+            RawZ::Value(v) => {
+                let v = crate::spec::finite("grid.z", *v).map_err(at_span(src, z.span()))?;
+                Axis {
+                    start: v,
+                    step: 0.0,
+                    n: 1,
+                }
+            }
+            RawZ::Axis(a) => a.validate("grid.z").map_err(at_span(src, z.span()))?,
+        }),
+    };
+    Ok((
+        Grid {
+            x0: x.start,
+            dx: x.step,
+            nx: x.n,
+            y0: y.start,
+            dy: y.step,
+            ny: y.n,
+        },
+        z,
+    ))
 }
 
 /// `[analysis]`: tension policy, stiffness form, minimum stiffness.
-fn read_analysis(src: &Source, kind: Kind, a: &RawAnalysis) -> Result<Analysis, SpecError> {
+fn read_analysis(src: &Source, kind: RobotKind, a: &RawAnalysis) -> Result<Analysis, SpecError> {
     let mut analysis = Analysis::default();
     if let Some(p) = &a.tension_policy {
         let policies = blocks::spelled(&POLICIES, TensionPolicy::as_str);
@@ -446,7 +634,15 @@ fn read_analysis(src: &Source, kind: Kind, a: &RawAnalysis) -> Result<Analysis, 
     if let Some(ms) = &a.min_stiffness {
         let span = Some(ms.span());
         let v = ms.get_ref();
-        for (x, k) in [(v.kx, "kx"), (v.ky, "ky"), (v.krz, "krz")] {
+        let all = [
+            (v.kx, "kx"),
+            (v.ky, "ky"),
+            (v.kz, "kz"),
+            (v.krx, "krx"),
+            (v.kry, "kry"),
+            (v.krz, "krz"),
+        ];
+        for (x, k) in all {
             if let Some(x) = x
                 && !(x.is_finite() && x >= 0.0)
             {
@@ -457,15 +653,40 @@ fn read_analysis(src: &Source, kind: Kind, a: &RawAnalysis) -> Result<Analysis, 
                 ));
             }
         }
-        if v.krz.is_some() && kind == Kind::T2 {
+        if v.krz.is_some() && kind == RobotKind::Planar(Kind::T2) {
             return Err(src.err(
                 "analysis.min_stiffness.krz",
                 span,
                 "a 2t robot has no rotational stiffness; remove krz",
             ));
         }
+        for (x, k) in [(v.kz, "kz"), (v.krx, "krx"), (v.kry, "kry")] {
+            if x.is_some() && !kind.is_spatial() {
+                return Err(src.err(
+                    format!("analysis.min_stiffness.{k}"),
+                    span,
+                    format!(
+                        "a planar robot has no {k}; remove it, or use kind = \"3t\" / \"3r3t\""
+                    ),
+                ));
+            }
+        }
+        if kind == RobotKind::Spatial(SpatialKind::T3) {
+            for (x, k) in [(v.krx, "krx"), (v.kry, "kry"), (v.krz, "krz")] {
+                if x.is_some() {
+                    return Err(src.err(
+                        format!("analysis.min_stiffness.{k}"),
+                        span,
+                        format!("a 3t (point-mass) robot has no rotational stiffness; remove {k}"),
+                    ));
+                }
+            }
+        }
         analysis.min_kx = v.kx;
         analysis.min_ky = v.ky;
+        analysis.min_kz = v.kz;
+        analysis.min_krx = v.krx;
+        analysis.min_kry = v.kry;
         analysis.min_krz = v.krz;
     }
     Ok(analysis)
@@ -484,6 +705,7 @@ fn read_batch_jobs(src: &Source, o: &RawOutput) -> Result<Option<u64>, SpecError
 }
 
 /// The values of one job besides its rail positions (see [`Spec::params_from_values`]).
+/// Fields of the other dimension stay 0 (`..JobValues::default()`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JobValues {
     pub phi_deg: f64,
@@ -491,6 +713,30 @@ pub struct JobValues {
     pub fy: f64,
     pub mz: f64,
     pub failure: Failure,
+    pub roll_deg: f64,
+    pub pitch_deg: f64,
+    pub yaw_deg: f64,
+    pub fz: f64,
+    pub mx: f64,
+    pub my: f64,
+}
+
+impl Default for JobValues {
+    fn default() -> Self {
+        JobValues {
+            phi_deg: 0.0,
+            fx: 0.0,
+            fy: 0.0,
+            mz: 0.0,
+            failure: Failure::None,
+            roll_deg: 0.0,
+            pitch_deg: 0.0,
+            yaw_deg: 0.0,
+            fz: 0.0,
+            mx: 0.0,
+            my: 0.0,
+        }
+    }
 }
 
 impl Spec {
@@ -512,7 +758,7 @@ impl Spec {
         let cables = read_cables(&src, robot.kind, &raw.cable, &raw.cables)?;
         let load = read_load(&src, robot.kind, &raw.platform, &raw.wrench)?;
         let failures = read_failures(&src, &raw.failure, cables.len())?;
-        let grid = read_grid(&src, &raw.grid)?;
+        let (grid, grid_z) = read_grid(&src, robot.kind, &raw.grid)?;
         let analysis = read_analysis(&src, robot.kind, &raw.analysis)?;
         let batch_jobs = read_batch_jobs(&src, &raw.output)?;
         let spec = Spec {
@@ -522,11 +768,18 @@ impl Spec {
             g: robot.g,
             cables,
             phi_deg: load.phi_deg,
+            roll_deg: load.roll_deg,
+            pitch_deg: load.pitch_deg,
+            yaw_deg: load.yaw_deg,
             fx: load.fx,
             fy: load.fy,
+            fz: load.fz,
+            mx: load.mx,
+            my: load.my,
             mz: load.mz,
             failures,
             grid,
+            grid_z,
             analysis,
             poses: raw.output.poses,
             batch_jobs,
@@ -558,19 +811,36 @@ impl Spec {
                 fy: self.fy[0],
                 mz: self.mz[0],
                 failure: Failure::None,
+                roll_deg: self.roll_deg[0],
+                pitch_deg: self.pitch_deg[0],
+                yaw_deg: self.yaw_deg[0],
+                fz: self.fz[0],
+                mx: self.mx[0],
+                my: self.my[0],
             },
         )?;
         let has_rails = !at.is_empty();
-        match self
-            .robot_def(&p)
-            .and_then(|d| Robot::new(&d).map_err(|e| (e, true)))
-        {
+        let built = match self.kind {
+            RobotKind::Planar(_) => self
+                .robot_def(&p)
+                .and_then(|d| Robot::new(&d).map_err(|e| (e, true)))
+                .map(|_| ()),
+            RobotKind::Spatial(_) => SpatialRobot::new(&self.spatial_def(&p))
+                .map(|_| ())
+                .map_err(|e| (e, true)),
+        };
+        match built {
             Ok(_) => Ok(()),
-            Err((ModelError::DuplicateAnchor { .. } | ModelError::CoincidentAnchor { .. }, _))
-                if has_rails =>
+            // Two fixed anchors that coincide are an error whatever the rails do.
+            Err((ModelError::DuplicateAnchor { cable, other }, _))
+                if has_rails
+                    && [cable, other]
+                        .iter()
+                        .any(|&c| matches!(self.cables[c - 1].mount, Mount::Rail { .. })) =>
             {
                 Ok(())
             }
+            Err((ModelError::CoincidentAnchor { .. }, _)) if has_rails => Ok(()),
             Err((e, _)) => Err(src.at("cables", e.to_string())),
         }
     }
@@ -596,6 +866,12 @@ impl Spec {
             fy,
             mz,
             failure,
+            roll_deg,
+            pitch_deg,
+            yaw_deg,
+            fz,
+            mx,
+            my,
         } = values;
         let bad = |field: String, message: String| SpecError::Invalid {
             file: self.file.display().to_string(),
@@ -615,7 +891,19 @@ impl Spec {
                 ),
             ));
         }
-        for (v, name) in [(phi_deg, "phi_deg"), (fx, "fx"), (fy, "fy"), (mz, "mz")] {
+        let all = [
+            (phi_deg, "phi_deg"),
+            (fx, "fx"),
+            (fy, "fy"),
+            (mz, "mz"),
+            (roll_deg, "roll_deg"),
+            (pitch_deg, "pitch_deg"),
+            (yaw_deg, "yaw_deg"),
+            (fz, "fz"),
+            (mx, "mx"),
+            (my, "my"),
+        ];
+        for (v, name) in all {
             if !v.is_finite() {
                 return Err(bad(name.into(), format!("{v} is not a finite number")));
             }
@@ -647,19 +935,47 @@ impl Spec {
             fy,
             mz,
             failure,
+            roll_deg,
+            pitch_deg,
+            yaw_deg,
+            fz,
+            mx,
+            my,
+            spatial: self.kind.is_spatial(),
         })
+    }
+
+    /// The spatial kind, None for a planar spec.
+    pub fn spatial_kind(&self) -> Option<SpatialKind> {
+        match self.kind {
+            RobotKind::Spatial(k) => Some(k),
+            RobotKind::Planar(_) => None,
+        }
+    }
+
+    /// Grid poses of one job: `nx·ny` (planar), `nx·ny·nz` (spatial).
+    pub fn poses_per_job(&self) -> u64 {
+        self.grid.points() * self.grid_z.map_or(1, |z| z.n as u64)
+    }
+
+    /// The planar kind; panics for a spatial spec.
+    pub fn planar_kind(&self) -> Kind {
+        match self.kind {
+            RobotKind::Planar(k) => k,
+            RobotKind::Spatial(k) => panic!("a planar robot of a {k} spec was asked for"),
+        }
     }
 
     fn robot_def(&self, p: &JobParams) -> Result<RobotDef, (ModelError, bool)> {
         Ok(RobotDef {
-            kind: self.kind,
+            kind: self.planar_kind(),
             cables: self
                 .cables
                 .iter()
                 .zip(&p.anchors)
                 .map(|(c, a)| CableDef {
-                    anchor: *a,
-                    attach: c.attach,
+                    anchor: [a[0], a[1]],
+                    attach: [c.attach[0], c.attach[1]],
                     cable: c.cable,
                 })
                 .collect(),
@@ -669,19 +985,53 @@ impl Spec {
         })
     }
 
-    /// The robot of a job (failure applied). Fails for a degenerate layout, e.g. two
-    /// anchors that coincide at these rail positions.
-    pub fn robot(&self, p: &JobParams) -> Result<Robot, SpecError> {
-        let wrap = |e: ModelError| SpecError::Invalid {
+    fn spatial_def(&self, p: &JobParams) -> SpatialRobotDef {
+        SpatialRobotDef {
+            kind: self
+                .spatial_kind()
+                .expect("a spatial robot of a planar spec was asked for"),
+            cables: self
+                .cables
+                .iter()
+                .zip(&p.anchors)
+                .map(|(c, a)| SpatialCableDef {
+                    anchor: *a,
+                    attach: c.attach,
+                    cable: c.cable,
+                })
+                .collect(),
+            mass: self.mass,
+            g: self.g,
+            wrench: [p.fx, p.fy, p.fz, p.mx, p.my, p.mz],
+        }
+    }
+
+    fn job_error(&self, p: &JobParams, e: ModelError) -> SpecError {
+        SpecError::Invalid {
             file: self.file.display().to_string(),
             field: "cables".into(),
             line: None,
             message: format!("{} ({})", e, p.describe()),
-        };
+        }
+    }
+
+    /// The robot of a job of a planar spec (failure applied). Fails for a degenerate
+    /// layout, e.g. two anchors that coincide at these rail positions. Panics for a
+    /// spatial spec (see [`Spec::spatial_robot`]).
+    pub fn robot(&self, p: &JobParams) -> Result<Robot, SpecError> {
+        let wrap = |e: ModelError| self.job_error(p, e);
         let def = self.robot_def(p).map_err(|(e, _)| wrap(e))?;
         Robot::new(&def)
             .and_then(|r| r.with_failure(p.failure))
             .map_err(wrap)
+    }
+
+    /// The robot of a job of a spatial spec (wrench and failure applied); errors as
+    /// [`Spec::robot`]. Panics for a planar spec.
+    pub fn spatial_robot(&self, p: &JobParams) -> Result<SpatialRobot, SpecError> {
+        SpatialRobot::new(&self.spatial_def(p))
+            .and_then(|r| r.with_failure(p.failure))
+            .map_err(|e| self.job_error(p, e))
     }
 
     /// Multiplies the grid steps by `k` (fast runs of big specs); the spec text as run and
@@ -707,8 +1057,16 @@ impl Spec {
         self.grid.ny = re(self.grid.y0, self.grid.dy, self.grid.ny);
         self.grid.dx *= f;
         self.grid.dy *= f;
+        let mut steps = vec![("x", self.grid.dx), ("y", self.grid.dy)];
+        if let Some(z) = &mut self.grid_z
+            && z.n > 1
+        {
+            z.n = re(z.start, z.step, z.n);
+            z.step *= f;
+            steps.push(("z", z.step));
+        }
         if let Some(toml::Value::Table(g)) = self.table.get_mut("grid") {
-            for (key, step) in [("x", self.grid.dx), ("y", self.grid.dy)] {
+            for (key, step) in steps {
                 if let Some(toml::Value::Table(t)) = g.get_mut(key) {
                     t.insert("step".into(), toml::Value::Float(step));
                 }
@@ -730,14 +1088,14 @@ impl Spec {
 
     /// The error for a sweep over [`FORCE_LIMIT`] job-poses without `--force`.
     pub fn too_large(&self, jobs: u64) -> Option<SpecError> {
-        let total = jobs as f64 * self.grid.points() as f64;
+        let total = jobs as f64 * self.poses_per_job() as f64;
         (total > FORCE_LIMIT).then(|| SpecError::Invalid {
             file: self.file.display().to_string(),
             field: "grid".into(),
             line: None,
             message: format!(
                 "{jobs} jobs x {} poses = {total:.3e} job-poses, more than {FORCE_LIMIT:.0e} (hours of work); pass --force to run it anyway, or use --coarsen K or fewer values",
-                self.grid.points()
+                self.poses_per_job()
             ),
         })
     }
@@ -749,13 +1107,22 @@ impl Spec {
 pub struct JobParams {
     /// Rail coordinate of each cable (None for a fixed anchor).
     pub rail_at: Vec<Option<f64>>,
-    /// Anchor of each cable.
-    pub anchors: Vec<[f64; 2]>,
+    /// Anchor of each cable, `[x, y, z]` (z = 0 for planar robots).
+    pub anchors: Vec<[f64; 3]>,
     pub phi_deg: f64,
     pub fx: f64,
     pub fy: f64,
     pub mz: f64,
     pub failure: Failure,
+    /// Spatial orientation and wrench components (0 for planar robots).
+    pub roll_deg: f64,
+    pub pitch_deg: f64,
+    pub yaw_deg: f64,
+    pub fz: f64,
+    pub mx: f64,
+    pub my: f64,
+    /// A job of a spatial spec (selects the fields [`JobParams::describe`] shows).
+    pub spatial: bool,
 }
 
 impl JobParams {
@@ -766,6 +1133,22 @@ impl JobParams {
             .iter()
             .map(|a| a.map(|v| format!("{v}")).unwrap_or_else(|| "-".into()))
             .collect();
+        if self.spatial {
+            return format!(
+                "at=[{}] rpy=[{},{},{}] f=[{},{},{}] m=[{},{},{}] failure={}",
+                at.join(","),
+                self.roll_deg,
+                self.pitch_deg,
+                self.yaw_deg,
+                self.fx,
+                self.fy,
+                self.fz,
+                self.mx,
+                self.my,
+                self.mz,
+                self.failure
+            );
+        }
         format!(
             "at=[{}] phi={} fx={} fy={} mz={} failure={}",
             at.join(","),
@@ -878,5 +1261,187 @@ y = { start = -1.0, stop = 1.0, step = 0.1 }
         let again = parse(&s.text).unwrap();
         assert_eq!(again.hash(), s.hash());
         assert_eq!(again.grid, s.grid);
+    }
+
+    /// A 3t robot under four top anchors, one of them on a vertical post (segment) and
+    /// one on a horizontal ring (circle with a normal).
+    pub(crate) const SPATIAL: &str = r#"
+name = "s"
+[robot]
+kind = "3t"
+mass = 10
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+anchor = [-2.0, -1.5, 3.0]
+[[cables]]
+rail = { segment = { from = [2.0, -1.5, 2.0], to = [2.0, -1.5, 3.0] } }
+at = [0.0, 1.0]
+[[cables]]
+rail = { circle = { center = [0.0, 0.0, 3.0], radius = 2.5, normal = [0, 0, 2] } }
+at = [36.87]
+[[cables]]
+anchor = [-2.0, 1.5, 3.0]
+[wrench]
+fz = [0, -10]
+[grid]
+x = { start = -1.0, stop = 1.0, step = 0.5 }
+y = { start = -1.0, stop = 1.0, step = 0.5 }
+z = { start = 1.0, stop = 2.0, step = 0.5 }
+"#;
+
+    #[test]
+    fn parses_spatial() {
+        let s = parse(SPATIAL).unwrap();
+        assert_eq!(s.kind, RobotKind::Spatial(SpatialKind::T3));
+        assert_eq!(
+            s.grid_z,
+            Some(Axis {
+                start: 1.0,
+                step: 0.5,
+                n: 3
+            })
+        );
+        assert_eq!(s.poses_per_job(), 75);
+        assert_eq!(s.fz, vec![0.0, -10.0]);
+        let p = s
+            .params_from_values(
+                &[1.0, 90.0],
+                JobValues {
+                    fz: -10.0,
+                    ..JobValues::default()
+                },
+            )
+            .unwrap();
+        assert_eq!(p.anchors[1], [2.0, -1.5, 3.0]);
+        // Tolerance: one rounding of cos/sin at 90°.
+        let a = p.anchors[2];
+        assert!(
+            a[0].abs() < 1e-15 && (a[1] - 2.5).abs() < 1e-15 && a[2] == 3.0,
+            "{a:?}"
+        );
+        let r = s.spatial_robot(&p).unwrap();
+        assert_eq!(r.wrench(), [0.0, 0.0, -10.0, 0.0, 0.0, 0.0]);
+        assert_eq!(r.anchor(2), a);
+        assert!(p.describe().contains("f=[0,0,-10]"), "{}", p.describe());
+        // One z value: a horizontal slice.
+        let one = parse(&SPATIAL.replace("z = { start = 1.0, stop = 2.0, step = 0.5 }", "z = 1.5"))
+            .unwrap();
+        assert_eq!(
+            one.grid_z,
+            Some(Axis {
+                start: 1.5,
+                step: 0.0,
+                n: 1
+            })
+        );
+    }
+
+    /// Each bad spatial field is named (with its line where the field is written).
+    #[test]
+    fn spatial_errors_name_the_field() {
+        let body = SPATIAL.replace("kind = \"3t\"", "kind = \"3r3t\"");
+        let cases: Vec<(String, &str, &str)> = vec![
+            (
+                SPATIAL.replace("anchor = [-2.0, -1.5, 3.0]", "anchor = [-2.0, -1.5]"),
+                "cables[0].anchor",
+                "expected [x, y, z]",
+            ),
+            (
+                SPATIAL.replace("z = { start = 1.0, stop = 2.0, step = 0.5 }\n", ""),
+                "grid.z",
+                "missing",
+            ),
+            (
+                SPATIAL.replace("normal = [0, 0, 2]", "normal = [0, 0, 0]"),
+                "cables[2].rail.circle.normal",
+                "zero vector",
+            ),
+            (
+                SPATIAL.replace("radius = 2.5", "radius = 0"),
+                "cables[2].rail.circle.radius",
+                "> 0",
+            ),
+            (
+                SPATIAL.replace("[wrench]", "[platform]\nroll_deg = 5\n[wrench]"),
+                "platform.roll_deg",
+                "no orientation",
+            ),
+            (
+                SPATIAL.replace("[wrench]", "[platform]\nphi_deg = 5\n[wrench]"),
+                "platform.phi_deg",
+                "yaw_deg",
+            ),
+            (
+                SPATIAL.replace("fz = [0, -10]", "fz = [0, -10]\nmx = 1"),
+                "wrench.mx",
+                "no moment",
+            ),
+            (
+                SPATIAL.replace(
+                    "[[cables]]\nanchor = [-2.0, 1.5, 3.0]",
+                    "[[cables]]\nanchor = [-2.0, 1.5, 3.0]\nattach = [0.1, 0, 0]",
+                ),
+                "cables[3].attach",
+                "point-mass",
+            ),
+            (body.clone(), "cables", "at least 7"),
+            (
+                SPATIAL.replace("fz = [0, -10]", "fz = [0, nan]"),
+                "wrench.fz",
+                "finite",
+            ),
+            (
+                SPATIAL.replace("stop = 2.0, step = 0.5", "stop = 0.5, step = 0.5"),
+                "grid.z",
+                "empty range",
+            ),
+            (
+                SPATIAL.replace("anchor = [-2.0, 1.5, 3.0]", "anchor = [-2.0, -1.5, 3.0]"),
+                "cables",
+                "coincides",
+            ),
+            (
+                BASE.replace(
+                    "y = { start = -1.0, stop = 1.0, step = 0.1 }",
+                    "y = { start = -1.0, stop = 1.0, step = 0.1 }\nz = 1.0",
+                ),
+                "grid.z",
+                "plane",
+            ),
+            (
+                BASE.replace(
+                    "anchor = [0.7071, 0.7071]",
+                    "anchor = [0.7071, 0.7071, 0.0]",
+                ),
+                "cables[0].anchor",
+                "expected [x, y]",
+            ),
+            (
+                BASE.replace("[grid]", "[wrench]\nfz = 1\n[grid]"),
+                "wrench.fz",
+                "no Z axis",
+            ),
+            (
+                BASE.replace("[grid]", "[platform]\npitch_deg = 1\n[grid]"),
+                "platform.pitch_deg",
+                "about Z only",
+            ),
+            (
+                BASE.replace("[grid]", "[analysis]\nmin_stiffness = { kz = 1 }\n[grid]"),
+                "analysis.min_stiffness.kz",
+                "planar",
+            ),
+        ];
+        for (text, field, msg) in cases {
+            let e = parse(&text).unwrap_err();
+            assert_eq!(e.field(), field, "{e}");
+            assert!(e.message().contains(msg), "{field}: {e}");
+            assert!(e.line().is_some(), "{e}");
+        }
     }
 }

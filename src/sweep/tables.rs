@@ -11,15 +11,15 @@ use arrow::buffer::{BooleanBuffer, NullBuffer, OffsetBuffer, ScalarBuffer};
 use arrow::datatypes::{DataType, Field};
 use std::sync::Arc;
 
-fn opt(v: f64) -> Option<f64> {
+pub(crate) fn opt(v: f64) -> Option<f64> {
     (!v.is_nan()).then_some(v)
 }
 
-fn nullable(it: impl Iterator<Item = f64>) -> ArrayRef {
+pub(crate) fn nullable(it: impl Iterator<Item = f64>) -> ArrayRef {
     Arc::new(it.map(opt).collect::<Float64Array>())
 }
 
-fn list(rows: impl Iterator<Item = Vec<Option<f64>>>) -> ArrayRef {
+pub(crate) fn list(rows: impl Iterator<Item = Vec<Option<f64>>>) -> ArrayRef {
     let mut b = ListBuilder::new(Float64Builder::new());
     for r in rows {
         for v in r {
@@ -95,7 +95,7 @@ pub fn jobs_batch(kind: Kind, rows: &[JobRow]) -> Result<RecordBatch, arrow::err
 }
 
 /// A nullable Float64 column from values (NaN = null), without copying the values.
-fn nullable_vec(v: Vec<f64>) -> ArrayRef {
+pub(crate) fn nullable_vec(v: Vec<f64>) -> ArrayRef {
     let nulls = NullBuffer::new(BooleanBuffer::collect_bool(v.len(), |i| !v[i].is_nan()));
     let nulls = (nulls.null_count() > 0).then_some(nulls);
     Arc::new(Float64Array::new(ScalarBuffer::from(v), nulls))

@@ -6,7 +6,7 @@
 use super::path::Path;
 use crate::model::{Cable, Kind, MAX_CABLES};
 use crate::numeric::angular_distance;
-use crate::spec::blocks::{self, CableProps, Rail, RawRail, RawRobot};
+use crate::spec::blocks::{self, CableProps, Rail, RawRail, RawRobot, RobotKind};
 use crate::spec::{FieldError, Source, SpecError, finite, finite_point, non_negative, positive};
 use serde::Deserialize;
 use toml::Spanned;
@@ -217,7 +217,7 @@ fn bad<T>(field: &str, msg: impl Into<String>) -> Check<T> {
 /// `[robot]`: the shared block, planar point mass only.
 fn read_robot(src: &Source, r: &RawRobot) -> Result<(f64, f64), SpecError> {
     let robot = r.validate(src)?;
-    if robot.kind != Kind::T2 {
+    if robot.kind != RobotKind::Planar(Kind::T2) {
         return Err(src.err(
             "robot.kind",
             Some(r.kind.span()),
@@ -232,8 +232,8 @@ fn read_robot(src: &Source, r: &RawRobot) -> Result<(f64, f64), SpecError> {
 
 /// `[rail]`: the shared rail block, a circle only.
 fn read_rail(src: &Source, r: &Spanned<RawRail>) -> Result<([f64; 2], f64), SpecError> {
-    match r.get_ref().validate("rail") {
-        Ok(Rail::Circle { center, radius }) => Ok((center, radius)),
+    match r.get_ref().validate("rail", 2) {
+        Ok(Rail::Circle { center, radius, .. }) => Ok(([center[0], center[1]], radius)),
         Ok(Rail::Segment { .. }) => Err(src.err(
             "rail",
             Some(r.span()),
