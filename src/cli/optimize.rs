@@ -111,10 +111,10 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
         "  evaluations {evals} maps (GA {} + polish {}) of {} poses in {:.2} s: {:.1} maps/s, {:.3e} poses/s",
         outcome.ga_evaluations,
         outcome.polish_evaluations,
-        problem.spec.grid.points(),
+        problem.spec.poses_per_job(),
         outcome.wall.as_secs_f64(),
         outcome.maps_per_second(),
-        outcome.maps_per_second() * problem.spec.grid.points() as f64
+        outcome.maps_per_second() * problem.spec.poses_per_job() as f64
     );
     println!("  history: {}", outcome.history_path.display());
     println!(

@@ -1,18 +1,23 @@
 //! `cdpr optimize`: every swept field of a sweep spec becomes a continuous search interval;
 //! each candidate is one whole stiffness map, evaluated exactly as `cdpr sweep` evaluates a
-//! job, and scored by one jobs-table column.
+//! job (planar: [`evaluate_map`]; spatial `3t`/`3r3t`: [`evaluate_map_spatial`] over the
+//! x-y-z grid), and scored by one jobs-table column (jobs.v1 planar, jobs.v2 spatial).
 //!
 //! Outputs in `<out>/<name>/optimize/`: `history.parquet` (one row per generation, plus a
 //! final `polish` row when the polish is on) and `best.toml` (a ready-to-run sweep spec of
 //! the best layout with `output.poses = true`).
 use super::ga::{self, Generation, Sense};
 use super::polish;
-use super::spec::{MinSeparation, OptimizeSpec, Separation};
+use super::spec::{MinSeparation, ObjectiveKind, OptimizeSpec, Separation};
 use crate::lake;
 use crate::model::Failure;
+use crate::model::SpatialPoseResult;
 use crate::numeric::angular_distance;
 use crate::spec::Source;
-use crate::sweep::{JobParams, JobStats, JobValues, Mount, Rail, Scratch, Spec, evaluate_map};
+use crate::sweep::{
+    JobParams, JobStats, JobValues, Mount, Rail, RobotKind, Scratch, SpatialGrid, SpatialJobStats,
+    Spec, evaluate_map, evaluate_map_spatial,
+};
 use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use std::path::{Path, PathBuf};
@@ -48,11 +53,24 @@ pub enum OptimizeError {
 pub enum Target {
     /// `at` of the k-th rail cable (k indexes [`Spec::rail_cables`]).
     RailAt(usize),
-    Phi,
-    Fx,
-    Fy,
-    Mz,
+    /// Entry of [`Problem::params`]'s value array, in [`VALUES`] order.
+    Value(usize),
 }
+
+/// The swept job values besides rail positions, in the order of [`JobValues`]'s fields:
+/// (name, spec field). Planar specs sweep the first four, spatial ones all but `phi_deg`.
+pub const VALUES: [(&str, &str); 10] = [
+    ("phi_deg", "platform.phi_deg"),
+    ("fx", "wrench.fx"),
+    ("fy", "wrench.fy"),
+    ("mz", "wrench.mz"),
+    ("roll_deg", "platform.roll_deg"),
+    ("pitch_deg", "platform.pitch_deg"),
+    ("yaw_deg", "platform.yaw_deg"),
+    ("fz", "wrench.fz"),
+    ("mx", "wrench.mx"),
+    ("my", "wrench.my"),
+];
 
 /// One continuous search interval.
 #[derive(Clone, Debug, PartialEq)]
@@ -72,9 +90,9 @@ pub struct Problem {
     pub spec: Spec,
     pub opt: OptimizeSpec,
     pub dims: Vec<Dim>,
-    /// The values a point starts from: rail `at` (one per rail cable), phi, fx, fy, mz.
+    /// The values a point starts from: rail `at` (one per rail cable), then [`VALUES`].
     base_at: Vec<f64>,
-    base: [f64; 4],
+    base: [f64; 10],
     failure: Failure,
 }
 
@@ -91,7 +109,11 @@ impl Problem {
     pub fn new(spec: Spec, seed: Option<u64>) -> Result<Problem, OptimizeError> {
         let file = spec.file.display().to_string();
         let src = Source::new(&file, &spec.text);
-        let mut opt = OptimizeSpec::from_table(spec.optimize.as_ref(), &src)?;
+        let robot = ObjectiveKind {
+            kind: spec.kind,
+            z_points: spec.grid_z.map_or(1, |z| z.n),
+        };
+        let mut opt = OptimizeSpec::from_table(spec.optimize.as_ref(), &src, robot)?;
         if let Some(s) = seed {
             opt.ga.seed = s;
         }
@@ -123,23 +145,27 @@ impl Problem {
                 });
             }
         }
-        let mut base = [0.0; 4];
-        for (j, (vals, name, field, target)) in [
-            (&spec.phi_deg, "phi_deg", "platform.phi_deg", Target::Phi),
-            (&spec.fx, "fx", "wrench.fx", Target::Fx),
-            (&spec.fy, "fy", "wrench.fy", Target::Fy),
-            (&spec.mz, "mz", "wrench.mz", Target::Mz),
-        ]
-        .into_iter()
-        .enumerate()
-        {
+        let mut base = [0.0; 10];
+        let swept = [
+            &spec.phi_deg,
+            &spec.fx,
+            &spec.fy,
+            &spec.mz,
+            &spec.roll_deg,
+            &spec.pitch_deg,
+            &spec.yaw_deg,
+            &spec.fz,
+            &spec.mx,
+            &spec.my,
+        ];
+        for (j, (vals, (name, field))) in swept.into_iter().zip(VALUES).enumerate() {
             base[j] = vals[0];
             let (lo, hi) = lo_hi(vals);
             if hi > lo {
                 dims.push(Dim {
                     name: name.into(),
                     field: field.into(),
-                    target,
+                    target: Target::Value(j),
                     lo,
                     hi,
                 });
@@ -148,7 +174,7 @@ impl Problem {
         if dims.is_empty() {
             return Err(problem(
                 "cables, platform, wrench",
-                "nothing is swept, so there is nothing to search: give a rail `at`, phi_deg or a wrench component as a range or a list".into(),
+                "nothing is swept, so there is nothing to search: give a rail `at`, an orientation angle or a wrench component as a range or a list".into(),
             ));
         }
         let bounds: Vec<(f64, f64)> = dims.iter().map(|d| (d.lo, d.hi)).collect();
@@ -226,21 +252,35 @@ impl Problem {
         for (d, &xi) in self.dims.iter().zip(x) {
             match d.target {
                 Target::RailAt(k) => at[k] = xi,
-                Target::Phi => v[0] = xi,
-                Target::Fx => v[1] = xi,
-                Target::Fy => v[2] = xi,
-                Target::Mz => v[3] = xi,
+                Target::Value(j) => v[j] = xi,
             }
         }
+        let [
+            phi_deg,
+            fx,
+            fy,
+            mz,
+            roll_deg,
+            pitch_deg,
+            yaw_deg,
+            fz,
+            mx,
+            my,
+        ] = v;
         self.spec.params_from_values(
             &at,
             JobValues {
-                phi_deg: v[0],
-                fx: v[1],
-                fy: v[2],
-                mz: v[3],
+                phi_deg,
+                fx,
+                fy,
+                mz,
                 failure: self.failure,
-                ..JobValues::default()
+                roll_deg,
+                pitch_deg,
+                yaw_deg,
+                fz,
+                mx,
+                my,
             },
         )
     }
@@ -264,8 +304,10 @@ impl Problem {
                         (m - angular_distance(at(a), at(b))).max(0.0)
                     }
                     Separation::Distance(m) => {
+                        // In 3-D; planar anchors have z = 0 and hypot(d, 0) = d exactly.
                         let (pa, pb) = (p.anchors[a], p.anchors[b]);
-                        (m - (pa[0] - pb[0]).hypot(pa[1] - pb[1])).max(0.0)
+                        let d = (pa[0] - pb[0]).hypot(pa[1] - pb[1]).hypot(pa[2] - pb[2]);
+                        (m - d).max(0.0)
                     }
                 }
             })
@@ -278,11 +320,41 @@ impl Problem {
         let Ok(p) = self.params(x) else {
             return f64::NAN;
         };
-        match self.spec.robot(&p) {
-            Ok(robot) => map_objective(&self.spec, &robot, p.phi_deg, &self.opt.objective),
-            Err(_) => f64::NAN,
+        let column = &self.opt.objective;
+        match self.spec.kind {
+            RobotKind::Planar(_) => match self.spec.robot(&p) {
+                Ok(robot) => map_objective(&self.spec, &robot, p.phi_deg, column),
+                Err(_) => f64::NAN,
+            },
+            RobotKind::Spatial(_) => match spatial_map(&self.spec, &p) {
+                Some(stats) => spatial_stat_column(&stats, column).unwrap_or(f64::NAN),
+                None => f64::NAN,
+            },
         }
     }
+}
+
+/// The jobs.v2 statistics of one job of a spatial spec, exactly as `cdpr sweep` computes
+/// them (None for a layout the model rejects).
+pub fn spatial_map(spec: &Spec, p: &JobParams) -> Option<SpatialJobStats> {
+    let robot = spec.spatial_robot(p).ok()?;
+    let oriented = robot.at_rpy(
+        p.roll_deg.to_radians(),
+        p.pitch_deg.to_radians(),
+        p.yaw_deg.to_radians(),
+    );
+    let grid = SpatialGrid {
+        xy: spec.grid,
+        z: spec.grid_z?,
+    };
+    let mut scratch = SpatialPoseResult::default();
+    Some(evaluate_map_spatial(
+        &oriented,
+        &grid,
+        &spec.analysis,
+        &mut scratch,
+        None,
+    ))
 }
 
 /// One whole map of `robot` scored by a jobs column (NaN when the statistic is null).
@@ -296,6 +368,29 @@ fn map_objective(spec: &Spec, robot: &crate::model::Robot, phi_deg: f64, column:
         None,
     );
     stat_column(&stats, column).unwrap_or(f64::NAN)
+}
+
+/// The value of jobs.v2 column `name` in `s` (None for a column that is not a map
+/// statistic); the jobs.v1 columns come from [`stat_column`].
+pub fn spatial_stat_column(s: &SpatialJobStats, name: &str) -> Option<f64> {
+    Some(match name {
+        "grid_z_points" => s.grid_z_points as f64,
+        "cell_volume" => s.cell_volume,
+        "volume" => s.volume,
+        "volume_req" => s.volume_req,
+        "max_kz" => s.max_kz,
+        "mean_kz" => s.mean_kz,
+        "min_kz" => s.min_kz,
+        "max_krx" => s.max_krx,
+        "mean_krx" => s.mean_krx,
+        "min_krx" => s.min_krx,
+        "max_kry" => s.max_kry,
+        "mean_kry" => s.mean_kry,
+        "min_kry" => s.min_kry,
+        "max_ellipsoid_volume" => s.max_ellipsoid_volume,
+        "mean_ellipsoid_volume" => s.mean_ellipsoid_volume,
+        _ => return stat_column(&s.base, name),
+    })
 }
 
 /// The value of jobs column `name` in `s` (None for a column that is not a map statistic).
@@ -537,10 +632,10 @@ pub fn best_toml(problem: &Problem, x: &[f64], value: f64) -> Result<String, Opt
                     set(c, "at", v);
                 }
             }
-            Target::Phi => set(sub(&mut t, "platform"), "phi_deg", v),
-            Target::Fx => set(sub(&mut t, "wrench"), "fx", v),
-            Target::Fy => set(sub(&mut t, "wrench"), "fy", v),
-            Target::Mz => set(sub(&mut t, "wrench"), "mz", v),
+            Target::Value(j) => {
+                let (table, key) = VALUES[j].1.split_once('.').expect("table.field");
+                set(sub(&mut t, table), key, v)
+            }
         }
     }
     sub(&mut t, "output").insert("poses".into(), toml::Value::Boolean(true));
@@ -791,6 +886,288 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
             .map(|e| e.unwrap().file_name().into_string().unwrap())
             .collect();
         assert_eq!(names.len(), 2, "no temp files left: {names:?}");
+    }
+
+    /// A 3T crane: cables 1, 2 fixed at top corners, 3 and 4 on a horizontal ring in
+    /// space, 5 on a vertical post; 9 x 9 x 5 poses.
+    const SPATIAL: &str = r#"
+name = "crane"
+[robot]
+kind = "3t"
+mass = 10.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+anchor = [-2.0, -1.5, 3.0]
+[[cables]]
+anchor = [2.0, -1.5, 3.0]
+[[cables]]
+rail = { circle = { center = [0.0, 0.0, 3.0], radius = 2.5, normal = [0.0, 0.0, 1.0] } }
+at = { start = 0, stop = 180, step = 30 }
+[[cables]]
+rail = { circle = { center = [0.0, 0.0, 3.0], radius = 2.5, normal = [0.0, 0.0, 1.0] } }
+at = { start = 180, stop = 360, step = 30 }
+[[cables]]
+rail = { segment = { from = [2.0, 1.5, 0.0], to = [2.0, 1.5, 3.0] } }
+at = { start = 0.5, stop = 1.0, step = 0.25 }
+[wrench]
+fz = [-20, 0]
+[grid]
+x = { start = -1.0, stop = 1.0, step = 0.25 }
+y = { start = -1.0, stop = 1.0, step = 0.25 }
+z = { start = 0.5, stop = 2.5, step = 0.5 }
+[optimize]
+objective = "volume"
+population = 10
+generations = 4
+seed = 3
+polish = { max_evaluations = 12 }
+[optimize.constraints]
+min_separation = [{ cables = [3, 4], deg = 60 }, { cables = [2, 5], distance = 3.5 }]
+"#;
+
+    #[test]
+    fn spatial_swept_fields_become_intervals() {
+        let p = problem(SPATIAL).unwrap();
+        let names: Vec<&str> = p.dims.iter().map(|d| d.name.as_str()).collect();
+        assert_eq!(names, ["at_3", "at_4", "at_5", "fz"]);
+        assert_eq!(
+            p.bounds(),
+            vec![(0.0, 180.0), (180.0, 360.0), (0.5, 1.0), (-20.0, 0.0)]
+        );
+        let j = p.params(&[90.0, 270.0, 0.5, -7.5]).unwrap();
+        assert_eq!(
+            j.rail_at,
+            vec![None, None, Some(90.0), Some(270.0), Some(0.5)]
+        );
+        assert_eq!((j.fz, j.fx, j.yaw_deg), (-7.5, 0.0, 0.0));
+        // Tolerance: one rounding of cos/sin and of the segment interpolation.
+        let near = |a: [f64; 3], b: [f64; 3]| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-15);
+        assert!(near(j.anchors[2], [0.0, 2.5, 3.0]), "{:?}", j.anchors[2]);
+        assert!(near(j.anchors[4], [2.0, 1.5, 1.5]), "{:?}", j.anchors[4]);
+    }
+
+    #[test]
+    fn spatial_separation_is_measured_in_3d() {
+        let p = problem(SPATIAL).unwrap();
+        // Anchor 5 at z = 1.5 on the post (2, 1.5), anchor 2 at (2, -1.5, 3): 3-D distance
+        // sqrt(3² + 1.5²) = 3.354 m, 0.146 m short of 3.5 (the x-y distance, 3 m, would
+        // be 0.5 short). Anchors 3 and 4 at 90° and 270° are 180° apart: fine.
+        let v = p.violation(&[90.0, 270.0, 0.5, 0.0]);
+        let want = 3.5 - 11.25f64.sqrt();
+        assert!((v - want).abs() < 1e-12, "{v} vs {want}");
+        // At the top of the post: 3 m apart in x-y and z: 0.5 short; plus 3 and 4 only
+        // 40° apart (170° and 210°): 20° short.
+        let v = p.violation(&[170.0, 210.0, 1.0, 0.0]);
+        assert!((v - 20.5).abs() < 1e-12, "{v}");
+    }
+
+    #[test]
+    fn spatial_objective_is_the_spatial_sweep_statistic() {
+        let p = problem(SPATIAL).unwrap();
+        let x = [45.0, 300.0, 0.75, -10.0];
+        let job = p.params(&x).unwrap();
+        let robot = p.spec.spatial_robot(&job).unwrap();
+        let grid = SpatialGrid {
+            xy: p.spec.grid,
+            z: p.spec.grid_z.unwrap(),
+        };
+        let s = evaluate_map_spatial(
+            &robot.at_rpy(0.0, 0.0, 0.0),
+            &grid,
+            &p.spec.analysis,
+            &mut SpatialPoseResult::default(),
+            None,
+        );
+        assert_eq!(p.objective(&x).to_bits(), s.volume.to_bits());
+        // A real map: some poses in, not all (the box reaches past the anchors' hull).
+        assert!(s.base.map_count > 0 && s.base.map_count < 405, "{s:?}");
+        // map_count cells of 0.25 x 0.25 x 0.5 m (exact in binary).
+        assert_eq!(s.volume, s.base.map_count as f64 * 0.03125);
+    }
+
+    #[test]
+    fn every_spatial_objective_column_has_a_statistic() {
+        use crate::optimize::spec::ObjectiveKind;
+        let base = JobStats {
+            grid_points: 1,
+            cell_area: 2.0,
+            feasible_count: 3,
+            map_count: 4,
+            req_count: 5,
+            area: 6.0,
+            area_req: 7.0,
+            max_kx: 8.0,
+            mean_kx: 9.0,
+            min_kx: 10.0,
+            max_ky: 11.0,
+            mean_ky: 12.0,
+            min_ky: 13.0,
+            max_krz: 14.0,
+            mean_krz: 15.0,
+            min_krz: 16.0,
+            max_kappa: 17.0,
+            mean_kappa: 18.0,
+            min_kappa: 19.0,
+            max_ellipse_area: 20.0,
+            mean_ellipse_area: 21.0,
+        };
+        let s = SpatialJobStats {
+            base,
+            grid_z_points: 22,
+            cell_volume: 23.0,
+            volume: 24.0,
+            volume_req: 25.0,
+            max_kz: 26.0,
+            mean_kz: 27.0,
+            min_kz: 28.0,
+            max_krx: 29.0,
+            mean_krx: 30.0,
+            min_krx: 31.0,
+            max_kry: 32.0,
+            mean_kry: 33.0,
+            min_kry: 34.0,
+            max_ellipsoid_volume: 35.0,
+            mean_ellipsoid_volume: 36.0,
+        };
+        let all = ObjectiveKind {
+            kind: RobotKind::Spatial(crate::model::SpatialKind::R3T3),
+            z_points: 5,
+        };
+        let cols = all.columns();
+        // 3r3t with a volume: everything but area, area_req and the two ellipse columns.
+        assert_eq!(cols.len(), 36 - 4, "{cols:?}");
+        let got: Vec<f64> = cols
+            .iter()
+            .map(|c| spatial_stat_column(&s, c).unwrap())
+            .collect();
+        let want: Vec<f64> = (1..=36)
+            .filter(|i| ![6, 7, 20, 21].contains(i))
+            .map(f64::from)
+            .collect();
+        // The schema order is the struct order, so each column maps to its own field.
+        assert_eq!(got, want);
+        assert_eq!(spatial_stat_column(&s, "yaw_deg"), None);
+        let t3 = ObjectiveKind {
+            kind: RobotKind::Spatial(crate::model::SpatialKind::T3),
+            z_points: 1,
+        }
+        .columns();
+        for c in [
+            "area",
+            "area_req",
+            "min_kz",
+            "mean_kappa",
+            "max_ellipsoid_volume",
+        ] {
+            assert!(t3.contains(&c.to_string()), "{c}: {t3:?}");
+        }
+        for c in [
+            "volume",
+            "min_krx",
+            "max_kry",
+            "mean_krz",
+            "mean_ellipse_area",
+        ] {
+            assert!(!t3.contains(&c.to_string()), "{c}: {t3:?}");
+        }
+    }
+
+    #[test]
+    fn objectives_that_the_kind_leaves_null_are_named_errors() {
+        let line = SPATIAL
+            .lines()
+            .position(|l| l.starts_with("objective = "))
+            .unwrap()
+            + 1;
+        let cases = [
+            (
+                SPATIAL.replace("\"volume\"", "\"min_krx\""),
+                "optimize.objective: \"min_krx\" is null for a 3t robot (a point mass has no rotational stiffness); use one of: grid_points",
+            ),
+            (
+                SPATIAL.replace("\"volume\"", "\"area\""),
+                "optimize.objective: \"area\" is the map area of a one-z slice, null for this grid of 5 z values; use volume or give grid.z one value",
+            ),
+            (
+                SPATIAL
+                    .replace("\"volume\"", "\"volume_req\"")
+                    .replace("z = { start = 0.5, stop = 2.5, step = 0.5 }", "z = 1.5"),
+                "optimize.objective: \"volume_req\" is null for a grid with one z value (a slice has an area); use area_req",
+            ),
+            (
+                SPATIAL.replace("\"volume\"", "\"mean_ellipse_area\""),
+                "\"mean_ellipse_area\" is a planar statistic (null for a spatial robot); the spatial one is mean_ellipsoid_volume",
+            ),
+            (
+                SPATIAL.replace("\"volume\"", "\"volumes\""),
+                "optimize.objective: \"volumes\" is not a map statistic of the jobs table; use one of: grid_points",
+            ),
+            (
+                SMALL.replace("\"area\"", "\"volume\""),
+                "optimize.objective: \"volume\" is a statistic of spatial robots, not of a 2t robot; use one of: grid_points",
+            ),
+            (
+                SMALL.replace("\"area\"", "\"min_kz\""),
+                "\"min_kz\" is a statistic of spatial robots, not of a 2t robot",
+            ),
+        ];
+        for (text, want) in cases {
+            let e = problem(&text).unwrap_err().to_string();
+            assert!(e.contains(want), "got {e:?}, want {want:?}");
+            assert!(e.starts_with("t.toml:"), "{e}");
+        }
+        // The line is the objective's.
+        let e = problem(&SPATIAL.replace("\"volume\"", "\"min_krx\""))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(&format!("t.toml:{line}: ")), "{e}");
+        // A 3t slice does take area, and a volume grid takes min_kz.
+        assert!(problem(&SPATIAL.replace("\"volume\"", "\"min_kz\"")).is_ok());
+        let slice = SPATIAL
+            .replace("\"volume\"", "\"area\"")
+            .replace("z = { start = 0.5, stop = 2.5, step = 0.5 }", "z = 1.5");
+        assert!(problem(&slice).is_ok());
+    }
+
+    #[test]
+    fn spatial_best_toml_sets_every_swept_field() {
+        let text = SPATIAL
+            .replace("[wrench]", "[platform]\n[wrench]\nmx = [-1, 1]")
+            .replace("kind = \"3t\"", "kind = \"3r3t\"")
+            .replace("[[cables]]\nanchor", "[[cables]]\nattach = [0.0, 0.0, 0.0]\nanchor")
+            .replace("[[cables]]\nrail", "[[cables]]\nattach = [0.0, 0.0, 0.0]\nrail")
+            .replace("[platform]", "[platform]\nyaw_deg = [0, 10]")
+            .replace(
+                "[wrench]",
+                "[[cables]]\nanchor = [-2.0, 1.5, 0.0]\nattach = [0.0, 0.0, 0.0]\n[[cables]]\nanchor = [2.0, -1.5, 0.0]\nattach = [0.0, 0.0, 0.0]\n[wrench]",
+            );
+        let p = problem(&text).unwrap();
+        let names: Vec<&str> = p.dims.iter().map(|d| d.name.as_str()).collect();
+        assert_eq!(names, ["at_3", "at_4", "at_5", "yaw_deg", "fz", "mx"]);
+        let x = [31.5, 222.25, 0.625, 7.5, -3.25, 0.5];
+        let best = best_toml(&p, &x, 0.0).unwrap();
+        let s = Spec::from_str_at(&best, Path::new("best.toml")).unwrap();
+        assert_eq!(s.name, "crane-best");
+        assert!(s.poses && s.optimize.is_none());
+        assert_eq!(
+            (s.yaw_deg.clone(), s.fz.clone(), s.mx.clone()),
+            (vec![7.5], vec![-3.25], vec![0.5])
+        );
+        let at: Vec<Vec<f64>> = s
+            .rail_cables()
+            .iter()
+            .map(|&i| match &s.cables[i].mount {
+                Mount::Rail { at, .. } => at.clone(),
+                Mount::Fixed(_) => unreachable!(),
+            })
+            .collect();
+        assert_eq!(at, vec![vec![31.5], vec![222.25], vec![0.625]]);
+        assert_eq!(s.grid_z, p.spec.grid_z);
     }
 }
 

@@ -17,6 +17,8 @@
 //! ```
 use super::ga::{GaConfig, GaError, Sense};
 use super::polish::PolishConfig;
+use crate::model::SpatialKind;
+use crate::spec::blocks::RobotKind;
 use crate::spec::{FieldError, Source, SpecError};
 
 /// What a separation constraint measures.
@@ -48,13 +50,33 @@ pub struct OptimizeSpec {
     pub min_separation: Vec<MinSeparation>,
 }
 
-/// Jobs-table columns an optimisation may target: the numeric map statistics.
+/// Jobs-table columns an optimisation may target: the numeric map statistics of
+/// jobs.v1 (planar lakes).
 pub fn objective_columns() -> Vec<String> {
+    stat_columns(crate::lake::TableSchema::jobs())
+}
+
+/// The numeric columns of a jobs schema that are map statistics: those after `failure`
+/// that are not job parameters (jobs.v2 appends its parameters, `anchor_z` .. `my`,
+/// before its statistics).
+fn stat_columns(schema: &crate::lake::TableSchema) -> Vec<String> {
+    const V2_PARAMS: [&str; 7] = [
+        "anchor_z",
+        "roll_deg",
+        "pitch_deg",
+        "yaw_deg",
+        "fz",
+        "mx",
+        "my",
+    ];
     let mut after_params = false;
     let mut out = Vec::new();
-    for c in &crate::lake::TableSchema::jobs().columns {
+    for c in &schema.columns {
         let (name, ty) = (c.name.as_str(), c.ty.as_str());
-        if after_params && (ty.starts_with("float") || ty.starts_with("uint")) {
+        if after_params
+            && (ty.starts_with("float") || ty.starts_with("uint"))
+            && !V2_PARAMS.contains(&name)
+        {
             out.push(name.to_string());
         }
         if name == "failure" {
@@ -62,6 +84,70 @@ pub fn objective_columns() -> Vec<String> {
         }
     }
     out
+}
+
+/// The robot an objective is scored on: which jobs columns it fills.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObjectiveKind {
+    pub kind: RobotKind,
+    /// z values of a spatial grid (1 = a horizontal slice, which has an area, not a volume).
+    pub z_points: u32,
+}
+
+impl ObjectiveKind {
+    /// A planar robot (its statistics are jobs.v1's, as always).
+    pub fn planar(kind: crate::model::Kind) -> ObjectiveKind {
+        ObjectiveKind {
+            kind: RobotKind::Planar(kind),
+            z_points: 1,
+        }
+    }
+
+    /// Why jobs column `name` is null for every job of this robot (None: it is filled).
+    fn null_reason(&self, name: &str) -> Option<String> {
+        let RobotKind::Spatial(k) = self.kind else {
+            return None;
+        };
+        let rot = ["krx", "kry", "krz"].iter().any(|r| name.ends_with(r));
+        if k == SpatialKind::T3 && rot {
+            return Some(format!(
+                "{name:?} is null for a 3t robot (a point mass has no rotational stiffness)"
+            ));
+        }
+        if name.ends_with("ellipse_area") {
+            return Some(format!(
+                "{name:?} is a planar statistic (null for a spatial robot); the spatial one is {}",
+                name.replace("ellipse_area", "ellipsoid_volume")
+            ));
+        }
+        let slice = self.z_points == 1;
+        if !slice && (name == "area" || name == "area_req") {
+            return Some(format!(
+                "{name:?} is the map area of a one-z slice, null for this grid of {} z values; use {} or give grid.z one value",
+                self.z_points,
+                name.replace("area", "volume")
+            ));
+        }
+        if slice && ["volume", "volume_req", "cell_volume"].contains(&name) {
+            return Some(format!(
+                "{name:?} is null for a grid with one z value (a slice has an area); use {} or give grid.z several values",
+                name.replace("volume", "area")
+            ));
+        }
+        None
+    }
+
+    /// The jobs columns an optimisation of this robot may target: the map statistics of
+    /// its jobs schema (jobs.v1 planar, jobs.v2 spatial) that are not null for it.
+    pub fn columns(&self) -> Vec<String> {
+        match self.kind {
+            RobotKind::Planar(_) => objective_columns(),
+            RobotKind::Spatial(_) => stat_columns(crate::lake::TableSchema::jobs_v2())
+                .into_iter()
+                .filter(|c| self.null_reason(c).is_none())
+                .collect(),
+        }
+    }
 }
 
 const FIELDS: &str = "objective, sense, method, population, generations, crossover, elite, islands, migration, migration_interval, mutation, tournament, seed, polish, constraints";
@@ -129,7 +215,12 @@ fn ga_error(e: GaError) -> FieldError {
 impl OptimizeSpec {
     /// Parses and validates the `[optimize]` table (before any work is done); `src` is
     /// the spec's text, which places the errors.
-    pub fn from_table(t: Option<&toml::Table>, src: &Source) -> Result<OptimizeSpec, SpecError> {
+    /// `robot` decides which jobs columns the objective may name.
+    pub fn from_table(
+        t: Option<&toml::Table>,
+        src: &Source,
+        robot: ObjectiveKind,
+    ) -> Result<OptimizeSpec, SpecError> {
         let t = t.ok_or_else(|| {
             src.err(
                 "optimize",
@@ -137,16 +228,16 @@ impl OptimizeSpec {
                 "the spec has no [optimize] table; add one with at least objective = \"area\"",
             )
         })?;
-        Self::read(t).map_err(|e| src.locate(e))
+        Self::read(t, robot).map_err(|e| src.locate(e))
     }
 
-    fn read(t: &toml::Table) -> Check<OptimizeSpec> {
+    fn read(t: &toml::Table, robot: ObjectiveKind) -> Check<OptimizeSpec> {
         for k in t.keys() {
             if !FIELDS.split(", ").any(|f| f == k) {
                 return Err(bad(k, format!("unknown field; valid fields are {FIELDS}")));
             }
         }
-        let objective = read_objective(t)?;
+        let objective = read_objective(t, robot)?;
         let ga = read_ga(t)?;
         let polish = read_polish(t, ga.sense)?;
         let min_separation = read_constraints(t)?;
@@ -159,8 +250,8 @@ impl OptimizeSpec {
     }
 }
 
-/// `objective`: a map statistic of the jobs table.
-fn read_objective(t: &toml::Table) -> Check<String> {
+/// `objective`: a map statistic of the jobs table that this robot fills.
+fn read_objective(t: &toml::Table, robot: ObjectiveKind) -> Check<String> {
     let v = t.get("objective").ok_or_else(|| {
         bad(
             "objective",
@@ -168,17 +259,26 @@ fn read_objective(t: &toml::Table) -> Check<String> {
         )
     })?;
     let objective = as_str("objective", v)?;
-    let valid = objective_columns();
-    if !valid.iter().any(|c| c == objective) {
-        return Err(bad(
-            "objective",
-            format!(
-                "{objective:?} is not a map statistic of the jobs table; use one of: {}",
-                valid.join(", ")
-            ),
-        ));
+    let valid = robot.columns();
+    if valid.iter().any(|c| c == objective) {
+        return Ok(objective.to_string());
     }
-    Ok(objective.to_string())
+    let kind = robot.kind.as_str();
+    let why = robot.null_reason(objective).unwrap_or_else(|| {
+        let other = match robot.kind {
+            RobotKind::Planar(_) => stat_columns(crate::lake::TableSchema::jobs_v2()),
+            RobotKind::Spatial(_) => Vec::new(),
+        };
+        if other.iter().any(|c| c == objective) {
+            format!("{objective:?} is a statistic of spatial robots, not of a {kind} robot")
+        } else {
+            format!("{objective:?} is not a map statistic of the jobs table")
+        }
+    });
+    Err(bad(
+        "objective",
+        format!("{why}; use one of: {}", valid.join(", ")),
+    ))
 }
 
 /// The GA settings: sense, method, sizes, rates and seed.
@@ -365,6 +465,7 @@ mod tests {
         OptimizeSpec::from_table(
             t.get("optimize").and_then(|v| v.as_table()),
             &Source::new("o.toml", s),
+            ObjectiveKind::planar(crate::model::Kind::T2),
         )
     }
 
