@@ -706,9 +706,9 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
         Problem::new(Spec::from_str_at(text, Path::new("t.toml"))?, None)
     }
 
-    #[test]
-    fn every_objective_column_has_a_statistic() {
-        let s = JobStats {
+    /// Job statistics numbered 1..=21 in field (= schema) order.
+    fn numbered_stats() -> JobStats {
+        JobStats {
             grid_points: 1,
             cell_area: 2.0,
             feasible_count: 3,
@@ -730,7 +730,12 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
             min_kappa: 19.0,
             max_ellipse_area: 20.0,
             mean_ellipse_area: 21.0,
-        };
+        }
+    }
+
+    #[test]
+    fn every_objective_column_has_a_statistic() {
+        let s = numbered_stats();
         let cols = objective_columns();
         assert_eq!(cols.len(), 21);
         let got: Vec<f64> = cols.iter().map(|c| stat_column(&s, c).unwrap()).collect();
@@ -993,29 +998,7 @@ min_separation = [{ cables = [3, 4], deg = 60 }, { cables = [2, 5], distance = 3
     #[test]
     fn every_spatial_objective_column_has_a_statistic() {
         use crate::optimize::spec::ObjectiveKind;
-        let base = JobStats {
-            grid_points: 1,
-            cell_area: 2.0,
-            feasible_count: 3,
-            map_count: 4,
-            req_count: 5,
-            area: 6.0,
-            area_req: 7.0,
-            max_kx: 8.0,
-            mean_kx: 9.0,
-            min_kx: 10.0,
-            max_ky: 11.0,
-            mean_ky: 12.0,
-            min_ky: 13.0,
-            max_krz: 14.0,
-            mean_krz: 15.0,
-            min_krz: 16.0,
-            max_kappa: 17.0,
-            mean_kappa: 18.0,
-            min_kappa: 19.0,
-            max_ellipse_area: 20.0,
-            mean_ellipse_area: 21.0,
-        };
+        let base = numbered_stats();
         let s = SpatialJobStats {
             base,
             grid_z_points: 22,
