@@ -121,9 +121,16 @@ fn pre_v2_lake_resumes_with_the_same_v1_rows() {
     let jobs = export(&lake, &[], &t.path().join("jobs.csv"));
     assert_eq!(jobs, fixture_text("jobs.csv"), "jobs after resume");
     let again = read_table(&lake, "poses", &["job_id", "iy", "ix"]);
-    let old = read_table(&Path::new(FIXTURE).join("lake"), "poses", &["job_id", "iy", "ix"]);
+    let old = read_table(
+        &Path::new(FIXTURE).join("lake"),
+        "poses",
+        &["job_id", "iy", "ix"],
+    );
     assert!(again.equals_missing(&old), "poses after resume");
     let meta = std::fs::read(lake.join("jobs").join("part-b00000002.parquet")).unwrap();
     let text = String::from_utf8_lossy(&meta);
-    assert!(text.contains("jobs.v1") && !text.contains("jobs.v2"), "schema id");
+    assert!(
+        text.contains("jobs.v1") && !text.contains("jobs.v2"),
+        "schema id"
+    );
 }

@@ -638,3 +638,277 @@ fn duckdb_reads_a_spatial_lake() {
     assert!(rows[0][1].as_u64().unwrap() > 0);
     assert_eq!(rows[0][2].as_f64().unwrap(), maps);
 }
+
+/// Every bad spatial field is refused by `cdpr sweep` (exit 2) with `file:line: field:`
+/// and a message, and nothing is written.
+#[test]
+fn bad_spatial_specs_name_the_field_and_write_nothing() {
+    let planar = CRANE
+        .replace("kind = \"3t\"", "kind = \"2t\"")
+        .replace("fz = [0.0, -20.0]\n", "")
+        .replace("min_stiffness = { kz = 2.0e4 }", "")
+        .replace(", 3.0]", "]")
+        .replace(
+            "[2.0, -1.5, 2.0], to = [2.0, -1.5]",
+            "[2.0, -1.5], to = [2.0, 1.5]",
+        )
+        .replace(
+            "{ center = [2.0, 1.5, 2.5], radius = 0.5, normal = [0.0, 1.0, 0.0] }",
+            "{ center = [0.0, 0.0], radius = 2.5 }",
+        )
+        .replace("z = { start = 0.5, stop = 2.5, step = 0.5 }\n", "");
+    // (base, from, to, field, message part); the line is where `to` starts (or `[grid]`).
+    let cases: &[(&str, &str, &str, &str, &str)] = &[
+        (
+            CRANE,
+            "anchor = [-2.0, -1.5, 3.0]",
+            "anchor = [-2.0, -1.5]",
+            "cables[0].anchor",
+            "expected [x, y, z] (3 numbers), got 2",
+        ),
+        (
+            &planar,
+            "anchor = [-2.0, -1.5]",
+            "anchor = [-2.0, -1.5, 3.0]",
+            "cables[0].anchor",
+            "expected [x, y] (2 numbers), got 3",
+        ),
+        (
+            &planar,
+            "y = { start = -1.0, stop = 1.0, step = 0.5 }",
+            "y = { start = -1.0, stop = 1.0, step = 0.5 }\nz = 1.0",
+            "grid.z",
+            "moves in the plane",
+        ),
+        (
+            CRANE,
+            "z = { start = 0.5, stop = 2.5, step = 0.5 }\n",
+            "",
+            "grid.z",
+            "missing",
+        ),
+        (
+            CRANE,
+            "normal = [0.0, 1.0, 0.0]",
+            "normal = [0.0, 0.0, 0.0]",
+            "cables[2].rail.circle.normal",
+            "zero vector",
+        ),
+        (
+            CRANE,
+            "radius = 0.5",
+            "radius = 0.0",
+            "cables[2].rail.circle.radius",
+            "must be a finite number > 0",
+        ),
+        (
+            CRANE,
+            "[wrench]",
+            "[platform]\nroll_deg = [0.0, 5.0]\n[wrench]",
+            "platform.roll_deg",
+            "3t (point-mass) robot has no orientation",
+        ),
+        (
+            CRANE,
+            "[wrench]",
+            "[platform]\npitch_deg = 5.0\n[wrench]",
+            "platform.pitch_deg",
+            "3t (point-mass) robot has no orientation",
+        ),
+        (
+            CRANE,
+            "[[cables]]\nanchor = [-2.0, 1.5, 3.0]",
+            "[[cables]]\nanchor = [-2.0, 1.5, 3.0]\nattach = [0.1, 0.0, 0.0]",
+            "cables[3].attach",
+            "3t (point-mass) robot",
+        ),
+        (
+            CRANE,
+            "[wrench]",
+            "[platform]\nphi_deg = 5.0\n[wrench]",
+            "platform.phi_deg",
+            "use yaw_deg",
+        ),
+        (
+            &planar,
+            "fx = [0.0, 5.0]",
+            "fx = [0.0, 5.0]\nfz = 1.0",
+            "wrench.fz",
+            "no Z axis",
+        ),
+        (
+            &planar,
+            "fx = [0.0, 5.0]",
+            "fx = [0.0, 5.0]\nmx = 1.0",
+            "wrench.mx",
+            "moments about Z only",
+        ),
+        (
+            &planar,
+            "fx = [0.0, 5.0]",
+            "fx = [0.0, 5.0]\nmy = 1.0",
+            "wrench.my",
+            "moments about Z only",
+        ),
+        (
+            CRANE,
+            "fz = [0.0, -20.0]",
+            "fz = [0.0, -20.0]\nmy = 1.0",
+            "wrench.my",
+            "3t (point-mass) robot takes no moment",
+        ),
+        (
+            CRANE,
+            "kind = \"3t\"",
+            "kind = \"3r3t\"",
+            "cables",
+            "at least 7 [[cables]] entries (n >= M+1), got 4",
+        ),
+        (
+            CRANE,
+            "fz = [0.0, -20.0]",
+            "fz = [0.0, nan]",
+            "wrench.fz",
+            "a list value is NaN",
+        ),
+        (
+            CRANE,
+            "stop = 2.5, step = 0.5",
+            "stop = 0.0, step = 0.5",
+            "grid.z",
+            "empty range",
+        ),
+        (
+            CRANE,
+            "fz = [0.0, -20.0]",
+            "fz = []",
+            "wrench.fz",
+            "the list is empty",
+        ),
+        (
+            CRANE,
+            "anchor = [-2.0, 1.5, 3.0]",
+            "anchor = [-2.0, -1.5, 3.0]",
+            "cables",
+            "coincides with the anchor of cable 1",
+        ),
+        (
+            CRANE,
+            "min_stiffness = { kz = 2.0e4 }",
+            "min_stiffness = { krx = 2.0e4 }",
+            "analysis.min_stiffness.krx",
+            "no rotational stiffness",
+        ),
+    ];
+    for (base, from, to, field, msg) in cases {
+        assert!(base.contains(from), "test bug: {from:?}");
+        let text = base.replacen(from, to, 1);
+        let dir = tempfile::tempdir().unwrap();
+        let spec = write_spec(dir.path(), "bad.toml", &text);
+        let out = dir.path().join("lake");
+        let o = run(&[
+            "sweep",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{field}: {err}");
+        // The line of the field's last key inside `to` (else where `to` starts).
+        let key = field.rsplit('.').next().unwrap();
+        let at = if to.is_empty() {
+            text.find("[grid]").unwrap()
+        } else if *field == "cables" {
+            text.find("[[cables]]").unwrap()
+        } else {
+            text.find(to).unwrap() + to.find(key).unwrap_or(0)
+        };
+        let line = text[..at].matches('\n').count() + 1;
+        let head = format!("bad.toml:{line}: {field}: ");
+        let located = head;
+        assert!(err.contains(&located), "{field}: want {located:?} in {err}");
+        assert!(err.contains(msg), "{field}: want {msg:?} in {err}");
+        assert!(!out.exists(), "{field}: nothing may be written");
+    }
+}
+
+/// A spatial sweep killed mid-run (SIGKILL after some batches were committed) resumes
+/// to the lake of an uninterrupted run.
+#[test]
+fn interrupted_spatial_sweep_resumes_to_the_same_lake() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let t = tempfile::tempdir().unwrap();
+    let text = CRANE
+        .replace(
+            "at = [0.5, 1.0]",
+            "at = { start = 0.0, stop = 1.0, step = 0.1 }",
+        )
+        .replace("step = 0.5 }", "step = 0.25 }")
+        .replace("poses = true", "poses = true\nbatch_jobs = 1");
+    let spec = write_spec(t.path(), "crane.toml", &text);
+    let spec = spec.to_str().unwrap();
+    let n_jobs = 11 * 2 * 2 * 2 * 2;
+    let reference = t.path().join("ref");
+    ok(&[
+        "sweep",
+        spec,
+        "--out",
+        reference.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let out = t.path().join("lake");
+    let lake = out.join("crane");
+    let jobs_dir = lake.join("jobs");
+    let mut child = cmd()
+        .args([
+            "sweep",
+            spec,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "1",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while parquet_files(&jobs_dir).len() < 5 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the sweep ended before the kill: make it bigger"
+        );
+        assert!(t0.elapsed() < Duration::from_secs(300), "no progress");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.signal(), Some(9), "killed, not finished: {status:?}");
+    let at_kill = parquet_files(&jobs_dir).len();
+    assert!(
+        at_kill >= 5 && at_kill < n_jobs,
+        "{at_kill} of {n_jobs} batches at the kill"
+    );
+    let st = common::cluster::status_json(&lake, &[]);
+    assert_eq!(
+        (st["jobs_done"].as_u64(), st["complete"].as_bool()),
+        (Some(at_kill as u64), Some(false)),
+        "{st}"
+    );
+    let s = ok(&["sweep", spec, "--out", out.to_str().unwrap()]);
+    assert!(s.contains(", resumed"), "{s}");
+    let st = common::cluster::status_json(&lake, &[]);
+    assert_eq!(st["complete"], true, "{st}");
+    for (table, by) in [
+        ("jobs", &["job_id"][..]),
+        ("poses", &["job_id", "iz", "iy", "ix"][..]),
+    ] {
+        let a = read_table(&lake, table, by);
+        let b = read_table(&reference.join("crane"), table, by);
+        assert_eq!(a.height(), b.height(), "{table}");
+        assert!(a.equals_missing(&b), "{table} after resume");
+    }
+}
