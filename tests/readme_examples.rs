@@ -31,3 +31,23 @@ fn spec_reference_plans() {
         "plan output does not report the 1296 jobs of the reference spec:\n{out}"
     );
 }
+
+#[test]
+fn spatial_spec_reference_plans() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(
+        dir.path(),
+        "spatial.toml",
+        &toml_block_after("### Spatial sweeps"),
+    );
+    let out = ok(&["plan", spec.to_str().unwrap()]);
+    // 5 post positions x 2 ring positions x 2 fz values; 21 x 21 x 21 poses.
+    assert!(
+        out.contains("jobs     20 = cables[1].at 5 x cables[2].at 2 x wrench.fz 2"),
+        "{out}"
+    );
+    assert!(
+        out.contains("x 21 z values from 0.5 step 0.1 = 9,261 poses per job"),
+        "{out}"
+    );
+}

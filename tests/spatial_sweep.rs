@@ -604,6 +604,63 @@ fn spatial_lakes_are_v2_and_export_with_units() {
         assert!(head.split(',').any(|h| h == c), "{c} not in {head}");
     }
     assert_eq!(text.lines().count(), 1 + 125);
+    // `cdpr compact` merges a spatial lake's parts; every reader answers as before.
+    let before = std::fs::read_to_string(t.path().join("jobs.csv")).unwrap();
+    ok(&["compact", lake.to_str().unwrap()]);
+    let after = t.path().join("jobs-after.csv");
+    ok(&[
+        "export",
+        lake.to_str().unwrap(),
+        "--csv",
+        after.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        std::fs::read_to_string(&after).unwrap(),
+        before,
+        "export after compact"
+    );
+    let st = common::cluster::status_json(&lake, &[]);
+    assert_eq!(st["complete"], true, "{st}");
+}
+
+/// The README quickstart for spatial robots runs; `query` shows the spatial parameters
+/// and ranks by volume.
+#[test]
+fn spatial_quickstart_runs_and_query_ranks_by_volume() {
+    let t = tempfile::tempdir().unwrap();
+    let spec = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/sweeps/spatial/quickstart.toml"
+    );
+    let out = t.path().join("lake");
+    ok(&["sweep", spec, "--out", out.to_str().unwrap(), "--quiet"]);
+    let lake = out.join("ipanema1_quickstart");
+    let q = ok(&["query", lake.to_str().unwrap()]);
+    let head = q.lines().next().unwrap();
+    for c in ["roll_deg", "yaw_deg", "fz", "mx", "volume", "volume_req"] {
+        assert!(head.split_whitespace().any(|h| h == c), "{c} in {head}");
+    }
+    let csv = ok(&[
+        "query",
+        lake.to_str().unwrap(),
+        "--format",
+        "csv",
+        "--columns",
+        "job_id,volume",
+    ]);
+    let rows: Vec<(u64, f64)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let (a, b) = l.split_once(',').unwrap();
+            (a.parse().unwrap(), b.parse().unwrap())
+        })
+        .collect();
+    assert_eq!(rows.len(), 2);
+    assert!(
+        rows[0].1 > rows[1].1 && rows[1].1 > 0.0,
+        "largest volume first: {rows:?}"
+    );
 }
 
 #[test]

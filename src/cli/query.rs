@@ -75,6 +75,13 @@ pub fn run(a: QueryArgs) -> anyhow::Result<()> {
                 .map(|n| n.to_string())
                 .collect(),
         ),
+        // A spatial (v2) lake: its parameters and volumes by default.
+        None if matches!(table, Table::Jobs) && lake.schema(table)?.contains("anchor_z") => {
+            Some(SPATIAL_JOB_COLUMNS.iter().map(|c| c.to_string()).collect())
+        }
+        None if lake.schema(table)?.contains("iz") => {
+            Some(SPATIAL_POSE_COLUMNS.iter().map(|c| c.to_string()).collect())
+        }
         other => other.clone(),
     };
     let grouped = !a.group_by.is_empty();
@@ -88,6 +95,10 @@ pub fn run(a: QueryArgs) -> anyhow::Result<()> {
     // "The best jobs": by map area unless told otherwise.
     let by = match (&a.by, table) {
         (Some(b), _) => Some(b.clone()),
+        // Spatial maps by volume, unless the grid is one horizontal slice.
+        (None, Table::Jobs) if lake.schema(table)?.contains("volume") && !one_slice(&lake)? => {
+            Some("volume".to_string())
+        }
         (None, Table::Jobs) if lake.schema(table)?.contains("area") => Some("area".to_string()),
         (None, _) => None,
     };
@@ -126,4 +137,49 @@ pub fn run(a: QueryArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The columns a jobs query of a spatial lake shows by default.
+const SPATIAL_JOB_COLUMNS: &[&str] = &[
+    "job_id",
+    "rail_at",
+    "roll_deg",
+    "pitch_deg",
+    "yaw_deg",
+    "fx",
+    "fy",
+    "fz",
+    "mx",
+    "my",
+    "mz",
+    "failure",
+    "volume",
+    "volume_req",
+    "area",
+];
+
+/// The columns a poses query of a spatial lake shows by default.
+const SPATIAL_POSE_COLUMNS: &[&str] = &[
+    "job_id", "ix", "iy", "iz", "x", "y", "z", "status", "kx", "ky", "kz", "krx", "kry", "krz",
+    "kappa",
+];
+
+/// Whether the lake's spec grid has one z value (`z = h`, or a range with one value).
+fn one_slice(lake: &Lake) -> anyhow::Result<bool> {
+    let z = lake
+        .spec()?
+        .and_then(|s| s.get("grid").and_then(|g| g.get("z")).cloned());
+    Ok(match z {
+        Some(toml::Value::Table(t)) => {
+            let f = |k: &str| {
+                t.get(k)
+                    .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+            };
+            match (f("start"), f("stop"), f("step")) {
+                (Some(a), Some(b), Some(d)) => b - a < d * 0.999,
+                _ => false,
+            }
+        }
+        _ => true,
+    })
 }

@@ -116,6 +116,21 @@ pub fn plan(args: PlanArgs) -> Result<()> {
         g.dy,
         g.cell_area()
     )?;
+    if let Some(z) = s.grid_z {
+        writeln!(
+            o,
+            "         x {} z values from {} step {} = {} poses per job ({})",
+            z.n,
+            z.start,
+            z.step,
+            thousands(s.poses_per_job()),
+            if z.n == 1 {
+                "one horizontal slice: map area".to_string()
+            } else {
+                format!("cell {:.4e} m^3: map volume", g.cell_area() * z.step)
+            }
+        )?;
+    }
     let dims: Vec<String> = plan
         .dims()
         .iter()
