@@ -647,6 +647,7 @@ fn spatial_quickstart_runs_and_query_ranks_by_volume() {
         "csv",
         "--columns",
         "job_id,volume",
+        "--asc",
     ]);
     let rows: Vec<(u64, f64)> = csv
         .lines()
@@ -657,9 +658,11 @@ fn spatial_quickstart_runs_and_query_ranks_by_volume() {
         })
         .collect();
     assert_eq!(rows.len(), 2);
+    // Job 0 (no load) has the larger map: by volume, smallest first, it comes last.
+    assert_eq!(rows[1].0, 0, "{rows:?}");
     assert!(
-        rows[0].1 > rows[1].1 && rows[1].1 > 0.0,
-        "largest volume first: {rows:?}"
+        rows[0].1 < rows[1].1 && rows[0].1 > 0.0,
+        "by volume: {rows:?}"
     );
 }
 
