@@ -972,3 +972,48 @@ fn interrupted_spatial_sweep_resumes_to_the_same_lake() {
         assert!(a.equals_missing(&b), "{table} after resume");
     }
 }
+
+/// A spatial lake does not depend on the thread count, and two shards together write the
+/// lake of an unsharded run.
+#[test]
+fn spatial_output_is_independent_of_threads_and_shards() {
+    let t = tempfile::tempdir().unwrap();
+    // 50 x 50 poses per z slice: several chunks per job, so threads split jobs.
+    let text = CRANE
+        .replace("step = 0.5 }\ny", "step = 0.04 }\ny")
+        .replace(
+            "y = { start = -1.0, stop = 1.0, step = 0.5 }",
+            "y = { start = -1.0, stop = 1.0, step = 0.04 }",
+        )
+        .replace("fx = [0.0, 5.0]", "fx = 0.0")
+        .replace("at = [90.0, 270.0]", "at = 90.0")
+        .replace("poses = true", "poses = true\nbatch_jobs = 2");
+    let spec = write_spec(t.path(), "crane.toml", &text);
+    let spec = spec.to_str().unwrap();
+    let run_into = |out: &Path, extra: &[&str]| {
+        let mut a = vec!["sweep", spec, "--out", out.to_str().unwrap(), "--quiet"];
+        a.extend_from_slice(extra);
+        ok(&a);
+    };
+    let one = t.path().join("one");
+    run_into(&one, &["--threads", "1"]);
+    let two = t.path().join("two");
+    run_into(&two, &["--threads", "2"]);
+    let sharded = t.path().join("sharded");
+    run_into(&sharded, &["--shard", "1/2", "--threads", "2"]);
+    run_into(&sharded, &["--shard", "0/2", "--threads", "1"]);
+    for (table, by) in [
+        ("jobs", &["job_id"][..]),
+        ("poses", &["job_id", "iz", "iy", "ix"][..]),
+    ] {
+        let a = read_table(&one.join("crane"), table, by);
+        assert_eq!(
+            a.height(),
+            if table == "jobs" { 8 } else { 8 * 51 * 51 * 5 }
+        );
+        for other in [&two, &sharded] {
+            let b = read_table(&other.join("crane"), table, by);
+            assert!(a.equals_missing(&b), "{table}: {}", other.display());
+        }
+    }
+}
