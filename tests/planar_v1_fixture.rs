@@ -81,7 +81,7 @@ fn pre_v2_lake_queries_exports_and_plots_as_before() {
         "-o",
         png.to_str().unwrap(),
     ]);
-    assert_eq!(png_size(&png).0 > 100, true);
+    assert!(png_size(&png).0 > 100);
     let png = t.path().join("curve.png");
     ok(&[
         "plot",

@@ -428,8 +428,8 @@ fn check_lake(
                         map += 1;
                         let i = &r.idx;
                         let dirs = if t3 { 3 } else { 6 };
-                        for k in 0..dirs {
-                            st[k].v.push(i.k_dir[k]);
+                        for (k, s) in st.iter_mut().take(dirs).enumerate() {
+                            s.v.push(i.k_dir[k]);
                         }
                         st[6].v.push(i.kappa);
                         st[7].v.push(i.ellipsoid_volume);

@@ -400,6 +400,8 @@ fn read_attach(
     }
 }
 
+type RawSwept = Option<Spanned<Swept<f64>>>;
+
 /// The swept orientation and wrench values (default 0). Each kind takes only its own
 /// fields (planar: phi_deg, fx, fy, mz; spatial: roll/pitch/yaw_deg and all six wrench
 /// components); a point mass takes no orientation and no moment.
@@ -439,7 +441,7 @@ fn read_load(
         mz: sweep_or(&w.mz, "wrench.mz")?,
     };
     // Fields of the other dimension: refused when given at all.
-    let other: &[(&Option<Spanned<Swept<f64>>>, &str, &str)] = if kind.is_spatial() {
+    let other: &[(&RawSwept, &str, &str)] = if kind.is_spatial() {
         &[(
             &p.phi_deg,
             "platform.phi_deg",
@@ -1341,107 +1343,26 @@ z = { start = 1.0, stop = 2.0, step = 0.5 }
         );
     }
 
-    /// Each bad spatial field is named (with its line where the field is written).
+    /// Spatial-only fields on a planar spec are named (the full list of bad spatial
+    /// fields runs through the binary in tests/spatial_sweep.rs).
     #[test]
     fn spatial_errors_name_the_field() {
-        let body = SPATIAL.replace("kind = \"3t\"", "kind = \"3r3t\"");
-        let cases: Vec<(String, &str, &str)> = vec![
+        let cases = [
             (
-                SPATIAL.replace("anchor = [-2.0, -1.5, 3.0]", "anchor = [-2.0, -1.5]"),
-                "cables[0].anchor",
-                "expected [x, y, z]",
+                "[platform]\nyaw_deg = 1\n[grid]",
+                "platform.yaw_deg",
+                "rename yaw_deg to phi_deg",
             ),
             (
-                SPATIAL.replace("z = { start = 1.0, stop = 2.0, step = 0.5 }\n", ""),
-                "grid.z",
-                "missing",
-            ),
-            (
-                SPATIAL.replace("normal = [0, 0, 2]", "normal = [0, 0, 0]"),
-                "cables[2].rail.circle.normal",
-                "zero vector",
-            ),
-            (
-                SPATIAL.replace("radius = 2.5", "radius = 0"),
-                "cables[2].rail.circle.radius",
-                "> 0",
-            ),
-            (
-                SPATIAL.replace("[wrench]", "[platform]\nroll_deg = 5\n[wrench]"),
-                "platform.roll_deg",
-                "no orientation",
-            ),
-            (
-                SPATIAL.replace("[wrench]", "[platform]\nphi_deg = 5\n[wrench]"),
-                "platform.phi_deg",
-                "yaw_deg",
-            ),
-            (
-                SPATIAL.replace("fz = [0, -10]", "fz = [0, -10]\nmx = 1"),
-                "wrench.mx",
-                "no moment",
-            ),
-            (
-                SPATIAL.replace(
-                    "[[cables]]\nanchor = [-2.0, 1.5, 3.0]",
-                    "[[cables]]\nanchor = [-2.0, 1.5, 3.0]\nattach = [0.1, 0, 0]",
-                ),
-                "cables[3].attach",
-                "point-mass",
-            ),
-            (body.clone(), "cables", "at least 7"),
-            (
-                SPATIAL.replace("fz = [0, -10]", "fz = [0, nan]"),
-                "wrench.fz",
-                "finite",
-            ),
-            (
-                SPATIAL.replace("stop = 2.0, step = 0.5", "stop = 0.5, step = 0.5"),
-                "grid.z",
-                "empty range",
-            ),
-            (
-                SPATIAL.replace("anchor = [-2.0, 1.5, 3.0]", "anchor = [-2.0, -1.5, 3.0]"),
-                "cables",
-                "coincides",
-            ),
-            (
-                BASE.replace(
-                    "y = { start = -1.0, stop = 1.0, step = 0.1 }",
-                    "y = { start = -1.0, stop = 1.0, step = 0.1 }\nz = 1.0",
-                ),
-                "grid.z",
-                "plane",
-            ),
-            (
-                BASE.replace(
-                    "anchor = [0.7071, 0.7071]",
-                    "anchor = [0.7071, 0.7071, 0.0]",
-                ),
-                "cables[0].anchor",
-                "expected [x, y]",
-            ),
-            (
-                BASE.replace("[grid]", "[wrench]\nfz = 1\n[grid]"),
-                "wrench.fz",
-                "no Z axis",
-            ),
-            (
-                BASE.replace("[grid]", "[platform]\npitch_deg = 1\n[grid]"),
-                "platform.pitch_deg",
-                "about Z only",
-            ),
-            (
-                BASE.replace("[grid]", "[analysis]\nmin_stiffness = { kz = 1 }\n[grid]"),
-                "analysis.min_stiffness.kz",
+                "[analysis]\nmin_stiffness = { kry = 1 }\n[grid]",
+                "analysis.min_stiffness.kry",
                 "planar",
             ),
         ];
-        for (text, field, msg) in cases {
-            let e = parse(&text).unwrap_err();
+        for (to, field, msg) in cases {
+            let e = parse(&BASE.replace("[grid]", to)).unwrap_err();
             assert_eq!(e.field(), field, "{e}");
-            assert!(e.message().contains(msg), "{field}: {e}");
-            assert!(e.line().is_some(), "{e}");
+            assert!(e.message().contains(msg) && e.line().is_some(), "{e}");
         }
     }
 }
