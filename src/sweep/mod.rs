@@ -1,5 +1,7 @@
 //! Sweeps: a TOML [`Spec`] → an odometer [`Plan`] of jobs → parallel map evaluation
-//! ([`run`]) → the Parquet lake.
+//! ([`run`]) → the Parquet lake. Planar robots go through [`eval`] and [`tables`]
+//! (jobs.v1, poses.v1), spatial robots through [`eval_spatial`], [`run_spatial`] and
+//! [`tables_spatial`] (jobs.v2, poses.v2); spec, plan and run are shared.
 pub mod eval;
 pub mod eval_spatial;
 pub mod plan;

@@ -1343,6 +1343,27 @@ z = { start = 1.0, stop = 2.0, step = 0.5 }
         );
     }
 
+    /// `--coarsen` multiplies the z step too; the text as run re-parses to that grid.
+    #[test]
+    fn coarsen_spatial_grid() {
+        let mut s =
+            parse(&SPATIAL.replace("stop = 2.0, step = 0.5", "stop = 2.0, step = 0.25")).unwrap();
+        assert_eq!(s.grid_z.unwrap().n, 5);
+        s.coarsen(2).unwrap();
+        assert_eq!(
+            s.grid_z,
+            Some(Axis {
+                start: 1.0,
+                step: 0.5,
+                n: 3
+            })
+        );
+        assert_eq!(s.grid.nx, 3);
+        let again = parse(&s.text).unwrap();
+        assert_eq!((again.grid, again.grid_z), (s.grid, s.grid_z));
+        assert_eq!(again.hash(), s.hash());
+    }
+
     /// Spatial-only fields on a planar spec are named (the full list of bad spatial
     /// fields runs through the binary in tests/spatial_sweep.rs).
     #[test]
