@@ -1036,3 +1036,38 @@ fn optimize_refuses_spatial_specs_for_now() {
     );
     assert!(!out.exists());
 }
+
+/// Rail positions where two anchors coincide make a degenerate robot: the job is written
+/// with an empty map (volume 0, statistics null, every pose singular) and counted.
+#[test]
+fn degenerate_spatial_layouts_are_written_empty_and_counted() {
+    let t = tempfile::tempdir().unwrap();
+    // Cable 2's segment ends on cable 1's anchor: at = 1.0 makes them coincide.
+    let text = CRANE.replace(
+        "from = [2.0, -1.5, 2.0], to = [2.0, -1.5, 3.0]",
+        "from = [2.0, -1.5, 3.0], to = [-2.0, -1.5, 3.0]",
+    );
+    let spec = write_spec(t.path(), "crane.toml", &text);
+    let out = t.path().join("lake");
+    let s = ok(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(s.contains("16 jobs had a degenerate layout"), "{s}");
+    let lake = out.join("crane");
+    let jobs = read_table(&lake, "jobs", &["job_id"]);
+    let poses = read_table(&lake, "poses", &["job_id", "iz", "iy", "ix"]);
+    let status = poses.column("status").unwrap().str().unwrap().clone();
+    for id in 0..32 {
+        let degenerate = id >= 16;
+        let map = col_f64(&jobs, "map_count", id);
+        assert_eq!(map == 0.0, degenerate, "job {id}: map {map}");
+        if degenerate {
+            assert_eq!(col_f64(&jobs, "volume", id), 0.0);
+            assert!(col_f64(&jobs, "max_kz", id).is_nan());
+            assert!((id * 125..(id + 1) * 125).all(|r| status.get(r) == Some("singular")));
+        }
+    }
+}
