@@ -1018,25 +1018,6 @@ fn spatial_output_is_independent_of_threads_and_shards() {
     }
 }
 
-/// `cdpr optimize` refuses a spatial spec with a message (instead of failing inside).
-#[test]
-fn optimize_refuses_spatial_specs_for_now() {
-    let t = tempfile::tempdir().unwrap();
-    let spec = write_spec(t.path(), "crane.toml", CRANE);
-    let out = t.path().join("opt");
-    let e = fails(&[
-        "optimize",
-        spec.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        e.contains("robot.kind = \"3t\": cdpr optimize takes planar specs only"),
-        "{e}"
-    );
-    assert!(!out.exists());
-}
-
 /// Rail positions where two anchors coincide make a degenerate robot: the job is written
 /// with an empty map (volume 0, statistics null, every pose singular) and counted.
 #[test]

@@ -33,13 +33,6 @@ pub struct OptimizeArgs {
 /// Runs `cdpr optimize`.
 pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
     let mut spec = Spec::from_file(&args.spec)?;
-    if spec.kind.is_spatial() {
-        anyhow::bail!(
-            "{}: robot.kind = \"{}\": cdpr optimize takes planar specs only so far; sweep the spatial spec with cdpr sweep and rank with cdpr query",
-            args.spec.display(),
-            spec.kind
-        );
-    }
     spec.coarsen(args.coarsen)?;
     let problem = Problem::new(spec, args.seed)?;
     if args.threads == Some(0) {
