@@ -65,9 +65,15 @@ fn map_errors_are_clear() {
         e.contains("no job with job_id = 99") && e.contains("4 jobs with ids 0..=3"),
         "{e}"
     );
+    let e = fails(&["plot", "map", l, "--job", "0", "--index", "kq", "-o", o]);
+    assert!(
+        e.contains("unknown map index `kq`") && e.contains("defl_x"),
+        "{e}"
+    );
+    // A spatial index on a planar job names the index and the kind.
     let e = fails(&["plot", "map", l, "--job", "0", "--index", "kz", "-o", o]);
     assert!(
-        e.contains("unknown map index `kz`") && e.contains("defl_x"),
+        e.contains("index `kz` is not defined for a 1R2T robot") && e.contains("defl_rz"),
         "{e}"
     );
     let e = fails(&[
@@ -274,21 +280,21 @@ file = "best.png"
 fn bad_plots_fail_plan_before_any_work() {
     let t = tempfile::tempdir().unwrap();
     let spec = format!(
-        "{}\n[[plots]]\nkind = \"map\"\nindex = \"kz\"\n",
+        "{}\n[[plots]]\nkind = \"map\"\nindex = \"kq\"\n",
         circle_spec()
     );
     let p = t.path().join("bad.toml");
     std::fs::write(&p, &spec).unwrap();
     let e = fails(&["plan", p.to_str().unwrap()]);
-    let line = spec.lines().position(|l| l == "index = \"kz\"").unwrap() + 1;
+    let line = spec.lines().position(|l| l == "index = \"kq\"").unwrap() + 1;
     assert!(
         e.contains(&format!(
-            "bad.toml:{line}: plots[0].index: unknown index `kz`"
+            "bad.toml:{line}: plots[0].index: unknown index `kq`"
         )),
         "{e}"
     );
     let out = t.path().join("lake");
     let e = fails(&["sweep", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(e.contains("unknown index `kz`"), "{e}");
+    assert!(e.contains("unknown index `kq`"), "{e}");
     assert!(!out.join("circle").exists(), "nothing written");
 }

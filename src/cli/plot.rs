@@ -6,6 +6,7 @@ use clap::{Args, Subcommand};
 
 use crate::plot::curve::{CurveOptions, draw_curve};
 use crate::plot::map::{MapOptions, draw_map};
+use crate::plot::slices::{Pick, SlicesOptions, draw_slices};
 use crate::plot::surface::{SurfaceOptions, draw_surface};
 use crate::plot::{Agg, Size, draw_spec_plots};
 
@@ -21,12 +22,9 @@ pub struct PlotArgs {
 /// The plot kinds.
 #[derive(Debug, Subcommand)]
 pub enum PlotKind {
-    /// A stiffness map of one job over the workspace (needs the poses table).
-    #[command(
-        after_help = "Indices: kx ky krz ke_x ke_y kappa ellipse_area energy_x energy_y \
-energy_rz defl_x defl_y defl_rz (defl_j = |translational part of column j of C|).\n\n\
-Example:\n  cdpr plot map lake/fig4_11 --job 0 --index kx -o kx.png"
-    )]
+    /// A stiffness map of one job over the workspace (needs the poses table); one
+    /// horizontal slice of a spatial job.
+    #[command(after_help = INDEX_HELP)]
     Map {
         /// The lake folder `<out>/<name>`.
         lake: PathBuf,
@@ -42,6 +40,44 @@ Example:\n  cdpr plot map lake/fig4_11 --job 0 --index kx -o kx.png"
         /// The index to colour the map by.
         #[arg(long, default_value = "kx")]
         index: String,
+        /// Logarithmic colour scale.
+        #[arg(long)]
+        log: bool,
+        /// Spatial jobs: draw the grid's z value nearest this (m; default: the middle one).
+        #[arg(long, allow_negative_numbers = true, value_name = "VALUE")]
+        z: Option<f64>,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// A panel of horizontal slices of one spatial job, one colour scale for all.
+    #[command(after_help = SLICES_HELP)]
+    Slices {
+        /// The lake folder `<out>/<name>`.
+        lake: PathBuf,
+        /// The job to draw.
+        #[arg(long, required_unless_present = "best", conflicts_with = "best")]
+        job: Option<u64>,
+        /// Draw the job with the largest value of this jobs column (e.g. volume).
+        #[arg(long, value_name = "COL")]
+        best: Option<String>,
+        /// The index to colour the slices by.
+        #[arg(long, default_value = "kx")]
+        index: String,
+        /// This many z values, evenly chosen from the first to the last (default: all,
+        /// up to 9).
+        #[arg(long, conflicts_with = "z")]
+        count: Option<usize>,
+        /// These z values (m, comma-separated; each the nearest grid z).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "A,B,C"
+        )]
+        z: Option<Vec<f64>>,
+        /// Leave poses whose index is below this value blank.
+        #[arg(long)]
+        min: Option<f64>,
         /// Logarithmic colour scale.
         #[arg(long)]
         log: bool,
@@ -111,6 +147,25 @@ cdpr plot trajectory lake/traj_line_3 --snapshots 0,25,50 -o figs/")]
     },
 }
 
+const INDEX_HELP: &str = "Indices (kinds without one refuse it, naming the kind):
+  kx ky ke_x ke_y kappa energy_x energy_y defl_x defl_y       every kind
+  krz energy_rz defl_rz                                        1r2t, 3r3t
+  ellipse_area                                                 2t, 1r2t
+  kz ke_z ellipsoid_volume energy_z defl_z                     3t, 3r3t
+  krx kry energy_rx energy_ry defl_rx defl_ry                  3r3t
+defl_j = |translational part of column j of C|: planar |(c_xj, c_yj)|, spatial
+|(c_xj, c_yj, c_zj)|.
+
+Examples:
+  cdpr plot map lake/fig4_11 --job 0 --index kx -o kx.png
+  cdpr plot map lake/ipanema1_quickstart --job 1 --index kz --z 1.0 -o kz.png";
+
+const SLICES_HELP: &str = "Indices: as for `cdpr plot map` (spatial kinds).
+
+Example:
+  cdpr plot slices lake/ipanema1_quickstart --job 0 --index kz -o kz_slices.png
+  cdpr plot slices lake/ipanema1_quickstart --job 0 --index kappa --z 0.2,1.0,1.6 -o k.png";
+
 /// Row selection of curves and surfaces.
 #[derive(Debug, Args)]
 pub struct Rows {
@@ -161,14 +216,11 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
             min,
             index,
             log,
+            z,
             common,
         } => {
             let l = Lake::open(&lake)?;
-            let job = match (job, best) {
-                (Some(j), _) => j,
-                (None, Some(c)) => crate::plot::best_job(&l, &c)?,
-                (None, None) => anyhow::bail!("give --job ID or --best COL"),
-            };
+            let job = pick_job(&l, job, best)?;
             let o = MapOptions {
                 min,
                 job,
@@ -176,11 +228,13 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
                 size: common.size(900, 780),
                 log,
                 title: common.title.clone(),
+                z,
             };
             let s = draw_map(&l, &o, &common.out)?;
             eprintln!(
-                "wrote {}: {} of {} poses in the map{}",
+                "wrote {}: {}{} of {} poses in the map{}",
                 common.out.display(),
+                s.slice_text(),
                 s.coloured,
                 s.poses,
                 s.range
@@ -192,6 +246,61 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
                     ))
                     .unwrap_or_default()
             );
+        }
+        PlotKind::Slices {
+            lake,
+            job,
+            best,
+            index,
+            count,
+            z,
+            min,
+            log,
+            common,
+        } => {
+            let l = Lake::open(&lake)?;
+            let job = pick_job(&l, job, best)?;
+            let pick = match (count, z) {
+                (Some(k), _) => Pick::Count(k),
+                (None, Some(v)) => Pick::Values(v),
+                (None, None) => Pick::Default,
+            };
+            let size = match (common.width, common.height) {
+                (None, None) => None,
+                _ => Some(common.size(1260, 1240)),
+            };
+            let o = SlicesOptions {
+                job,
+                index,
+                pick,
+                size,
+                log,
+                title: common.title.clone(),
+                min,
+            };
+            let s = draw_slices(&l, &o, &common.out)?;
+            eprintln!(
+                "wrote {}: {} of {} z slices of job {job}{}",
+                common.out.display(),
+                s.panels.len(),
+                s.z_values,
+                s.range
+                    .map(|(a, b)| format!(
+                        ", {} from {} to {}",
+                        o.index,
+                        crate::query::format::human_f64(a),
+                        crate::query::format::human_f64(b)
+                    ))
+                    .unwrap_or_default()
+            );
+            for p in &s.panels {
+                eprintln!(
+                    "  z = {} m: {} of {} poses in the map",
+                    crate::query::format::human_f64(p.z),
+                    p.coloured,
+                    p.poses
+                );
+            }
         }
         PlotKind::Curve {
             lake,
@@ -283,6 +392,15 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// `--job ID`, or the job with the largest `--best COL`.
+fn pick_job(l: &Lake, job: Option<u64>, best: Option<String>) -> anyhow::Result<u64> {
+    Ok(match (job, best) {
+        (Some(j), _) => j,
+        (None, Some(c)) => crate::plot::best_job(l, &c)?,
+        (None, None) => anyhow::bail!("give --job ID or --best COL"),
+    })
 }
 
 /// The `[[plots]]` tables of a spec.

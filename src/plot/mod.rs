@@ -1,6 +1,8 @@
 //! PNG plots of a lake (plotters, bitmap backend, DejaVu Sans via `ab_glyph`).
 //!
-//! - [`map::draw_map`]: a thesis-style stiffness map of one job over the workspace.
+//! - [`map::draw_map`]: a thesis-style stiffness map of one job over the workspace (one
+//!   horizontal slice of a spatial job).
+//! - [`slices::draw_slices`]: a panel of z slices of one spatial job, one colour scale.
 //! - [`curve::draw_curve`]: one column of the jobs table against another, one line per
 //!   value of a series column.
 //! - [`surface::draw_surface`]: a heat map of one column over two others.
@@ -9,11 +11,15 @@
 //!
 //! Every PNG is written to a temporary name in the target folder and renamed when done.
 pub mod curve;
+pub mod index;
 pub mod map;
+mod panel;
+pub mod slices;
 mod spec;
 pub mod surface;
 pub mod trajectory;
 mod util;
+pub mod zgrid;
 
 use std::path::Path;
 

@@ -3,8 +3,9 @@
 //!
 //! ```toml
 //! [[plots]]
-//! kind = "map"                  # map | curve | surface
+//! kind = "map"                  # map | slices | curve | surface
 //! index = ["kx", "ky"]          # map: one index or a list (one PNG each)
+//! z = 1.0                       # map of a spatial job: the grid z nearest (default middle)
 //! job = 0                       # map: a job id, or jobs = [0, 3], or where = "SQL",
 //!                               #      or best = "area_req" (the job with the largest);
 //!                               #      none of them: every job (at most 64)
@@ -14,6 +15,12 @@
 //! width = 900                   # optional image size in pixels
 //! height = 760
 //! title = "…"                   # optional first title line
+//!
+//! [[plots]]
+//! kind = "slices"               # spatial jobs: a panel of z slices, one colour scale
+//! index = "kz"                  # and job/jobs/where/best, min, log, file, … as for map
+//! count = 4                     # optional: 4 z values evenly chosen (default: up to 9)
+//! z = [0.5, 1.0]                # or these z values (not both)
 //!
 //! [[plots]]
 //! kind = "curve"
@@ -34,8 +41,11 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 
 use super::curve::{CurveOptions, draw_curve};
-use super::map::{INDICES, MapOptions, draw_map};
+use super::index;
+use super::map::{MapOptions, draw_map};
+use super::slices::{Pick, SlicesOptions, count_problem, draw_slices};
 use super::surface::{SurfaceOptions, draw_surface};
+use super::zgrid::ZGrid;
 use super::{Agg, PlotError, Result, Size, plots_dir};
 use crate::query::columns::{documented, list_element};
 use crate::query::{Lake, Table, parse_where};
@@ -60,6 +70,10 @@ enum Kind {
         jobs: JobSel,
         log: bool,
         min: Option<f64>,
+        /// `Some` for `kind = "slices"` (which z values), `None` for a map.
+        slices: Option<Pick>,
+        /// A map's `z`.
+        z: Option<f64>,
     },
     Curve {
         x: String,
@@ -139,14 +153,17 @@ fn agg(t: &toml::Table, n: usize) -> Check<Agg> {
 fn check_keys(n: usize, t: &toml::Table) -> Check<String> {
     let kind = required(t, n, "kind")?;
     let allowed: &[&str] = match kind.as_str() {
-        "map" => &["index", "job", "jobs", "where", "best", "log", "min"],
+        "map" => &["index", "job", "jobs", "where", "best", "log", "min", "z"],
+        "slices" => &[
+            "index", "job", "jobs", "where", "best", "log", "min", "count", "z",
+        ],
         "curve" => &["x", "y", "series", "where", "agg"],
         "surface" => &["x", "y", "z", "where", "agg", "log"],
         other => {
             return Err(err(
                 n,
                 "kind",
-                format!("unknown kind `{other}`; use map, curve or surface"),
+                format!("unknown kind `{other}`; use map, slices, curve or surface"),
             ));
         }
     };
@@ -187,14 +204,14 @@ fn map_indices(n: usize, t: &toml::Table) -> Check<Vec<String>> {
                     .ok_or_else(|| err(n, "index", "expected index names (strings)"))
             })
             .collect::<Check<Vec<_>>>()?,
-        None => return Err(err(n, "index", "missing (required for kind = \"map\")")),
+        None => return Err(err(n, "index", "missing (required for this kind)")),
         Some(_) => return Err(err(n, "index", "expected a string or a list of strings")),
     };
-    if let Some(i) = indices.iter().find(|i| !INDICES.contains(&i.as_str())) {
+    if let Some(i) = indices.iter().find(|i| index::find(i).is_none()) {
         return Err(err(
             n,
             "index",
-            format!("unknown index `{i}`; choose from {}", INDICES.join(", ")),
+            format!("unknown index `{i}`; choose from {}", index::all_names()),
         ));
     }
     Ok(indices)
@@ -232,21 +249,55 @@ fn job_selection(n: usize, t: &toml::Table, filter: Option<String>) -> Check<Job
     })
 }
 
-fn parse_map(n: usize, t: &toml::Table, filter: Option<String>) -> Check<Kind> {
-    let min = match t.get("min") {
-        None => None,
-        Some(v) => Some(
-            v.as_float()
-                .or_else(|| v.as_integer().map(|i| i as f64))
-                .filter(|m| m.is_finite())
-                .ok_or_else(|| err(n, "min", "expected a number"))?,
-        ),
-    };
+fn number(v: &toml::Value) -> Option<f64> {
+    v.as_float()
+        .or_else(|| v.as_integer().map(|i| i as f64))
+        .filter(|m| m.is_finite())
+}
+
+fn opt_number(t: &toml::Table, n: usize, f: &str) -> Check<Option<f64>> {
+    t.get(f)
+        .map(|v| number(v).ok_or_else(|| err(n, f, "expected a number")))
+        .transpose()
+}
+
+/// A `slices` entry's `count` or `z` (a list of numbers), not both.
+fn slice_pick(n: usize, t: &toml::Table) -> Check<Pick> {
+    match (t.get("count"), t.get("z")) {
+        (Some(_), Some(_)) => Err(err(n, "z", "give count or z, not both")),
+        (Some(c), None) => match c.as_integer() {
+            Some(k) if k >= 1 => Ok(Pick::Count(k as usize)),
+            _ => Err(err(n, "count", "expected a whole number of slices ≥ 1")),
+        },
+        (None, Some(z)) => {
+            let zs = match z {
+                toml::Value::Array(a) if !a.is_empty() => a.iter().map(number).collect(),
+                v => number(v).map(|x| vec![x]),
+            };
+            zs.map(Pick::Values).ok_or_else(|| {
+                err(
+                    n,
+                    "z",
+                    "expected a number or a non-empty list of numbers (m)",
+                )
+            })
+        }
+        (None, None) => Ok(Pick::Default),
+    }
+}
+
+fn parse_map(n: usize, t: &toml::Table, filter: Option<String>, slices: bool) -> Check<Kind> {
     Ok(Kind::Map {
         indices: map_indices(n, t)?,
         jobs: job_selection(n, t, filter)?,
         log: boolean(t, n, "log")?,
-        min,
+        min: opt_number(t, n, "min")?,
+        slices: if slices {
+            Some(slice_pick(n, t)?)
+        } else {
+            None
+        },
+        z: if slices { None } else { opt_number(t, n, "z")? },
     })
 }
 
@@ -292,7 +343,8 @@ fn parse_entry(n: usize, t: &toml::Table) -> Check<Entry> {
         check_filter(n, f)?;
     }
     let kind = match kind.as_str() {
-        "map" => parse_map(n, t, filter)?,
+        "map" => parse_map(n, t, filter, false)?,
+        "slices" => parse_map(n, t, filter, true)?,
         "curve" => Kind::Curve {
             x: required(t, n, "x")?,
             y: required(t, n, "y")?,
@@ -391,14 +443,25 @@ fn entry_columns(k: &Kind) -> Vec<(&'static str, &str)> {
 /// Checks an entry against the sweep it belongs to: job ids in the plan, a poses table
 /// for maps, and columns that the jobs table has.
 fn check_against(e: &Entry, t: &toml::Table, spec: &Spec, jobs: u64) -> Check<()> {
-    if let Kind::Map { jobs: sel, .. } = &e.kind {
+    if let Kind::Map {
+        jobs: sel,
+        indices,
+        slices,
+        z,
+        ..
+    } = &e.kind
+    {
+        let what = if slices.is_some() { "slices" } else { "map" };
         if !spec.poses {
             return Err(err(
                 e.n,
                 "kind",
-                "kind = \"map\" needs the value at every pose, and this sweep writes no poses table: set [output] poses = true, or drop this entry",
+                format!(
+                    "kind = \"{what}\" needs the value at every pose, and this sweep writes no poses table: set [output] poses = true, or drop this entry"
+                ),
             ));
         }
+        check_slices(e.n, spec, indices, slices.as_ref(), *z)?;
         if let JobSel::Ids(ids) = sel
             && let Some(bad) = ids.iter().find(|&&j| j >= jobs)
         {
@@ -421,6 +484,51 @@ fn check_against(e: &Entry, t: &toml::Table, spec: &Spec, jobs: u64) -> Check<()
     Ok(())
 }
 
+/// A map's or slices entry's indices, `z` and `count` against the robot kind and the
+/// grid's z values.
+fn check_slices(
+    n: usize,
+    spec: &Spec,
+    indices: &[String],
+    slices: Option<&Pick>,
+    z: Option<f64>,
+) -> Check<()> {
+    let kind = spec.kind.as_str();
+    if let Some(p) = indices.iter().find_map(|i| index::problem(i, kind)) {
+        return Err(err(n, "index", p));
+    }
+    let planar = |f: &str, what: &str| {
+        err(
+            n,
+            f,
+            format!(
+                "{what} is for spatial robots (3t, 3r3t), and this sweep's robot is {} (planar): its map is one plane",
+                kind.to_uppercase()
+            ),
+        )
+    };
+    let grid = spec.grid_z.map(|a| ZGrid::from_axis(a.start, a.step, a.n));
+    match (slices, &grid) {
+        (Some(_), None) => Err(planar("kind", "kind = \"slices\"")),
+        (None, None) if z.is_some() => Err(planar("z", "z (a horizontal slice)")),
+        (None, Some(g)) => match z.map(|z| g.pick(z)) {
+            Some(Err(m)) => Err(err(n, "z", m)),
+            _ => Ok(()),
+        },
+        (Some(Pick::Count(k)), Some(_)) => match count_problem(*k) {
+            Some(m) => Err(err(n, "count", m)),
+            None => Ok(()),
+        },
+        (Some(Pick::Values(v)), Some(g)) => {
+            if let Some(m) = count_problem(v.len()) {
+                return Err(err(n, "z", m));
+            }
+            g.pick_all(v).map(|_| ()).map_err(|m| err(n, "z", m))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Checks the `[[plots]]` of `spec` before anything is computed: fields, kinds, index
 /// names, filters, and against the sweep (`jobs` in its plan): job ids in the plan, a
 /// poses table for maps and existing columns. Errors name `file:line: plots[i].field`.
@@ -437,6 +545,13 @@ pub fn check_plots(spec: &Spec, jobs: u64) -> std::result::Result<(), SpecError>
 
 fn default_size(k: &Kind) -> Size {
     match k {
+        Kind::Map {
+            slices: Some(p), ..
+        } => super::slices::default_size(match p {
+            Pick::Count(c) => *c,
+            Pick::Values(v) => v.len(),
+            Pick::Default => super::slices::DEFAULT_SLICES,
+        }),
         Kind::Map { .. } => Size {
             width: 900,
             height: 780,
@@ -581,24 +696,44 @@ pub fn draw_spec_plots(lake_dir: &Path, plots: &[toml::Table]) -> Result<Vec<Pat
                 jobs,
                 log,
                 min,
+                slices,
+                z,
             } => {
                 let ids = job_ids(&lake, e.n, jobs)?;
+                let prefix = if slices.is_some() { "slices" } else { "map" };
                 for index in indices {
                     for &job in &ids {
                         let name = match &e.file {
                             Some(t) => map_file(t, index, job, indices.len() > 1, ids.len() > 1),
-                            None => format!("map_{index}_job{job}.png"),
+                            None => format!("{prefix}_{index}_job{job}.png"),
                         };
                         let path = dir.join(name);
-                        let o = MapOptions {
-                            job,
-                            index: index.clone(),
-                            size,
-                            log: *log,
-                            title: e.title.clone(),
-                            min: *min,
-                        };
-                        draw_map(&lake, &o, &path).map_err(wrap)?;
+                        match slices {
+                            Some(pick) => {
+                                let o = SlicesOptions {
+                                    job,
+                                    index: index.clone(),
+                                    pick: pick.clone(),
+                                    size: e.size,
+                                    log: *log,
+                                    title: e.title.clone(),
+                                    min: *min,
+                                };
+                                draw_slices(&lake, &o, &path).map_err(wrap)?;
+                            }
+                            None => {
+                                let o = MapOptions {
+                                    job,
+                                    index: index.clone(),
+                                    size,
+                                    log: *log,
+                                    title: e.title.clone(),
+                                    min: *min,
+                                    z: *z,
+                                };
+                                draw_map(&lake, &o, &path).map_err(wrap)?;
+                            }
+                        }
                         written.push(path);
                     }
                 }
@@ -702,8 +837,8 @@ mod tests {
         let cases = [
             ("kind = \"pie\"", "plots[0].kind: unknown kind `pie`"),
             (
-                "kind = \"map\"\nindex = \"kz\"",
-                "plots[0].index: unknown index `kz`",
+                "kind = \"map\"\nindex = \"kq\"",
+                "plots[0].index: unknown index `kq`",
             ),
             ("kind = \"map\"", "plots[0].index: missing"),
             ("kind = \"curve\"\nx = \"a\"", "plots[0].y: missing"),
