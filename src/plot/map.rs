@@ -555,3 +555,51 @@ pub fn column_label(spec: Option<&toml::Table>, table: Table, name: &str) -> Str
     }
     columns::pretty_label(table, name)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spatial_rails_and_wrench_text() {
+        let spec: toml::Table = toml::from_str(
+            r#"
+[robot]
+kind = "3t"
+[[cables]]
+anchor = [0.0, 0.0, 3.0]
+[[cables]]
+rail = { segment = { from = [2.0, -1.5, 2.0], to = [2.0, -1.5, 3.0] } }
+[[cables]]
+rail = { circle = { center = [0.0, 0.0, 3.0], radius = 2.5, normal = [0, 0, 2] } }
+"#,
+        )
+        .unwrap();
+        let r = rails(&spec);
+        assert_eq!(r[0], None);
+        assert_eq!(
+            r[1],
+            Some(Rail::Segment {
+                from: [2.0, -1.5, 2.0],
+                to: [2.0, -1.5, 3.0]
+            })
+        );
+        assert_eq!(
+            r[2],
+            Some(Rail::Circle {
+                center: [0.0, 0.0, 3.0],
+                radius: 2.5,
+                normal: [0.0, 0.0, 1.0]
+            })
+        );
+        let j = JobInfo {
+            kind: "3r3t".into(),
+            fz: -100.0,
+            mx: 2.5,
+            ..JobInfo::default()
+        };
+        assert_eq!(wrench_text(&j), "fz = -100 N, mx = 2.5 N·m");
+        assert_eq!(wrench_text(&JobInfo::default()), "none");
+        assert_eq!(mass_text(Some(&spec)), None);
+    }
+}

@@ -283,6 +283,19 @@ pub(super) struct Slice {
     pub half: f64,
 }
 
+impl Slice {
+    /// Where an anchor at height `z` is: 1 above the slice, -1 below, 0 in it.
+    pub fn level(&self, z: f64) -> i8 {
+        if z > self.z + self.half {
+            1
+        } else if z < self.z - self.half {
+            -1
+        } else {
+            0
+        }
+    }
+}
+
 /// Everything one panel is drawn from.
 pub(super) struct Panel<'a> {
     /// Coloured cells: (x, y, value).
@@ -418,11 +431,7 @@ impl Panel<'_> {
             if !(a[0].is_finite() && a[1].is_finite()) {
                 continue;
             }
-            let level = match self.slice {
-                Some(s) if a[2] > s.z + s.half => 1,
-                Some(s) if a[2] < s.z - s.half => -1,
-                _ => 0,
-            };
+            let level = self.slice.map_or(0, |s| s.level(a[2]));
             match groups
                 .iter_mut()
                 .find(|g| (g.0 - a[0]).abs() <= tiny && (g.1 - a[1]).abs() <= tiny)
@@ -486,11 +495,17 @@ impl Panel<'_> {
             let (tw, th) = area
                 .estimate_text_size(&text, &TextStyle::from((FONT, fsize).into_font()))
                 .map_err(draw_err(out))?;
-            let off = label_offset((ax - gx, ay - gy), (tw as i32, th as i32));
+            let (tw, th) = (tw as i32, th as i32);
+            let off = label_offset((ax - gx, ay - gy), (tw, th));
             let style = TextStyle::from((FONT, fsize).into_font()).color(&label_color);
+            // On a translucent white box, readable over coloured cells.
+            let bg = Rectangle::new(
+                [(off.0 - 2, off.1 - 1), (off.0 + tw + 2, off.1 + th + 1)],
+                WHITE.mix(0.75).filled(),
+            );
             chart
                 .draw_series(std::iter::once(
-                    EmptyElement::at((ax, ay)) + Text::new(text, off, style),
+                    EmptyElement::at((ax, ay)) + bg + Text::new(text, off, style),
                 ))
                 .map_err(draw_err(out))?;
         }
@@ -537,4 +552,52 @@ fn label_offset((vx, vy): (f64, f64), (tw, th): (i32, i32)) -> (i32, i32) {
             -th / 2
         },
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn anchors_above_below_and_in_the_slice() {
+        let s = Slice { z: 1.0, half: 0.1 };
+        assert_eq!(s.level(2.0), 1);
+        assert_eq!(s.level(1.05), 0);
+        assert_eq!(s.level(0.95), 0);
+        assert_eq!(s.level(0.0), -1);
+    }
+
+    #[test]
+    fn rails_project_onto_x_y() {
+        let ring = Rail::Circle {
+            center: [0.0, 0.0, 3.0],
+            radius: 2.0,
+            normal: [0.0, 0.0, 1.0],
+        };
+        let p = rail_points(&ring);
+        assert_eq!(p.len(), 241);
+        // Tolerance: one rounding of cos/sin.
+        assert!(
+            (p[0].0 - 2.0).abs() < 1e-12 && p[0].1.abs() < 1e-12,
+            "{:?}",
+            p[0]
+        );
+        assert!(
+            p[60].0.abs() < 1e-12 && (p[60].1 - 2.0).abs() < 1e-12,
+            "{:?}",
+            p[60]
+        );
+        // A vertical ring (normal +Y) projects onto a segment of y = 0.
+        let upright = Rail::Circle {
+            center: [1.0, 0.0, 1.0],
+            radius: 1.0,
+            normal: [0.0, 1.0, 0.0],
+        };
+        assert!(rail_points(&upright).iter().all(|q| q.1.abs() < 1e-12));
+        let post = Rail::Segment {
+            from: [2.0, -1.5, 0.0],
+            to: [2.0, -1.5, 3.0],
+        };
+        assert_eq!(rail_points(&post), vec![(2.0, -1.5), (2.0, -1.5)]);
+    }
 }
