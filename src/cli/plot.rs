@@ -237,14 +237,7 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
                 s.slice_text(),
                 s.coloured,
                 s.poses,
-                s.range
-                    .map(|(a, b)| format!(
-                        ", {} from {} to {}",
-                        o.index,
-                        crate::query::format::human_f64(a),
-                        crate::query::format::human_f64(b)
-                    ))
-                    .unwrap_or_default()
+                range_text(&o.index, s.range)
             );
         }
         PlotKind::Slices {
@@ -284,14 +277,7 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
                 common.out.display(),
                 s.panels.len(),
                 s.z_values,
-                s.range
-                    .map(|(a, b)| format!(
-                        ", {} from {} to {}",
-                        o.index,
-                        crate::query::format::human_f64(a),
-                        crate::query::format::human_f64(b)
-                    ))
-                    .unwrap_or_default()
+                range_text(&o.index, s.range)
             );
             for p in &s.panels {
                 eprintln!(
@@ -394,6 +380,14 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `, kx from 1 to 2` (nothing when no pose was coloured).
+fn range_text(index: &str, range: Option<(f64, f64)>) -> String {
+    let h = crate::query::format::human_f64;
+    range
+        .map(|(a, b)| format!(", {index} from {} to {}", h(a), h(b)))
+        .unwrap_or_default()
+}
+
 /// `--job ID`, or the job with the largest `--best COL`.
 fn pick_job(l: &Lake, job: Option<u64>, best: Option<String>) -> anyhow::Result<u64> {
     Ok(match (job, best) {
@@ -417,5 +411,28 @@ pub fn spec_plots(spec: &toml::Table) -> anyhow::Result<Vec<toml::Table>> {
             })
             .collect(),
         Some(_) => anyhow::bail!("`plots` must be an array of tables ([[plots]])"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::INDEX_HELP;
+    use crate::plot::index::DEFS;
+
+    /// The help's table of indices and kinds says what the index table says.
+    #[test]
+    fn index_help_matches_the_index_table() {
+        for d in DEFS {
+            let line = INDEX_HELP
+                .lines()
+                .find(|l| l.split_whitespace().any(|w| w == d.name))
+                .unwrap_or_else(|| panic!("{} is not in the help", d.name));
+            let kinds = if d.kinds.len() == 4 {
+                "every kind".to_string()
+            } else {
+                d.kinds.join(", ")
+            };
+            assert!(line.trim_end().ends_with(&kinds), "{}: {line}", d.name);
+        }
     }
 }

@@ -274,6 +274,10 @@ type Chart<'a, 'b> =
     ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 pub(super) type Area<'b> = DrawingArea<BitMapBackend<'b>, Shift>;
 
+/// Anchors that project onto one point: (x, y, [(cable from 1, level)]), level as
+/// [`Slice::level`].
+type AnchorGroup = (f64, f64, Vec<(usize, i8)>);
+
 /// Where a spatial job's anchors are relative to the slice drawn.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Slice {
@@ -426,7 +430,7 @@ impl Panel<'_> {
         let tiny = 1e-9 * (v.x1 - v.x0).max(v.y1 - v.y0);
         let fsize = self.margins.font + 1;
         // Groups of anchors at one projected point: (x, y, [(cable, level)]).
-        let mut groups: Vec<(f64, f64, Vec<(usize, i8)>)> = Vec::new();
+        let mut groups: Vec<AnchorGroup> = Vec::new();
         for (i, a) in self.job.anchors.iter().enumerate() {
             if !(a[0].is_finite() && a[1].is_finite()) {
                 continue;
