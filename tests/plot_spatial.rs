@@ -483,6 +483,21 @@ fn slices_share_one_scale_and_count_each_slice() {
     assert!(a < b, "order as given: {msg}");
     assert!(msg.contains("2 of 5 z slices"), "{msg}");
 
+    // --best COL: the job with the largest volume (found here with polars).
+    let jobs = read_table(&lake, "jobs", &["job_id"]);
+    let vol = common::f64s(&jobs, "volume");
+    let best = (0..vol.len())
+        .max_by(|&a, &b| vol[a].total_cmp(&vol[b]).then(b.cmp(&a)))
+        .unwrap();
+    let msg = ok_err(&[
+        "plot", "slices", l, "--best", "volume", "--count", "1", "-o", o,
+    ]);
+    assert!(
+        msg.contains(&format!("1 of 5 z slices of job {best},")),
+        "{msg}"
+    );
+    assert_eq!(png_size(&out), (1260, 480), "one panel: 100 + 380 px high");
+
     // Errors, each naming the option, and no file.
     std::fs::remove_file(&out).unwrap();
     for (args, want) in [
