@@ -751,12 +751,29 @@ impl<const P: usize> Polygon<P> {
 
     /// Keeps the part with `a·h ≤ c` (Sutherland–Hodgman, one edge).
     fn clip(&mut self, a: [f64; 2], c: f64, eps: f64) {
+        let mut out = Polygon::<P> {
+            v: [[0.0; 2]; P],
+            len: 0,
+        };
+        if self.clip_into(a, c, eps, &mut out) {
+            *self = out;
+        }
+    }
+
+    /// [`Polygon::clip`] writing the clipped polygon into `out`; false (and `out`
+    /// untouched) when every vertex is kept, so the polygon is unchanged.
+    #[inline]
+    fn clip_into(&self, a: [f64; 2], c: f64, eps: f64, out: &mut Polygon<P>) -> bool {
         let n = self.len.min(P);
         let mut f = [0.0f64; P];
+        let mut all_in = true;
         for i in 0..n {
             f[i] = a[0] * self.v[i][0] + a[1] * self.v[i][1] - c;
+            all_in &= f[i] <= eps;
         }
-        let mut out = [[0.0f64; 2]; P];
+        if all_in {
+            return false;
+        }
         let mut k = 0;
         for i in 0..n {
             let j = self.next(i);
@@ -765,17 +782,17 @@ impl<const P: usize> Polygon<P> {
             let pin = fp <= eps;
             let qin = fq <= eps;
             if pin && k < P {
-                out[k] = p;
+                out.v[k] = p;
                 k += 1;
             }
             if pin != qin && k < P {
                 let t = fp / (fp - fq);
-                out[k] = [p[0] + t * (qv[0] - p[0]), p[1] + t * (qv[1] - p[1])];
+                out.v[k] = [p[0] + t * (qv[0] - p[0]), p[1] + t * (qv[1] - p[1])];
                 k += 1;
             }
         }
-        self.v = out;
-        self.len = k;
+        out.len = k;
+        true
     }
 
     /// Area centroid, or the vertex mean for a degenerate polygon.
@@ -912,35 +929,114 @@ fn solve_r2<const M: usize, G: CableGeometry<M>>(
     policy: TensionPolicy,
     tau: &mut [f64; MAX_CABLES],
 ) -> bool {
-    // |h| = |τ − τ₀| ≤ |τ| ≤ √n τ_max, so this box holds the whole feasible set.
-    let mut bound = 1.0;
-    for s in 0..aff.n {
-        bound += aff.hi[s].abs().max(aff.lo[s].abs());
-    }
-    let mut poly = Polygon {
-        v: [[0.0; 2]; MAX_POLY],
-        len: 4,
+    let mut bufs = [
+        Polygon {
+            v: [[0.0; 2]; MAX_POLY],
+            len: 4,
+        },
+        Polygon {
+            v: [[0.0; 2]; MAX_POLY],
+            len: 0,
+        },
+    ];
+    let mut cur = 0;
+    // The spatial kinds start from the parallelogram of two cables' bounds (those whose
+    // null-space rows are the most independent) and clip by the others; the planar kinds
+    // keep their bit-exact start, a box that holds the whole feasible set.
+    let start = if geo.planar().is_none() {
+        parallelogram(aff, &mut bufs[0])
+    } else {
+        None
     };
-    poly.v[0] = [-bound, -bound];
-    poly.v[1] = [bound, -bound];
-    poly.v[2] = [bound, bound];
-    poly.v[3] = [-bound, bound];
+    if start.is_none() {
+        // |h| = |τ − τ₀| ≤ |τ| ≤ √n τ_max, so this box holds the whole feasible set.
+        let mut bound = 1.0;
+        for s in 0..aff.n {
+            bound += aff.hi[s].abs().max(aff.lo[s].abs());
+        }
+        bufs[0].v[..4].copy_from_slice(&[
+            [-bound, -bound],
+            [bound, -bound],
+            [bound, bound],
+            [-bound, bound],
+        ]);
+    }
     for s in 0..aff.n {
+        if start.is_some_and(|(sa, sb)| s == sa || s == sb) {
+            continue;
+        }
         let a = [aff.nb[0][s], aff.nb[1][s]];
         let (el, eh) = aff.eps(s);
-        poly.clip(a, aff.hi[s] - aff.tau0[s], eh);
-        poly.clip([-a[0], -a[1]], aff.tau0[s] - aff.lo[s], el);
-        if poly.len == 0 {
+        for (dir, c, e) in [
+            (a, aff.hi[s] - aff.tau0[s], eh),
+            ([-a[0], -a[1]], aff.tau0[s] - aff.lo[s], el),
+        ] {
+            let [p, q] = &mut bufs;
+            let (from, to) = if cur == 0 { (&*p, q) } else { (&*q, p) };
+            if from.clip_into(dir, c, e, to) {
+                cur = 1 - cur;
+            }
+        }
+        if bufs[cur].len == 0 {
             return false;
         }
     }
+    let poly = &bufs[cur];
     let h = match policy {
         TensionPolicy::Centroid => poly.centroid(),
-        TensionPolicy::MinNorm => min_norm_point(&poly, &IDENTITY2),
-        TensionPolicy::MaxStiffness => geo.objective(aff).argmax_polygon(&poly),
+        TensionPolicy::MinNorm => min_norm_point(poly, &IDENTITY2),
+        TensionPolicy::MaxStiffness => geo.objective(aff).argmax_polygon(poly),
     };
     aff.tau_at(&h, tau);
     true
+}
+
+/// The parallelogram `{h : τ_min ≤ τ_s(h) ≤ τ_max, s ∈ {a, b}}` of the two cables a, b
+/// whose null-space rows are the most independent, written into `poly` (corners exactly
+/// on the bounds); `None` when no pair is independent enough (sine below 1e-6).
+fn parallelogram(aff: &Affine, poly: &mut Polygon) -> Option<(usize, usize)> {
+    let n = aff.n.min(MAX_CABLES);
+    let row = |s: usize| [aff.nb[0][s], aff.nb[1][s]];
+    let (mut a, mut na) = (0, -1.0f64);
+    for s in 0..n {
+        let v = row(s);
+        let q = v[0] * v[0] + v[1] * v[1];
+        if q > na {
+            (a, na) = (s, q);
+        }
+    }
+    let va = row(a);
+    let (mut b, mut best) = (0, 0.0f64);
+    for s in 0..n {
+        let v = row(s);
+        let cr = (va[0] * v[1] - va[1] * v[0]).abs() / (v[0] * v[0] + v[1] * v[1]).sqrt();
+        if s != a && cr > best {
+            (b, best) = (s, cr);
+        }
+    }
+    if !(best > 1e-6 * na.sqrt()) {
+        return None;
+    }
+    let vb = row(b);
+    let det = va[0] * vb[1] - va[1] * vb[0];
+    let inv = 1.0 / det;
+    let (a0, a1) = (aff.lo[a] - aff.tau0[a], aff.hi[a] - aff.tau0[a]);
+    let (b0, b1) = (aff.lo[b] - aff.tau0[b], aff.hi[b] - aff.tau0[b]);
+    // h with va·h = α, vb·h = β.
+    let corner = |al: f64, be: f64| {
+        [
+            (al * vb[1] - be * va[1]) * inv,
+            (be * va[0] - al * vb[0]) * inv,
+        ]
+    };
+    poly.v[..4].copy_from_slice(&[
+        corner(a0, b0),
+        corner(a1, b0),
+        corner(a1, b1),
+        corner(a0, b1),
+    ]);
+    poly.len = 4;
+    Some((a, b))
 }
 
 /// The point of the polygon nearest to h = 0 in the metric `‖h‖²_G = hᵀ G h`
