@@ -1,7 +1,7 @@
 //! Spatial model tests: golden values, finite differences of the cable wrench, planar
 //! reduction, properties (symmetry, rotation, statics, optimality), constructor errors.
 use super::spatial::{self, SpatialGeometry};
-use super::tension::{Objective, Polygon};
+use super::tension::{self, Objective, Polygon};
 use super::*;
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 use rand::rngs::StdRng;
@@ -1407,4 +1407,96 @@ fn spatial_constructor_errors() {
         },
     );
     assert_eq!(out.status, Status::Feasible, "12-cable 3R3T at its centre");
+}
+
+/// r ≥ 3 (3T on 8 and 12 cables, 3R3T on 12): the vertices by bases (`solve_vertices`)
+/// give the statuses and tensions of trying every r of the 2n bounds (`solve_polytope`,
+/// the reference), for max-stiffness (best vertex) and centroid (vertex mean), within
+/// 1e-9 of the largest tension, at grid poses with and without an external wrench.
+/// Exception: the 12-cable 3T centroid, a mean over ~2000 vertices counted once per bound
+/// set, where a vertex lying on the round-off tolerance of a bound can be counted by one
+/// method and not the other (seen: 2144 vs 2143 vertices, 0.1 N of 350 N); there the
+/// tolerance is 1e-3 of the largest tension.
+#[test]
+fn polytope_vertices_by_bases_match_active_set_enumeration() {
+    let twelve: Vec<[f64; 3]> = (0..12)
+        .map(|i| {
+            let t = i as f64 * 30.0 * DEG;
+            [
+                2.0 * t.cos(),
+                2.0 * t.sin(),
+                if i % 2 == 0 { 3.0 } else { 0.0 },
+            ]
+        })
+        .collect();
+    let at12: Vec<[f64; 3]> = (0..12)
+        .map(|i| {
+            let t = i as f64 * 30.0 * DEG;
+            [0.1 * t.cos(), 0.1 * t.sin(), 0.0]
+        })
+        .collect();
+    let w = [3.0, -2.0, 1.0, 0.4, -0.3, 0.2];
+    // (name, robot, orientation, grid points per axis, centroid tolerance)
+    let cases: Vec<(&str, SpatialRobot, [f64; 3], usize, f64)> = vec![
+        ("frame8", frame8(), [0.0; 3], 6, 1e-9),
+        ("frame8 wrench", frame8().with_wrench(w), [0.0; 3], 5, 1e-9),
+        (
+            "3t 12 cables",
+            spatial_robot(SpatialKind::T3, &twelve, &[[0.0; 3]; 12], 10.0, w),
+            [0.0; 3],
+            2,
+            1e-3,
+        ),
+        (
+            "3r3t 12 cables",
+            spatial_robot(SpatialKind::R3T3, &twelve, &at12, 10.0, [0.0; 6]),
+            [4.0 * DEG, 2.0 * DEG, -5.0 * DEG],
+            2,
+            1e-9,
+        ),
+    ];
+    let mut compared = 0;
+    for (name, robot, rpy, k, centroid_tol) in cases {
+        let o = robot.at_rpy(rpy[0], rpy[1], rpy[2]);
+        for policy in [TensionPolicy::MaxStiffness, TensionPolicy::Centroid] {
+            let opts = Options {
+                policy,
+                stiffness: StiffnessForm::Complete,
+            };
+            for i in 0..k {
+                for j in 0..k {
+                    for l in 0..3 {
+                        let f = |i: usize| (i as f64 + 0.37) / k as f64;
+                        let p = [-1.2 + 2.4 * f(i), -1.0 + 2.0 * f(j), 0.7 + 0.6 * l as f64];
+                        let mut new = SpatialPoseResult::default();
+                        let mut old = SpatialPoseResult::default();
+                        o.evaluate(p[0], p[1], p[2], &opts, &mut new);
+                        tension::LEGACY_POLYTOPE.with(|c| c.set(true));
+                        o.evaluate(p[0], p[1], p[2], &opts, &mut old);
+                        tension::LEGACY_POLYTOPE.with(|c| c.set(false));
+                        assert_eq!(new.status, old.status, "{name} {policy:?} at {p:?}");
+                        if old.status.has_tensions() {
+                            let n = robot.n_cables();
+                            let scale = old.tau[..n].iter().fold(0.0f64, |m, t| m.max(t.abs()));
+                            let tol = if policy == TensionPolicy::Centroid {
+                                centroid_tol
+                            } else {
+                                1e-9
+                            };
+                            for s in 0..n {
+                                assert!(
+                                    (new.tau[s] - old.tau[s]).abs() <= tol * scale,
+                                    "{name} {policy:?} at {p:?}: tau[{s}] {} vs {} ({tol:e} of {scale})",
+                                    new.tau[s],
+                                    old.tau[s]
+                                );
+                            }
+                            compared += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(compared > 100, "{compared} feasible poses compared");
 }

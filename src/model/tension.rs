@@ -146,7 +146,7 @@ pub(crate) fn distribute<const M: usize, G: CableGeometry<M>>(
     if M > 3
         && let Some(aff) = householder::<M, G>(geo, load)
     {
-        return solve_affine::<M, G>(geo, &aff, true, policy, out);
+        return solve_affine::<M, G>(geo, &aff, load, true, policy, out);
     }
     if M == 2
         && n == 4
@@ -372,13 +372,14 @@ fn distribute_general<const M: usize, G: CableGeometry<M>>(
             aff.nb[c][s] = best[s] * inv;
         }
     }
-    solve_affine::<M, G>(geo, &aff, rho == m, policy, out)
+    solve_affine::<M, G>(geo, &aff, load, rho == m, policy, out)
 }
 
 /// The policy's point of the feasible set of `τ = τ₀ + N h` (interval, polygon, polytope).
 fn solve_affine<const M: usize, G: CableGeometry<M>>(
     geo: &G,
     aff: &Affine,
+    load: &[f64],
     full_rank: bool,
     policy: TensionPolicy,
     out: &mut Tensions,
@@ -395,6 +396,13 @@ fn solve_affine<const M: usize, G: CableGeometry<M>>(
         }
         1 => solve_r1::<M, G>(geo, &aff.tau0, &aff.nb[0], policy, &mut out.tau),
         2 => solve_r2::<M, G>(geo, aff, policy, &mut out.tau),
+        _ if full_rank
+            && policy != TensionPolicy::MinNorm
+            && geo.planar().is_none()
+            && !legacy_polytope() =>
+        {
+            solve_vertices::<M, G>(geo, aff, load, policy, &mut out.tau)
+        }
         _ => solve_polytope::<M, G>(geo, aff, policy, &mut out.tau),
     };
     if !ok {
@@ -1283,6 +1291,226 @@ fn within_bounds(aff: &Affine, h: &[f64; MAX_CABLES]) -> bool {
         let (el, eh) = aff.eps(s);
         t[s] >= aff.lo[s] - el && t[s] <= aff.hi[s] + eh
     })
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Tests: route the spatial r ≥ 3 policies through `solve_polytope` (the reference).
+    pub(crate) static LEGACY_POLYTOPE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+#[inline]
+fn legacy_polytope() -> bool {
+    #[cfg(test)]
+    return LEGACY_POLYTOPE.with(|c| c.get());
+    #[cfg(not(test))]
+    false
+}
+
+/// `A⁻¹` of an m × m matrix by Gauss–Jordan with partial pivoting; `None` when a pivot
+/// falls to 1e-6 of the largest entry (near the rule of `solve_polytope`, whose 1e-12
+/// applies to the squared system `N_S N_Sᵀ`).
+fn invert_small<const M: usize>(a: &[[f64; M]; M], m: usize) -> Option<[[f64; M]; M]> {
+    let mut a = *a;
+    let mut inv = [[0.0f64; M]; M];
+    let mut scale = 0.0f64;
+    for p in 0..m {
+        inv[p][p] = 1.0;
+        for q in 0..m {
+            scale = scale.max(a[p][q].abs());
+        }
+    }
+    for c in 0..m {
+        let mut piv = c;
+        for r in c + 1..m {
+            if a[r][c].abs() > a[piv][c].abs() {
+                piv = r;
+            }
+        }
+        if !(a[piv][c].abs() > 1e-6 * scale) {
+            return None;
+        }
+        a.swap(c, piv);
+        inv.swap(c, piv);
+        let f = 1.0 / a[c][c];
+        for q in 0..m {
+            a[c][q] *= f;
+            inv[c][q] *= f;
+        }
+        let (pa, pi) = (a[c], inv[c]);
+        for r in 0..m {
+            if r != c {
+                let g = a[r][c];
+                for q in 0..m {
+                    a[r][q] -= g * pa[q];
+                    inv[r][q] -= g * pi[q];
+                }
+            }
+        }
+    }
+    Some(inv)
+}
+
+/// r ≥ 3 with J of full rank (spatial kinds), max-stiffness and centroid: the vertices
+/// of the feasible polytope by bases. A vertex has r cables at a bound and M basic cables
+/// B whose tensions follow from `J_Bᵀ τ_B = F − Σ_{j∉B} τ_j J_j`, so for each of the
+/// C(n, M) bases (J_B invertible) the 2^r bound choices are searched depth first, a
+/// branch cut as soon as some basic tension cannot reach its bounds (interval bounds of
+/// the remaining choices). This visits the same (bound set, vertex) pairs as trying every
+/// r of the 2n bounds, `solve_polytope`, without its C(2n, r) linear solves.
+fn solve_vertices<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
+    aff: &Affine,
+    load: &[f64],
+    policy: TensionPolicy,
+    tau: &mut [f64; MAX_CABLES],
+) -> bool {
+    let n = aff.n.min(MAX_CABLES);
+    let r = n - M;
+    let (lo, hi) = (&aff.lo, &aff.hi);
+    let ak = geo.objective(aff);
+    let mut basis = [0usize; MAX_CABLES];
+    for (i, b) in basis.iter_mut().enumerate().take(M) {
+        *b = i;
+    }
+    let mut count = 0usize;
+    let mut sum = [0.0f64; MAX_CABLES];
+    let mut best = [0.0f64; MAX_CABLES];
+    let mut best_f = f64::NEG_INFINITY;
+    loop {
+        let mut at = [[0.0f64; M]; M];
+        for (i, &bi) in basis.iter().enumerate().take(M) {
+            for (p, row) in at.iter_mut().enumerate() {
+                row[i] = geo.j(bi, p);
+            }
+        }
+        if let Some(ainv) = invert_small(&at, M) {
+            // Non-basic cables in order, and τ_B = c + Σ_e w[e] τ_{nb[e]}.
+            let mut nbc = [0usize; MAX_CABLES];
+            let mut e = 0;
+            let mut bi = 0;
+            for s in 0..n {
+                if bi < M && basis[bi] == s {
+                    bi += 1;
+                } else {
+                    nbc[e] = s;
+                    e += 1;
+                }
+            }
+            let mut c = [0.0f64; M];
+            for i in 0..M {
+                for p in 0..M {
+                    c[i] += ainv[i][p] * load[p];
+                }
+            }
+            let mut w = [[0.0f64; M]; MAX_CABLES];
+            for e in 0..r {
+                for i in 0..M {
+                    let mut v = 0.0;
+                    for p in 0..M {
+                        v -= ainv[i][p] * geo.j(nbc[e], p);
+                    }
+                    w[e][i] = v;
+                }
+            }
+            // Reachable range of the rest: suffix sums of min/max over each choice.
+            let mut rmin = [[0.0f64; M]; MAX_CABLES + 1];
+            let mut rmax = [[0.0f64; M]; MAX_CABLES + 1];
+            for e in (0..r).rev() {
+                let (l, h) = (lo[nbc[e]], hi[nbc[e]]);
+                for i in 0..M {
+                    let (a, b) = (w[e][i] * l, w[e][i] * h);
+                    rmin[e][i] = rmin[e + 1][i] + a.min(b);
+                    rmax[e][i] = rmax[e + 1][i] + a.max(b);
+                }
+            }
+            let reachable = |part: &[f64; M], d: usize| {
+                (0..M).all(|i| {
+                    let s = basis[i];
+                    let (el, eh) = aff.eps(s);
+                    part[i] + rmin[d][i] <= hi[s] + eh && part[i] + rmax[d][i] >= lo[s] - el
+                })
+            };
+            // Depth-first over the bound choices; part[d] = τ_B after d choices.
+            let mut part = [[0.0f64; M]; MAX_CABLES + 1];
+            part[0] = c;
+            let mut choice = [0u8; MAX_CABLES];
+            let mut d = 0usize;
+            if reachable(&part[0], 0) {
+                loop {
+                    if d == r {
+                        let mut t = [0.0f64; MAX_CABLES];
+                        for e in 0..r {
+                            let s = nbc[e];
+                            t[s] = if choice[e] == 1 { lo[s] } else { hi[s] };
+                        }
+                        for i in 0..M {
+                            t[basis[i]] = part[r][i];
+                        }
+                        count += 1;
+                        if policy == TensionPolicy::Centroid {
+                            for s in 0..n {
+                                sum[s] += t[s];
+                            }
+                        } else {
+                            // h = Nᵀ (τ − τ₀) (N orthonormal).
+                            let mut h = [0.0f64; MAX_CABLES];
+                            for (k, hk) in h.iter_mut().enumerate().take(aff.r) {
+                                for s in 0..n {
+                                    *hk += aff.nb[k][s] * (t[s] - aff.tau0[s]);
+                                }
+                            }
+                            let v = ak.value(&h[..aff.r]);
+                            if v > best_f {
+                                best_f = v;
+                                best = t;
+                            }
+                        }
+                    } else if choice[d] < 2 {
+                        choice[d] += 1;
+                        let s = nbc[d];
+                        let ts = if choice[d] == 1 { lo[s] } else { hi[s] };
+                        let mut next = part[d];
+                        for i in 0..M {
+                            next[i] += w[d][i] * ts;
+                        }
+                        if reachable(&next, d + 1) {
+                            part[d + 1] = next;
+                            d += 1;
+                            if d < r {
+                                choice[d] = 0;
+                            }
+                        }
+                        continue;
+                    }
+                    // Backtrack.
+                    if d == r {
+                        d -= 1;
+                        continue;
+                    }
+                    if d == 0 {
+                        break;
+                    }
+                    d -= 1;
+                }
+            }
+        }
+        if !next_combination(&mut basis, M, n) {
+            break;
+        }
+    }
+    if count == 0 {
+        return false;
+    }
+    match policy {
+        TensionPolicy::Centroid => {
+            for s in 0..n {
+                tau[s] = sum[s] / count as f64;
+            }
+        }
+        _ => tau[..n].copy_from_slice(&best[..n]),
+    }
+    true
 }
 
 /// r ≥ 3: vertex enumeration (every choice of r active bounds) for max-stiffness

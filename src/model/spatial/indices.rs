@@ -5,6 +5,8 @@
 use nalgebra::Matrix6;
 use std::f64::consts::PI;
 
+const SQRT_3: f64 = 1.732_050_807_568_877_2;
+
 /// Stiffness indices of one spatial pose. NaN where undefined (rotational entries for
 /// 3T, compliance-based entries when K is singular, everything when infeasible).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -78,9 +80,10 @@ pub(crate) fn sym3_eigenvalues(a: &[[f64; 3]; 3]) -> [f64; 3] {
         [a[2][0] * ip, a[2][1] * ip, d2 * ip],
     ];
     let r = (0.5 * det3(&b)).clamp(-1.0, 1.0);
-    let phi = r.acos() / 3.0;
-    let hi = q + 2.0 * p * phi.cos();
-    let lo = q + 2.0 * p * (phi + 2.0 * PI / 3.0).cos();
+    let (sn, cs) = (r.acos() / 3.0).sin_cos();
+    let hi = q + 2.0 * p * cs;
+    // 2 cos(φ + 2π/3) = −cos φ − √3 sin φ.
+    let lo = q - p * (cs + SQRT_3 * sn);
     [lo, 3.0 * q - hi - lo, hi]
 }
 
@@ -106,6 +109,53 @@ fn is_pd(s: &[[f64; 6]; 6], m: usize) -> bool {
     true
 }
 
+/// `K⁻¹` of a 6 × 6 matrix by Gauss–Jordan elimination with partial pivoting; `None`
+/// when a pivot is zero or not finite (K singular).
+fn inverse6(k: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+    // Rows of [K | I].
+    let mut a = [[0.0f64; 12]; 6];
+    for (p, row) in a.iter_mut().enumerate() {
+        for q in 0..6 {
+            row[q] = k[(p, q)];
+        }
+        row[6 + p] = 1.0;
+    }
+    for c in 0..6 {
+        let mut piv = c;
+        for r in c + 1..6 {
+            if a[r][c].abs() > a[piv][c].abs() {
+                piv = r;
+            }
+        }
+        a.swap(c, piv);
+        let d = a[c][c];
+        if d == 0.0 || !d.is_finite() {
+            return None;
+        }
+        let inv = 1.0 / d;
+        let pivot_row = a[c];
+        for (r, row) in a.iter_mut().enumerate() {
+            if r == c {
+                continue;
+            }
+            let f = row[c] * inv;
+            for q in c..12 {
+                row[q] -= f * pivot_row[q];
+            }
+        }
+        for v in a[c][c..].iter_mut() {
+            *v *= inv;
+        }
+    }
+    let mut out = Matrix6::zeros();
+    for p in 0..6 {
+        for q in 0..6 {
+            out[(p, q)] = a[p][6 + q];
+        }
+    }
+    Some(out)
+}
+
 /// Indices of K (the M × M block of `k`); writes `C = K⁻¹` into `c` (NaN when singular).
 pub(crate) fn compute<const M: usize>(k: &Matrix6<f64>, c: &mut Matrix6<f64>) -> SpatialIndices {
     let mut ks = [[0.0f64; 6]; 6];
@@ -115,7 +165,8 @@ pub(crate) fn compute<const M: usize>(k: &Matrix6<f64>, c: &mut Matrix6<f64>) ->
         }
     }
     let mut idx = SpatialIndices {
-        positive_definite: is_pd(&ks, M),
+        // 3T: the leading minors below (Sylvester); 3R3T: Cholesky.
+        positive_definite: M == 6 && is_pd(&ks, M),
         ..SpatialIndices::default()
     };
     for j in 0..M {
@@ -152,9 +203,12 @@ pub(crate) fn compute<const M: usize>(k: &Matrix6<f64>, c: &mut Matrix6<f64>) ->
         } else {
             f64::NAN
         };
-        idx.ellipsoid_volume = 4.0 / 3.0 * PI * det3(&s3);
+        let det_s = det3(&s3);
+        idx.positive_definite =
+            s3[0][0] > 0.0 && s3[0][0] * s3[1][1] - s3[0][1] * s3[1][0] > 0.0 && det_s > 0.0;
+        idx.ellipsoid_volume = 4.0 / 3.0 * PI * det_s;
     } else {
-        if let Some(inv) = k.try_inverse() {
+        if let Some(inv) = inverse6(k) {
             *c = inv;
             for j in 0..6 {
                 idx.k_dir[j] = 1.0 / c[(j, j)];

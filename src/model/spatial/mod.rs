@@ -579,11 +579,18 @@ impl<const M: usize> SpatialObjective<M> {
         for s in 0..geo.n.min(MAX_CABLES) {
             let (kq, row) = (geo.k[s], &geo.j[s]);
             let t = stiffness::unit_tension_rows::<M>(&geo.u[s], &geo.b[s], geo.il[s]);
+            // (Per entry, the same sums in the same order as one loop over c inside.)
             for p in 0..3 {
                 for q in 0..M {
                     k[0][p][q] += kq * row[p] * row[q] + aff.tau0[s] * t[p][q];
-                    for c in 0..aff.r {
-                        k[c + 1][p][q] += aff.nb[c][s] * t[p][q];
+                }
+            }
+            for c in 0..aff.r.min(MAX_CABLES) {
+                let w = aff.nb[c][s];
+                let kc = &mut k[c + 1];
+                for p in 0..3 {
+                    for q in 0..M {
+                        kc[p][q] += w * t[p][q];
                     }
                 }
             }
