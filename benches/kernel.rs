@@ -8,6 +8,7 @@
 use cdpr::model::{
     Cable, CableDef, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult, Robot,
     RobotDef, SpatialCableDef, SpatialKind, SpatialPoseResult, SpatialRobot, SpatialRobotDef,
+    TensionPolicy,
 };
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -174,8 +175,8 @@ fn spatial_robot(kind: SpatialKind, anchors: &[[f64; 3]], attach: &[[f64; 3]]) -
     .unwrap()
 }
 
-/// A 16 × 16 × 4 grid over `lo..hi` at a fixed orientation, pose by pose; also prints
-/// the share of feasible poses once.
+/// A 16 × 16 × 4 grid over `lo..hi` at a fixed orientation, pose by pose, max-stiffness;
+/// also prints the share of feasible poses once.
 fn spatial_bench(
     c: &mut Criterion,
     name: &str,
@@ -184,9 +185,29 @@ fn spatial_bench(
     lo: [f64; 3],
     hi: [f64; 3],
 ) {
-    const N: [usize; 3] = [16, 16, 4];
+    spatial_grid_bench(
+        c,
+        name,
+        robot,
+        rpy,
+        [lo, hi],
+        [16, 16, 4],
+        Options::default(),
+    );
+}
+
+/// An `N[0] × N[1] × N[2]` grid over `lo..hi` (`bx = [lo, hi]`) under `opts`.
+fn spatial_grid_bench(
+    c: &mut Criterion,
+    name: &str,
+    robot: &SpatialRobot,
+    rpy: [f64; 3],
+    bx: [[f64; 3]; 2],
+    #[allow(non_snake_case)] N: [usize; 3],
+    opts: Options,
+) {
+    let [lo, hi] = bx;
     let oriented = robot.at_rpy(rpy[0], rpy[1], rpy[2]);
-    let opts = Options::default();
     let mut out = SpatialPoseResult::default();
     let at = |k: usize, i: usize| lo[k] + i as f64 * ((hi[k] - lo[k]) / (N[k] - 1) as f64);
     let mut feasible = 0;
@@ -271,6 +292,58 @@ fn spatial(c: &mut Criterion) {
         [-1.5, -1.1, 0.5],
         [1.5, 1.1, 2.5],
     );
+    // r >= 3: the 3T point mass on the eight frame corners (r = 5) and a 12-cable 3R3T
+    // robot (anchors every 30° on a circle of radius 2 m alternately at z = 3 and 0,
+    // attachments on a 0.1 m circle; r = 6).
+    let mut frame8 = vec![
+        [-2.0, -1.5, 0.0],
+        [2.0, -1.5, 0.0],
+        [2.0, 1.5, 0.0],
+        [-2.0, 1.5, 0.0],
+    ];
+    frame8.extend_from_slice(&top);
+    let frame8 = spatial_robot(SpatialKind::T3, &frame8, &[[0.0; 3]; 8]);
+    let ring = |r: f64, i: usize| {
+        let t = i as f64 * 30.0 * DEG;
+        [r * t.cos(), r * t.sin()]
+    };
+    let twelve: Vec<[f64; 3]> = (0..12)
+        .map(|i| {
+            let [x, y] = ring(2.0, i);
+            [x, y, if i % 2 == 0 { 3.0 } else { 0.0 }]
+        })
+        .collect();
+    let at12: Vec<[f64; 3]> = (0..12)
+        .map(|i| {
+            let [x, y] = ring(0.1, i);
+            [x, y, 0.0]
+        })
+        .collect();
+    let r12 = spatial_robot(SpatialKind::R3T3, &twelve, &at12);
+    for policy in [TensionPolicy::MaxStiffness, TensionPolicy::Centroid] {
+        let opts = Options {
+            policy,
+            ..Options::default()
+        };
+        spatial_grid_bench(
+            c,
+            &format!("spatial_3t_8cable_r5_{}", policy.as_str()),
+            &frame8,
+            [0.0; 3],
+            [[-1.5, -1.1, 0.5], [1.5, 1.1, 2.5]],
+            [8, 8, 4],
+            opts,
+        );
+        spatial_grid_bench(
+            c,
+            &format!("spatial_3r3t_12cable_r6_{}", policy.as_str()),
+            &r12,
+            [4.0 * DEG, 2.0 * DEG, -5.0 * DEG],
+            [[-1.0, -1.0, 0.8], [1.0, 1.0, 2.2]],
+            [4, 4, 2],
+            opts,
+        );
+    }
 }
 
 criterion_group!(benches, kernel, spatial);

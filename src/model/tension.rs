@@ -143,10 +143,19 @@ pub(crate) fn distribute<const M: usize, G: CableGeometry<M>>(
     {
         return clamp_feasible(geo, st, out);
     }
-    if M > 3
-        && let Some(aff) = householder::<M, G>(geo, load)
-    {
-        return solve_affine::<M, G>(geo, &aff, load, true, policy, out);
+    if M > 3 {
+        let mut aff = Affine {
+            n: 0,
+            r: 0,
+            tau0: [0.0; MAX_CABLES],
+            nb: [[0.0; MAX_CABLES]; MAX_CABLES],
+            lo: *geo.lo(),
+            hi: *geo.hi(),
+            tol: *geo.tol(),
+        };
+        if householder::<M, G>(geo, load, &mut aff) {
+            return solve_affine::<M, G>(geo, &aff, load, true, policy, out);
+        }
     }
     if M == 2
         && n == 4
@@ -174,12 +183,16 @@ fn clamp_feasible<const M: usize, G: CableGeometry<M>>(
 
 /// J of full rank with M > 3 (3R3T): τ₀ and an orthonormal N from a Householder QR of J
 /// (`J = Q [R; 0]`, `τ₀ = Q [R⁻ᵀF; 0]`, `N = Q [0; I]`), far cheaper than completing a
-/// Gram–Schmidt basis. `None` when a pivot falls to 1e-10 of its column's norm (the rank is
-/// in doubt): the rank-revealing path decides.
-fn householder<const M: usize, G: CableGeometry<M>>(geo: &G, load: &[f64]) -> Option<Affine> {
+/// Gram–Schmidt basis, written into `aff` (zeroed by the caller). False when a pivot falls
+/// to 1e-10 of its column's norm (the rank is in doubt): the rank-revealing path decides.
+fn householder<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
+    load: &[f64],
+    aff: &mut Affine,
+) -> bool {
     let n = geo.n().min(MAX_CABLES);
     if n < M {
-        return None;
+        return false;
     }
     let mut a = [[0.0f64; M]; MAX_CABLES];
     let mut cn = [0.0f64; M];
@@ -199,7 +212,7 @@ fn householder<const M: usize, G: CableGeometry<M>>(geo: &G, load: &[f64]) -> Op
         }
         let norm = sig.sqrt();
         if norm.is_nan() || norm <= 1e-10 * cn[p].sqrt() {
-            return None;
+            return false;
         }
         let alpha = if a[p][p] > 0.0 { -norm } else { norm };
         for s in p..n {
@@ -233,7 +246,7 @@ fn householder<const M: usize, G: CableGeometry<M>>(geo: &G, load: &[f64]) -> Op
         }
     };
     // Rᵀ y = F by forward substitution.
-    let mut tau0 = [0.0f64; MAX_CABLES];
+    let tau0 = &mut aff.tau0;
     for p in 0..M {
         let mut t = load[p];
         for q in 0..p {
@@ -241,22 +254,15 @@ fn householder<const M: usize, G: CableGeometry<M>>(geo: &G, load: &[f64]) -> Op
         }
         tau0[p] = t / a[p][p];
     }
-    apply_q(&mut tau0);
+    apply_q(tau0);
     let r = n - M;
-    let mut nb = [[0.0f64; MAX_CABLES]; MAX_CABLES];
-    for (c, col) in nb.iter_mut().enumerate().take(r) {
+    for (c, col) in aff.nb.iter_mut().enumerate().take(r) {
         col[M + c] = 1.0;
         apply_q(col);
     }
-    Some(Affine {
-        n,
-        r,
-        tau0,
-        nb,
-        lo: *geo.lo(),
-        hi: *geo.hi(),
-        tol: *geo.tol(),
-    })
+    aff.n = n;
+    aff.r = r;
+    true
 }
 
 /// Any n, any rank: the rank-revealing route.
