@@ -1028,7 +1028,7 @@ fn parallelogram(aff: &Affine, poly: &mut Polygon) -> Option<(usize, usize)> {
             (b, best) = (s, cr);
         }
     }
-    if !(best > 1e-6 * na.sqrt()) {
+    if best.is_nan() || best <= 1e-6 * na.sqrt() {
         return None;
     }
     let vb = row(b);
@@ -1333,7 +1333,8 @@ fn invert_small<const M: usize>(a: &[[f64; M]; M], m: usize) -> Option<[[f64; M]
                 piv = r;
             }
         }
-        if !(a[piv][c].abs() > 1e-6 * scale) {
+        let pivot = a[piv][c].abs();
+        if pivot.is_nan() || pivot <= 1e-6 * scale {
             return None;
         }
         a.swap(c, piv);
