@@ -1382,22 +1382,7 @@ fn spatial_constructor_errors() {
         "{e}"
     );
     // Twelve cables are accepted for every kind.
-    let twelve: Vec<[f64; 3]> = (0..12)
-        .map(|i| {
-            let t = i as f64 * 30.0 * DEG;
-            [
-                2.0 * t.cos(),
-                2.0 * t.sin(),
-                if i % 2 == 0 { 3.0 } else { 0.0 },
-            ]
-        })
-        .collect();
-    let at: Vec<[f64; 3]> = (0..12)
-        .map(|i| {
-            let t = i as f64 * 30.0 * DEG;
-            [0.1 * t.cos(), 0.1 * t.sin(), 0.0]
-        })
-        .collect();
+    let (twelve, at) = twelve_cables();
     let big = spatial_robot(SpatialKind::R3T3, &twelve, &at, 10.0, [0.0; 6]);
     let out = big.evaluate(
         [0.0, 0.0, 1.5, 0.0, 0.0, 0.0],
@@ -1407,6 +1392,28 @@ fn spatial_constructor_errors() {
         },
     );
     assert_eq!(out.status, Status::Feasible, "12-cable 3R3T at its centre");
+}
+
+/// Twelve anchors every 30° on a circle of radius 2 m, alternately at z = 3 and 0, and
+/// attachments on a 0.1 m circle in the platform plane.
+fn twelve_cables() -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    let ring = |r: f64, i: usize| {
+        let t = i as f64 * 30.0 * DEG;
+        [r * t.cos(), r * t.sin()]
+    };
+    let anchors = (0..12)
+        .map(|i| {
+            let [x, y] = ring(2.0, i);
+            [x, y, if i % 2 == 0 { 3.0 } else { 0.0 }]
+        })
+        .collect();
+    let attach = (0..12)
+        .map(|i| {
+            let [x, y] = ring(0.1, i);
+            [x, y, 0.0]
+        })
+        .collect();
+    (anchors, attach)
 }
 
 /// r ≥ 3 (3T on 8 and 12 cables, 3R3T on 12): the vertices by bases (`solve_vertices`)
@@ -1419,22 +1426,7 @@ fn spatial_constructor_errors() {
 /// tolerance is 1e-3 of the largest tension.
 #[test]
 fn polytope_vertices_by_bases_match_active_set_enumeration() {
-    let twelve: Vec<[f64; 3]> = (0..12)
-        .map(|i| {
-            let t = i as f64 * 30.0 * DEG;
-            [
-                2.0 * t.cos(),
-                2.0 * t.sin(),
-                if i % 2 == 0 { 3.0 } else { 0.0 },
-            ]
-        })
-        .collect();
-    let at12: Vec<[f64; 3]> = (0..12)
-        .map(|i| {
-            let t = i as f64 * 30.0 * DEG;
-            [0.1 * t.cos(), 0.1 * t.sin(), 0.0]
-        })
-        .collect();
+    let (twelve, at12) = twelve_cables();
     let w = [3.0, -2.0, 1.0, 0.4, -0.3, 0.2];
     // (name, robot, orientation, grid points per axis, centroid tolerance)
     let cases: Vec<(&str, SpatialRobot, [f64; 3], usize, f64)> = vec![
