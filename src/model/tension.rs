@@ -143,10 +143,19 @@ pub(crate) fn distribute<const M: usize, G: CableGeometry<M>>(
     {
         return clamp_feasible(geo, st, out);
     }
-    if M > 3
-        && let Some(aff) = householder::<M, G>(geo, load)
-    {
-        return solve_affine::<M, G>(geo, &aff, true, policy, out);
+    if M > 3 {
+        let mut aff = Affine {
+            n: 0,
+            r: 0,
+            tau0: [0.0; MAX_CABLES],
+            nb: [[0.0; MAX_CABLES]; MAX_CABLES],
+            lo: *geo.lo(),
+            hi: *geo.hi(),
+            tol: *geo.tol(),
+        };
+        if householder::<M, G>(geo, load, &mut aff) {
+            return solve_affine::<M, G>(geo, &aff, load, true, policy, out);
+        }
     }
     if M == 2
         && n == 4
@@ -174,12 +183,16 @@ fn clamp_feasible<const M: usize, G: CableGeometry<M>>(
 
 /// J of full rank with M > 3 (3R3T): τ₀ and an orthonormal N from a Householder QR of J
 /// (`J = Q [R; 0]`, `τ₀ = Q [R⁻ᵀF; 0]`, `N = Q [0; I]`), far cheaper than completing a
-/// Gram–Schmidt basis. `None` when a pivot falls to 1e-10 of its column's norm (the rank is
-/// in doubt): the rank-revealing path decides.
-fn householder<const M: usize, G: CableGeometry<M>>(geo: &G, load: &[f64]) -> Option<Affine> {
+/// Gram–Schmidt basis, written into `aff` (zeroed by the caller). False when a pivot falls
+/// to 1e-10 of its column's norm (the rank is in doubt): the rank-revealing path decides.
+fn householder<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
+    load: &[f64],
+    aff: &mut Affine,
+) -> bool {
     let n = geo.n().min(MAX_CABLES);
     if n < M {
-        return None;
+        return false;
     }
     let mut a = [[0.0f64; M]; MAX_CABLES];
     let mut cn = [0.0f64; M];
@@ -199,7 +212,7 @@ fn householder<const M: usize, G: CableGeometry<M>>(geo: &G, load: &[f64]) -> Op
         }
         let norm = sig.sqrt();
         if norm.is_nan() || norm <= 1e-10 * cn[p].sqrt() {
-            return None;
+            return false;
         }
         let alpha = if a[p][p] > 0.0 { -norm } else { norm };
         for s in p..n {
@@ -233,7 +246,7 @@ fn householder<const M: usize, G: CableGeometry<M>>(geo: &G, load: &[f64]) -> Op
         }
     };
     // Rᵀ y = F by forward substitution.
-    let mut tau0 = [0.0f64; MAX_CABLES];
+    let tau0 = &mut aff.tau0;
     for p in 0..M {
         let mut t = load[p];
         for q in 0..p {
@@ -241,22 +254,15 @@ fn householder<const M: usize, G: CableGeometry<M>>(geo: &G, load: &[f64]) -> Op
         }
         tau0[p] = t / a[p][p];
     }
-    apply_q(&mut tau0);
+    apply_q(tau0);
     let r = n - M;
-    let mut nb = [[0.0f64; MAX_CABLES]; MAX_CABLES];
-    for (c, col) in nb.iter_mut().enumerate().take(r) {
+    for (c, col) in aff.nb.iter_mut().enumerate().take(r) {
         col[M + c] = 1.0;
         apply_q(col);
     }
-    Some(Affine {
-        n,
-        r,
-        tau0,
-        nb,
-        lo: *geo.lo(),
-        hi: *geo.hi(),
-        tol: *geo.tol(),
-    })
+    aff.n = n;
+    aff.r = r;
+    true
 }
 
 /// Any n, any rank: the rank-revealing route.
@@ -372,13 +378,14 @@ fn distribute_general<const M: usize, G: CableGeometry<M>>(
             aff.nb[c][s] = best[s] * inv;
         }
     }
-    solve_affine::<M, G>(geo, &aff, rho == m, policy, out)
+    solve_affine::<M, G>(geo, &aff, load, rho == m, policy, out)
 }
 
 /// The policy's point of the feasible set of `τ = τ₀ + N h` (interval, polygon, polytope).
 fn solve_affine<const M: usize, G: CableGeometry<M>>(
     geo: &G,
     aff: &Affine,
+    load: &[f64],
     full_rank: bool,
     policy: TensionPolicy,
     out: &mut Tensions,
@@ -395,6 +402,13 @@ fn solve_affine<const M: usize, G: CableGeometry<M>>(
         }
         1 => solve_r1::<M, G>(geo, &aff.tau0, &aff.nb[0], policy, &mut out.tau),
         2 => solve_r2::<M, G>(geo, aff, policy, &mut out.tau),
+        _ if full_rank
+            && policy != TensionPolicy::MinNorm
+            && geo.planar().is_none()
+            && !legacy_polytope() =>
+        {
+            solve_vertices::<M, G>(geo, aff, load, policy, &mut out.tau)
+        }
         _ => solve_polytope::<M, G>(geo, aff, policy, &mut out.tau),
     };
     if !ok {
@@ -751,12 +765,29 @@ impl<const P: usize> Polygon<P> {
 
     /// Keeps the part with `a·h ≤ c` (Sutherland–Hodgman, one edge).
     fn clip(&mut self, a: [f64; 2], c: f64, eps: f64) {
+        let mut out = Polygon::<P> {
+            v: [[0.0; 2]; P],
+            len: 0,
+        };
+        if self.clip_into(a, c, eps, &mut out) {
+            *self = out;
+        }
+    }
+
+    /// [`Polygon::clip`] writing the clipped polygon into `out`; false (and `out`
+    /// untouched) when every vertex is kept, so the polygon is unchanged.
+    #[inline]
+    fn clip_into(&self, a: [f64; 2], c: f64, eps: f64, out: &mut Polygon<P>) -> bool {
         let n = self.len.min(P);
         let mut f = [0.0f64; P];
+        let mut all_in = true;
         for i in 0..n {
             f[i] = a[0] * self.v[i][0] + a[1] * self.v[i][1] - c;
+            all_in &= f[i] <= eps;
         }
-        let mut out = [[0.0f64; 2]; P];
+        if all_in {
+            return false;
+        }
         let mut k = 0;
         for i in 0..n {
             let j = self.next(i);
@@ -765,17 +796,17 @@ impl<const P: usize> Polygon<P> {
             let pin = fp <= eps;
             let qin = fq <= eps;
             if pin && k < P {
-                out[k] = p;
+                out.v[k] = p;
                 k += 1;
             }
             if pin != qin && k < P {
                 let t = fp / (fp - fq);
-                out[k] = [p[0] + t * (qv[0] - p[0]), p[1] + t * (qv[1] - p[1])];
+                out.v[k] = [p[0] + t * (qv[0] - p[0]), p[1] + t * (qv[1] - p[1])];
                 k += 1;
             }
         }
-        self.v = out;
-        self.len = k;
+        out.len = k;
+        true
     }
 
     /// Area centroid, or the vertex mean for a degenerate polygon.
@@ -912,35 +943,114 @@ fn solve_r2<const M: usize, G: CableGeometry<M>>(
     policy: TensionPolicy,
     tau: &mut [f64; MAX_CABLES],
 ) -> bool {
-    // |h| = |τ − τ₀| ≤ |τ| ≤ √n τ_max, so this box holds the whole feasible set.
-    let mut bound = 1.0;
-    for s in 0..aff.n {
-        bound += aff.hi[s].abs().max(aff.lo[s].abs());
-    }
-    let mut poly = Polygon {
-        v: [[0.0; 2]; MAX_POLY],
-        len: 4,
+    let mut bufs = [
+        Polygon {
+            v: [[0.0; 2]; MAX_POLY],
+            len: 4,
+        },
+        Polygon {
+            v: [[0.0; 2]; MAX_POLY],
+            len: 0,
+        },
+    ];
+    let mut cur = 0;
+    // The spatial kinds start from the parallelogram of two cables' bounds (those whose
+    // null-space rows are the most independent) and clip by the others; the planar kinds
+    // keep their bit-exact start, a box that holds the whole feasible set.
+    let start = if geo.planar().is_none() {
+        parallelogram(aff, &mut bufs[0])
+    } else {
+        None
     };
-    poly.v[0] = [-bound, -bound];
-    poly.v[1] = [bound, -bound];
-    poly.v[2] = [bound, bound];
-    poly.v[3] = [-bound, bound];
+    if start.is_none() {
+        // |h| = |τ − τ₀| ≤ |τ| ≤ √n τ_max, so this box holds the whole feasible set.
+        let mut bound = 1.0;
+        for s in 0..aff.n {
+            bound += aff.hi[s].abs().max(aff.lo[s].abs());
+        }
+        bufs[0].v[..4].copy_from_slice(&[
+            [-bound, -bound],
+            [bound, -bound],
+            [bound, bound],
+            [-bound, bound],
+        ]);
+    }
     for s in 0..aff.n {
+        if start.is_some_and(|(sa, sb)| s == sa || s == sb) {
+            continue;
+        }
         let a = [aff.nb[0][s], aff.nb[1][s]];
         let (el, eh) = aff.eps(s);
-        poly.clip(a, aff.hi[s] - aff.tau0[s], eh);
-        poly.clip([-a[0], -a[1]], aff.tau0[s] - aff.lo[s], el);
-        if poly.len == 0 {
+        for (dir, c, e) in [
+            (a, aff.hi[s] - aff.tau0[s], eh),
+            ([-a[0], -a[1]], aff.tau0[s] - aff.lo[s], el),
+        ] {
+            let [p, q] = &mut bufs;
+            let (from, to) = if cur == 0 { (&*p, q) } else { (&*q, p) };
+            if from.clip_into(dir, c, e, to) {
+                cur = 1 - cur;
+            }
+        }
+        if bufs[cur].len == 0 {
             return false;
         }
     }
+    let poly = &bufs[cur];
     let h = match policy {
         TensionPolicy::Centroid => poly.centroid(),
-        TensionPolicy::MinNorm => min_norm_point(&poly, &IDENTITY2),
-        TensionPolicy::MaxStiffness => geo.objective(aff).argmax_polygon(&poly),
+        TensionPolicy::MinNorm => min_norm_point(poly, &IDENTITY2),
+        TensionPolicy::MaxStiffness => geo.objective(aff).argmax_polygon(poly),
     };
     aff.tau_at(&h, tau);
     true
+}
+
+/// The parallelogram `{h : τ_min ≤ τ_s(h) ≤ τ_max, s ∈ {a, b}}` of the two cables a, b
+/// whose null-space rows are the most independent, written into `poly` (corners exactly
+/// on the bounds); `None` when no pair is independent enough (sine below 1e-6).
+fn parallelogram(aff: &Affine, poly: &mut Polygon) -> Option<(usize, usize)> {
+    let n = aff.n.min(MAX_CABLES);
+    let row = |s: usize| [aff.nb[0][s], aff.nb[1][s]];
+    let (mut a, mut na) = (0, -1.0f64);
+    for s in 0..n {
+        let v = row(s);
+        let q = v[0] * v[0] + v[1] * v[1];
+        if q > na {
+            (a, na) = (s, q);
+        }
+    }
+    let va = row(a);
+    let (mut b, mut best) = (0, 0.0f64);
+    for s in 0..n {
+        let v = row(s);
+        let cr = (va[0] * v[1] - va[1] * v[0]).abs() / (v[0] * v[0] + v[1] * v[1]).sqrt();
+        if s != a && cr > best {
+            (b, best) = (s, cr);
+        }
+    }
+    if best.is_nan() || best <= 1e-6 * na.sqrt() {
+        return None;
+    }
+    let vb = row(b);
+    let det = va[0] * vb[1] - va[1] * vb[0];
+    let inv = 1.0 / det;
+    let (a0, a1) = (aff.lo[a] - aff.tau0[a], aff.hi[a] - aff.tau0[a]);
+    let (b0, b1) = (aff.lo[b] - aff.tau0[b], aff.hi[b] - aff.tau0[b]);
+    // h with va·h = α, vb·h = β.
+    let corner = |al: f64, be: f64| {
+        [
+            (al * vb[1] - be * va[1]) * inv,
+            (be * va[0] - al * vb[0]) * inv,
+        ]
+    };
+    poly.v[..4].copy_from_slice(&[
+        corner(a0, b0),
+        corner(a1, b0),
+        corner(a1, b1),
+        corner(a0, b1),
+    ]);
+    poly.len = 4;
+    Some((a, b))
 }
 
 /// The point of the polygon nearest to h = 0 in the metric `‖h‖²_G = hᵀ G h`
@@ -1187,6 +1297,227 @@ fn within_bounds(aff: &Affine, h: &[f64; MAX_CABLES]) -> bool {
         let (el, eh) = aff.eps(s);
         t[s] >= aff.lo[s] - el && t[s] <= aff.hi[s] + eh
     })
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Tests: route the spatial r ≥ 3 policies through `solve_polytope` (the reference).
+    pub(crate) static LEGACY_POLYTOPE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+#[inline]
+fn legacy_polytope() -> bool {
+    #[cfg(test)]
+    return LEGACY_POLYTOPE.with(|c| c.get());
+    #[cfg(not(test))]
+    false
+}
+
+/// `A⁻¹` of an m × m matrix by Gauss–Jordan with partial pivoting; `None` when a pivot
+/// falls to 1e-6 of the largest entry (near the rule of `solve_polytope`, whose 1e-12
+/// applies to the squared system `N_S N_Sᵀ`).
+fn invert_small<const M: usize>(a: &[[f64; M]; M], m: usize) -> Option<[[f64; M]; M]> {
+    let mut a = *a;
+    let mut inv = [[0.0f64; M]; M];
+    let mut scale = 0.0f64;
+    for p in 0..m {
+        inv[p][p] = 1.0;
+        for q in 0..m {
+            scale = scale.max(a[p][q].abs());
+        }
+    }
+    for c in 0..m {
+        let mut piv = c;
+        for r in c + 1..m {
+            if a[r][c].abs() > a[piv][c].abs() {
+                piv = r;
+            }
+        }
+        let pivot = a[piv][c].abs();
+        if pivot.is_nan() || pivot <= 1e-6 * scale {
+            return None;
+        }
+        a.swap(c, piv);
+        inv.swap(c, piv);
+        let f = 1.0 / a[c][c];
+        for q in 0..m {
+            a[c][q] *= f;
+            inv[c][q] *= f;
+        }
+        let (pa, pi) = (a[c], inv[c]);
+        for r in 0..m {
+            if r != c {
+                let g = a[r][c];
+                for q in 0..m {
+                    a[r][q] -= g * pa[q];
+                    inv[r][q] -= g * pi[q];
+                }
+            }
+        }
+    }
+    Some(inv)
+}
+
+/// r ≥ 3 with J of full rank (spatial kinds), max-stiffness and centroid: the vertices
+/// of the feasible polytope by bases. A vertex has r cables at a bound and M basic cables
+/// B whose tensions follow from `J_Bᵀ τ_B = F − Σ_{j∉B} τ_j J_j`, so for each of the
+/// C(n, M) bases (J_B invertible) the 2^r bound choices are searched depth first, a
+/// branch cut as soon as some basic tension cannot reach its bounds (interval bounds of
+/// the remaining choices). This visits the same (bound set, vertex) pairs as trying every
+/// r of the 2n bounds, `solve_polytope`, without its C(2n, r) linear solves.
+fn solve_vertices<const M: usize, G: CableGeometry<M>>(
+    geo: &G,
+    aff: &Affine,
+    load: &[f64],
+    policy: TensionPolicy,
+    tau: &mut [f64; MAX_CABLES],
+) -> bool {
+    let n = aff.n.min(MAX_CABLES);
+    let r = n - M;
+    let (lo, hi) = (&aff.lo, &aff.hi);
+    let ak = geo.objective(aff);
+    let mut basis = [0usize; MAX_CABLES];
+    for (i, b) in basis.iter_mut().enumerate().take(M) {
+        *b = i;
+    }
+    let mut count = 0usize;
+    let mut sum = [0.0f64; MAX_CABLES];
+    let mut best = [0.0f64; MAX_CABLES];
+    let mut best_f = f64::NEG_INFINITY;
+    loop {
+        let mut at = [[0.0f64; M]; M];
+        for (i, &bi) in basis.iter().enumerate().take(M) {
+            for (p, row) in at.iter_mut().enumerate() {
+                row[i] = geo.j(bi, p);
+            }
+        }
+        if let Some(ainv) = invert_small(&at, M) {
+            // Non-basic cables in order, and τ_B = c + Σ_e w[e] τ_{nb[e]}.
+            let mut nbc = [0usize; MAX_CABLES];
+            let mut e = 0;
+            let mut bi = 0;
+            for s in 0..n {
+                if bi < M && basis[bi] == s {
+                    bi += 1;
+                } else {
+                    nbc[e] = s;
+                    e += 1;
+                }
+            }
+            let mut c = [0.0f64; M];
+            for i in 0..M {
+                for p in 0..M {
+                    c[i] += ainv[i][p] * load[p];
+                }
+            }
+            let mut w = [[0.0f64; M]; MAX_CABLES];
+            for e in 0..r {
+                for i in 0..M {
+                    let mut v = 0.0;
+                    for p in 0..M {
+                        v -= ainv[i][p] * geo.j(nbc[e], p);
+                    }
+                    w[e][i] = v;
+                }
+            }
+            // Reachable range of the rest: suffix sums of min/max over each choice.
+            let mut rmin = [[0.0f64; M]; MAX_CABLES + 1];
+            let mut rmax = [[0.0f64; M]; MAX_CABLES + 1];
+            for e in (0..r).rev() {
+                let (l, h) = (lo[nbc[e]], hi[nbc[e]]);
+                for i in 0..M {
+                    let (a, b) = (w[e][i] * l, w[e][i] * h);
+                    rmin[e][i] = rmin[e + 1][i] + a.min(b);
+                    rmax[e][i] = rmax[e + 1][i] + a.max(b);
+                }
+            }
+            let reachable = |part: &[f64; M], d: usize| {
+                (0..M).all(|i| {
+                    let s = basis[i];
+                    let (el, eh) = aff.eps(s);
+                    part[i] + rmin[d][i] <= hi[s] + eh && part[i] + rmax[d][i] >= lo[s] - el
+                })
+            };
+            // Depth-first over the bound choices; part[d] = τ_B after d choices.
+            let mut part = [[0.0f64; M]; MAX_CABLES + 1];
+            part[0] = c;
+            let mut choice = [0u8; MAX_CABLES];
+            let mut d = 0usize;
+            if reachable(&part[0], 0) {
+                loop {
+                    if d == r {
+                        let mut t = [0.0f64; MAX_CABLES];
+                        for e in 0..r {
+                            let s = nbc[e];
+                            t[s] = if choice[e] == 1 { lo[s] } else { hi[s] };
+                        }
+                        for i in 0..M {
+                            t[basis[i]] = part[r][i];
+                        }
+                        count += 1;
+                        if policy == TensionPolicy::Centroid {
+                            for s in 0..n {
+                                sum[s] += t[s];
+                            }
+                        } else {
+                            // h = Nᵀ (τ − τ₀) (N orthonormal).
+                            let mut h = [0.0f64; MAX_CABLES];
+                            for (k, hk) in h.iter_mut().enumerate().take(aff.r) {
+                                for s in 0..n {
+                                    *hk += aff.nb[k][s] * (t[s] - aff.tau0[s]);
+                                }
+                            }
+                            let v = ak.value(&h[..aff.r]);
+                            if v > best_f {
+                                best_f = v;
+                                best = t;
+                            }
+                        }
+                    } else if choice[d] < 2 {
+                        choice[d] += 1;
+                        let s = nbc[d];
+                        let ts = if choice[d] == 1 { lo[s] } else { hi[s] };
+                        let mut next = part[d];
+                        for i in 0..M {
+                            next[i] += w[d][i] * ts;
+                        }
+                        if reachable(&next, d + 1) {
+                            part[d + 1] = next;
+                            d += 1;
+                            if d < r {
+                                choice[d] = 0;
+                            }
+                        }
+                        continue;
+                    }
+                    // Backtrack.
+                    if d == r {
+                        d -= 1;
+                        continue;
+                    }
+                    if d == 0 {
+                        break;
+                    }
+                    d -= 1;
+                }
+            }
+        }
+        if !next_combination(&mut basis, M, n) {
+            break;
+        }
+    }
+    if count == 0 {
+        return false;
+    }
+    match policy {
+        TensionPolicy::Centroid => {
+            for s in 0..n {
+                tau[s] = sum[s] / count as f64;
+            }
+        }
+        _ => tau[..n].copy_from_slice(&best[..n]),
+    }
+    true
 }
 
 /// r ≥ 3: vertex enumeration (every choice of r active bounds) for max-stiffness
