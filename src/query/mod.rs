@@ -7,6 +7,7 @@
 pub mod columns;
 pub mod export;
 pub mod format;
+pub mod top;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -245,15 +246,7 @@ impl Lake {
                 },
             });
         }
-        let paths = files
-            .iter()
-            .map(|p| PlRefPath::new(p.to_string_lossy().as_ref()))
-            .collect();
-        let args = ScanArgsParquet {
-            glob: false,
-            ..Default::default()
-        };
-        Ok(LazyFrame::scan_parquet_files(paths, args)?)
+        scan_files(&files)
     }
 
     /// The table's schema, read from the Parquet footer of its first file.
@@ -278,6 +271,19 @@ impl Lake {
             .map(Some)
             .map_err(|e| QueryError::Invalid(format!("{}: {e}", p.display())))
     }
+}
+
+/// A lazy polars scan of the given part files (nothing is read until collected).
+fn scan_files(files: &[PathBuf]) -> Result<LazyFrame> {
+    let paths = files
+        .iter()
+        .map(|p| PlRefPath::new(p.to_string_lossy().as_ref()))
+        .collect();
+    let args = ScanArgsParquet {
+        glob: false,
+        ..Default::default()
+    };
+    Ok(LazyFrame::scan_parquet_files(paths, args)?)
 }
 
 /// Comma-separated column names of a schema (for error messages).
@@ -378,14 +384,88 @@ pub struct Answer {
 /// Runs a [`Query`] lazily: only the needed columns are read, and the filter is pushed
 /// into the Parquet scan.
 pub fn run(lake: &Lake, q: &Query) -> Result<Answer> {
+    match run_top(lake, q)? {
+        Some(a) => Ok(a),
+        None => run_polars(lake, q),
+    }
+}
+
+/// [`run`] with polars alone.
+fn run_polars(lake: &Lake, q: &Query) -> Result<Answer> {
     let lf = lake.scan(q.table)?;
     let schema = lake.schema(q.table)?;
     let filtered = match &q.filter {
         Some(w) => lf.filter(parse_where(w, &schema, q.table)?),
         None => lf,
     };
+    let (names, exprs) = output_columns(q, &schema)?;
+    let push = |n: &str, names: &mut Vec<String>| {
+        if !names.iter().any(|m| m == n) {
+            names.push(n.to_string());
+        }
+    };
+    let matched = {
+        let df = filtered.clone().select([len().alias("n")]).collect()?;
+        let c = df.column("n")?.cast(&DataType::UInt64)?;
+        c.u64()?.get(0).unwrap_or(0)
+    };
 
-    // Output columns: group keys, then the requested (or default) columns, then `by`.
+    // Sort and cut on a narrow frame (job id, group keys, sort key) first; the wide
+    // rows (lists, parameters) are then read only for the jobs kept. On the jobs table,
+    // whose job ids are unique, this keeps a top-N over 10^6 jobs cheap.
+    let two_phase = q.table == Table::Jobs && schema.contains("job_id") && q.top.is_some();
+    let sel_exprs = if two_phase {
+        let mut n: Vec<String> = q.group_by.clone();
+        if let Some(by) = &q.by {
+            push(by, &mut n);
+        }
+        push("job_id", &mut n);
+        let e: Vec<Expr> = n
+            .iter()
+            .map(|c| match names.iter().position(|m| m == c) {
+                Some(i) => exprs[i].clone(),
+                // `job_id` when the shown columns leave it out.
+                None => col(c.as_str()),
+            })
+            .collect::<Vec<_>>();
+        e
+    } else {
+        exprs.clone()
+    };
+    let mut lf = filtered.select(sel_exprs);
+    if let Some(by) = &q.by {
+        let opts = SortMultipleOptions::default()
+            .with_order_descending(!q.ascending)
+            .with_nulls_last(true)
+            .with_maintain_order(true);
+        lf = lf.sort([by.as_str()], opts);
+    }
+    if q.group_by.is_empty() {
+        if let Some(n) = q.top {
+            lf = lf.limit(n as IdxSize);
+        }
+    } else {
+        let keys: Vec<Expr> = q.group_by.iter().map(|g| col(g.as_str())).collect();
+        lf = lf.group_by_stable(keys).head(q.top);
+    }
+    if !two_phase {
+        let order: Vec<Expr> = names.iter().map(|n| col(n.as_str())).collect();
+        return Ok(Answer {
+            frame: lf.select(order).collect()?,
+            matched,
+        });
+    }
+    let kept = lf
+        .select([col("job_id").cast(DataType::UInt64)])
+        .collect()?;
+    let ids: Vec<u64> = kept.column("job_id")?.u64()?.into_no_null_iter().collect();
+    let frame = rows_of_jobs(lake.scan(q.table)?, &exprs, &ids)?;
+    Ok(Answer { frame, matched })
+}
+
+/// The output columns of a query over a table of `schema`: names and expressions (group
+/// keys, then the requested or default columns, then `by`).
+fn output_columns(q: &Query, schema: &Schema) -> Result<(Vec<String>, Vec<Expr>)> {
     let mut names: Vec<String> = Vec::new();
     let push = |n: &str, names: &mut Vec<String>| {
         if !names.iter().any(|m| m == n) {
@@ -423,7 +503,7 @@ pub fn run(lake: &Lake, q: &Query) -> Result<Answer> {
         } else {
             "--columns"
         };
-        exprs.push(resolve(&schema, q.table, n, context)?);
+        exprs.push(resolve(schema, q.table, n, context)?);
     }
     if let Some(by) = &q.by
         && let Some(DataType::List(_)) = schema.get(by.as_str())
@@ -433,64 +513,14 @@ pub fn run(lake: &Lake, q: &Query) -> Result<Answer> {
         )));
     }
 
-    let matched = {
-        let df = filtered.clone().select([len().alias("n")]).collect()?;
-        let c = df.column("n")?.cast(&DataType::UInt64)?;
-        c.u64()?.get(0).unwrap_or(0)
-    };
+    Ok((names, exprs))
+}
 
-    // Sort and cut on a narrow frame (job id, group keys, sort key) first; the wide
-    // rows (lists, parameters) are then read only for the jobs kept. On the jobs table,
-    // whose job ids are unique, this keeps a top-N over 10^6 jobs cheap.
-    let two_phase = q.table == Table::Jobs && schema.contains("job_id") && q.top.is_some();
-    let sel_exprs = if two_phase {
-        let mut n: Vec<String> = q.group_by.clone();
-        if let Some(by) = &q.by {
-            push(by, &mut n);
-        }
-        push("job_id", &mut n);
-        let e: Vec<Expr> = n
-            .iter()
-            .map(|c| exprs[names.iter().position(|m| m == c).unwrap_or(usize::MAX)].clone())
-            .collect::<Vec<_>>();
-        e
-    } else {
-        exprs.clone()
-    };
-    let mut lf = filtered.select(sel_exprs);
-    if let Some(by) = &q.by {
-        let opts = SortMultipleOptions::default()
-            .with_order_descending(!q.ascending)
-            .with_nulls_last(true)
-            .with_maintain_order(true);
-        lf = lf.sort([by.as_str()], opts);
-    }
-    if q.group_by.is_empty() {
-        if let Some(n) = q.top {
-            lf = lf.limit(n as IdxSize);
-        }
-    } else {
-        let keys: Vec<Expr> = q.group_by.iter().map(|g| col(g.as_str())).collect();
-        lf = lf.group_by_stable(keys).head(q.top);
-    }
-    if !two_phase {
-        let order: Vec<Expr> = names.iter().map(|n| col(n.as_str())).collect();
-        return Ok(Answer {
-            frame: lf.select(order).collect()?,
-            matched,
-        });
-    }
-    let kept = lf
-        .select([col("job_id").cast(DataType::UInt64)])
-        .collect()?;
-    let ids: Vec<u64> = kept.column("job_id")?.u64()?.into_no_null_iter().collect();
-    let mut wide_exprs = exprs.clone();
+/// The rows of the jobs `ids` (unique job ids) from `scan`, as `exprs`, in the order of `ids`.
+fn rows_of_jobs(scan: LazyFrame, exprs: &[Expr], ids: &[u64]) -> Result<DataFrame> {
+    let mut wide_exprs = exprs.to_vec();
     wide_exprs.push(col("job_id").cast(DataType::UInt64).alias("__job"));
-    let wide = lake
-        .scan(q.table)?
-        .filter(id_filter(&ids))
-        .select(wide_exprs)
-        .collect()?;
+    let wide = scan.filter(id_filter(ids)).select(wide_exprs).collect()?;
     let pos: std::collections::HashMap<u64, IdxSize> = wide
         .column("__job")?
         .u64()?
@@ -500,9 +530,53 @@ pub fn run(lake: &Lake, q: &Query) -> Result<Answer> {
         .map(|(i, id)| (id, i as IdxSize))
         .collect();
     let idx: Vec<IdxSize> = ids.iter().filter_map(|id| pos.get(id).copied()).collect();
-    let mut frame = wide.take(&IdxCa::from_vec("idx".into(), idx))?;
-    frame = frame.drop("__job")?;
-    Ok(Answer { frame, matched })
+    let frame = wide.take(&IdxCa::from_vec("idx".into(), idx))?;
+    Ok(frame.drop("__job")?)
+}
+
+/// The top-N fast path ([`top`]): a jobs query with `by` and `top`, no filter, no groups.
+/// The sort column and job ids are read with arrow-rs, all files in parallel; the shown
+/// columns of the kept jobs then come from their files only. None when the query is not
+/// of that form or the sort column is not a scalar number (the general path runs).
+fn run_top(lake: &Lake, q: &Query) -> Result<Option<Answer>> {
+    let (Table::Jobs, None, true, Some(n), Some(by)) =
+        (q.table, &q.filter, q.group_by.is_empty(), q.top, &q.by)
+    else {
+        return Ok(None);
+    };
+    let files = lake.files(Table::Jobs)?;
+    let Some(first) = files.first() else {
+        return Ok(None);
+    };
+    let top = match top::top_n(&files, by, !q.ascending, n) {
+        Ok(t) => t,
+        // The general path names unreadable files, and reads what arrow-rs cannot
+        // (e.g. a zstd file written by another tool).
+        Err(top::TopError::Unsupported | top::TopError::Read { .. }) => return Ok(None),
+    };
+    // The shown columns of the kept rows, read from their files only.
+    let schema = match top::file_schema(first) {
+        Ok(Some(s)) => s,
+        Ok(None) | Err(_) => return Ok(None),
+    };
+    let (_, exprs) = output_columns(q, &schema)?;
+    let mut roots: Vec<String> = Vec::new();
+    for e in &exprs {
+        for n in e.clone().meta().root_names() {
+            if !roots.iter().any(|r| r == n.as_str()) {
+                roots.push(n.to_string());
+            }
+        }
+    }
+    let kept = match top::fetch_rows(&files, &top.rows, &roots, &schema) {
+        Ok(Some(df)) => df,
+        Ok(None) | Err(_) => return Ok(None),
+    };
+    let frame = kept.lazy().select(exprs).collect()?;
+    Ok(Some(Answer {
+        frame,
+        matched: top.total,
+    }))
 }
 
 /// A filter keeping the given job ids. For a few ids it is an OR of equalities, which
@@ -568,11 +642,19 @@ fn map_sql_error(lake: &Lake, tables: &[Table], e: PolarsError) -> QueryError {
 mod tests {
     use super::*;
 
-    fn write(dir: &Path, table: &str, file: &str, mut df: DataFrame) {
+    /// Writes a part file, Snappy-compressed as cdpr writes them.
+    fn write(dir: &Path, table: &str, file: &str, df: DataFrame) {
+        write_with(dir, table, file, df, ParquetCompression::Snappy)
+    }
+
+    fn write_with(dir: &Path, table: &str, file: &str, mut df: DataFrame, c: ParquetCompression) {
         let d = dir.join(table);
         std::fs::create_dir_all(&d).unwrap();
         let f = std::fs::File::create(d.join(file)).unwrap();
-        ParquetWriter::new(f).finish(&mut df).unwrap();
+        ParquetWriter::new(f)
+            .with_compression(c)
+            .finish(&mut df)
+            .unwrap();
     }
 
     fn lake() -> (tempfile::TempDir, Lake) {
@@ -605,6 +687,153 @@ mod tests {
             .unwrap()
             .into_no_null_iter()
             .collect()
+    }
+
+    /// Three part files whose values repeat (ties within and across files), with NaN and
+    /// null statistics, a list column, and job ids not in row order within a file.
+    fn tie_lake() -> (tempfile::TempDir, Lake) {
+        let t = tempfile::tempdir().unwrap();
+        let dir = t.path().join("ties");
+        let mut seed = 12345u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as u32
+        };
+        let mut id0 = 0u64;
+        for (f, rows) in [(0, 40usize), (1, 1), (2, 57)] {
+            let mut ids: Vec<u64> = (id0..id0 + rows as u64).collect();
+            ids.reverse();
+            ids.rotate_left(rows / 3);
+            id0 += rows as u64;
+            let area: Vec<f64> = (0..rows).map(|_| (next() % 5) as f64 * 0.25).collect();
+            let kx: Vec<Option<f64>> = (0..rows)
+                .map(|_| match next() % 7 {
+                    0 => None,
+                    1 => Some(f64::NAN),
+                    2 => Some(-0.0),
+                    k => Some(k as f64 * 1e5),
+                })
+                .collect();
+            let count: Vec<u64> = (0..rows).map(|_| (next() % 4) as u64).collect();
+            let anchors: Vec<Series> = (0..rows)
+                .map(|i| Series::new("".into(), [i as f64, -(i as f64)]))
+                .collect();
+            let failure: Vec<&str> = (0..rows)
+                .map(|i| if i % 2 == 0 { "none" } else { "cable:1" })
+                .collect();
+            let df = df!(
+                "job_id" => ids,
+                "anchor_x" => anchors,
+                "failure" => failure,
+                "map_count" => count,
+                "area" => area,
+                "max_kx" => kx,
+            )
+            .unwrap();
+            write(&dir, "jobs", &format!("part-b{f:08}.parquet"), df);
+        }
+        let lake = Lake::open(&dir).unwrap();
+        (t, lake)
+    }
+
+    /// The top-N fast path gives polars' answer row for row (values, order, columns,
+    /// matched count) for every sort column type, both directions, N from 0 to past the
+    /// table's end, with NaN (largest), nulls (last) and ties (scan order).
+    #[test]
+    fn top_fast_path_equals_polars() {
+        let (_t, lake) = tie_lake();
+        let mut checked = 0;
+        for by in ["area", "max_kx", "map_count", "job_id"] {
+            for ascending in [false, true] {
+                for top in [0, 1, 2, 5, 17, 41, 98, 200] {
+                    for columns in [
+                        None,
+                        Some(vec!["job_id".into(), "anchor_x".into()]),
+                        Some(vec!["failure".into(), "anchor2_x".into(), "area".into()]),
+                    ] {
+                        let q = Query {
+                            by: Some(by.into()),
+                            ascending,
+                            top: Some(top),
+                            columns,
+                            ..Default::default()
+                        };
+                        let fast = run_top(&lake, &q).unwrap().expect("fast path taken");
+                        let slow = run_polars(&lake, &q).unwrap();
+                        let what = format!("by {by} asc {ascending} top {top}");
+                        assert_eq!(fast.matched, slow.matched, "{what}");
+                        assert_eq!(fast.matched, 98, "{what}");
+                        assert!(
+                            fast.frame.equals_missing(&slow.frame),
+                            "{what}:\n{}\n{}",
+                            fast.frame,
+                            slow.frame
+                        );
+                        assert_eq!(fast.frame.schema(), slow.frame.schema(), "{what}");
+                        assert_eq!(fast.frame.height(), top.min(98), "{what}");
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 192);
+        // Not for the fast path: a list element, a filter, groups; unknown columns.
+        for q in [
+            Query {
+                by: Some("anchor1_x".into()),
+                top: Some(3),
+                ..Default::default()
+            },
+            Query {
+                by: Some("area".into()),
+                top: Some(3),
+                filter: Some("area > 0".into()),
+                ..Default::default()
+            },
+            Query {
+                by: Some("area".into()),
+                top: Some(3),
+                group_by: vec!["failure".into()],
+                ..Default::default()
+            },
+            Query {
+                by: Some("nope".into()),
+                top: Some(3),
+                ..Default::default()
+            },
+        ] {
+            assert!(run_top(&lake, &q).unwrap().is_none(), "{q:?}");
+        }
+        let q = Query {
+            by: Some("area".into()),
+            top: Some(3),
+            columns: Some(vec!["nope".into()]),
+            ..Default::default()
+        };
+        let e = run(&lake, &q).unwrap_err().to_string();
+        assert!(e.contains("unknown column `nope` in --columns"), "{e}");
+        // A file arrow-rs cannot decode (zstd: not built in) goes to polars, same answer.
+        let zstd = lake.dir().join("jobs/part-b00000003.parquet");
+        let extra = df!("job_id" => [500u64], "area" => [9.0f64]).unwrap();
+        write_with(
+            lake.dir(),
+            "jobs",
+            "part-b00000003.parquet",
+            extra,
+            ParquetCompression::Zstd(None),
+        );
+        assert!(zstd.exists());
+        let q = Query {
+            by: Some("area".into()),
+            top: Some(2),
+            columns: Some(vec!["job_id".into()]),
+            ..Default::default()
+        };
+        assert!(run_top(&lake, &q).unwrap().is_none());
+        let a = run(&lake, &q).unwrap();
+        assert_eq!(ids(&a.frame)[0], 500);
     }
 
     #[test]

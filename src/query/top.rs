@@ -1,0 +1,537 @@
+//! The top-N fast path of `cdpr query`: the best rows of the jobs table by one scalar
+//! column, read with the arrow-rs Parquet reader (built optimised in every profile): only
+//! the sort column and `job_id`, every part file on its own rayon task, the N best of each
+//! file kept as it streams. The order is polars' (the path it replaces, see
+//! [`super::run`]): descending or ascending by the column's total order (NaN above every
+//! number), nulls last, ties in scan order (files by name, rows in file order).
+use std::cmp::Ordering;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use arrow::array::AsArray;
+use arrow::datatypes::{DataType, Float32Type, Float64Type, Int32Type, Int64Type};
+use arrow::datatypes::{UInt32Type, UInt64Type};
+use parquet::arrow::ProjectionMask;
+use parquet::arrow::arrow_reader::{
+    ArrowReaderOptions, ParquetRecordBatchReaderBuilder, RowSelection, RowSelector,
+};
+use polars::prelude::{DataFrame, DataType as PlType, IntoColumn, ListChunked, NamedFrom, Series};
+use rayon::prelude::*;
+
+/// A sort value as an unsigned code whose order is the column's total order (floats: NaN
+/// above +inf, -0.0 = 0.0; integers: numeric), `None` for null.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Key(Option<u64>);
+
+impl Key {
+    fn f64(v: f64) -> Key {
+        // Canonical NaN and zero, then the IEEE bits flipped into unsigned order.
+        let v = if v.is_nan() {
+            f64::NAN
+        } else if v == 0.0 {
+            0.0
+        } else {
+            v
+        };
+        let b = v.to_bits();
+        Key(Some(if b >> 63 == 1 { !b } else { b | 1 << 63 }))
+    }
+    fn i64(v: i64) -> Key {
+        Key(Some((v as u64) ^ 1 << 63))
+    }
+    fn u64(v: u64) -> Key {
+        Key(Some(v))
+    }
+}
+
+/// One candidate row: its sort value and where it is (for ties).
+#[derive(Clone, Copy, Debug)]
+struct Cand {
+    key: Key,
+    file: usize,
+    row: u64,
+}
+
+/// Order of sort values: by code (reversed when descending), nulls last either way.
+#[inline]
+fn cmp_key(a: Key, b: Key, descending: bool) -> Ordering {
+    match (a.0, b.0) {
+        (Some(x), Some(y)) if descending => y.cmp(&x),
+        (Some(x), Some(y)) => x.cmp(&y),
+        (None, None) => Ordering::Equal,
+        (None, _) => Ordering::Greater,
+        (_, None) => Ordering::Less,
+    }
+}
+
+#[inline]
+fn cmp_cand(a: &Cand, b: &Cand, descending: bool) -> Ordering {
+    cmp_key(a.key, b.key, descending).then((a.file, a.row).cmp(&(b.file, b.row)))
+}
+
+/// The best `n` candidates of a growing list, kept in amortised O(1) per row: the list is
+/// cut back to `n` (by a selection, not a sort) whenever it reaches `cap`, and after a cut
+/// a candidate worse than the `n`-th kept one is dropped at once.
+struct Best {
+    n: usize,
+    cap: usize,
+    descending: bool,
+    v: Vec<Cand>,
+    /// The worst kept candidate after the last cut: `n` kept ones are at least as good, so
+    /// nothing worse can make the top `n`.
+    worst: Option<Cand>,
+}
+
+impl Best {
+    fn new(n: usize, descending: bool) -> Best {
+        let cap = (2 * n).max(1024);
+        Best {
+            n,
+            cap,
+            descending,
+            v: Vec::with_capacity(cap.min(1 << 16)),
+            worst: None,
+        }
+    }
+    #[inline]
+    fn push(&mut self, c: Cand) {
+        if let Some(w) = &self.worst
+            && cmp_cand(&c, w, self.descending) != Ordering::Less
+        {
+            return;
+        }
+        self.v.push(c);
+        if self.v.len() >= self.cap {
+            self.cut();
+        }
+    }
+    fn cut(&mut self) {
+        let d = self.descending;
+        if self.v.len() > self.n {
+            if self.n == 0 {
+                self.v.clear();
+                return;
+            }
+            self.v
+                .select_nth_unstable_by(self.n - 1, |a, b| cmp_cand(a, b, d));
+            self.v.truncate(self.n);
+            self.worst = Some(self.v[self.n - 1]);
+        }
+    }
+    fn finish(mut self) -> Vec<Cand> {
+        self.cut();
+        let d = self.descending;
+        self.v.sort_by(|a, b| cmp_cand(a, b, d));
+        self.v
+    }
+}
+
+/// What the fast path found: the kept rows in display order and the table's row count.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Top {
+    /// `(index of its file in the list given, row in that file)`, best first.
+    pub rows: Vec<(usize, u64)>,
+    /// Rows of all files (every row matches: the fast path has no filter).
+    pub total: u64,
+}
+
+/// Why the fast path does not apply or failed.
+#[derive(Debug)]
+pub enum TopError {
+    /// The column is missing or not a scalar number in some file: use the general path.
+    Unsupported,
+    /// A file could not be read (the caller names unreadable files).
+    Read { path: PathBuf, msg: String },
+}
+
+fn read_err(path: &Path) -> impl Fn(&dyn std::fmt::Display) -> TopError + '_ {
+    move |e| TopError::Read {
+        path: path.to_path_buf(),
+        msg: e.to_string(),
+    }
+}
+
+/// The `n` best rows of the part files `files` (in scan order) by the scalar column `by`.
+pub fn top_n(files: &[PathBuf], by: &str, descending: bool, n: usize) -> Result<Top, TopError> {
+    let per_file: Vec<(Vec<Cand>, u64)> = files
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| file_top(i, p, by, descending, n))
+        .collect::<Result<_, _>>()?;
+    let mut best = Best::new(n, descending);
+    let mut total = 0;
+    for (cands, rows) in per_file {
+        total += rows;
+        for c in cands {
+            best.push(c);
+        }
+    }
+    Ok(Top {
+        rows: best.finish().into_iter().map(|c| (c.file, c.row)).collect(),
+        total,
+    })
+}
+
+/// The `n` best rows of one file and its row count.
+fn file_top(
+    file: usize,
+    path: &Path,
+    by: &str,
+    descending: bool,
+    n: usize,
+) -> Result<(Vec<Cand>, u64), TopError> {
+    let f = fs::File::open(path).map_err(|e| read_err(path)(&e))?;
+    // The Parquet types are enough here: the footer's Arrow schema is not decoded.
+    let opts = ArrowReaderOptions::new().with_skip_arrow_metadata(true);
+    let b = ParquetRecordBatchReaderBuilder::try_new_with_options(f, opts)
+        .map_err(|e| read_err(path)(&e))?;
+    let total = b.metadata().file_metadata().num_rows().max(0) as u64;
+    let schema = b.schema().clone();
+    let Ok(ki) = schema.index_of(by) else {
+        return Err(TopError::Unsupported);
+    };
+    let kt = schema.field(ki).data_type().clone();
+    if !matches!(
+        kt,
+        DataType::Float64
+            | DataType::Float32
+            | DataType::Int64
+            | DataType::Int32
+            | DataType::UInt64
+            | DataType::UInt32
+    ) {
+        return Err(TopError::Unsupported);
+    }
+    // Only the sort column: the kept rows' job ids and shown columns come later.
+    let mask = ProjectionMask::roots(b.parquet_schema(), [ki]);
+    let reader = b
+        .with_projection(mask)
+        .with_batch_size(1 << 16)
+        .build()
+        .map_err(|e| read_err(path)(&e))?;
+    let mut best = Best::new(n, descending);
+    let mut row0 = 0u64;
+    for batch in reader {
+        let batch = batch.map_err(|e| read_err(path)(&e))?;
+        let col = batch.column(0);
+        let mut push = |i: usize, key: Key| {
+            best.push(Cand {
+                key,
+                file,
+                row: row0 + i as u64,
+            })
+        };
+        macro_rules! each {
+            ($t:ty, $k:expr) => {{
+                let a = col.as_primitive::<$t>();
+                for (i, v) in a.iter().enumerate() {
+                    push(i, v.map_or(Key(None), $k));
+                }
+            }};
+        }
+        match kt {
+            DataType::Float64 => each!(Float64Type, Key::f64),
+            DataType::Float32 => each!(Float32Type, |v: f32| Key::f64(v as f64)),
+            DataType::Int64 => each!(Int64Type, Key::i64),
+            DataType::Int32 => each!(Int32Type, |v: i32| Key::i64(v as i64)),
+            DataType::UInt64 => each!(UInt64Type, Key::u64),
+            DataType::UInt32 => each!(UInt32Type, |v: u32| Key::u64(v as u64)),
+            _ => return Err(TopError::Unsupported),
+        }
+        row0 += batch.num_rows() as u64;
+    }
+    Ok((best.finish(), total))
+}
+
+/// The polars type arrow-rs type `t` reads as (the lake's column types), None for others.
+fn polars_type(t: &DataType) -> Option<PlType> {
+    Some(match t {
+        DataType::UInt64 => PlType::UInt64,
+        DataType::UInt32 => PlType::UInt32,
+        DataType::Int64 => PlType::Int64,
+        DataType::Int32 => PlType::Int32,
+        DataType::Float64 => PlType::Float64,
+        DataType::Float32 => PlType::Float32,
+        DataType::Boolean => PlType::Boolean,
+        DataType::Utf8 | DataType::LargeUtf8 | DataType::Utf8View => PlType::String,
+        DataType::List(f) | DataType::LargeList(f) => match f.data_type() {
+            DataType::List(_) | DataType::LargeList(_) => return None,
+            inner => PlType::List(Box::new(polars_type(inner)?)),
+        },
+        _ => return None,
+    })
+}
+
+/// The polars schema of a part file as polars reads it (None if a column's type is not one
+/// [`polars_type`] knows).
+pub fn file_schema(path: &Path) -> Result<Option<polars::prelude::Schema>, TopError> {
+    let f = fs::File::open(path).map_err(|e| read_err(path)(&e))?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| read_err(path)(&e))?;
+    let mut s = polars::prelude::Schema::default();
+    for field in b.schema().fields() {
+        let Some(t) = polars_type(field.data_type()) else {
+            return Ok(None);
+        };
+        s.insert(field.name().as_str().into(), t);
+    }
+    Ok(Some(s))
+}
+
+/// Rows `i` of an arrow-rs array as a polars Series of type `t` (see [`polars_type`]).
+fn to_series(
+    name: &str,
+    a: &dyn arrow::array::Array,
+    rows: &[usize],
+    t: &PlType,
+) -> Option<Series> {
+    use arrow::array::Array as _;
+    let _ = a.len();
+    macro_rules! prim {
+        ($at:ty) => {{
+            let p = a.as_primitive::<$at>();
+            let v: Vec<_> = rows
+                .iter()
+                .map(|&i| p.is_valid(i).then(|| p.value(i)))
+                .collect();
+            Series::new(name.into(), v)
+        }};
+    }
+    let s = match a.data_type() {
+        DataType::UInt64 => prim!(UInt64Type),
+        DataType::UInt32 => prim!(UInt32Type),
+        DataType::Int64 => prim!(Int64Type),
+        DataType::Int32 => prim!(Int32Type),
+        DataType::Float64 => prim!(Float64Type),
+        DataType::Float32 => prim!(Float32Type),
+        DataType::Boolean => {
+            let b = a.as_boolean();
+            let v: Vec<_> = rows
+                .iter()
+                .map(|&i| b.is_valid(i).then(|| b.value(i)))
+                .collect();
+            Series::new(name.into(), v)
+        }
+        DataType::Utf8 => {
+            let b = a.as_string::<i32>();
+            let v: Vec<_> = rows
+                .iter()
+                .map(|&i| b.is_valid(i).then(|| b.value(i)))
+                .collect();
+            Series::new(name.into(), v)
+        }
+        DataType::LargeUtf8 => {
+            let b = a.as_string::<i64>();
+            let v: Vec<_> = rows
+                .iter()
+                .map(|&i| b.is_valid(i).then(|| b.value(i)))
+                .collect();
+            Series::new(name.into(), v)
+        }
+        DataType::Utf8View => {
+            let b = a.as_string_view();
+            let v: Vec<_> = rows
+                .iter()
+                .map(|&i| b.is_valid(i).then(|| b.value(i)))
+                .collect();
+            Series::new(name.into(), v)
+        }
+        DataType::List(_) | DataType::LargeList(_) => {
+            let PlType::List(inner) = t else { return None };
+            let item = |i: usize| -> Option<Option<Series>> {
+                if !a.is_valid(i) {
+                    return Some(None);
+                }
+                let v = match a.data_type() {
+                    DataType::List(_) => a.as_list::<i32>().value(i),
+                    _ => a.as_list::<i64>().value(i),
+                };
+                let all: Vec<usize> = (0..v.len()).collect();
+                to_series("", v.as_ref(), &all, inner).map(Some)
+            };
+            let items: Vec<Option<Series>> =
+                rows.iter().map(|&i| item(i)).collect::<Option<_>>()?;
+            let mut l: ListChunked = items.into_iter().collect();
+            l.rename(name.into());
+            Series::from(l)
+        }
+        _ => return None,
+    };
+    s.cast(t).ok()
+}
+
+/// The root columns `columns` of the rows `rows` (`(file index, row in file)`), in the
+/// order given, read with arrow-rs (only those rows' pages are decoded). None when a
+/// column's type is not one [`polars_type`] knows.
+pub fn fetch_rows(
+    files: &[PathBuf],
+    rows: &[(usize, u64)],
+    columns: &[String],
+    schema: &polars::prelude::Schema,
+) -> Result<Option<DataFrame>, TopError> {
+    let mut by_file: Vec<usize> = rows.iter().map(|r| r.0).collect();
+    by_file.sort_unstable();
+    by_file.dedup();
+    // Per file: its wanted rows in file order, read as one selection.
+    let parts: Vec<Option<(usize, Vec<u64>, Vec<Series>)>> = by_file
+        .par_iter()
+        .map(|&fi| -> Result<_, TopError> {
+            let path = &files[fi];
+            let mut want: Vec<u64> = rows.iter().filter(|r| r.0 == fi).map(|r| r.1).collect();
+            want.sort_unstable();
+            want.dedup();
+            let f = fs::File::open(path).map_err(|e| read_err(path)(&e))?;
+            let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| read_err(path)(&e))?;
+            let fschema = b.schema().clone();
+            let mut idx = Vec::with_capacity(columns.len());
+            for c in columns {
+                match fschema.index_of(c) {
+                    Ok(i) => idx.push(i),
+                    Err(_) => return Ok(None),
+                }
+            }
+            let mut sorted = idx.clone();
+            sorted.sort_unstable();
+            sorted.dedup();
+            let mut sel = Vec::new();
+            let mut at = 0u64;
+            for &r in &want {
+                if r > at {
+                    sel.push(RowSelector::skip((r - at) as usize));
+                }
+                sel.push(RowSelector::select(1));
+                at = r + 1;
+            }
+            let mask = ProjectionMask::roots(b.parquet_schema(), sorted.iter().copied());
+            let reader = b
+                .with_projection(mask)
+                .with_row_selection(RowSelection::from(sel))
+                .build()
+                .map_err(|e| read_err(path)(&e))?;
+            let mut batches = Vec::new();
+            for batch in reader {
+                batches.push(batch.map_err(|e| read_err(path)(&e))?);
+            }
+            let batch = arrow::compute::concat_batches(
+                &batches
+                    .first()
+                    .map(|b| b.schema())
+                    .unwrap_or_else(|| std::sync::Arc::new(arrow::datatypes::Schema::empty())),
+                &batches,
+            )
+            .map_err(|e| read_err(path)(&e))?;
+            if batch.num_rows() != want.len() {
+                return Err(read_err(path)(
+                    &"row selection returned the wrong row count",
+                ));
+            }
+            let all: Vec<usize> = (0..want.len()).collect();
+            let mut cols = Vec::with_capacity(columns.len());
+            for (c, i) in columns.iter().zip(&idx) {
+                let k = sorted.iter().position(|s| s == i).expect("projected");
+                let Some(t) = schema.get(c.as_str()) else {
+                    return Ok(None);
+                };
+                match to_series(c, batch.column(k).as_ref(), &all, t) {
+                    Some(s) => cols.push(s),
+                    None => return Ok(None),
+                }
+            }
+            Ok(Some((fi, want, cols)))
+        })
+        .collect::<Result<_, _>>()?;
+    let Some(parts) = parts.into_iter().collect::<Option<Vec<_>>>() else {
+        return Ok(None);
+    };
+    // Display order: (file, row) of each wanted row -> (part, position in it).
+    let mut out: Vec<Series> = Vec::with_capacity(columns.len());
+    for (k, c) in columns.iter().enumerate() {
+        let t = schema.get(c.as_str()).expect("checked above");
+        let mut s = Series::new_empty(c.as_str().into(), t);
+        for &(fi, r) in rows {
+            let (_, want, cols) = parts.iter().find(|p| p.0 == fi).expect("read above");
+            let j = want.binary_search(&r).expect("selected above");
+            s.append(&cols[k].slice(j as i64, 1))
+                .map_err(|e| TopError::Read {
+                    path: files[fi].clone(),
+                    msg: e.to_string(),
+                })?;
+        }
+        out.push(s);
+    }
+    DataFrame::new(
+        rows.len(),
+        out.into_iter().map(|s| s.into_column()).collect(),
+    )
+    .map(Some)
+    .map_err(|e| TopError::Read {
+        path: files.first().cloned().unwrap_or_default(),
+        msg: e.to_string(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c(key: Key, file: usize, row: u64) -> Cand {
+        Cand { key, file, row }
+    }
+
+    /// The codes keep the numbers' order across signs, infinities and integer widths.
+    #[test]
+    fn codes_are_ordered() {
+        let f = [
+            f64::NEG_INFINITY,
+            -1e300,
+            -1.5,
+            -1e-300,
+            0.0,
+            1e-300,
+            2.0,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        for w in f.windows(2) {
+            assert!(Key::f64(w[0]).0 < Key::f64(w[1]).0, "{} < {}", w[0], w[1]);
+        }
+        assert_eq!(Key::f64(-0.0), Key::f64(0.0));
+        assert_eq!(Key::f64(-f64::NAN), Key::f64(f64::NAN));
+        let i = [i64::MIN, -3, -1, 0, 1, i64::MAX];
+        for w in i.windows(2) {
+            assert!(Key::i64(w[0]).0 < Key::i64(w[1]).0, "{} < {}", w[0], w[1]);
+        }
+        assert!(Key::u64(u64::MAX - 1).0 < Key::u64(u64::MAX).0);
+    }
+
+    #[test]
+    fn order_is_total_nan_largest_nulls_last_ties_in_scan_order() {
+        let v = vec![
+            c(Key::f64(1.0), 1, 0),
+            c(Key(None), 0, 0),
+            c(Key::f64(f64::NAN), 2, 0),
+            c(Key::f64(2.0), 1, 1),
+            c(Key::f64(1.0), 0, 5),
+            c(Key::f64(-0.0), 0, 6),
+            c(Key::f64(0.0), 0, 1),
+        ];
+        let run = |desc: bool, n: usize| -> Vec<u64> {
+            let mut b = Best::new(n, desc);
+            for x in &v {
+                b.push(*x);
+            }
+            b.finish()
+                .iter()
+                .map(|c| 100 * c.file as u64 + c.row)
+                .collect()
+        };
+        // Descending: NaN, 2, then the two 1.0 in scan order, then the zeros in scan order.
+        assert_eq!(run(true, 7), vec![200, 101, 5, 100, 1, 6, 0]);
+        // Ascending: zeros (equal, scan order), the 1.0s, 2, NaN, null last.
+        assert_eq!(run(false, 7), vec![1, 6, 5, 100, 101, 200, 0]);
+        // Cutting to n keeps the same prefix, whatever the cut points.
+        for n in 0..7 {
+            assert_eq!(run(true, n), run(true, 7)[..n].to_vec(), "n = {n}");
+            assert_eq!(run(false, n), run(false, 7)[..n].to_vec(), "n = {n}");
+        }
+    }
+}
