@@ -59,6 +59,50 @@ pub fn poses_properties(layout: PosesLayout) -> WriterPropertiesBuilder {
     b
 }
 
+/// Columns of the jobs table that repeat few values per file (the swept parameters, the
+/// layout, the counts and areas of small grids): dictionary-encoded. `job_id` is a run of
+/// consecutive ids (delta-encoded); the index statistics are nearly all distinct (plain:
+/// a dictionary would be built and then abandoned for every file).
+const JOBS_DICT_COLUMNS: [&str; 17] = [
+    "kind",
+    "n_cables",
+    "anchor_x",
+    "anchor_y",
+    "rail_at",
+    "phi_deg",
+    "fx",
+    "fy",
+    "mz",
+    "failure",
+    "grid_points",
+    "cell_area",
+    "feasible_count",
+    "map_count",
+    "req_count",
+    "area",
+    "area_req",
+];
+
+/// Writer properties of the jobs table (without key-value metadata): Snappy, see
+/// [`JOBS_DICT_COLUMNS`].
+pub fn jobs_properties() -> WriterPropertiesBuilder {
+    let mut b = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_dictionary_enabled(false)
+        .set_encoding(Encoding::PLAIN)
+        .set_column_encoding(ColumnPath::from("job_id"), Encoding::DELTA_BINARY_PACKED);
+    for c in JOBS_DICT_COLUMNS {
+        // A list column's leaf is `<name>.list.item`.
+        for path in [
+            ColumnPath::from(c),
+            ColumnPath::from(vec![c.into(), "list".into(), "item".into()]),
+        ] {
+            b = b.set_column_dictionary_enabled(path, true);
+        }
+    }
+    b
+}
+
 /// Encodes `batches` (all of `schema`) into the bytes of one Parquet file: row groups of
 /// up to `row_group_rows` rows (whole batches; a batch longer than that is a row group of
 /// its own), each row group's columns encoded in parallel on the current rayon pool.

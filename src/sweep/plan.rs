@@ -117,7 +117,14 @@ impl Plan {
     /// The concrete job `job_id` (< n_jobs), decoded in O(digits).
     pub fn params(&self, job_id: u64) -> JobParams {
         assert!(job_id < self.n_jobs, "job_id {job_id} >= {}", self.n_jobs);
-        let d = self.digits(job_id);
+        // The digits on the stack (one per rail cable plus five): no allocation per job.
+        let mut digits = [0u64; crate::model::MAX_CABLES + 5];
+        let d = &mut digits[..self.dims.len()];
+        let mut id = job_id;
+        for (k, dim) in self.dims.iter().enumerate().rev() {
+            d[k] = id % dim.len;
+            id /= dim.len;
+        }
         let s = &self.spec;
         let mut k = 0;
         let mut at = Vec::new();

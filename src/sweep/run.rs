@@ -12,7 +12,7 @@ use super::eval::{Acc, chunk_range, evaluate_rows, n_chunks};
 use super::plan::Plan;
 use super::spec::{JobParams, SpecError};
 use super::tables::{JobRow, jobs_batch, poses_batch};
-use crate::lake::encode::{PosesLayout, poses_properties};
+use crate::lake::encode::{PosesLayout, jobs_properties, poses_properties};
 use crate::lake::{self, JobSet, LakeDir, LakeError, TableSchema};
 use crate::model::Oriented;
 use arrow::array::RecordBatch;
@@ -327,15 +327,20 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
     // Arrow on the worker that computed them).
     let compute = |b: u64, ids: Vec<u64>| -> Result<Computed, SweepError> {
         let tb = Instant::now();
-        // Robots are built in parallel: with small grids this is a large part of a job.
+        let build = |params: &JobParams| {
+            spec.robot(params)
+                .ok()
+                .map(|r| r.at_phi(params.phi_deg.to_radians()))
+        };
+        // A job of one chunk builds its robot in its work item (one pass over the jobs,
+        // no robot stored); a job of several chunks once, shared by its chunks. Both in
+        // parallel: with small grids this is a large part of a job.
+        let one_chunk = n_ch == 1;
         let jobs: Vec<Prepared> = ids
             .par_iter()
             .map(|&id| {
                 let params = plan.params(id);
-                let oriented = spec
-                    .robot(&params)
-                    .ok()
-                    .map(|r| r.at_phi(params.phi_deg.to_radians()));
+                let oriented = if one_chunk { None } else { build(&params) };
                 Prepared {
                     id,
                     params,
@@ -343,12 +348,23 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                 }
             })
             .collect();
-        let degenerate = jobs.iter().filter(|j| j.oriented.is_none()).count() as u64;
-        type Part = (Acc, Option<Result<RecordBatch, arrow::error::ArrowError>>);
+        // (statistics, pose rows, whether the job's robot could not be built).
+        type Part = (
+            Acc,
+            Option<Result<RecordBatch, arrow::error::ArrowError>>,
+            bool,
+        );
         let parts: Vec<Part> = (0..jobs.len() * n_ch)
             .into_par_iter()
             .map_init(Scratch::default, |scratch, w| {
                 let job = &jobs[w / n_ch];
+                let built;
+                let oriented = if one_chunk {
+                    built = build(&job.params);
+                    &built
+                } else {
+                    &job.oriented
+                };
                 let rows = chunk_range(&grid, (w % n_ch) as u32);
                 let n_poses = (rows.end - rows.start) as u64 * grid.nx as u64;
                 let mut pr = want_poses.then(|| {
@@ -356,7 +372,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                     p.job = job.id;
                     p
                 });
-                let acc = match &job.oriented {
+                let acc = match oriented {
                     Some(or) => evaluate_rows(or, &grid, &analysis, rows, scratch, pr.as_mut()),
                     None => {
                         if let Some(p) = pr.as_mut() {
@@ -366,9 +382,10 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
                     }
                 };
                 progress.poses(n_poses);
-                (acc, pr.map(poses_batch))
+                (acc, pr.map(poses_batch), oriented.is_none())
             })
             .collect();
+        let degenerate = parts.iter().step_by(n_ch.max(1)).filter(|p| p.2).count() as u64;
         let mut stats = Vec::with_capacity(jobs.len());
         for j in 0..jobs.len() {
             let mut acc = Acc::default();
@@ -426,7 +443,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
             &lake.jobs_part(c.batch),
             TableSchema::jobs().arrow(),
             &c.jobs,
-            None,
+            Some(jobs_properties()),
             &c.meta,
         )?;
         Ok(Encoded {

@@ -4,8 +4,8 @@ use super::spec::JobParams;
 use crate::lake::TableSchema;
 use crate::model::Kind;
 use arrow::array::{
-    ArrayRef, Float64Array, Float64Builder, ListArray, ListBuilder, RecordBatch, StringArray,
-    UInt32Array, UInt64Array,
+    ArrayRef, Float64Array, ListArray, RecordBatch, StringArray, StringBuilder, UInt32Array,
+    UInt64Array,
 };
 use arrow::buffer::{BooleanBuffer, NullBuffer, OffsetBuffer, ScalarBuffer};
 use arrow::datatypes::{DataType, Field};
@@ -19,13 +19,21 @@ fn nullable(it: impl Iterator<Item = f64>) -> ArrayRef {
     Arc::new(it.map(opt).collect::<Float64Array>())
 }
 
-fn list(rows: impl Iterator<Item = Vec<Option<f64>>>) -> ArrayRef {
-    let mut b = ListBuilder::new(Float64Builder::new());
+/// A list column of `n` values per row, from the rows' values in order (no per-row lists).
+fn list(n: usize, rows: usize, values: impl Iterator<Item = Option<f64>>) -> ArrayRef {
+    let item = Arc::new(Field::new_list_field(DataType::Float64, true));
+    let values: Float64Array = values.collect();
+    let offsets = OffsetBuffer::from_lengths(std::iter::repeat_n(n, rows));
+    Arc::new(ListArray::new(item, offsets, Arc::new(values), None))
+}
+
+/// The `failure` column: each row's mode as text, formatted into one buffer.
+fn failures(rows: &[JobRow]) -> ArrayRef {
+    use std::fmt::Write;
+    let mut b = StringBuilder::with_capacity(rows.len(), rows.len() * 8);
     for r in rows {
-        for v in r {
-            b.values().append_option(v);
-        }
-        b.append(true);
+        let _ = write!(b, "{}", r.params.failure);
+        b.append_value("");
     }
     Arc::new(b.finish())
 }
@@ -39,7 +47,19 @@ pub struct JobRow<'a> {
 
 /// The jobs table for `rows` (in the given order).
 pub fn jobs_batch(kind: Kind, rows: &[JobRow]) -> Result<RecordBatch, arrow::error::ArrowError> {
-    let n_cables = rows.first().map(|r| r.params.anchors.len()).unwrap_or(0) as u32;
+    let nc = rows.first().map(|r| r.params.anchors.len()).unwrap_or(0);
+    let n_cables = nc as u32;
+    if let Some(r) = rows
+        .iter()
+        .find(|r| r.params.anchors.len() != nc || r.params.rail_at.len() != nc)
+    {
+        return Err(arrow::error::ArrowError::InvalidArgumentError(format!(
+            "job {}: {} anchors and {} rail positions in a batch of {nc}-cable jobs",
+            r.job_id,
+            r.params.anchors.len(),
+            r.params.rail_at.len()
+        )));
+    }
     let f = |g: fn(&JobRow) -> f64| -> ArrayRef {
         Arc::new(rows.iter().map(g).collect::<Float64Array>())
     };
@@ -54,21 +74,27 @@ pub fn jobs_batch(kind: Kind, rows: &[JobRow]) -> Result<RecordBatch, arrow::err
         )),
         Arc::new(UInt32Array::from_iter_values(rows.iter().map(|_| n_cables))),
         list(
+            nc,
+            rows.len(),
             rows.iter()
-                .map(|r| r.params.anchors.iter().map(|a| Some(a[0])).collect()),
+                .flat_map(|r| r.params.anchors.iter().map(|a| Some(a[0]))),
         ),
         list(
+            nc,
+            rows.len(),
             rows.iter()
-                .map(|r| r.params.anchors.iter().map(|a| Some(a[1])).collect()),
+                .flat_map(|r| r.params.anchors.iter().map(|a| Some(a[1]))),
         ),
-        list(rows.iter().map(|r| r.params.rail_at.clone())),
+        list(
+            nc,
+            rows.len(),
+            rows.iter().flat_map(|r| r.params.rail_at.iter().copied()),
+        ),
         f(|r| r.params.phi_deg),
         f(|r| r.params.fx),
         f(|r| r.params.fy),
         f(|r| r.params.mz),
-        Arc::new(StringArray::from_iter_values(
-            rows.iter().map(|r| r.params.failure.to_string()),
-        )),
+        failures(rows),
         u(|s| s.grid_points),
         f(|r| r.stats.cell_area),
         u(|s| s.feasible_count),
