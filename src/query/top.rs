@@ -359,6 +359,9 @@ fn to_series(
     s.cast(t).ok()
 }
 
+/// One file's fetched rows: its index, the rows (in file order), one Series per column.
+type FileRows = (usize, Vec<u64>, Vec<Series>);
+
 /// The root columns `columns` of the rows `rows` (`(file index, row in file)`), in the
 /// order given, read with arrow-rs (only those rows' pages are decoded). None when a
 /// column's type is not one [`polars_type`] knows.
@@ -372,7 +375,7 @@ pub fn fetch_rows(
     by_file.sort_unstable();
     by_file.dedup();
     // Per file: its wanted rows in file order, read as one selection.
-    let parts: Vec<Option<(usize, Vec<u64>, Vec<Series>)>> = by_file
+    let parts: Vec<Option<FileRows>> = by_file
         .par_iter()
         .map(|&fi| -> Result<_, TopError> {
             let path = &files[fi];

@@ -107,12 +107,16 @@ impl Plan {
     /// The digits of `job_id`, most significant first.
     pub fn digits(&self, job_id: u64) -> Vec<u64> {
         let mut d = vec![0; self.dims.len()];
+        self.digits_into(job_id, &mut d);
+        d
+    }
+    /// [`Plan::digits`] into `d` (one entry per digit).
+    fn digits_into(&self, job_id: u64, d: &mut [u64]) {
         let mut id = job_id;
         for (k, dim) in self.dims.iter().enumerate().rev() {
             d[k] = id % dim.len;
             id /= dim.len;
         }
-        d
     }
     /// The concrete job `job_id` (< n_jobs), decoded in O(digits).
     pub fn params(&self, job_id: u64) -> JobParams {
@@ -120,11 +124,7 @@ impl Plan {
         // The digits on the stack (one per rail cable plus five): no allocation per job.
         let mut digits = [0u64; crate::model::MAX_CABLES + 5];
         let d = &mut digits[..self.dims.len()];
-        let mut id = job_id;
-        for (k, dim) in self.dims.iter().enumerate().rev() {
-            d[k] = id % dim.len;
-            id /= dim.len;
-        }
+        self.digits_into(job_id, d);
         let s = &self.spec;
         let mut k = 0;
         let mut at = Vec::new();
