@@ -2,7 +2,7 @@
 //! v1 columns in v1 order (planar-only ones null), then the spatial columns.
 use super::eval_spatial::{SpatialJobStats, SpatialPoseRows};
 use super::spec::JobParams;
-use super::tables::{list, nullable, nullable_vec};
+use super::tables::{failures, list, nullable, nullable_vec};
 use crate::lake::TableSchema;
 use arrow::array::{
     ArrayRef, Float64Array, ListArray, RecordBatch, StringArray, UInt32Array, UInt64Array,
@@ -31,10 +31,13 @@ pub fn jobs_batch_v2(
     let u = |g: fn(&SpatialJobStats) -> u64| -> ArrayRef {
         Arc::new(rows.iter().map(|r| g(r.stats)).collect::<UInt64Array>())
     };
+    let nc = n_cables as usize;
     let anchor = |k: usize| {
         list(
+            nc,
+            rows.len(),
             rows.iter()
-                .map(|r| r.params.anchors.iter().map(|a| Some(a[k])).collect()),
+                .flat_map(|r| r.params.anchors.iter().map(move |a| Some(a[k]))),
         )
     };
     let cols: Vec<ArrayRef> = vec![
@@ -43,14 +46,16 @@ pub fn jobs_batch_v2(
         Arc::new(UInt32Array::from_iter_values(rows.iter().map(|_| n_cables))),
         anchor(0),
         anchor(1),
-        list(rows.iter().map(|r| r.params.rail_at.clone())),
+        list(
+            nc,
+            rows.len(),
+            rows.iter().flat_map(|r| r.params.rail_at.iter().copied()),
+        ),
         nullable(rows.iter().map(|_| f64::NAN)),
         p(|j| j.fx),
         p(|j| j.fy),
         p(|j| j.mz),
-        Arc::new(StringArray::from_iter_values(
-            rows.iter().map(|r| r.params.failure.to_string()),
-        )),
+        failures(rows.iter().map(|r| r.params)),
         u(|s| s.base.grid_points),
         s(|s| s.base.cell_area),
         u(|s| s.base.feasible_count),
