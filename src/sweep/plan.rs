@@ -121,8 +121,9 @@ impl Plan {
     /// The concrete job `job_id` (< n_jobs), decoded in O(digits).
     pub fn params(&self, job_id: u64) -> JobParams {
         assert!(job_id < self.n_jobs, "job_id {job_id} >= {}", self.n_jobs);
-        // The digits on the stack (one per rail cable plus five): no allocation per job.
-        let mut digits = [0u64; crate::model::MAX_CABLES + 5];
+        // The digits on the stack (one per rail cable, then up to nine swept values of a
+        // spatial spec and the failure mode): no allocation per job.
+        let mut digits = [0u64; crate::model::MAX_CABLES + 10];
         let d = &mut digits[..self.dims.len()];
         self.digits_into(job_id, d);
         let s = &self.spec;
