@@ -4,7 +4,7 @@
 //! coarsened through sweeps/spatial/run_all.sh, the reconfiguration also optimised).
 mod common;
 
-use common::{f64s, ok, read_parquet, run, write_spec};
+use common::{f64s, ipanema_toml, ok, read_parquet, run, write_spec};
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -144,39 +144,12 @@ fn spatial_same_seed_same_result_on_one_and_two_threads() {
 /// IPAnema 1 (WireX geometry and rope) with cable 1's anchor on its vertical post and the
 /// platform's yaw free in [0, 5]°; objective the map volume (a coarse 0.4 m grid).
 fn ipanema_post() -> String {
-    let anchors = [
-        [-2.0, 1.5, 2.0],
-        [2.0, 1.5, 2.0],
-        [2.0, -1.5, 2.0],
-        [-2.0, -1.5, 2.0],
-        [-2.0, 1.5, 0.0],
-        [2.0, 1.5, 0.0],
-        [2.0, -1.5, 0.0],
-        [-2.0, -1.5, 0.0],
-    ];
-    let attach = [[-0.06, 0.06], [0.06, 0.06], [0.06, -0.06], [-0.06, -0.06]];
-    let mut s = String::from(
-        r#"name = "ipanema-post"
-[robot]
-kind = "3r3t"
-mass = 25.0
-[cable]
-area = 3.14e-4
-E = 1.1e11
-lc = 0.0
-tau_min = 0.0
-tau_max = 720.0
-"#,
+    let mut s = ipanema_toml(
+        "ipanema-post",
+        Some(
+            "rail = { segment = { from = [-2.0, 1.5, 0.5], to = [-2.0, 1.5, 2.0] } }\nat = [0.5, 1.0]",
+        ),
     );
-    for (i, a) in anchors.iter().enumerate() {
-        let b = attach[i % 4];
-        if i == 0 {
-            s += "[[cables]]\nrail = { segment = { from = [-2.0, 1.5, 0.5], to = [-2.0, 1.5, 2.0] } }\nat = [0.5, 1.0]\n";
-        } else {
-            s += &format!("[[cables]]\nanchor = [{}, {}, {}]\n", a[0], a[1], a[2]);
-        }
-        s += &format!("attach = [{}, {}, 0.0]\n", b[0], b[1]);
-    }
     s += r#"[platform]
 yaw_deg = [0, 5]
 [grid]

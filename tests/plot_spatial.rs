@@ -5,7 +5,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{circle_spec, fails, ok, png_size, read_table, run, sweep, write_spec};
+use common::{circle_spec, fails, ipanema_toml, ok, png_size, read_table, run, sweep, write_spec};
 use polars::prelude::*;
 
 /// A suspended 3T crane: 4 top anchors of a 4 m × 3 m × 3 m frame, cable 2's anchor on a
@@ -47,31 +47,7 @@ poses = true
 /// IPAnema 1 (8 cables, 3R3T) on a coarse grid, roll and pitch 0 and 5°, with and
 /// without a moment mx (which makes K, hence C, unsymmetric): 8 jobs of 9 × 7 × 5 poses.
 fn ipanema_spec() -> String {
-    let mut s = String::from(
-        r#"name = "ipa"
-[robot]
-kind = "3r3t"
-mass = 25.0
-[cable]
-area = 3.14e-4
-E = 1.1e11
-lc = 0.0
-tau_min = 0.0
-tau_max = 720.0
-"#,
-    );
-    for (a, b) in [
-        ("[-2.0, 1.5, 2.0]", "[-0.06, 0.06, 0.0]"),
-        ("[2.0, 1.5, 2.0]", "[0.06, 0.06, 0.0]"),
-        ("[2.0, -1.5, 2.0]", "[0.06, -0.06, 0.0]"),
-        ("[-2.0, -1.5, 2.0]", "[-0.06, -0.06, 0.0]"),
-        ("[-2.0, 1.5, 0.0]", "[-0.06, 0.06, 0.0]"),
-        ("[2.0, 1.5, 0.0]", "[0.06, 0.06, 0.0]"),
-        ("[2.0, -1.5, 0.0]", "[0.06, -0.06, 0.0]"),
-        ("[-2.0, -1.5, 0.0]", "[-0.06, -0.06, 0.0]"),
-    ] {
-        s.push_str(&format!("[[cables]]\nanchor = {a}\nattach = {b}\n"));
-    }
+    let mut s = ipanema_toml("ipa", None);
     s.push_str(
         r#"[platform]
 roll_deg = [0.0, 5.0]

@@ -63,30 +63,12 @@ poses = true
 /// IPAnema 1 (golden geometry, WireX rope) with cable 1's anchor on a vertical post
 /// (z 1.5 → 2.5), roll, pitch and mx swept: 2·2·2·2 = 16 jobs of 7·5·4 poses.
 fn ipanema() -> String {
-    let mut s = String::from(
-        r#"name = "ipanema"
-[robot]
-kind = "3r3t"
-mass = 25.0
-[cable]
-area = 3.14e-4
-E = 1.1e11
-lc = 0.0
-tau_min = 0.0
-tau_max = 720.0
-"#,
+    let s = ipanema_toml(
+        "ipanema",
+        Some(
+            "rail = { segment = { from = [-2.0, 1.5, 1.5], to = [-2.0, 1.5, 2.5] } }\nat = [0.5, 1.0]",
+        ),
     );
-    for (i, (a, b)) in IPANEMA_A.iter().zip(IPANEMA_B).enumerate() {
-        if i == 0 {
-            s += "[[cables]]\nrail = { segment = { from = [-2.0, 1.5, 1.5], to = [-2.0, 1.5, 2.5] } }\nat = [0.5, 1.0]\n";
-        } else {
-            s += &format!(
-                "[[cables]]\nanchor = [{:?}, {:?}, {:?}]\n",
-                a[0], a[1], a[2]
-            );
-        }
-        s += &format!("attach = [{:?}, {:?}, {:?}]\n", b[0], b[1], b[2]);
-    }
     s + r#"[platform]
 roll_deg = [0.0, 2.0]
 pitch_deg = [0.0, -1.5]
@@ -102,27 +84,6 @@ min_stiffness = { krx = 5.0e4 }
 poses = true
 "#
 }
-
-const IPANEMA_A: [[f64; 3]; 8] = [
-    [-2.0, 1.5, 2.0],
-    [2.0, 1.5, 2.0],
-    [2.0, -1.5, 2.0],
-    [-2.0, -1.5, 2.0],
-    [-2.0, 1.5, 0.0],
-    [2.0, 1.5, 0.0],
-    [2.0, -1.5, 0.0],
-    [-2.0, -1.5, 0.0],
-];
-const IPANEMA_B: [[f64; 3]; 8] = [
-    [-0.06, 0.06, 0.0],
-    [0.06, 0.06, 0.0],
-    [0.06, -0.06, 0.0],
-    [-0.06, -0.06, 0.0],
-    [-0.06, 0.06, 0.0],
-    [0.06, 0.06, 0.0],
-    [0.06, -0.06, 0.0],
-    [-0.06, -0.06, 0.0],
-];
 
 /// One job as this test derives it from the spec text by hand: the robot and its
 /// orientation (degrees), plus the values the jobs table must hold.
@@ -178,13 +139,13 @@ fn ipanema_jobs() -> Vec<Job> {
         for roll in [0.0, 2.0] {
             for pitch in [0.0, -1.5] {
                 for mx in [0.0, 3.0] {
-                    let mut anchors = IPANEMA_A.to_vec();
+                    let mut anchors = robots::IPANEMA_ANCHORS.to_vec();
                     anchors[0] = [-2.0, 1.5, 1.5 + at];
                     let wrench = [0.0, 0.0, 0.0, mx, 0.0, 0.0];
                     v.push(job(
                         SpatialKind::R3T3,
                         &anchors,
-                        &IPANEMA_B,
+                        &robots::IPANEMA_ATTACH,
                         cable,
                         25.0,
                         wrench,

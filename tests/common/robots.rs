@@ -64,3 +64,50 @@ pub fn rect_cables_toml(which: &[usize], attach_deg: Option<&[f64; 4]>) -> Strin
     }
     s
 }
+
+/// IPAnema 1 (MODEL-SPATIAL §7; `golden/spatial_poses.json` `robots`): frame anchors,
+/// upper four then lower four; cables i and i + 4 share an attachment point.
+pub const IPANEMA_ANCHORS: [[f64; 3]; 8] = [
+    [-2.0, 1.5, 2.0],
+    [2.0, 1.5, 2.0],
+    [2.0, -1.5, 2.0],
+    [-2.0, -1.5, 2.0],
+    [-2.0, 1.5, 0.0],
+    [2.0, 1.5, 0.0],
+    [2.0, -1.5, 0.0],
+    [-2.0, -1.5, 0.0],
+];
+/// IPAnema 1 platform attachments (m, platform frame).
+pub const IPANEMA_ATTACH: [[f64; 3]; 8] = [
+    [-0.06, 0.06, 0.0],
+    [0.06, 0.06, 0.0],
+    [0.06, -0.06, 0.0],
+    [-0.06, -0.06, 0.0],
+    [-0.06, 0.06, 0.0],
+    [0.06, 0.06, 0.0],
+    [0.06, -0.06, 0.0],
+    [-0.06, -0.06, 0.0],
+];
+
+/// The spec head of IPAnema 1 named `name`: `[robot]` (3r3t, 25 kg), `[cable]` (the
+/// WireX rope, 720 N winches) and its eight `[[cables]]`. `rail1`, if given, replaces
+/// cable 1's fixed anchor (e.g. `rail = { segment = … }\nat = [0.5, 1.0]`).
+pub fn ipanema_toml(name: &str, rail1: Option<&str>) -> String {
+    let mut s = format!(
+        "name = \"{name}\"\n[robot]\nkind = \"3r3t\"\nmass = 25.0\n[cable]\narea = 3.14e-4\n\
+         E = 1.1e11\nlc = 0.0\ntau_min = 0.0\ntau_max = 720.0\n"
+    );
+    for (i, (a, b)) in IPANEMA_ANCHORS.iter().zip(IPANEMA_ATTACH).enumerate() {
+        match (i, rail1) {
+            (0, Some(r)) => s += &format!("[[cables]]\n{r}\n"),
+            _ => {
+                s += &format!(
+                    "[[cables]]\nanchor = [{:?}, {:?}, {:?}]\n",
+                    a[0], a[1], a[2]
+                )
+            }
+        }
+        s += &format!("attach = [{:?}, {:?}, {:?}]\n", b[0], b[1], b[2]);
+    }
+    s
+}
