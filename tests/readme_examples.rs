@@ -50,4 +50,5 @@ fn spatial_spec_reference_plans() {
         out.contains("x 21 z values from 0.5 step 0.1 = 9,261 poses per job"),
         "{out}"
     );
+    assert!(out.contains("21 x 21 = 441 poses per z slice"), "{out}");
 }

@@ -106,10 +106,11 @@ pub fn plan(args: PlanArgs) -> Result<()> {
     )?;
     writeln!(
         o,
-        "grid     {} x {} = {} poses per job; x from {} step {}, y from {} step {} (cell {:.4e} m^2)",
+        "grid     {} x {} = {} poses per {}; x from {} step {}, y from {} step {} (cell {:.4e} m^2)",
         g.nx,
         g.ny,
         thousands(g.points()),
+        if s.grid_z.is_some() { "z slice" } else { "job" },
         g.x0,
         g.dx,
         g.y0,
