@@ -190,7 +190,22 @@ fn householder<const M: usize, G: CableGeometry<M>>(
     load: &[f64],
     aff: &mut Affine,
 ) -> bool {
-    let n = geo.n().min(MAX_CABLES);
+    // Fixed loop bounds for the common widths let the compiler unroll (same arithmetic).
+    match geo.n() {
+        7 => householder_n::<M, 7, G>(geo, load, aff),
+        8 => householder_n::<M, 8, G>(geo, load, aff),
+        _ => householder_n::<M, 0, G>(geo, load, aff),
+    }
+}
+
+/// [`householder`] for `N` cables (`N = 0`: `geo.n()`).
+#[inline(always)]
+fn householder_n<const M: usize, const N: usize, G: CableGeometry<M>>(
+    geo: &G,
+    load: &[f64],
+    aff: &mut Affine,
+) -> bool {
+    let n = if N > 0 { N } else { geo.n().min(MAX_CABLES) };
     if n < M {
         return false;
     }
