@@ -1035,15 +1035,19 @@ fn parallelogram(aff: &Affine, poly: &mut Polygon) -> Option<(usize, usize)> {
         }
     }
     let va = row(a);
-    let (mut b, mut best) = (0, 0.0f64);
+    // The largest |va × v| / |v| (the sine times |va|), compared as the fraction
+    // (va × v)² / |v|² without a square root or division.
+    let (mut b, mut best_c, mut best_v) = (0, 0.0f64, 1.0f64);
     for s in 0..n {
         let v = row(s);
-        let cr = (va[0] * v[1] - va[1] * v[0]).abs() / (v[0] * v[0] + v[1] * v[1]).sqrt();
-        if s != a && cr > best {
-            (b, best) = (s, cr);
+        let cr = va[0] * v[1] - va[1] * v[0];
+        let (c2, v2) = (cr * cr, v[0] * v[0] + v[1] * v[1]);
+        if s != a && c2 * best_v > best_c * v2 {
+            (b, best_c, best_v) = (s, c2, v2);
         }
     }
-    if best.is_nan() || best <= 1e-6 * na.sqrt() {
+    // (best ≤ 1e-6 |va|, with best² = best_c / best_v; NaN fails the test.)
+    if !(best_c > 1e-12 * na * best_v) {
         return None;
     }
     let vb = row(b);

@@ -571,6 +571,8 @@ impl<const M: usize> CableGeometry<M> for SpatialGeometry<M> {
 pub(crate) struct SpatialObjective<const M: usize> {
     k: [[[f64; M]; 3]; MAX_CABLES + 1],
     r: usize,
+    /// 3R3T, r = 2: `G Gᵀ(h)` as a quadratic in h (see [`gram_quadratic`]).
+    gq: [[f64; 6]; 6],
 }
 
 impl<const M: usize> SpatialObjective<M> {
@@ -595,13 +597,22 @@ impl<const M: usize> SpatialObjective<M> {
                 }
             }
         }
-        SpatialObjective { k, r: aff.r }
+        SpatialObjective::with_gram(k, aff.r)
+    }
+
+    fn with_gram(k: [[[f64; M]; 3]; MAX_CABLES + 1], r: usize) -> Self {
+        let gq = if M == 6 && r == 2 {
+            gram_quadratic(&k)
+        } else {
+            [[0.0; 6]; 6]
+        };
+        SpatialObjective { k, r, gq }
     }
 
     /// An objective from its coefficients (tests of the polygon maximiser).
     #[cfg(test)]
     pub(crate) fn for_tests(k: [[[f64; M]; 3]; MAX_CABLES + 1], r: usize) -> Self {
-        SpatialObjective { k, r }
+        SpatialObjective::with_gram(k, r)
     }
 
     #[inline]
@@ -671,6 +682,32 @@ impl<const M: usize> SpatialObjective<M> {
     }
 }
 
+/// `G Gᵀ` for `G = A₀ + h₁A₁ + h₂A₂` (`A_c = k[c]`) as
+/// `Σ_t coef_t(h) S_t`, coefficients `1, h₁, h₂, h₁², h₁h₂, h₂²`; each `S_t` is stored as
+/// its upper triangle `[00, 01, 02, 11, 12, 22]`.
+fn gram_quadratic<const M: usize>(k: &[[[f64; M]; 3]; MAX_CABLES + 1]) -> [[f64; 6]; 6] {
+    const UPPER: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+    // (A_a A_bᵀ)[p][q], symmetrised for a ≠ b.
+    let cross = |a: usize, b: usize, p: usize, q: usize| {
+        let (mut x, mut y) = (0.0, 0.0);
+        for c in 0..M {
+            x += k[a][p][c] * k[b][q][c];
+            y += k[b][p][c] * k[a][q][c];
+        }
+        if a == b { x } else { x + y }
+    };
+    let mut s = [[0.0; 6]; 6];
+    for (t, (a, b)) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
+        .into_iter()
+        .enumerate()
+    {
+        for (e, &(p, q)) in UPPER.iter().enumerate() {
+            s[t][e] = cross(a, b, p, q);
+        }
+    }
+    s
+}
+
 /// `A Aᵀ` of a 3 × M matrix.
 #[inline]
 fn gram<const M: usize>(a: &[[f64; M]; 3]) -> [[f64; 3]; 3] {
@@ -692,6 +729,18 @@ impl<const M: usize> Objective for SpatialObjective<M> {
     #[inline]
     fn value(&self, h: &[f64]) -> f64 {
         debug_assert_eq!(h.len(), self.r);
+        if M == 6 && h.len() == 2 {
+            let (x, y) = (h[0], h[1]);
+            let w = [1.0, x, y, x * x, x * y, y * y];
+            let mut e = [0.0; 6];
+            for (t, wt) in w.iter().enumerate() {
+                for (ee, st) in e.iter_mut().zip(&self.gq[t]) {
+                    *ee += wt * st;
+                }
+            }
+            let [s00, s01, s02, s11, s12, s22] = e;
+            return indices::det3(&[[s00, s01, s02], [s01, s11, s12], [s02, s12, s22]]);
+        }
         let a = self.rows(h);
         if M == 3 {
             let mut x = [[0.0; 3]; 3];
