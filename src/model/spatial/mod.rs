@@ -577,7 +577,13 @@ pub(crate) struct SpatialObjective<const M: usize> {
 
 impl<const M: usize> SpatialObjective<M> {
     fn new(geo: &SpatialGeometry<M>, aff: &Affine) -> Self {
-        let mut k = [[[0.0f64; M]; 3]; MAX_CABLES + 1];
+        // Built in place (the struct is large: no moves of the coefficients).
+        let mut obj = SpatialObjective {
+            k: [[[0.0f64; M]; 3]; MAX_CABLES + 1],
+            r: aff.r,
+            gq: [[0.0; 6]; 6],
+        };
+        let k = &mut obj.k;
         for s in 0..geo.n.min(MAX_CABLES) {
             let (kq, row) = (geo.k[s], &geo.j[s]);
             let t = stiffness::unit_tension_rows::<M>(&geo.u[s], &geo.b[s], geo.il[s]);
@@ -597,22 +603,28 @@ impl<const M: usize> SpatialObjective<M> {
                 }
             }
         }
-        SpatialObjective::with_gram(k, aff.r)
+        obj.set_gram();
+        obj
     }
 
-    fn with_gram(k: [[[f64; M]; 3]; MAX_CABLES + 1], r: usize) -> Self {
-        let gq = if M == 6 && r == 2 {
-            gram_quadratic(&k)
-        } else {
-            [[0.0; 6]; 6]
-        };
-        SpatialObjective { k, r, gq }
+    /// Fills `gq` (3R3T, r = 2).
+    #[inline]
+    fn set_gram(&mut self) {
+        if M == 6 && self.r == 2 {
+            self.gq = gram_quadratic(&self.k);
+        }
     }
 
     /// An objective from its coefficients (tests of the polygon maximiser).
     #[cfg(test)]
     pub(crate) fn for_tests(k: [[[f64; M]; 3]; MAX_CABLES + 1], r: usize) -> Self {
-        SpatialObjective::with_gram(k, r)
+        let mut obj = SpatialObjective {
+            k,
+            r,
+            gq: [[0.0; 6]; 6],
+        };
+        obj.set_gram();
+        obj
     }
 
     #[inline]
