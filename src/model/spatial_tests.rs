@@ -1492,3 +1492,32 @@ fn polytope_vertices_by_bases_match_active_set_enumeration() {
     }
     assert!(compared > 100, "{compared} feasible poses compared");
 }
+
+/// The 3R3T r = 2 objective (`G Gᵀ(h)` precomputed as a quadratic in h) equals
+/// `det(G Gᵀ)` of `G = A₀ + h₁A₁ + h₂A₂` formed directly, for full 3 × 6 coefficients
+/// (rel 1e-12).
+#[test]
+fn r2_gram_quadratic_matches_direct_det() {
+    let mut rng = StdRng::seed_from_u64(41);
+    for _ in 0..50 {
+        let mut k = [[[0.0; 6]; 3]; MAX_CABLES + 1];
+        for kc in k.iter_mut().take(3) {
+            for row in kc.iter_mut() {
+                for v in row.iter_mut() {
+                    *v = rng.random_range(-1.0..1.0);
+                }
+            }
+        }
+        let obj = spatial::SpatialObjective::<6>::for_tests(k, 2);
+        let h = [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)];
+        let g = DMatrix::from_fn(3, 6, |p, q| {
+            k[0][p][q] + h[0] * k[1][p][q] + h[1] * k[2][p][q]
+        });
+        let want = (&g * g.transpose()).determinant();
+        let got = obj.value(&h);
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+            "det(G Gᵀ) at {h:?}: {got} vs {want} (rel 1e-12)"
+        );
+    }
+}
