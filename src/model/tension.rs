@@ -1046,8 +1046,8 @@ fn parallelogram(aff: &Affine, poly: &mut Polygon) -> Option<(usize, usize)> {
             (b, best_c, best_v) = (s, c2, v2);
         }
     }
-    // (best ≤ 1e-6 |va|, with best² = best_c / best_v; NaN fails the test.)
-    if !(best_c > 1e-12 * na * best_v) {
+    // best ≤ 1e-6 |va|, with best² = best_c / best_v (a NaN row is never picked).
+    if best_c <= 1e-12 * na * best_v {
         return None;
     }
     let vb = row(b);
