@@ -780,13 +780,31 @@ impl<const P: usize> Polygon<P> {
 
     /// Keeps the part with `a·h ≤ c` (Sutherland–Hodgman, one edge).
     fn clip(&mut self, a: [f64; 2], c: f64, eps: f64) {
-        let mut out = Polygon::<P> {
-            v: [[0.0; 2]; P],
-            len: 0,
-        };
-        if self.clip_into(a, c, eps, &mut out) {
-            *self = out;
+        let n = self.len.min(P);
+        let mut f = [0.0f64; P];
+        for i in 0..n {
+            f[i] = a[0] * self.v[i][0] + a[1] * self.v[i][1] - c;
         }
+        let mut out = [[0.0f64; 2]; P];
+        let mut k = 0;
+        for i in 0..n {
+            let j = self.next(i);
+            let (p, qv) = (self.v[i], self.v[j]);
+            let (fp, fq) = (f[i], f[j]);
+            let pin = fp <= eps;
+            let qin = fq <= eps;
+            if pin && k < P {
+                out[k] = p;
+                k += 1;
+            }
+            if pin != qin && k < P {
+                let t = fp / (fp - fq);
+                out[k] = [p[0] + t * (qv[0] - p[0]), p[1] + t * (qv[1] - p[1])];
+                k += 1;
+            }
+        }
+        self.v = out;
+        self.len = k;
     }
 
     /// [`Polygon::clip`] writing the clipped polygon into `out`; false (and `out`
