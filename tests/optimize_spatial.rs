@@ -4,7 +4,8 @@
 //! coarsened through sweeps/spatial/run_all.sh, the reconfiguration also optimised).
 mod common;
 
-use common::{f64s, ipanema_toml, ok, read_parquet, run, write_spec};
+use common::robots::ipanema_toml;
+use common::{f64s, ok, read_parquet, run, write_spec};
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 

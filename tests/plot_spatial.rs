@@ -5,7 +5,8 @@ mod common;
 
 use std::path::Path;
 
-use common::{circle_spec, fails, ipanema_toml, ok, png_size, read_table, run, sweep, write_spec};
+use common::robots::ipanema_toml;
+use common::{circle_spec, fails, ok, png_size, read_table, run, sweep, write_spec};
 use polars::prelude::*;
 
 /// A suspended 3T crane: 4 top anchors of a 4 m × 3 m × 3 m frame, cable 2's anchor on a

@@ -63,7 +63,7 @@ poses = true
 /// IPAnema 1 (golden geometry, WireX rope) with cable 1's anchor on a vertical post
 /// (z 1.5 → 2.5), roll, pitch and mx swept: 2·2·2·2 = 16 jobs of 7·5·4 poses.
 fn ipanema() -> String {
-    let s = ipanema_toml(
+    let s = robots::ipanema_toml(
         "ipanema",
         Some(
             "rail = { segment = { from = [-2.0, 1.5, 1.5], to = [-2.0, 1.5, 2.5] } }\nat = [0.5, 1.0]",

@@ -6,7 +6,6 @@
 pub mod cluster;
 pub mod python;
 pub mod robots;
-pub use robots::ipanema_toml;
 
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
