@@ -154,14 +154,21 @@ fn bracket_unit(base: &str, unit: &str) -> String {
     }
 }
 
-/// A unit written for display: `m^2` → `m²`, `N*m` → `N·m`, `N^2/m^2` → `N²/m²`.
+/// A unit written for display: `m^2` → `m²`, `m^3` → `m³`, `N*m` → `N·m`, `N^2/m^2` → `N²/m²`.
 pub fn pretty_unit(unit: &str) -> String {
-    unit.replace("^2", "²").replace('*', "·")
+    unit.replace("^2", "²").replace("^3", "³").replace('*', "·")
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn units_display_with_superscripts() {
+        assert_eq!(pretty_unit("m^3"), "m³");
+        assert_eq!(pretty_unit("N^2/m^2"), "N²/m²");
+        assert_eq!(pretty_unit("N*m/rad"), "N·m/rad");
+    }
 
     #[test]
     fn flat_names_carry_units() {
