@@ -144,17 +144,27 @@ pub fn poses_batch(rows: PoseRows) -> Result<RecordBatch, arrow::error::ArrowErr
     for v in rows.vals {
         cols.push(nullable_vec(v));
     }
-    // Every row holds n tensions (NaN for infeasible rows, whose list is null): the list
-    // is the tau vector itself with fixed offsets, no copy.
-    let valid = NullBuffer::from(rows.tau_valid);
+    cols.push(tau_list(n, len, rows.tau, rows.tau_valid)?);
+    RecordBatch::try_new(TableSchema::poses().arrow(), cols)
+}
+
+/// The `tau` column of `len` rows of `n` tensions each: every row holds n tensions (NaN
+/// for infeasible rows, whose list is null, as `valid` says), so the list is the tau
+/// vector itself with fixed offsets, no copy.
+pub(crate) fn tau_list(
+    n: usize,
+    len: usize,
+    tau: Vec<f64>,
+    valid: Vec<bool>,
+) -> Result<ArrayRef, arrow::error::ArrowError> {
+    let valid = NullBuffer::from(valid);
     let valid = (valid.null_count() > 0).then_some(valid);
     let offsets = OffsetBuffer::from_lengths(std::iter::repeat_n(n, len));
     let item = Arc::new(Field::new_list_field(DataType::Float64, true));
-    cols.push(Arc::new(ListArray::try_new(
+    Ok(Arc::new(ListArray::try_new(
         item,
         offsets,
-        nullable_vec(rows.tau),
+        nullable_vec(tau),
         valid,
-    )?));
-    RecordBatch::try_new(TableSchema::poses().arrow(), cols)
+    )?))
 }

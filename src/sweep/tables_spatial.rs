@@ -2,13 +2,9 @@
 //! v1 columns in v1 order (planar-only ones null), then the spatial columns.
 use super::eval_spatial::{SpatialJobStats, SpatialPoseRows};
 use super::spec::JobParams;
-use super::tables::{failures, list, nullable, nullable_vec};
+use super::tables::{failures, list, nullable, nullable_vec, tau_list};
 use crate::lake::TableSchema;
-use arrow::array::{
-    ArrayRef, Float64Array, ListArray, RecordBatch, StringArray, UInt32Array, UInt64Array,
-};
-use arrow::buffer::{NullBuffer, OffsetBuffer};
-use arrow::datatypes::{DataType, Field};
+use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
 use std::sync::Arc;
 
 /// One spatial jobs-table row's inputs.
@@ -126,16 +122,7 @@ pub fn poses_batch_v2(rows: SpatialPoseRows) -> Result<RecordBatch, arrow::error
             .take(super::eval_spatial::V2_VALUES_FROM)
             .map(nullable_vec),
     );
-    let valid = NullBuffer::from(rows.tau_valid);
-    let valid = (valid.null_count() > 0).then_some(valid);
-    let offsets = OffsetBuffer::from_lengths(std::iter::repeat_n(n, len));
-    let item = Arc::new(Field::new_list_field(DataType::Float64, true));
-    cols.push(Arc::new(ListArray::try_new(
-        item,
-        offsets,
-        nullable_vec(rows.tau),
-        valid,
-    )?));
+    cols.push(tau_list(n, len, rows.tau, rows.tau_valid)?);
     cols.push(Arc::new(UInt32Array::from(rows.iz)));
     cols.push(Arc::new(Float64Array::from(rows.z)));
     cols.extend(vals.map(nullable_vec));
