@@ -1,4 +1,4 @@
-//! cdpr: complete stiffness of planar cable-driven parallel robots, at sweep scale.
+//! cdpr: complete stiffness of planar and spatial cable-driven parallel robots, at sweep scale.
 //!
 //! Data flow: [`sweep`] (spec → plan → run) evaluates [`model`] poses in parallel and
 //! writes through [`lake`]; [`query`], [`plot`], [`optimize`] and [`trajectory`] build on

@@ -47,6 +47,7 @@ use super::slices::{Pick, SlicesOptions, count_problem, draw_slices};
 use super::surface::{SurfaceOptions, draw_surface};
 use super::zgrid::ZGrid;
 use super::{Agg, PlotError, Result, Size, plots_dir};
+use crate::lake::TableSchema;
 use crate::query::columns::{documented, list_element};
 use crate::query::{Lake, Table, parse_where};
 use crate::spec::{FieldError, Source, SpecError};
@@ -374,9 +375,16 @@ fn parse_entry(n: usize, t: &toml::Table) -> Check<Entry> {
 /// documented column, or one element of a per-cable list (`anchor3_x`, `rail3_at`, ...)
 /// of a cable that exists and, for `rail_at`, rides a rail.
 fn job_column_problem(spec: &Spec, name: &str) -> Option<String> {
-    let docs = documented(Table::Jobs);
+    // The table this sweep writes: jobs.v1 for planar robots, jobs.v2 for spatial ones.
+    let docs = &TableSchema::jobs_for(spec.kind.is_spatial()).columns;
     if docs.iter().any(|c| c.name == name) {
         return None;
+    }
+    if documented(Table::Jobs).iter().any(|c| c.name == name) {
+        return Some(format!(
+            "`{name}` is a column of spatial lakes only (jobs.v2), and this sweep's robot is {} (planar, jobs.v1); plot a jobs.v1 column (schemas/jobs.v1.json lists them)",
+            spec.kind.as_str().to_uppercase()
+        ));
     }
     let n = spec.cables.len();
     let rails = spec.rail_cables();
@@ -933,6 +941,11 @@ y = "area"
                 "y = \"area\"",
                 "y = \"areas\"",
                 "p.toml:29: plots[1].y: `areas` is not a column of the jobs table",
+            ),
+            (
+                "y = \"area\"",
+                "y = \"volume\"",
+                "p.toml:29: plots[1].y: `volume` is a column of spatial lakes only (jobs.v2), and this sweep's robot is 2T (planar, jobs.v1)",
             ),
             (
                 "y = \"area\"",
