@@ -320,7 +320,11 @@ fn spatial(c: &mut Criterion) {
         })
         .collect();
     let r12 = spatial_robot(SpatialKind::R3T3, &twelve, &at12);
-    for policy in [TensionPolicy::MaxStiffness, TensionPolicy::Centroid] {
+    for policy in [
+        TensionPolicy::MaxStiffness,
+        TensionPolicy::Centroid,
+        TensionPolicy::MinNorm,
+    ] {
         let opts = Options {
             policy,
             ..Options::default()

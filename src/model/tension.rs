@@ -424,6 +424,16 @@ fn solve_affine<const M: usize, G: CableGeometry<M>>(
         {
             solve_vertices::<M, G>(geo, aff, load, policy, &mut out.tau)
         }
+        _ if full_rank && policy == TensionPolicy::MinNorm && !legacy_polytope() => {
+            match min_norm_dual(aff) {
+                Some(Some(h)) => {
+                    aff.tau_at(&h[..aff.r], &mut out.tau);
+                    true
+                }
+                Some(None) => false,
+                None => solve_polytope::<M, G>(geo, aff, policy, &mut out.tau),
+            }
+        }
         _ => solve_polytope::<M, G>(geo, aff, policy, &mut out.tau),
     };
     if !ok {
@@ -1264,6 +1274,132 @@ pub(crate) fn max_numeric(f: impl Fn([f64; 2]) -> f64, poly: &Polygon) -> [f64; 
     best
 }
 
+/// r ≥ 3 min-norm: the point of `{h : lo ≤ τ₀ + N h ≤ hi}` nearest to h = 0 (N has
+/// orthonormal columns and τ₀ ⊥ N, so this is the least-norm τ), by the dual active-set
+/// method of Goldfarb and Idnani (1983) with the identity as Hessian: start at h = 0, add
+/// the most violated bound, and drop bounds whose multiplier would turn negative.
+///
+/// `Some(Some(h))`: the optimum, recomputed as the projection of 0 onto the affine hull of
+/// its active bounds (what the enumeration of `solve_polytope` computes for that set);
+/// `Some(None)`: infeasible (a violated bound that no step can lift, the method's
+/// certificate); `None`: a singular active set or an iteration cap, where the caller
+/// enumerates. Bound j is cable j/2 at its lower (even j) or upper (odd j) bound.
+fn min_norm_dual(aff: &Affine) -> Option<Option<[f64; MAX_CABLES]>> {
+    let (n, r) = (aff.n, aff.r);
+    let total = 2 * n;
+    let normal = |j: usize| -> Col {
+        let sg = if j.is_multiple_of(2) { 1.0 } else { -1.0 };
+        let mut a = [0.0; MAX_CABLES];
+        for (c, v) in a.iter_mut().enumerate().take(r) {
+            *v = sg * aff.nb[c][j / 2];
+        }
+        a
+    };
+    // a_j·h − b_j: how far bound j is from binding (negative: violated).
+    let slack = |j: usize, h: &Col| -> f64 {
+        let s = j / 2;
+        let mut t = aff.tau0[s];
+        for (c, hc) in h.iter().enumerate().take(r) {
+            t += aff.nb[c][s] * hc;
+        }
+        if j.is_multiple_of(2) {
+            t - aff.lo[s]
+        } else {
+            aff.hi[s] - t
+        }
+    };
+    let tol = |j: usize| aff.tol[j / 2][j % 2];
+    let mut h = [0.0f64; MAX_CABLES];
+    let mut act = [0usize; MAX_CABLES];
+    let mut u = [0.0f64; MAX_CABLES];
+    let mut q = 0usize;
+    let mut steps = 0usize;
+    loop {
+        let mut p = usize::MAX;
+        let mut worst = 0.0f64;
+        for j in 0..total {
+            let v = slack(j, &h);
+            if v < -tol(j) && v < worst && !act[..q].contains(&j) {
+                (p, worst) = (j, v);
+            }
+        }
+        if p == usize::MAX {
+            break;
+        }
+        let ap = normal(p);
+        let mut up = 0.0f64;
+        loop {
+            steps += 1;
+            if steps > 4 * total + 16 || q >= MAX_CABLES {
+                return None;
+            }
+            // rr = (NᵀN)⁻¹ Nᵀ a_p over the active normals N; z = a_p − N rr.
+            let mut g = [[0.0f64; MAX_CABLES]; MAX_CABLES];
+            let mut rhs = [0.0f64; MAX_CABLES];
+            for a in 0..q {
+                let na = normal(act[a]);
+                for b in 0..q {
+                    g[a][b] = dot(&na, &normal(act[b]), r);
+                }
+                rhs[a] = dot(&na, &ap, r);
+            }
+            let rr = if q == 0 {
+                [0.0; MAX_CABLES]
+            } else {
+                gauss_solve(&mut g, &mut rhs, q)?
+            };
+            let mut z = ap;
+            for a in 0..q {
+                axpy(&mut z, rr[a], &normal(act[a]), r);
+            }
+            let zz = dot(&z, &ap, r);
+            // Dual step: the first active multiplier to reach zero.
+            let mut t1 = f64::INFINITY;
+            let mut k = 0;
+            for a in 0..q {
+                if rr[a] > 0.0 && u[a] / rr[a] < t1 {
+                    (t1, k) = (u[a] / rr[a], a);
+                }
+            }
+            // Primal step: to bound p (none when a_p is in the span of the active normals).
+            // With r bounds active, a_p is in their span (z is round-off).
+            let t2 = if q < r && zz > 1e-12 * dot(&ap, &ap, r) {
+                -slack(p, &h) / zz
+            } else {
+                f64::INFINITY
+            };
+            let t = t1.min(t2);
+            if t == f64::INFINITY {
+                return Some(None);
+            }
+            for a in 0..q {
+                u[a] -= t * rr[a];
+            }
+            up += t;
+            if t2.is_finite() {
+                axpy(&mut h, -t, &z, r);
+            }
+            if t2 <= t1 {
+                act[q] = p;
+                u[q] = up;
+                q += 1;
+                break;
+            }
+            for a in k..q - 1 {
+                act[a] = act[a + 1];
+                u[a] = u[a + 1];
+            }
+            q -= 1;
+        }
+    }
+    act[..q].sort_unstable();
+    match project_on_active(aff, &act, q) {
+        Some(hp) if within_bounds(aff, &hp) => Some(Some(hp)),
+        _ if within_bounds(aff, &h) => Some(Some(h)),
+        _ => None,
+    }
+}
+
 /// Advances `idx[0..k]` to the next k-combination of `0..total`; false when done.
 fn next_combination(idx: &mut [usize; MAX_CABLES], k: usize, total: usize) -> bool {
     let mut i = k;
@@ -1787,5 +1923,177 @@ mod tests {
             assert!(c[Status::Feasible as usize] > 10_000, "{counts:?}");
             assert!(c[Status::Infeasible as usize] > 100, "{counts:?}");
         }
+    }
+
+    /// r ≥ 3 min-norm: the dual active-set method (`min_norm_dual`) gives the status and
+    /// tensions of the enumeration of every active set (`solve_polytope`, the reference),
+    /// within 1e-9 of the largest tension, for 2T on 6 cables (r = 4), 1R2T on 8 (r = 5),
+    /// 3T on 8 (r = 5) and 3R3T on 10 (r = 4), over grids that cross the workspace's
+    /// boundary, with and without an external wrench; both statuses occur.
+    #[test]
+    fn min_norm_dual_matches_enumeration() {
+        use crate::model::spatial::{SpatialCableDef, SpatialKind, SpatialRobot, SpatialRobotDef};
+        use crate::model::{Options, PoseResult, SpatialPoseResult, StiffnessForm};
+        let opts = Options {
+            policy: TensionPolicy::MinNorm,
+            stiffness: StiffnessForm::Complete,
+        };
+        let ring = |n: usize, r: f64, i: usize| {
+            let t = (i as f64 + 0.5) * std::f64::consts::TAU / n as f64;
+            [r * t.cos(), r * t.sin()]
+        };
+        let mut seen = [0usize; 2]; // feasible, infeasible
+        let mut check = |name: &str, n: usize, new: (Status, &[f64]), old: (Status, &[f64])| {
+            assert_eq!(new.0, old.0, "{name}");
+            if old.0.has_tensions() {
+                seen[0] += 1;
+                let scale = old.1[..n].iter().fold(0.0f64, |m, t| m.max(t.abs()));
+                for s in 0..n {
+                    assert!(
+                        (new.1[s] - old.1[s]).abs() <= 1e-9 * scale,
+                        "{name}: tau[{s}] {} vs {} (1e-9 of {scale})",
+                        new.1[s],
+                        old.1[s]
+                    );
+                }
+            } else {
+                seen[1] += 1;
+            }
+        };
+        // Planar: 2T with 6 cables on a ring, 1R2T with 8 (attachments on a small ring).
+        for (kind, n, wrench) in [
+            (Kind::T2, 6, [0.0; 3]),
+            (Kind::T2, 6, [40.0, -25.0, 0.0]),
+            (Kind::R1T2, 8, [5.0, 3.0, 0.4]),
+        ] {
+            let robot = Robot::new(&RobotDef {
+                kind,
+                cables: (0..n)
+                    .map(|i| CableDef {
+                        anchor: ring(n, 1.0, i),
+                        attach: if kind == Kind::T2 {
+                            [0.0; 2]
+                        } else {
+                            ring(n, 0.1, i + 3)
+                        },
+                        cable: Cable::thesis(),
+                    })
+                    .collect(),
+                mass: 2.0,
+                g: 9.81,
+                wrench,
+            })
+            .unwrap();
+            let or = robot.at_phi(0.05);
+            for i in 0..9 {
+                for j in 0..9 {
+                    let (x, y) = (-0.95 + 0.237 * i as f64, -0.93 + 0.232 * j as f64);
+                    let (mut a, mut b) = (PoseResult::default(), PoseResult::default());
+                    or.evaluate(x, y, &opts, &mut a);
+                    LEGACY_POLYTOPE.with(|c| c.set(true));
+                    or.evaluate(x, y, &opts, &mut b);
+                    LEGACY_POLYTOPE.with(|c| c.set(false));
+                    let name = format!("{kind:?} n={n} {wrench:?} at ({x}, {y})");
+                    check(&name, n, (a.status, &a.tau), (b.status, &b.tau));
+                }
+            }
+        }
+        // Spatial: 3T on the 8 corners of a box, 3R3T on 12 anchors at two heights.
+        let spatial = |kind, anchors: Vec<[f64; 3]>, attach: Vec<[f64; 3]>, wrench| {
+            SpatialRobot::new(&SpatialRobotDef {
+                kind,
+                cables: anchors
+                    .iter()
+                    .zip(attach)
+                    .map(|(a, b)| SpatialCableDef {
+                        anchor: *a,
+                        attach: b,
+                        cable: Cable::thesis(),
+                    })
+                    .collect(),
+                mass: 10.0,
+                g: 9.81,
+                wrench,
+            })
+            .unwrap()
+        };
+        let corners: Vec<[f64; 3]> = (0..8)
+            .map(|i| {
+                let [x, y] = ring(4, 1.5, i % 4);
+                [x, y, if i < 4 { 0.0 } else { 2.0 }]
+            })
+            .collect();
+        let ten: Vec<[f64; 3]> = (0..10)
+            .map(|i| {
+                let [x, y] = ring(10, 2.0, i);
+                [x, y, if i % 2 == 0 { 3.0 } else { 0.0 }]
+            })
+            .collect();
+        let small: Vec<[f64; 3]> = (0..10)
+            .map(|i| {
+                let [x, y] = ring(10, 0.1, i);
+                [x, y, 0.0]
+            })
+            .collect();
+        let cases = [
+            (
+                "3t 8",
+                spatial(
+                    SpatialKind::T3,
+                    corners.clone(),
+                    vec![[0.0; 3]; 8],
+                    [0.0; 6],
+                ),
+                5,
+            ),
+            (
+                "3t 8 wrench",
+                spatial(
+                    SpatialKind::T3,
+                    corners,
+                    vec![[0.0; 3]; 8],
+                    [30.0, -20.0, 10.0, 0.0, 0.0, 0.0],
+                ),
+                5,
+            ),
+            (
+                "3r3t 10",
+                spatial(
+                    SpatialKind::R3T3,
+                    ten,
+                    small,
+                    [3.0, -2.0, 1.0, 0.4, -0.3, 0.2],
+                ),
+                4,
+            ),
+        ];
+        for (name, robot, k) in cases {
+            let n = robot.n_cables();
+            let o = robot.at_rpy(0.04, -0.02, 0.05);
+            for i in 0..k {
+                for j in 0..k {
+                    for l in 0..3 {
+                        let f = |i: usize| (i as f64 + 0.37) / k as f64;
+                        let p = [-1.6 + 3.2 * f(i), -1.5 + 3.0 * f(j), 0.3 + 0.7 * l as f64];
+                        let (mut a, mut b) =
+                            (SpatialPoseResult::default(), SpatialPoseResult::default());
+                        o.evaluate(p[0], p[1], p[2], &opts, &mut a);
+                        LEGACY_POLYTOPE.with(|c| c.set(true));
+                        o.evaluate(p[0], p[1], p[2], &opts, &mut b);
+                        LEGACY_POLYTOPE.with(|c| c.set(false));
+                        check(
+                            &format!("{name} at {p:?}"),
+                            n,
+                            (a.status, &a.tau),
+                            (b.status, &b.tau),
+                        );
+                    }
+                }
+            }
+        }
+        assert!(
+            seen[0] > 100 && seen[1] > 20,
+            "feasible, infeasible poses compared: {seen:?}"
+        );
     }
 }
