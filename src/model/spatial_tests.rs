@@ -442,7 +442,8 @@ fn thesis() -> Cable {
     Cable::thesis()
 }
 
-fn spatial_robot(
+/// A spatial robot of thesis cables (attachments default to the origin).
+pub(crate) fn spatial_robot(
     kind: SpatialKind,
     anchors: &[[f64; 3]],
     attach: &[[f64; 3]],

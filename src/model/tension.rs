@@ -1932,7 +1932,7 @@ mod tests {
     /// boundary, with and without an external wrench; both statuses occur.
     #[test]
     fn min_norm_dual_matches_enumeration() {
-        use crate::model::spatial::{SpatialCableDef, SpatialKind, SpatialRobot, SpatialRobotDef};
+        use crate::model::spatial::SpatialKind;
         use crate::model::{Options, PoseResult, SpatialPoseResult, StiffnessForm};
         let opts = Options {
             policy: TensionPolicy::MinNorm,
@@ -1998,24 +1998,9 @@ mod tests {
                 }
             }
         }
-        // Spatial: 3T on the 8 corners of a box, 3R3T on 12 anchors at two heights.
+        // Spatial: 3T on the 8 corners of a box, 3R3T on 10 anchors at two heights.
         let spatial = |kind, anchors: Vec<[f64; 3]>, attach: Vec<[f64; 3]>, wrench| {
-            SpatialRobot::new(&SpatialRobotDef {
-                kind,
-                cables: anchors
-                    .iter()
-                    .zip(attach)
-                    .map(|(a, b)| SpatialCableDef {
-                        anchor: *a,
-                        attach: b,
-                        cable: Cable::thesis(),
-                    })
-                    .collect(),
-                mass: 10.0,
-                g: 9.81,
-                wrench,
-            })
-            .unwrap()
+            crate::model::spatial_tests::spatial_robot(kind, &anchors, &attach, 10.0, wrench)
         };
         let corners: Vec<[f64; 3]> = (0..8)
             .map(|i| {
