@@ -29,8 +29,8 @@ pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
 pub use lanes::{LANES, LaneIndices, LaneKernel, LaneOut};
 pub use robot::{Cable, CableDef, Failure, Kind, MAX_CABLES, Robot, RobotDef};
 pub use spatial::{
-    SpatialCableDef, SpatialIndices, SpatialKind, SpatialOriented, SpatialPoseResult, SpatialRobot,
-    SpatialRobotDef,
+    SpatialCableDef, SpatialIndices, SpatialKind, SpatialLaneKernel, SpatialLaneOut,
+    SpatialOriented, SpatialPoseResult, SpatialRobot, SpatialRobotDef,
 };
 pub use tension::TensionPolicy;
 

@@ -1521,3 +1521,310 @@ fn r2_gram_quadratic_matches_direct_det() {
         );
     }
 }
+
+// ---------------------------------------------------------------------------------
+// The 3T lane kernel against the scalar kernel, bit for bit.
+
+/// Bitwise equal, or both NaN.
+fn same_bits(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+/// Panics unless `got` is the scalar result `want`, bit for bit (status, lengths of the
+/// modelled cables, every tension, all 36 entries of K and C, every index).
+fn assert_same_pose(
+    r: &SpatialRobot,
+    got: &SpatialPoseResult,
+    want: &SpatialPoseResult,
+    what: &str,
+) {
+    assert_eq!(got.status, want.status, "{what}: status");
+    for i in 0..r.n_active() {
+        let o = r.original_index(i);
+        assert!(
+            same_bits(got.lengths[o], want.lengths[o]),
+            "{what}: length {o}: {} vs {} (bitwise)",
+            got.lengths[o],
+            want.lengths[o]
+        );
+    }
+    for i in 0..r.n_cables() {
+        assert!(
+            same_bits(got.tau[i], want.tau[i]),
+            "{what}: tau {i}: {} vs {} (bitwise)",
+            got.tau[i],
+            want.tau[i]
+        );
+    }
+    for e in 0..36 {
+        let (p, q) = (e / 6, e % 6);
+        for (name, a, b) in [("K", got.k, want.k), ("C", got.c, want.c)] {
+            assert!(
+                same_bits(a[(p, q)], b[(p, q)]),
+                "{what}: {name}[{p}][{q}]: {} vs {} (bitwise)",
+                a[(p, q)],
+                b[(p, q)]
+            );
+        }
+    }
+    assert_same_indices(&got.idx, &want.idx, what);
+}
+
+/// Panics unless two index sets are equal bit for bit (NaN equals NaN).
+fn assert_same_indices(g: &SpatialIndices, w: &SpatialIndices, what: &str) {
+    let mut pairs = vec![
+        ("kappa", g.kappa, w.kappa),
+        ("ellipsoid", g.ellipsoid_volume, w.ellipsoid_volume),
+    ];
+    for j in 0..6 {
+        pairs.push(("k_dir", g.k_dir[j], w.k_dir[j]));
+        pairs.push(("energy", g.energy[j], w.energy[j]));
+    }
+    for j in 0..3 {
+        pairs.push(("k_e", g.k_e[j], w.k_e[j]));
+    }
+    for (name, a, b) in pairs {
+        assert!(same_bits(a, b), "{what}: {name}: {a} vs {b} (bitwise)");
+    }
+    assert_eq!(g.positive_definite, w.positive_definite, "{what}: pd");
+}
+
+/// Statuses met by [`check_lane_group`] (feasible, infeasible, singular, not pd).
+type StatusCount = [usize; 4];
+
+/// The poses `(xs[l], y, z)` through both copies of the lane code; every lane against the
+/// scalar kernel. Counts the statuses met.
+fn check_lane_group(
+    o: &SpatialOriented,
+    opts: &Options,
+    xs: [f64; LANES],
+    y: f64,
+    z: f64,
+    what: &str,
+    seen: &mut StatusCount,
+) {
+    let lk = SpatialLaneKernel::new(o, opts)
+        .unwrap_or_else(|| panic!("{what}: robot not in the lane case"));
+    let (mut want, mut got) = (SpatialPoseResult::default(), SpatialPoseResult::default());
+    for avx2 in [false, true] {
+        if avx2 && !crate::model::lanes::avx2_detected() {
+            continue;
+        }
+        let mut lo = SpatialLaneOut::default();
+        lk.with_avx2(avx2).evaluate(xs, y, z, &mut lo);
+        for (l, &x) in xs.iter().enumerate() {
+            o.evaluate(x, y, z, opts, &mut want);
+            lo.pose(l, &mut got);
+            let tag = format!("{what} lane {l} at ({x}, {y}, {z}) avx2={avx2}");
+            assert_same_pose(o.robot(), &got, &want, &tag);
+            assert_same_indices(&lo.indices(l), &got.idx, &format!("{tag}: indices()"));
+            if !avx2 {
+                seen[want.status as usize] += 1;
+            }
+        }
+    }
+}
+
+fn all_spatial_options() -> Vec<Options> {
+    let mut v = Vec::new();
+    for policy in [
+        TensionPolicy::MaxStiffness,
+        TensionPolicy::MinNorm,
+        TensionPolicy::Centroid,
+    ] {
+        for stiffness in [StiffnessForm::Complete, StiffnessForm::Conventional] {
+            v.push(Options { policy, stiffness });
+        }
+    }
+    v
+}
+
+/// Every pose of a grid over `lo..hi` with `n` points per axis (x in groups of LANES,
+/// the last group of a row padded with its last pose).
+fn check_lane_grid(
+    o: &SpatialOriented,
+    opts: &Options,
+    lo: [f64; 3],
+    hi: [f64; 3],
+    n: [usize; 3],
+    what: &str,
+    seen: &mut StatusCount,
+) {
+    let at = |k: usize, i: usize| lo[k] + i as f64 * ((hi[k] - lo[k]) / (n[k] - 1) as f64);
+    for iz in 0..n[2] {
+        for iy in 0..n[1] {
+            for ix0 in (0..n[0]).step_by(LANES) {
+                let xs = std::array::from_fn(|l| at(0, (ix0 + l).min(n[0] - 1)));
+                check_lane_group(o, opts, xs, at(1, iy), at(2, iz), what, seen);
+            }
+        }
+    }
+}
+
+/// The 3T 4-cable crane (and variants: a force, a long rope, a 5-cable robot after a
+/// cable failure) on grids that reach outside the workspace (infeasible), into the
+/// anchors' plane z = 3 (J loses rank: the scalar fallback, singular) and onto the
+/// anchors themselves (zero length), under every policy and stiffness form.
+#[test]
+fn lanes_3t_match_scalar_bit_for_bit() {
+    let s4 = suspended4();
+    let (mut a5, _) = golden_robot("suspended4");
+    a5.push([0.0, 0.0, 3.5]);
+    let s5 = spatial_robot(SpatialKind::T3, &a5, &[], 10.0, [0.0; 6]);
+    let long = SpatialRobot::new(&SpatialRobotDef {
+        kind: SpatialKind::T3,
+        cables: golden_robot("suspended4")
+            .0
+            .iter()
+            .map(|a| SpatialCableDef {
+                anchor: *a,
+                attach: [0.0; 3],
+                cable: Cable {
+                    lc: 4.0,
+                    ..thesis()
+                },
+            })
+            .collect(),
+        mass: 25.0,
+        g: 9.81,
+        wrench: [0.0; 6],
+    })
+    .unwrap();
+    let robots = [
+        ("crane", s4),
+        (
+            "crane, force",
+            s4.with_wrench([30.0, -20.0, 10.0, 5.0, 0.0, 0.0]),
+        ),
+        ("crane, lc = 4 m, 25 kg", long),
+        (
+            "5 cables, cable 5 broken",
+            s5.with_failure(Failure::Cable(4)).unwrap(),
+        ),
+        (
+            "5 cables, cable 2 broken",
+            s5.with_failure(Failure::Cable(1)).unwrap(),
+        ),
+    ];
+    let mut seen = [0; 4];
+    for (name, r) in robots {
+        let o = r.at_rpy(0.0, 0.0, 0.0);
+        for opts in all_spatial_options() {
+            let what = format!("{name} {opts:?}");
+            // x, y step 0.5 hits the anchors (±2, ±1.5) at z = 3; 2.5 m reach outside.
+            check_lane_grid(
+                &o,
+                &opts,
+                [-2.5, -2.0, 0.0],
+                [2.5, 2.0, 3.0],
+                [11, 9, 7],
+                &what,
+                &mut seen,
+            );
+        }
+    }
+    // Every status the 3T r = 1 kernel gives is met (NotPd cannot occur here: K_s is a
+    // sum of positive semi-definite terms of full rank).
+    assert!(
+        seen[Status::Feasible as usize] > 1000,
+        "feasible lanes {seen:?}"
+    );
+    assert!(
+        seen[Status::Infeasible as usize] > 1000,
+        "infeasible lanes {seen:?}"
+    );
+    assert!(
+        seen[Status::Singular as usize] > 100,
+        "singular lanes {seen:?}"
+    );
+}
+
+/// Random poses (random groups of x) under a random-ish wrench: no grid alignment.
+#[test]
+fn lanes_3t_match_scalar_at_random_poses() {
+    let mut rng = StdRng::seed_from_u64(11);
+    let mut seen = [0; 4];
+    for t in 0..40 {
+        let w = [0, 1, 2].map(|_| rng.random_range(-40.0..40.0));
+        let r = suspended4().with_wrench([w[0], w[1], w[2], 0.0, 0.0, 0.0]);
+        let o = r.at_rpy(0.0, 0.0, 0.0);
+        let opts = all_spatial_options()[t % 6];
+        for _ in 0..50 {
+            let xs = std::array::from_fn(|_| rng.random_range(-2.2..2.2));
+            let (y, z) = (rng.random_range(-1.7..1.7), rng.random_range(-0.5..3.2));
+            check_lane_group(&o, &opts, xs, y, z, &format!("random {t}"), &mut seen);
+        }
+    }
+    assert!(seen[Status::Feasible as usize] > 1000, "{seen:?}");
+    assert!(seen[Status::Infeasible as usize] > 1000, "{seen:?}");
+}
+
+/// Every 3T golden case in the lane case, its pose in each lane among neighbours; the
+/// golden cases outside it (a broken or jammed cable leaving r = 0) get no lane kernel.
+#[test]
+fn lanes_3t_golden_cases_match_scalar() {
+    let doc: Value = serde_json::from_str(GOLDEN).unwrap();
+    let (mut covered, mut outside) = (Vec::new(), Vec::new());
+    let mut seen = [0; 4];
+    for case in doc["cases"].as_array().unwrap() {
+        let name = case["name"].as_str().unwrap();
+        let robot = robot_from_case(&doc, case);
+        let o = oriented_from_case(&robot, case);
+        let opts = Options {
+            policy: policy_of(case),
+            stiffness: StiffnessForm::Complete,
+        };
+        if SpatialLaneKernel::new(&o, &opts).is_none() {
+            outside.push(name);
+            continue;
+        }
+        let p = f64s(&case["pose"]);
+        for l in 0..LANES {
+            let xs = std::array::from_fn(|i| p[0] + (i as f64 - l as f64) * 0.01);
+            assert_eq!(xs[l], p[0]);
+            check_lane_group(&o, &opts, xs, p[1], p[2], name, &mut seen);
+        }
+        covered.push(name);
+    }
+    assert_eq!(
+        covered,
+        [
+            "3t_susp4_r1_maxstiffness",
+            "3t_susp4_r1_minnorm",
+            "3t_susp4_r1_centroid",
+            "3t_susp4_r1_force",
+            "3t_susp4_infeasible_r1",
+            "3t_susp4_singular_on_anchor",
+            "3t_susp4_singular_coplanar",
+        ]
+    );
+    assert!(outside.contains(&"3t_susp4_cable4_failed_r0"));
+    assert!(outside.contains(&"3t_susp4_motor4_jam_slack_r0"));
+    assert!(outside.contains(&"3r3t_ipanema1_cable5_failed_r1"));
+}
+
+/// Robots outside the lane case get no lane kernel: 3R3T, r ≠ 1, a jammed motor.
+#[test]
+fn lanes_3t_refuse_robots_outside_the_lane_case() {
+    let opts = Options::default();
+    let id = |r: SpatialRobot| SpatialLaneKernel::new(&r.at_rpy(0.0, 0.0, 0.0), &opts);
+    assert!(id(suspended4()).is_some());
+    assert!(id(frame8()).is_none(), "r = 5");
+    assert!(id(ipanema()).is_none(), "3r3t");
+    assert!(
+        id(ipanema().with_failure(Failure::Cable(4)).unwrap()).is_none(),
+        "3r3t r = 1"
+    );
+    let jam = Failure::Motor {
+        cable: 1,
+        length: 3.6,
+    };
+    assert!(
+        id(suspended4().with_failure(jam).unwrap()).is_none(),
+        "jammed motor"
+    );
+    assert!(
+        id(suspended4().with_failure(Failure::Cable(0)).unwrap()).is_none(),
+        "r = 0"
+    );
+}

@@ -5,7 +5,7 @@
 use nalgebra::Matrix6;
 use std::f64::consts::PI;
 
-const SQRT_3: f64 = 1.732_050_807_568_877_2;
+pub(super) const SQRT_3: f64 = 1.732_050_807_568_877_2;
 
 /// Stiffness indices of one spatial pose. NaN where undefined (rotational entries for
 /// 3T, compliance-based entries when K is singular, everything when infeasible).

@@ -19,6 +19,7 @@
 //! The tension distribution is the planar one (`tension.rs`, generic over M); this module
 //! adds the spatial geometry, K and indices.
 mod indices;
+mod lanes;
 pub(crate) mod stiffness;
 
 use super::ModelError;
@@ -33,6 +34,7 @@ use nalgebra::{Matrix3, Matrix6};
 use std::fmt;
 
 pub use indices::SpatialIndices;
+pub use lanes::{SpatialLaneKernel, SpatialLaneOut};
 
 /// Spatial robot kind.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

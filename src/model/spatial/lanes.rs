@@ -1,0 +1,492 @@
+//! The spatial lane kernel: [`LANES`] poses of one grid row at once for the 3T point mass
+//! on four modelled cables (r = 1, no jammed motor; the suspended crane), in
+//! structure-of-arrays form.
+//!
+//! It reuses the planar lane kernel's [`F`] lanes, [`Mask`]s and AVX2 dispatch
+//! (`model/lanes.rs`) and performs the scalar kernel's floating-point operations in the
+//! scalar kernel's order — geometry (`SpatialOriented::geometry`), the r = 1 solve
+//! (`tension::fast_r1`, `solve_r1`, `clamp_feasible`), K (`stiffness::stiffness`) and the
+//! indices (`indices::compute::<3>`, with the closed-form eigenvalues of
+//! `sym3_eigenvalues`; `acos`, `sin` and `cos` are the same `f64` calls per lane) — so
+//! every lane is bit-identical to [`SpatialOriented::evaluate`]. A lane the lane code
+//! cannot decide exactly (a zero cable length, normal equations below the scalar rank
+//! threshold, a near-zero null-vector entry, any NaN) is recomputed by the scalar kernel.
+//! Robots outside the lane case ([`SpatialLaneKernel::new`] returns `None`: 3R3T, n ≠ 4
+//! modelled cables, a jammed motor) use the scalar kernel throughout.
+//!
+//! 3R3T with seven cables (also r = 1) is not laned: its τ₀ and null vector come from a
+//! Householder QR with data-dependent pivots and its indices from a pivoted 6 × 6
+//! Gauss–Jordan inverse, which would have to become masked selects lane by lane.
+use super::indices::{SQRT_3, SpatialIndices};
+use super::{SpatialKind, SpatialOriented, SpatialPoseResult};
+use crate::model::eval::{Options, Status, StiffnessForm};
+use crate::model::lanes::{F, LANES, Mask, avx2_detected};
+use crate::model::robot::MAX_CABLES;
+use crate::model::tension::TensionPolicy;
+use nalgebra::Matrix6;
+use std::f64::consts::PI;
+
+/// Modelled cables of the lane case: n = M + 1 = 4.
+const N: usize = 4;
+
+/// Per-cable constants of one job, hoisted out of the pose loop.
+#[derive(Clone, Copy, Debug, Default)]
+struct CableConst {
+    /// `b = R b'` (zero for 3T, added as the scalar kernel adds it).
+    b: [f64; 3],
+    anchor: [f64; 3],
+    ea: f64,
+    lc: f64,
+    lo: f64,
+    hi: f64,
+    /// `τ_min − tol_lo` and `τ_max + tol_hi`: the widened bounds of `solve_r1`.
+    lo_w: f64,
+    hi_w: f64,
+    /// Index in the intact robot.
+    orig: usize,
+}
+
+/// The spatial lane kernel for one oriented 3T robot and one set of options.
+#[derive(Clone, Copy, Debug)]
+pub struct SpatialLaneKernel {
+    or: SpatialOriented,
+    opts: Options,
+    n_def: usize,
+    cab: [CableConst; N],
+    load: [f64; 3],
+    avx2: bool,
+}
+
+/// Results of [`LANES`] 3T poses in SoA form; reused across calls (no allocation).
+///
+/// `status` is meaningful for every lane; [`SpatialLaneOut::indices`] and
+/// [`SpatialLaneOut::pose`] give a lane exactly as the scalar kernel's
+/// [`SpatialIndices`] and [`SpatialPoseResult`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialLaneOut {
+    pub status: [Status; LANES],
+    /// Directional stiffness along X, Y, Z.
+    pub k_dir: [[f64; LANES]; 3],
+    pub k_e: [[f64; LANES]; 3],
+    pub kappa: [f64; LANES],
+    pub ellipsoid_volume: [f64; LANES],
+    /// `½ K_jj` along X, Y, Z.
+    pub energy: [[f64; LANES]; 3],
+    pub positive_definite: [bool; LANES],
+    /// Upper triangle of the 3 × 3 K: xx, xy, xz, yy, yz, zz.
+    pub k: [[f64; LANES]; 6],
+    /// Upper triangle of C, as `k`.
+    pub c: [[f64; LANES]; 6],
+    /// Tensions and lengths, indexed like the intact robot.
+    pub tau: [[f64; LANES]; MAX_CABLES],
+    pub lengths: [[f64; LANES]; MAX_CABLES],
+    /// Cables of the intact robot (entries of `tau`, `lengths` in use).
+    pub n_def: usize,
+}
+
+impl Default for SpatialLaneOut {
+    fn default() -> Self {
+        let nan = [f64::NAN; LANES];
+        SpatialLaneOut {
+            status: [Status::Infeasible; LANES],
+            k_dir: [nan; 3],
+            k_e: [nan; 3],
+            kappa: nan,
+            ellipsoid_volume: nan,
+            energy: [nan; 3],
+            positive_definite: [false; LANES],
+            k: [nan; 6],
+            c: [nan; 6],
+            tau: [nan; MAX_CABLES],
+            lengths: [nan; MAX_CABLES],
+            n_def: 0,
+        }
+    }
+}
+
+/// (row, column) of the upper-triangle entries of `SpatialLaneOut::k` and `c`.
+const UPPER: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+
+impl SpatialLaneOut {
+    /// The indices of lane `l` (all NaN when infeasible, as the scalar kernel leaves them).
+    #[inline]
+    pub fn indices(&self, l: usize) -> SpatialIndices {
+        let mut i = SpatialIndices::default();
+        if self.status[l] == Status::Infeasible {
+            return i;
+        }
+        for j in 0..3 {
+            i.k_dir[j] = self.k_dir[j][l];
+            i.k_e[j] = self.k_e[j][l];
+            i.energy[j] = self.energy[j][l];
+        }
+        i.kappa = self.kappa[l];
+        i.ellipsoid_volume = self.ellipsoid_volume[l];
+        i.positive_definite = self.positive_definite[l];
+        i
+    }
+
+    /// Lane `l` as the scalar kernel's result (lengths of a removed cable are left as they
+    /// were, as the scalar kernel leaves them).
+    pub fn pose(&self, l: usize, out: &mut SpatialPoseResult) {
+        out.status = self.status[l];
+        out.idx = self.indices(l);
+        for i in 0..self.n_def {
+            out.lengths[i] = self.lengths[i][l];
+        }
+        out.k = Matrix6::zeros();
+        out.c = Matrix6::from_element(f64::NAN);
+        if self.status[l] == Status::Infeasible {
+            out.tau[..self.n_def].fill(f64::NAN);
+            return;
+        }
+        for (e, &(p, q)) in UPPER.iter().enumerate() {
+            out.k[(p, q)] = self.k[e][l];
+            out.k[(q, p)] = self.k[e][l];
+            out.c[(p, q)] = self.c[e][l];
+            out.c[(q, p)] = self.c[e][l];
+        }
+        for i in 0..self.n_def {
+            out.tau[i] = self.tau[i][l];
+        }
+    }
+
+    /// Stores the scalar kernel's result `r` in lane `l`.
+    fn set(&mut self, l: usize, r: &SpatialPoseResult) {
+        self.status[l] = r.status;
+        let i = &r.idx;
+        for j in 0..3 {
+            self.k_dir[j][l] = i.k_dir[j];
+            self.k_e[j][l] = i.k_e[j];
+            self.energy[j][l] = i.energy[j];
+        }
+        self.kappa[l] = i.kappa;
+        self.ellipsoid_volume[l] = i.ellipsoid_volume;
+        self.positive_definite[l] = i.positive_definite;
+        for (e, &(p, q)) in UPPER.iter().enumerate() {
+            self.k[e][l] = r.k[(p, q)];
+            self.c[e][l] = r.c[(p, q)];
+        }
+        for i in 0..self.n_def {
+            self.tau[i][l] = r.tau[i];
+            self.lengths[i][l] = r.lengths[i];
+        }
+    }
+}
+
+/// `f64::clamp(v, lo, hi)` per lane (lo ≤ hi).
+#[inline(always)]
+fn clamp(v: F, lo: F, hi: F) -> F {
+    let v = v.lt(lo).select(lo, v);
+    v.gt(hi).select(hi, v)
+}
+
+/// `indices::det3` on lanes (a row-major 3 × 3).
+#[inline(always)]
+fn det3(a: &[[F; 3]; 3]) -> F {
+    a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+        - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+}
+
+impl SpatialLaneKernel {
+    /// The lane kernel for `or` under `opts`, or `None` when the robot is outside the lane
+    /// case (not 3T, n ≠ 4 modelled cables, or a jammed motor): use
+    /// [`SpatialOriented::evaluate`].
+    pub fn new(or: &SpatialOriented, opts: &Options) -> Option<SpatialLaneKernel> {
+        let r = &or.robot;
+        if r.kind != SpatialKind::T3 || r.n != N || r.jam.is_some() {
+            return None;
+        }
+        let mut cab = [CableConst::default(); N];
+        for (i, c) in cab.iter_mut().enumerate() {
+            let cb = &r.cable[i];
+            let [el, eh] = r.tol[i];
+            *c = CableConst {
+                b: or.b[i],
+                anchor: r.anchor[i],
+                ea: cb.ea,
+                lc: cb.lc,
+                lo: cb.tau_min,
+                hi: cb.tau_max,
+                lo_w: cb.tau_min - el,
+                hi_w: cb.tau_max + eh,
+                orig: r.orig[i],
+            };
+        }
+        Some(SpatialLaneKernel {
+            or: *or,
+            opts: *opts,
+            n_def: r.n_def,
+            cab,
+            load: [r.load[0], r.load[1], r.load[2]],
+            avx2: avx2_detected(),
+        })
+    }
+
+    /// The same kernel with the AVX2 copy switched on or off (tests run both copies).
+    #[cfg(test)]
+    pub(crate) fn with_avx2(mut self, on: bool) -> SpatialLaneKernel {
+        self.avx2 = on && avx2_detected();
+        self
+    }
+
+    /// Evaluates the poses `(x[l], y, z)` into `out`. Allocation-free.
+    #[inline]
+    pub fn evaluate(&self, x: [f64; LANES], y: f64, z: f64, out: &mut SpatialLaneOut) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set only when the running CPU has AVX2.
+            unsafe { self.evaluate_avx2(x, y, z, out) };
+            return;
+        }
+        self.evaluate_base(x, y, z, out);
+    }
+
+    /// The kernel compiled for AVX2 (four lanes a register).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn evaluate_avx2(&self, x: [f64; LANES], y: f64, z: f64, out: &mut SpatialLaneOut) {
+        self.run(x, y, z, out);
+    }
+
+    /// The kernel for the build's baseline target (SSE2 on x86-64).
+    fn evaluate_base(&self, x: [f64; LANES], y: f64, z: f64, out: &mut SpatialLaneOut) {
+        self.run(x, y, z, out);
+    }
+
+    /// Lane code, then the scalar kernel for the lanes it left open.
+    #[inline(always)]
+    fn run(&self, x: [f64; LANES], y: f64, z: f64, out: &mut SpatialLaneOut) {
+        let redo = self.lanes(F(x), y, z, out);
+        if redo.0.iter().any(|&b| b) {
+            let mut p = SpatialPoseResult::default();
+            for l in 0..LANES {
+                if redo.0[l] {
+                    self.or.evaluate(x[l], y, z, &self.opts, &mut p);
+                    out.set(l, &p);
+                }
+            }
+        }
+    }
+
+    /// The scalar 3T kernel's arithmetic on lanes; returns the lanes the scalar kernel
+    /// must redo.
+    #[inline(always)]
+    fn lanes(&self, x: F, y: f64, z: f64, out: &mut SpatialLaneOut) -> Mask {
+        let zero = F::splat(0.0);
+        let one = F::splat(1.0);
+        let nan = F::splat(f64::NAN);
+        let half = F::splat(0.5);
+        let (yv, zv) = (F::splat(y), F::splat(z));
+        let mut redo = Mask([false; LANES]);
+        // Geometry (mod.rs `geometry`): unit vectors (the rows of J), 1/l, k_i.
+        let mut u = [[zero; 3]; N];
+        let mut il = [zero; N];
+        let mut kq = [zero; N];
+        out.n_def = self.n_def;
+        for s in 0..N {
+            let c = &self.cab[s];
+            let d = [
+                x + F::splat(c.b[0]) - F::splat(c.anchor[0]),
+                yv + F::splat(c.b[1]) - F::splat(c.anchor[1]),
+                zv + F::splat(c.b[2]) - F::splat(c.anchor[2]),
+            ];
+            let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            out.lengths[c.orig] = l.0;
+            redo = redo.or(l.gt(zero).not());
+            let inv = one / l;
+            u[s] = [d[0] * inv, d[1] * inv, d[2] * inv];
+            il[s] = inv;
+            kq[s] = F::splat(c.ea) / (l + F::splat(c.lc));
+        }
+        // τ_p from the normal equations, v from cofactors (tension.rs `fast_r1`,
+        // `solve_normal`).
+        let f = self.load.map(F::splat);
+        let mut a = [[zero; 3]; 3];
+        for us in &u {
+            for p in 0..3 {
+                for q in p..3 {
+                    a[p][q] = a[p][q] + us[p] * us[q];
+                }
+            }
+        }
+        let c00 = a[1][1] * a[2][2] - a[1][2] * a[1][2];
+        let c01 = a[0][2] * a[1][2] - a[0][1] * a[2][2];
+        let c02 = a[0][1] * a[1][2] - a[1][1] * a[0][2];
+        let c11 = a[0][0] * a[2][2] - a[0][2] * a[0][2];
+        let c12 = a[0][1] * a[0][2] - a[0][0] * a[1][2];
+        let c22 = a[0][0] * a[1][1] - a[0][1] * a[0][1];
+        let det = a[0][0] * c00 + a[0][1] * c01 + a[0][2] * c02;
+        let thr = F::splat(1e-20) * a[0][0] * a[1][1] * a[2][2];
+        redo = redo.or(det.gt(thr).not());
+        let inv = one / det;
+        let w = [
+            (c00 * f[0] + c01 * f[1] + c02 * f[2]) * inv,
+            (c01 * f[0] + c11 * f[1] + c12 * f[2]) * inv,
+            (c02 * f[0] + c12 * f[1] + c22 * f[2]) * inv,
+        ];
+        let mut tau_p = [zero; N];
+        for s in 0..N {
+            let j = &u[s];
+            tau_p[s] = j[0] * w[0] + j[1] * w[1] + j[2] * w[2];
+        }
+        let det3r = |r0: &[F; 3], r1: &[F; 3], r2: &[F; 3]| {
+            r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0])
+                + r0[2] * (r1[0] * r2[1] - r1[1] * r2[0])
+        };
+        let v = [
+            det3r(&u[1], &u[2], &u[3]),
+            -det3r(&u[0], &u[2], &u[3]),
+            det3r(&u[0], &u[1], &u[3]),
+            -det3r(&u[0], &u[1], &u[2]),
+        ];
+        // The feasible interval of h (tension.rs `solve_r1`).
+        let mut vmax = zero;
+        for vs in &v {
+            vmax = vmax.max(vs.abs());
+        }
+        let (mut hmin, mut hmax) = (F::splat(f64::NEG_INFINITY), F::splat(f64::INFINITY));
+        for s in 0..N {
+            let c = &self.cab[s];
+            let lo = F::splat(c.lo_w) - tau_p[s];
+            let hi = F::splat(c.hi_w) - tau_p[s];
+            // A near-zero entry takes the scalar branch.
+            redo = redo.or(v[s].abs().le(F::splat(1e-12) * vmax));
+            let inv = one / v[s];
+            let pos = inv.gt(zero);
+            let (lo_h, hi_h) = (lo * inv, hi * inv);
+            hmin = hmin.max(pos.select(lo_h, hi_h));
+            hmax = hmax.min(pos.select(hi_h, lo_h));
+        }
+        let feasible = hmin.gt(hmax).not();
+        let h = match self.opts.policy {
+            TensionPolicy::MaxStiffness => {
+                // trace_weight of 3T: 2/l.
+                let mut slope = zero;
+                for s in 0..N {
+                    slope = slope + v[s] * (F::splat(2.0) * il[s]);
+                }
+                slope.ge(zero).select(hmax, hmin)
+            }
+            TensionPolicy::MinNorm => {
+                let (mut pv, mut vv) = (zero, zero);
+                for s in 0..N {
+                    pv = pv + tau_p[s] * v[s];
+                    vv = vv + v[s] * v[s];
+                }
+                clamp(-pv / vv, hmin, hmax)
+            }
+            TensionPolicy::Centroid => half * (hmin + hmax),
+        };
+        let mut tau = [zero; N];
+        for s in 0..N {
+            let c = &self.cab[s];
+            // `clamp_feasible`.
+            tau[s] = clamp(tau_p[s] + h * v[s], F::splat(c.lo), F::splat(c.hi));
+        }
+        // K (stiffness.rs `stiffness::<3>`).
+        let complete = self.opts.stiffness == StiffnessForm::Complete;
+        let mut ka = [[zero; 3]; 3];
+        for s in 0..N {
+            let us = &u[s];
+            for p in 0..3 {
+                for q in p..3 {
+                    ka[p][q] = ka[p][q] + kq[s] * us[p] * us[q];
+                }
+            }
+            if complete {
+                let tl = tau[s] * il[s];
+                for p in 0..3 {
+                    for q in p..3 {
+                        let d = if p == q { one } else { zero };
+                        ka[p][q] = ka[p][q] + tl * (d - us[p] * us[q]);
+                    }
+                }
+            }
+        }
+        let k = [
+            [ka[0][0], ka[0][1], ka[0][2]],
+            [ka[0][1], ka[1][1], ka[1][2]],
+            [ka[0][2], ka[1][2], ka[2][2]],
+        ];
+        // Indices (indices.rs `compute::<3>`).
+        let mut s3 = [[zero; 3]; 3];
+        for p in 0..3 {
+            for q in 0..3 {
+                s3[p][q] = half * (k[p][q] + k[q][p]);
+            }
+        }
+        for j in 0..3 {
+            out.energy[j] = (half * k[j][j]).0;
+        }
+        let det = det3(&k);
+        let ok = det.ne(zero);
+        let inv = one / det;
+        // C = cofᵀ / det (`cofactors3`; symmetric for a symmetric K).
+        let mut cm = [[zero; 3]; 3];
+        for p in 0..3 {
+            let (p1, p2) = ((p + 1) % 3, (p + 2) % 3);
+            for q in 0..3 {
+                let (q1, q2) = ((q + 1) % 3, (q + 2) % 3);
+                let cof = k[p1][q1] * k[p2][q2] - k[p1][q2] * k[p2][q1];
+                cm[q][p] = ok.select(cof * inv, nan);
+            }
+        }
+        for j in 0..3 {
+            out.k_dir[j] = ok.select(one / cm[j][j], nan).0;
+            let col = (cm[0][j] * cm[0][j] + cm[1][j] * cm[1][j] + cm[2][j] * cm[2][j]).sqrt();
+            out.k_e[j] = ok.select(one / col, nan).0;
+        }
+        for (e, &(p, q)) in UPPER.iter().enumerate() {
+            out.k[e] = k[p][q].0;
+            out.c[e] = cm[p][q].0;
+        }
+        // `sym3_eigenvalues`: only the smallest and largest are used (κ).
+        let sa = &s3;
+        let p1 = sa[0][1] * sa[0][1] + sa[0][2] * sa[0][2] + sa[1][2] * sa[1][2];
+        let q = (sa[0][0] + sa[1][1] + sa[2][2]) / F::splat(3.0);
+        let (d0, d1, d2) = (sa[0][0] - q, sa[1][1] - q, sa[2][2] - q);
+        let p2 = d0 * d0 + d1 * d1 + d2 * d2 + F::splat(2.0) * p1;
+        let pp = (p2 / F::splat(6.0)).sqrt();
+        let ip = one / pp;
+        let b = [
+            [d0 * ip, sa[0][1] * ip, sa[0][2] * ip],
+            [sa[1][0] * ip, d1 * ip, sa[1][2] * ip],
+            [sa[2][0] * ip, sa[2][1] * ip, d2 * ip],
+        ];
+        let r = (half * det3(&b)).0.map(|v| v.clamp(-1.0, 1.0));
+        let third = r.map(|v| v.acos() / 3.0);
+        let sn = F(third.map(f64::sin));
+        let cs = F(third.map(f64::cos));
+        let round = p2.ne(zero);
+        let ev_hi = round.select(q + F::splat(2.0) * pp * cs, q);
+        let ev_lo = round.select(q - pp * (cs + F::splat(SQRT_3) * sn), q);
+        out.kappa = ev_hi.ne(zero).select(ev_lo / ev_hi, nan).0;
+        let det_s = det3(&s3);
+        out.positive_definite = sa[0][0]
+            .gt(zero)
+            .and((sa[0][0] * sa[1][1] - sa[0][1] * sa[1][0]).gt(zero))
+            .and(det_s.gt(zero))
+            .0;
+        out.ellipsoid_volume = (F::splat(4.0 / 3.0 * PI) * det_s).0;
+        // Tensions by intact index; a failed (removed) cable carries none.
+        for t in out.tau.iter_mut().take(self.n_def) {
+            *t = [0.0; LANES];
+        }
+        for s in 0..N {
+            out.tau[self.cab[s].orig] = tau[s].0;
+        }
+        let pd = out.positive_definite;
+        for l in 0..LANES {
+            out.status[l] = if !feasible.0[l] {
+                Status::Infeasible
+            } else if pd[l] {
+                Status::Feasible
+            } else {
+                Status::NotPd
+            };
+        }
+        redo
+    }
+}
