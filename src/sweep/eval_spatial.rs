@@ -8,7 +8,10 @@
 //! with one z value is a horizontal slice whose map area is `map_count·ΔxΔy`.
 use super::eval::{CHUNK_POSES, JobStats, Stat};
 use super::spec::{Analysis, Axis, Grid};
-use crate::model::{SpatialIndices, SpatialKind, SpatialOriented, SpatialPoseResult, Status};
+use crate::model::{
+    LANES, SpatialIndices, SpatialKind, SpatialLaneKernel, SpatialLaneOut, SpatialOriented,
+    SpatialPoseResult, Status,
+};
 
 /// The x-y-z grid of a spatial job: `z = z.start + iz·z.step` for `iz < z.n`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -371,6 +374,11 @@ impl SpatialPoseRows {
 
 /// Evaluates grid rows `rows` (see [`SpatialGrid::row`]) of one oriented robot; pushes
 /// pose rows if asked. Allocation-free apart from pushing into `poses`.
+///
+/// Robots in the spatial lane case (see [`SpatialLaneKernel`]: 3T on four cables) go
+/// [`LANES`] poses of a row at a time through the lane kernel, the rest pose by pose
+/// through the scalar kernel; both give the same bits per pose and poses are accumulated
+/// in the same order, so the statistics and pose rows do not depend on which kernel ran.
 pub fn evaluate_rows_spatial(
     or: &SpatialOriented,
     grid: &SpatialGrid,
@@ -382,6 +390,29 @@ pub fn evaluate_rows_spatial(
     let t3 = or.robot().kind() == SpatialKind::T3;
     let opts = &analysis.options;
     let mut acc = SpatialAcc::default();
+    if let Some(lk) = SpatialLaneKernel::new(or, opts) {
+        let mut lo = SpatialLaneOut::default();
+        let nx = grid.xy.nx;
+        for row in rows {
+            let (iz, iy) = grid.row(row);
+            let (y, z) = (grid.xy.y(iy), grid.z(iz));
+            for ix0 in (0..nx).step_by(LANES) {
+                // The last group of a row repeats its last pose in the unused lanes.
+                let used = (nx - ix0).min(LANES as u32) as usize;
+                let xs: [f64; LANES] =
+                    std::array::from_fn(|l| grid.xy.x(ix0 + l.min(used - 1) as u32));
+                lk.evaluate(xs, y, z, &mut lo);
+                for (l, &x) in xs.iter().enumerate().take(used) {
+                    acc.add_pose(analysis, t3, lo.status[l], &lo.indices(l));
+                    if let Some(p) = poses.as_deref_mut() {
+                        lo.pose(l, scratch);
+                        p.push([ix0 + l as u32, iy, iz], [x, y, z], t3, scratch);
+                    }
+                }
+            }
+        }
+        return acc;
+    }
     for row in rows {
         let (iz, iy) = grid.row(row);
         let (y, z) = (grid.xy.y(iy), grid.z(iz));
@@ -445,6 +476,138 @@ mod tests {
         assert_eq!(names.len(), kx + 93);
         for (j, (a, b)) in KC_V1.iter().enumerate() {
             assert_eq!(names[kx + 10 + j], format!("k_{}{}", AXES[*a], AXES[*b]));
+        }
+    }
+
+    /// The pose-by-pose scalar loop the lane path must reproduce.
+    fn scalar_rows(
+        or: &SpatialOriented,
+        grid: &SpatialGrid,
+        analysis: &Analysis,
+        poses: &mut SpatialPoseRows,
+    ) -> SpatialAcc {
+        let t3 = or.robot().kind() == SpatialKind::T3;
+        let mut acc = SpatialAcc::default();
+        let mut r = SpatialPoseResult::default();
+        for row in 0..grid.rows() {
+            let (iz, iy) = grid.row(row);
+            let (y, z) = (grid.xy.y(iy), grid.z(iz));
+            for ix in 0..grid.xy.nx {
+                let x = grid.xy.x(ix);
+                or.evaluate(x, y, z, &analysis.options, &mut r);
+                acc.add_pose(analysis, t3, r.status, &r.idx);
+                poses.push([ix, iy, iz], [x, y, z], t3, &r);
+            }
+        }
+        acc
+    }
+
+    /// Through the lane kernel (13 poses a row: not a multiple of LANES), the statistics
+    /// and every pose row equal the scalar pose loop's bit for bit; a jammed robot (no lane
+    /// kernel) too.
+    #[test]
+    fn lane_path_equals_the_scalar_pose_loop() {
+        use crate::model::{Cable, Failure, SpatialCableDef, SpatialRobot, SpatialRobotDef};
+        let top = [
+            [-2.0, -1.5, 3.0],
+            [2.0, -1.5, 3.0],
+            [2.0, 1.5, 3.0],
+            [-2.0, 1.5, 3.0],
+        ];
+        let crane = SpatialRobot::new(&SpatialRobotDef {
+            kind: SpatialKind::T3,
+            cables: top
+                .iter()
+                .map(|a| SpatialCableDef {
+                    anchor: *a,
+                    attach: [0.0; 3],
+                    cable: Cable::thesis(),
+                })
+                .collect(),
+            mass: 10.0,
+            g: 9.81,
+            wrench: [3.0, -2.0, 0.0, 0.0, 0.0, 0.0],
+        })
+        .unwrap();
+        let jam = Failure::Motor {
+            cable: 2,
+            length: 3.4,
+        };
+        // x = -2.4 + 0.4 i reaches outside; z = 3 is the anchors' plane (singular).
+        let grid = SpatialGrid {
+            xy: Grid {
+                x0: -2.4,
+                dx: 0.4,
+                nx: 13,
+                y0: -1.5,
+                dy: 0.75,
+                ny: 5,
+            },
+            z: Axis {
+                start: 0.0,
+                step: 1.0,
+                n: 4,
+            },
+        };
+        let analysis = Analysis {
+            options: Default::default(),
+            min_kx: Some(2.0e4),
+            min_ky: None,
+            min_krz: None,
+            min_kz: Some(1.0e4),
+            min_krx: None,
+            min_kry: None,
+        };
+        for (name, r, lanes) in [
+            ("crane", crane, true),
+            ("jammed", crane.with_failure(jam).unwrap(), false),
+        ] {
+            let or = r.at_rpy(0.0, 0.0, 0.0);
+            assert_eq!(
+                SpatialLaneKernel::new(&or, &analysis.options).is_some(),
+                lanes,
+                "{name}"
+            );
+            let mut want_rows = SpatialPoseRows::with_capacity(4, 0);
+            let want = scalar_rows(&or, &grid, &analysis, &mut want_rows);
+            let mut got_rows = SpatialPoseRows::with_capacity(4, 0);
+            let mut scratch = SpatialPoseResult::default();
+            let mut got = SpatialAcc::default();
+            for c in 0..grid.n_chunks() {
+                let rows = grid.chunk_range(c);
+                let part = evaluate_rows_spatial(
+                    &or,
+                    &grid,
+                    &analysis,
+                    rows,
+                    &mut scratch,
+                    Some(&mut got_rows),
+                );
+                got.merge(&part);
+            }
+            // Debug output prints every f64 exactly (round trip), so equal text = equal bits.
+            assert_eq!(
+                format!("{got:?}"),
+                format!("{want:?}"),
+                "{name}: statistics"
+            );
+            assert_eq!(
+                format!("{got_rows:?}"),
+                format!("{want_rows:?}"),
+                "{name}: pose rows"
+            );
+            let enough = if lanes { 50 } else { 5 };
+            assert!(want.map > enough && want.req > 0, "{name}: {want:?}");
+            assert!(!lanes || want.req < want.map, "{name}: {want:?}");
+            let singular = want_rows.status.iter().filter(|s| **s == Status::Singular);
+            assert!(singular.count() > 0, "{name}: no singular pose");
+            let statistics_only =
+                evaluate_rows_spatial(&or, &grid, &analysis, 0..grid.rows(), &mut scratch, None);
+            assert_eq!(
+                format!("{statistics_only:?}"),
+                format!("{want:?}"),
+                "{name}"
+            );
         }
     }
 
