@@ -4,11 +4,12 @@
 //!
 //! `kernel/w1_*` and `kernel/w2_*` run one job of the W1 and W2 workloads
 //! (`shared/bench/w1.toml`, `w2.toml`: the whole grid, all indices) through the scalar kernel
-//! pose by pose and through the lane kernel four poses at a time, side by side.
+//! pose by pose and through the lane kernel four poses at a time, side by side;
+//! `kernel/spatial_3t_4cable_{scalar,lanes}` do the same for the 3T crane on four cables.
 use cdpr::model::{
     Cable, CableDef, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult, Robot,
-    RobotDef, SpatialCableDef, SpatialKind, SpatialPoseResult, SpatialRobot, SpatialRobotDef,
-    TensionPolicy,
+    RobotDef, SpatialCableDef, SpatialKind, SpatialLaneKernel, SpatialLaneOut, SpatialPoseResult,
+    SpatialRobot, SpatialRobotDef, Status, TensionPolicy,
 };
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -248,6 +249,66 @@ fn spatial_grid_bench(
     group.finish();
 }
 
+/// An `n[0] × n[1] × n[2]` grid over `lo..hi` (x innermost, as a sweep's rows) through
+/// the scalar kernel pose by pose (`{name}_scalar`) and the spatial lane kernel
+/// [`LANES`] poses at a time (`{name}_lanes`), side by side; max-stiffness, all indices.
+fn spatial_lanes_vs_scalar(
+    c: &mut Criterion,
+    name: &str,
+    robot: &SpatialRobot,
+    bx: [[f64; 3]; 2],
+    n: [usize; 3],
+) {
+    let [lo, hi] = bx;
+    let or = robot.at_rpy(0.0, 0.0, 0.0);
+    let opts = Options::default();
+    let lk = SpatialLaneKernel::new(&or, &opts).expect("3T 4-cable robot");
+    let at = |k: usize, i: usize| lo[k] + i as f64 * ((hi[k] - lo[k]) / (n[k] - 1) as f64);
+    let mut group = c.benchmark_group("kernel");
+    group.throughput(Throughput::Elements((n[0] * n[1] * n[2]) as u64));
+    let mut out = SpatialPoseResult::default();
+    group.bench_function(format!("{name}_scalar"), |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for iz in 0..n[2] {
+                for iy in 0..n[1] {
+                    let (y, z) = (at(1, iy), at(2, iz));
+                    for ix in 0..n[0] {
+                        or.evaluate(black_box(at(0, ix)), y, z, &opts, &mut out);
+                        if out.status == Status::Feasible {
+                            acc += out.idx.k_dir[0];
+                        }
+                    }
+                }
+            }
+            black_box(acc)
+        })
+    });
+    let mut lo_out = SpatialLaneOut::default();
+    group.bench_function(format!("{name}_lanes"), |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for iz in 0..n[2] {
+                for iy in 0..n[1] {
+                    let (y, z) = (at(1, iy), at(2, iz));
+                    for ix0 in (0..n[0]).step_by(LANES) {
+                        let used = (n[0] - ix0).min(LANES);
+                        let xs = std::array::from_fn(|l| at(0, ix0 + l.min(used - 1)));
+                        lk.evaluate(black_box(xs), y, z, &mut lo_out);
+                        for l in 0..used {
+                            if lo_out.status[l] == Status::Feasible {
+                                acc += lo_out.k_dir[0][l];
+                            }
+                        }
+                    }
+                }
+            }
+            black_box(acc)
+        })
+    });
+    group.finish();
+}
+
 /// IPAnema 1 (MODEL-SPATIAL §7; 8 cables, r = 2, max-stiffness, all indices) and the
 /// suspended 3T point mass on 4 cables (r = 1).
 fn spatial(c: &mut Criterion) {
@@ -291,6 +352,14 @@ fn spatial(c: &mut Criterion) {
         [0.0; 3],
         [-1.5, -1.1, 0.5],
         [1.5, 1.1, 2.5],
+    );
+    // The same crane through the scalar and the lane kernel, a sweep-sized grid.
+    spatial_lanes_vs_scalar(
+        c,
+        "spatial_3t_4cable",
+        &crane,
+        [[-1.5, -1.1, 0.5], [1.5, 1.1, 2.5]],
+        [64, 48, 8],
     );
     // r >= 3: the 3T point mass on the eight frame corners (r = 5) and a 12-cable 3R3T
     // robot (anchors every 30° on a circle of radius 2 m alternately at z = 3 and 0,

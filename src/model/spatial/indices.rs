@@ -109,6 +109,75 @@ fn is_pd(s: &[[f64; 6]; 6], m: usize) -> bool {
     true
 }
 
+/// `a⁻¹` of a 3 × 3 matrix by its cofactors; `None` unless `|det a|` exceeds 1e-10 of its
+/// Hadamard bound `Π |row|` (a worse-conditioned block is left to [`inverse6`]).
+#[inline]
+fn inverse3_well_conditioned(a: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+    let cof = cofactors3(a);
+    let det = a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2];
+    let row = |r: &[f64; 3]| (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+    // (Also false for a NaN.)
+    if !(det.abs() > 1e-10 * (row(&a[0]) * row(&a[1]) * row(&a[2]))) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let mut out = [[0.0; 3]; 3];
+    for p in 0..3 {
+        for q in 0..3 {
+            out[p][q] = cof[q][p] * inv;
+        }
+    }
+    Some(out)
+}
+
+#[inline]
+fn mul3(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut c = [[0.0; 3]; 3];
+    for p in 0..3 {
+        for q in 0..3 {
+            c[p][q] = a[p][0] * b[0][q] + a[p][1] * b[1][q] + a[p][2] * b[2][q];
+        }
+    }
+    c
+}
+
+/// `K⁻¹` by 3 × 3 blocks, `K = [[A, B], [Γ, D]]` with the Schur complement
+/// `S = D − Γ A⁻¹ B`:
+///
+/// ```text
+/// K⁻¹ = [[A⁻¹ − X C₂₁, −X S⁻¹], [C₂₁ = −S⁻¹ Y, S⁻¹]],   X = A⁻¹ B,  Y = Γ A⁻¹
+/// ```
+///
+/// About half the arithmetic of [`inverse6`] and no pivot search. For a symmetric
+/// positive-definite K, A and S are no worse conditioned than K (Schur complements of an
+/// SPD matrix interlace), so the blocks lose no more digits than pivoting would; `None`
+/// when A or S is ill-conditioned by the Hadamard test (or not finite): use [`inverse6`].
+fn inverse6_blocks(k: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+    let blk = |r0: usize, c0: usize| -> [[f64; 3]; 3] {
+        std::array::from_fn(|p| std::array::from_fn(|q| k[(r0 + p, c0 + q)]))
+    };
+    let (a, b, g, d) = (blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3));
+    let ai = inverse3_well_conditioned(&a)?;
+    let x = mul3(&ai, &b);
+    let y = mul3(&g, &ai);
+    let gx = mul3(&g, &x);
+    let s: [[f64; 3]; 3] = std::array::from_fn(|p| std::array::from_fn(|q| d[p][q] - gx[p][q]));
+    let si = inverse3_well_conditioned(&s)?;
+    let xs = mul3(&x, &si);
+    let sy = mul3(&si, &y);
+    let xsy = mul3(&x, &sy);
+    let mut out = Matrix6::zeros();
+    for p in 0..3 {
+        for q in 0..3 {
+            out[(p, q)] = ai[p][q] + xsy[p][q];
+            out[(p, 3 + q)] = -xs[p][q];
+            out[(3 + p, q)] = -sy[p][q];
+            out[(3 + p, 3 + q)] = si[p][q];
+        }
+    }
+    Some(out)
+}
+
 /// `K⁻¹` of a 6 × 6 matrix by Gauss–Jordan elimination with partial pivoting; `None`
 /// when a pivot is zero or not finite (K singular).
 fn inverse6(k: &Matrix6<f64>) -> Option<Matrix6<f64>> {
@@ -208,7 +277,7 @@ pub(crate) fn compute<const M: usize>(k: &Matrix6<f64>, c: &mut Matrix6<f64>) ->
             s3[0][0] > 0.0 && s3[0][0] * s3[1][1] - s3[0][1] * s3[1][0] > 0.0 && det_s > 0.0;
         idx.ellipsoid_volume = 4.0 / 3.0 * PI * det_s;
     } else {
-        if let Some(inv) = inverse6(k) {
+        if let Some(inv) = inverse6_blocks(k).or_else(|| inverse6(k)) {
             *c = inv;
             for j in 0..6 {
                 idx.k_dir[j] = 1.0 / c[(j, j)];
@@ -240,4 +309,76 @@ pub(crate) fn compute<const M: usize>(k: &Matrix6<f64>, c: &mut Matrix6<f64>) ->
         }
     }
     idx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::rngs::StdRng;
+    use rand::{RngExt, SeedableRng};
+
+    /// A K-like matrix: symmetric positive definite plus a skew part in the rotational
+    /// block (the moment term of MODEL-SPATIAL §4), entries of mixed scale.
+    fn k_like(rng: &mut StdRng) -> Matrix6<f64> {
+        let g = Matrix6::from_fn(|_, _| rng.random_range(-1.0..1.0));
+        let scale = Matrix6::from_diagonal(&nalgebra::Vector6::new(1e4, 1e4, 1e4, 1e2, 1e2, 1e2));
+        let mut k = scale * (g * g.transpose() + Matrix6::identity() * 0.1) * scale;
+        for (p, q) in [(3, 4), (3, 5), (4, 5)] {
+            let w = rng.random_range(-50.0..50.0);
+            k[(p, q)] += w;
+            k[(q, p)] -= w;
+        }
+        k
+    }
+
+    /// The block inverse equals Gauss–Jordan's within 1e-10 of max|C| (in practice both
+    /// are round-off apart) and K C = I within 1e-10.
+    #[test]
+    fn block_inverse_matches_gauss_jordan() {
+        let mut rng = StdRng::seed_from_u64(6);
+        for t in 0..500 {
+            let k = k_like(&mut rng);
+            let want = inverse6(&k).unwrap();
+            let got = inverse6_blocks(&k).unwrap_or_else(|| panic!("case {t}: no block inverse"));
+            let cmax = want.amax();
+            assert!(
+                (got - want).amax() <= 1e-10 * cmax,
+                "case {t}: {:e} vs max|C| {cmax:e}",
+                (got - want).amax()
+            );
+            let id = k * got;
+            assert!(
+                (id - Matrix6::identity()).amax() <= 1e-10,
+                "case {t}: K C − I"
+            );
+        }
+    }
+
+    /// An ill-conditioned or singular A block or Schur complement, or a NaN, yields no
+    /// block inverse (the caller falls back to pivoting); K singular stays singular.
+    #[test]
+    fn block_inverse_declines_bad_blocks() {
+        let mut rng = StdRng::seed_from_u64(7);
+        let k = k_like(&mut rng);
+        // A = 0 while K is invertible: the indices still come from the pivoting inverse.
+        let mut kz = k;
+        for p in 0..3 {
+            for q in 0..3 {
+                kz[(p, q)] = 0.0;
+            }
+        }
+        assert!(inverse6_blocks(&kz).is_none(), "A = 0");
+        let c = compute::<6>(&kz, &mut Matrix6::from_element(f64::NAN));
+        let want = inverse6(&kz).unwrap();
+        assert!((1.0 / want[(0, 0)] - c.k_dir[0]).abs() <= 1e-12 * c.k_dir[0].abs());
+        let mut sing = k;
+        for q in 0..6 {
+            sing[(5, q)] = sing[(4, q)];
+        }
+        assert!(inverse6_blocks(&sing).is_none(), "S singular");
+        let mut nan = k;
+        nan[(2, 2)] = f64::NAN;
+        assert!(inverse6_blocks(&nan).is_none(), "NaN");
+        assert!(inverse6(&nan).is_none(), "NaN (pivoting)");
+    }
 }
