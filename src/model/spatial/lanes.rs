@@ -294,6 +294,8 @@ impl SpatialLaneKernel {
             ];
             let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             out.lengths[c.orig] = l.0;
+            // (A zero length also turns u and so the normal equations' det into NaN,
+            // which takes the scalar branch below; this names the reason.)
             redo = redo.or(l.gt(zero).not());
             let inv = one / l;
             u[s] = [d[0] * inv, d[1] * inv, d[2] * inv];
