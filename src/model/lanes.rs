@@ -455,21 +455,7 @@ impl LaneKernel {
                 zero,
             ];
         } else {
-            let c00 = a[1][1] * a[2][2] - a[1][2] * a[1][2];
-            let c01 = a[0][2] * a[1][2] - a[0][1] * a[2][2];
-            let c02 = a[0][1] * a[1][2] - a[1][1] * a[0][2];
-            let c11 = a[0][0] * a[2][2] - a[0][2] * a[0][2];
-            let c12 = a[0][1] * a[0][2] - a[0][0] * a[1][2];
-            let c22 = a[0][0] * a[1][1] - a[0][1] * a[0][1];
-            let det = a[0][0] * c00 + a[0][1] * c01 + a[0][2] * c02;
-            let thr = F::splat(1e-20) * a[0][0] * a[1][1] * a[2][2];
-            redo = redo.or(det.gt(thr).not());
-            let inv = F::splat(1.0) / det;
-            w = [
-                (c00 * f[0] + c01 * f[1] + c02 * f[2]) * inv,
-                (c01 * f[0] + c11 * f[1] + c12 * f[2]) * inv,
-                (c02 * f[0] + c12 * f[1] + c22 * f[2]) * inv,
-            ];
+            w = solve_normal3(&a, &f, &mut redo);
         }
         let mut tau_p = [zero; N];
         for s in 0..n {
@@ -483,68 +469,34 @@ impl LaneKernel {
             v[1] = j[2][0] * j[0][1] - j[0][0] * j[2][1];
             v[2] = j[0][0] * j[1][1] - j[1][0] * j[0][1];
         } else {
-            let det3 = |r0: &[F; 3], r1: &[F; 3], r2: &[F; 3]| {
-                r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0])
-                    + r0[2] * (r1[0] * r2[1] - r1[1] * r2[0])
-            };
-            v[0] = det3(&j[1], &j[2], &j[3]);
-            v[1] = -det3(&j[0], &j[2], &j[3]);
-            v[2] = det3(&j[0], &j[1], &j[3]);
-            v[3] = -det3(&j[0], &j[1], &j[2]);
+            v = null_vector4(&[j[0], j[1], j[2], j[3]]);
         }
-        // The feasible interval of h (tension.rs `solve_r1`).
-        let mut vmax = zero;
-        for vs in v.iter().take(n) {
-            vmax = vmax.max(vs.abs());
-        }
-        let (mut hmin, mut hmax) = (F::splat(f64::NEG_INFINITY), F::splat(f64::INFINITY));
-        for s in 0..n {
-            let c = &self.cab[s];
-            let lo = F::splat(c.lo_w) - tau_p[s];
-            let hi = F::splat(c.hi_w) - tau_p[s];
-            // A near-zero entry takes the scalar branch.
-            redo = redo.or(v[s].abs().le(F::splat(1e-12) * vmax));
-            let inv = F::splat(1.0) / v[s];
-            let pos = inv.gt(zero);
-            let (lo_h, hi_h) = (lo * inv, hi * inv);
-            hmin = hmin.max(pos.select(lo_h, hi_h));
-            hmax = hmax.min(pos.select(hi_h, lo_h));
-        }
-        let feasible = hmin.gt(hmax).not();
-        let h = match self.opts.policy {
-            TensionPolicy::MaxStiffness => {
-                let mut slope = zero;
-                for s in 0..n {
-                    let gs = &g[s];
-                    let mut tw = (gs[0] * gs[0] + gs[1] * gs[1] + gs[2] * gs[2]) * il[s];
-                    if M == 3 {
-                        tw = tw - gs[2];
-                    }
-                    slope = slope + v[s] * tw;
-                }
-                slope.ge(zero).select(hmax, hmin)
+        // The feasible interval of h and the policy's point of it (tension.rs `solve_r1`).
+        let bounds: [[f64; 4]; N] = std::array::from_fn(|s| {
+            [
+                self.cab[s].lo_w,
+                self.cab[s].hi_w,
+                self.cab[s].lo,
+                self.cab[s].hi,
+            ]
+        });
+        let trace_weight = |s: usize| {
+            let gs = &g[s];
+            let mut tw = (gs[0] * gs[0] + gs[1] * gs[1] + gs[2] * gs[2]) * il[s];
+            if M == 3 {
+                tw = tw - gs[2];
             }
-            TensionPolicy::MinNorm => {
-                let (mut pv, mut vv) = (zero, zero);
-                for s in 0..n {
-                    pv = pv + tau_p[s] * v[s];
-                    vv = vv + v[s] * v[s];
-                }
-                // f64::clamp
-                let h0 = -pv / vv;
-                let h1 = h0.lt(hmin).select(hmin, h0);
-                h1.gt(hmax).select(hmax, h1)
-            }
-            TensionPolicy::Centroid => F::splat(0.5) * (hmin + hmax),
+            tw
         };
-        let mut tau = [zero; N];
-        for s in 0..n {
-            let c = &self.cab[s];
-            let t = tau_p[s] + h * v[s];
-            // f64::clamp onto the bounds (tension.rs `distribute`).
-            let t = t.lt(F::splat(c.lo)).select(F::splat(c.lo), t);
-            tau[s] = t.gt(F::splat(c.hi)).select(F::splat(c.hi), t);
-        }
+        let (feasible, tau) = solve_r1(
+            n,
+            &tau_p,
+            &v,
+            &bounds,
+            trace_weight,
+            self.opts.policy,
+            &mut redo,
+        );
         // K (eval.rs `stiffness`).
         let complete = self.opts.stiffness == StiffnessForm::Complete;
         let mut ka = [[zero; 3]; 3];
@@ -649,6 +601,111 @@ impl LaneKernel {
         }
         redo
     }
+}
+
+/// `f64::clamp(v, lo, hi)` per lane (lo ≤ hi).
+#[inline(always)]
+pub(crate) fn clamp(v: F, lo: F, hi: F) -> F {
+    let v = v.lt(lo).select(lo, v);
+    v.gt(hi).select(hi, v)
+}
+
+/// tension.rs `solve_normal` for m = 3 on lanes: `w = a⁻¹ f` for the upper triangle `a` of
+/// the normal equations by the adjugate; lanes whose determinant is not above 1e-20 of its
+/// Hadamard bound (J lost rank, or NaN) are marked in `redo`.
+#[inline(always)]
+pub(crate) fn solve_normal3(a: &[[F; 3]; 3], f: &[F; 3], redo: &mut Mask) -> [F; 3] {
+    let c00 = a[1][1] * a[2][2] - a[1][2] * a[1][2];
+    let c01 = a[0][2] * a[1][2] - a[0][1] * a[2][2];
+    let c02 = a[0][1] * a[1][2] - a[1][1] * a[0][2];
+    let c11 = a[0][0] * a[2][2] - a[0][2] * a[0][2];
+    let c12 = a[0][1] * a[0][2] - a[0][0] * a[1][2];
+    let c22 = a[0][0] * a[1][1] - a[0][1] * a[0][1];
+    let det = a[0][0] * c00 + a[0][1] * c01 + a[0][2] * c02;
+    let thr = F::splat(1e-20) * a[0][0] * a[1][1] * a[2][2];
+    *redo = redo.or(det.gt(thr).not());
+    let inv = F::splat(1.0) / det;
+    [
+        (c00 * f[0] + c01 * f[1] + c02 * f[2]) * inv,
+        (c01 * f[0] + c11 * f[1] + c12 * f[2]) * inv,
+        (c02 * f[0] + c12 * f[1] + c22 * f[2]) * inv,
+    ]
+}
+
+/// tension.rs `fast_r1`'s null vector of the 3 × 4 Jᵀ on lanes: the signed 3 × 3 minors of
+/// the four rows `j` of J.
+#[inline(always)]
+pub(crate) fn null_vector4(j: &[[F; 3]; 4]) -> [F; 4] {
+    let det3 = |r0: &[F; 3], r1: &[F; 3], r2: &[F; 3]| {
+        r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0])
+            + r0[2] * (r1[0] * r2[1] - r1[1] * r2[0])
+    };
+    [
+        det3(&j[1], &j[2], &j[3]),
+        -det3(&j[0], &j[2], &j[3]),
+        det3(&j[0], &j[1], &j[3]),
+        -det3(&j[0], &j[1], &j[2]),
+    ]
+}
+
+/// tension.rs `solve_r1` and the clamp onto the bounds on lanes, for `τ = τ_p + h v` over
+/// the first `n` cables: returns the feasible mask and τ. `bounds[s]` is
+/// `[τ_min − tol_lo, τ_max + tol_hi, τ_min, τ_max]`; `trace_weight(s)` is the r = 1
+/// max-stiffness rule's `d tr K / d τ_s` (called only under that policy). A near-zero
+/// entry of v (the scalar kernel's other branch) is marked in `redo`.
+#[inline(always)]
+pub(crate) fn solve_r1<const N: usize>(
+    n: usize,
+    tau_p: &[F; N],
+    v: &[F; N],
+    bounds: &[[f64; 4]; N],
+    trace_weight: impl Fn(usize) -> F,
+    policy: TensionPolicy,
+    redo: &mut Mask,
+) -> (Mask, [F; N]) {
+    let zero = F::splat(0.0);
+    let mut vmax = zero;
+    for vs in v.iter().take(n) {
+        vmax = vmax.max(vs.abs());
+    }
+    let (mut hmin, mut hmax) = (F::splat(f64::NEG_INFINITY), F::splat(f64::INFINITY));
+    for s in 0..n {
+        let lo = F::splat(bounds[s][0]) - tau_p[s];
+        let hi = F::splat(bounds[s][1]) - tau_p[s];
+        // A near-zero entry takes the scalar branch.
+        *redo = redo.or(v[s].abs().le(F::splat(1e-12) * vmax));
+        let inv = F::splat(1.0) / v[s];
+        let pos = inv.gt(zero);
+        let (lo_h, hi_h) = (lo * inv, hi * inv);
+        hmin = hmin.max(pos.select(lo_h, hi_h));
+        hmax = hmax.min(pos.select(hi_h, lo_h));
+    }
+    let feasible = hmin.gt(hmax).not();
+    let h = match policy {
+        TensionPolicy::MaxStiffness => {
+            let mut slope = zero;
+            for s in 0..n {
+                slope = slope + v[s] * trace_weight(s);
+            }
+            slope.ge(zero).select(hmax, hmin)
+        }
+        TensionPolicy::MinNorm => {
+            let (mut pv, mut vv) = (zero, zero);
+            for s in 0..n {
+                pv = pv + tau_p[s] * v[s];
+                vv = vv + v[s] * v[s];
+            }
+            clamp(-pv / vv, hmin, hmax)
+        }
+        TensionPolicy::Centroid => F::splat(0.5) * (hmin + hmax),
+    };
+    let mut tau = [zero; N];
+    for s in 0..n {
+        // f64::clamp onto the bounds (tension.rs `distribute`).
+        let [_, _, lo, hi] = bounds[s];
+        tau[s] = clamp(tau_p[s] + h * v[s], F::splat(lo), F::splat(hi));
+    }
+    (feasible, tau)
 }
 
 /// Whether the running CPU has AVX2 (false off x86-64).

@@ -116,8 +116,9 @@ fn inverse3_well_conditioned(a: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
     let cof = cofactors3(a);
     let det = a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2];
     let row = |r: &[f64; 3]| (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+    let well = det.abs() > 1e-10 * (row(&a[0]) * row(&a[1]) * row(&a[2]));
     // (Also false for a NaN.)
-    if !(det.abs() > 1e-10 * (row(&a[0]) * row(&a[1]) * row(&a[2]))) {
+    if !well {
         return None;
     }
     let inv = 1.0 / det;

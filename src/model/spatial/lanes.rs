@@ -20,9 +20,8 @@
 use super::indices::{SQRT_3, SpatialIndices};
 use super::{SpatialKind, SpatialOriented, SpatialPoseResult};
 use crate::model::eval::{Options, Status, StiffnessForm};
-use crate::model::lanes::{F, LANES, Mask, avx2_detected};
+use crate::model::lanes::{F, LANES, Mask, avx2_detected, null_vector4, solve_normal3, solve_r1};
 use crate::model::robot::MAX_CABLES;
-use crate::model::tension::TensionPolicy;
 use nalgebra::Matrix6;
 use std::f64::consts::PI;
 
@@ -174,13 +173,6 @@ impl SpatialLaneOut {
     }
 }
 
-/// `f64::clamp(v, lo, hi)` per lane (lo ≤ hi).
-#[inline(always)]
-fn clamp(v: F, lo: F, hi: F) -> F {
-    let v = v.lt(lo).select(lo, v);
-    v.gt(hi).select(hi, v)
-}
-
 /// `indices::det3` on lanes (a row-major 3 × 3).
 #[inline(always)]
 fn det3(a: &[[F; 3]; 3]) -> F {
@@ -313,80 +305,29 @@ impl SpatialLaneKernel {
                 }
             }
         }
-        let c00 = a[1][1] * a[2][2] - a[1][2] * a[1][2];
-        let c01 = a[0][2] * a[1][2] - a[0][1] * a[2][2];
-        let c02 = a[0][1] * a[1][2] - a[1][1] * a[0][2];
-        let c11 = a[0][0] * a[2][2] - a[0][2] * a[0][2];
-        let c12 = a[0][1] * a[0][2] - a[0][0] * a[1][2];
-        let c22 = a[0][0] * a[1][1] - a[0][1] * a[0][1];
-        let det = a[0][0] * c00 + a[0][1] * c01 + a[0][2] * c02;
-        let thr = F::splat(1e-20) * a[0][0] * a[1][1] * a[2][2];
-        redo = redo.or(det.gt(thr).not());
-        let inv = one / det;
-        let w = [
-            (c00 * f[0] + c01 * f[1] + c02 * f[2]) * inv,
-            (c01 * f[0] + c11 * f[1] + c12 * f[2]) * inv,
-            (c02 * f[0] + c12 * f[1] + c22 * f[2]) * inv,
-        ];
+        let w = solve_normal3(&a, &f, &mut redo);
         let mut tau_p = [zero; N];
         for s in 0..N {
             let j = &u[s];
             tau_p[s] = j[0] * w[0] + j[1] * w[1] + j[2] * w[2];
         }
-        let det3r = |r0: &[F; 3], r1: &[F; 3], r2: &[F; 3]| {
-            r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0])
-                + r0[2] * (r1[0] * r2[1] - r1[1] * r2[0])
-        };
-        let v = [
-            det3r(&u[1], &u[2], &u[3]),
-            -det3r(&u[0], &u[2], &u[3]),
-            det3r(&u[0], &u[1], &u[3]),
-            -det3r(&u[0], &u[1], &u[2]),
-        ];
-        // The feasible interval of h (tension.rs `solve_r1`).
-        let mut vmax = zero;
-        for vs in &v {
-            vmax = vmax.max(vs.abs());
-        }
-        let (mut hmin, mut hmax) = (F::splat(f64::NEG_INFINITY), F::splat(f64::INFINITY));
-        for s in 0..N {
+        let v = null_vector4(&u);
+        // The feasible interval of h and the policy's point of it (tension.rs `solve_r1`,
+        // then `clamp_feasible`); the trace weight of 3T is 2/l.
+        let bounds: [[f64; 4]; N] = std::array::from_fn(|s| {
             let c = &self.cab[s];
-            let lo = F::splat(c.lo_w) - tau_p[s];
-            let hi = F::splat(c.hi_w) - tau_p[s];
-            // A near-zero entry takes the scalar branch.
-            redo = redo.or(v[s].abs().le(F::splat(1e-12) * vmax));
-            let inv = one / v[s];
-            let pos = inv.gt(zero);
-            let (lo_h, hi_h) = (lo * inv, hi * inv);
-            hmin = hmin.max(pos.select(lo_h, hi_h));
-            hmax = hmax.min(pos.select(hi_h, lo_h));
-        }
-        let feasible = hmin.gt(hmax).not();
-        let h = match self.opts.policy {
-            TensionPolicy::MaxStiffness => {
-                // trace_weight of 3T: 2/l.
-                let mut slope = zero;
-                for s in 0..N {
-                    slope = slope + v[s] * (F::splat(2.0) * il[s]);
-                }
-                slope.ge(zero).select(hmax, hmin)
-            }
-            TensionPolicy::MinNorm => {
-                let (mut pv, mut vv) = (zero, zero);
-                for s in 0..N {
-                    pv = pv + tau_p[s] * v[s];
-                    vv = vv + v[s] * v[s];
-                }
-                clamp(-pv / vv, hmin, hmax)
-            }
-            TensionPolicy::Centroid => half * (hmin + hmax),
-        };
-        let mut tau = [zero; N];
-        for s in 0..N {
-            let c = &self.cab[s];
-            // `clamp_feasible`.
-            tau[s] = clamp(tau_p[s] + h * v[s], F::splat(c.lo), F::splat(c.hi));
-        }
+            [c.lo_w, c.hi_w, c.lo, c.hi]
+        });
+        let two = F::splat(2.0);
+        let (feasible, tau) = solve_r1(
+            N,
+            &tau_p,
+            &v,
+            &bounds,
+            |s| two * il[s],
+            self.opts.policy,
+            &mut redo,
+        );
         // K (stiffness.rs `stiffness::<3>`).
         let complete = self.opts.stiffness == StiffnessForm::Complete;
         let mut ka = [[zero; 3]; 3];
