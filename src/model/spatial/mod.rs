@@ -585,7 +585,24 @@ impl<const M: usize> SpatialObjective<M> {
             r: aff.r,
             gq: [[0.0; 6]; 6],
         };
-        let k = &mut obj.k;
+        // A fixed r (the common r = 1, 2) lets the compiler unroll; same arithmetic.
+        match aff.r {
+            1 => Self::accumulate::<1>(geo, aff, &mut obj.k),
+            2 => Self::accumulate::<2>(geo, aff, &mut obj.k),
+            _ => Self::accumulate::<0>(geo, aff, &mut obj.k),
+        }
+        obj.set_gram();
+        obj
+    }
+
+    /// Adds every cable's terms to `k` for `R` null-space directions (`R = 0`: `aff.r`).
+    #[inline(always)]
+    fn accumulate<const R: usize>(
+        geo: &SpatialGeometry<M>,
+        aff: &Affine,
+        k: &mut [[[f64; M]; 3]; MAX_CABLES + 1],
+    ) {
+        let r = if R > 0 { R } else { aff.r.min(MAX_CABLES) };
         for s in 0..geo.n.min(MAX_CABLES) {
             let (kq, row) = (geo.k[s], &geo.j[s]);
             let t = stiffness::unit_tension_rows::<M>(&geo.u[s], &geo.b[s], geo.il[s]);
@@ -595,7 +612,7 @@ impl<const M: usize> SpatialObjective<M> {
                     k[0][p][q] += kq * row[p] * row[q] + aff.tau0[s] * t[p][q];
                 }
             }
-            for c in 0..aff.r.min(MAX_CABLES) {
+            for c in 0..r {
                 let w = aff.nb[c][s];
                 let kc = &mut k[c + 1];
                 for p in 0..3 {
@@ -605,8 +622,6 @@ impl<const M: usize> SpatialObjective<M> {
                 }
             }
         }
-        obj.set_gram();
-        obj
     }
 
     /// Fills `gq` (3R3T, r = 2).
@@ -701,22 +716,38 @@ impl<const M: usize> SpatialObjective<M> {
 /// its upper triangle `[00, 01, 02, 11, 12, 22]`.
 fn gram_quadratic<const M: usize>(k: &[[[f64; M]; 3]; MAX_CABLES + 1]) -> [[f64; 6]; 6] {
     const UPPER: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
-    // (A_a A_bᵀ)[p][q], symmetrised for a ≠ b.
-    let cross = |a: usize, b: usize, p: usize, q: usize| {
-        let (mut x, mut y) = (0.0, 0.0);
-        for c in 0..M {
-            x += k[a][p][c] * k[b][q][c];
-            y += k[b][p][c] * k[a][q][c];
-        }
-        if a == b { x } else { x + y }
+    // (A_a A_bᵀ)[p][q] = Σ_c k[a][p][c] k[b][q][c]; for a ≠ b symmetrised as
+    // x + y with y = (A_a A_bᵀ)[q][p] (the same products, so one 3 × 3 serves both).
+    let prod = |a: usize, b: usize| -> [[f64; 3]; 3] {
+        std::array::from_fn(|p| {
+            std::array::from_fn(|q| {
+                let mut x = 0.0;
+                for c in 0..M {
+                    x += k[a][p][c] * k[b][q][c];
+                }
+                x
+            })
+        })
     };
     let mut s = [[0.0; 6]; 6];
     for (t, (a, b)) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
         .into_iter()
         .enumerate()
     {
+        if a == b {
+            // Symmetric: the upper triangle alone.
+            for (e, &(p, q)) in UPPER.iter().enumerate() {
+                let mut x = 0.0;
+                for c in 0..M {
+                    x += k[a][p][c] * k[b][q][c];
+                }
+                s[t][e] = x;
+            }
+            continue;
+        }
+        let x = prod(a, b);
         for (e, &(p, q)) in UPPER.iter().enumerate() {
-            s[t][e] = cross(a, b, p, q);
+            s[t][e] = x[p][q] + x[q][p];
         }
     }
     s
