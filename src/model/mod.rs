@@ -11,7 +11,9 @@
 //!
 //! [`LaneKernel`] evaluates [`LANES`] poses of a grid row at once for the planar
 //! r = 1 robots (n = M + 1 cables, no jammed motor), bit-identical to
-//! [`Oriented::evaluate`]; the sweep uses it where it applies.
+//! [`Oriented::evaluate`]; [`SpatialLaneKernel`] does the same for the 3T point mass on
+//! four cables, bit-identical to [`SpatialOriented::evaluate`]. The sweep uses them where
+//! they apply.
 // Index loops mirror the matrix notation of MODEL.md; iterator chains would obscure it.
 #![allow(clippy::needless_range_loop)]
 
