@@ -1807,24 +1807,21 @@ fn lanes_3t_golden_cases_match_scalar() {
 #[test]
 fn lanes_3t_refuse_robots_outside_the_lane_case() {
     let opts = Options::default();
-    let id = |r: SpatialRobot| SpatialLaneKernel::new(&r.at_rpy(0.0, 0.0, 0.0), &opts);
-    assert!(id(suspended4()).is_some());
-    assert!(id(frame8()).is_none(), "r = 5");
-    assert!(id(ipanema()).is_none(), "3r3t");
+    let id = |r: SpatialRobot| SpatialLaneKernel::new(&r.at_rpy(0.0, 0.0, 0.0), &opts).is_some();
+    assert!(id(suspended4()));
+    assert!(!id(frame8()), "r = 5");
+    assert!(!id(ipanema()), "3r3t");
     assert!(
-        id(ipanema().with_failure(Failure::Cable(4)).unwrap()).is_none(),
+        !id(ipanema().with_failure(Failure::Cable(4)).unwrap()),
         "3r3t r = 1"
     );
     let jam = Failure::Motor {
         cable: 1,
         length: 3.6,
     };
+    assert!(!id(suspended4().with_failure(jam).unwrap()), "jammed motor");
     assert!(
-        id(suspended4().with_failure(jam).unwrap()).is_none(),
-        "jammed motor"
-    );
-    assert!(
-        id(suspended4().with_failure(Failure::Cable(0)).unwrap()).is_none(),
+        !id(suspended4().with_failure(Failure::Cable(0)).unwrap()),
         "r = 0"
     );
 }

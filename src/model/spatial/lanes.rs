@@ -45,10 +45,11 @@ struct CableConst {
     orig: usize,
 }
 
-/// The spatial lane kernel for one oriented 3T robot and one set of options.
+/// The spatial lane kernel for one oriented 3T robot and one set of options (borrows the
+/// robot: building one per chunk copies only the hoisted constants).
 #[derive(Clone, Copy, Debug)]
-pub struct SpatialLaneKernel {
-    or: SpatialOriented,
+pub struct SpatialLaneKernel<'a> {
+    or: &'a SpatialOriented,
     opts: Options,
     n_def: usize,
     cab: [CableConst; N],
@@ -181,11 +182,11 @@ fn det3(a: &[[F; 3]; 3]) -> F {
         + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
 }
 
-impl SpatialLaneKernel {
+impl<'a> SpatialLaneKernel<'a> {
     /// The lane kernel for `or` under `opts`, or `None` when the robot is outside the lane
     /// case (not 3T, n ≠ 4 modelled cables, or a jammed motor): use
     /// [`SpatialOriented::evaluate`].
-    pub fn new(or: &SpatialOriented, opts: &Options) -> Option<SpatialLaneKernel> {
+    pub fn new(or: &'a SpatialOriented, opts: &Options) -> Option<SpatialLaneKernel<'a>> {
         let r = &or.robot;
         if r.kind != SpatialKind::T3 || r.n != N || r.jam.is_some() {
             return None;
@@ -207,7 +208,7 @@ impl SpatialLaneKernel {
             };
         }
         Some(SpatialLaneKernel {
-            or: *or,
+            or,
             opts: *opts,
             n_def: r.n_def,
             cab,
@@ -218,7 +219,7 @@ impl SpatialLaneKernel {
 
     /// The same kernel with the AVX2 copy switched on or off (tests run both copies).
     #[cfg(test)]
-    pub(crate) fn with_avx2(mut self, on: bool) -> SpatialLaneKernel {
+    pub(crate) fn with_avx2(mut self, on: bool) -> SpatialLaneKernel<'a> {
         self.avx2 = on && avx2_detected();
         self
     }
