@@ -11,7 +11,9 @@
 //!
 //! [`LaneKernel`] evaluates [`LANES`] poses of a grid row at once for the planar
 //! r = 1 robots (n = M + 1 cables, no jammed motor), bit-identical to
-//! [`Oriented::evaluate`]; the sweep uses it where it applies.
+//! [`Oriented::evaluate`]; [`SpatialLaneKernel`] does the same for the 3T point mass on
+//! four cables, bit-identical to [`SpatialOriented::evaluate`]. The sweep uses them where
+//! they apply.
 // Index loops mirror the matrix notation of MODEL.md; iterator chains would obscure it.
 #![allow(clippy::needless_range_loop)]
 
@@ -29,8 +31,8 @@ pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
 pub use lanes::{LANES, LaneIndices, LaneKernel, LaneOut};
 pub use robot::{Cable, CableDef, Failure, Kind, MAX_CABLES, Robot, RobotDef};
 pub use spatial::{
-    SpatialCableDef, SpatialIndices, SpatialKind, SpatialOriented, SpatialPoseResult, SpatialRobot,
-    SpatialRobotDef,
+    SpatialCableDef, SpatialIndices, SpatialKind, SpatialLaneKernel, SpatialLaneOut,
+    SpatialOriented, SpatialPoseResult, SpatialRobot, SpatialRobotDef,
 };
 pub use tension::TensionPolicy;
 
