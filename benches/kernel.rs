@@ -363,7 +363,8 @@ fn spatial(c: &mut Criterion) {
     );
     // r >= 3: the 3T point mass on the eight frame corners (r = 5) and a 12-cable 3R3T
     // robot (anchors every 30° on a circle of radius 2 m alternately at z = 3 and 0,
-    // attachments on a 0.1 m circle; r = 6).
+    // attachments on a 0.1 m circle turned ±15° from their anchors' directions, as in
+    // `spatial_tests::twelve_cables`; r = 6).
     let mut frame8 = vec![
         [-2.0, -1.5, 0.0],
         [2.0, -1.5, 0.0],
@@ -372,19 +373,21 @@ fn spatial(c: &mut Criterion) {
     ];
     frame8.extend_from_slice(&top);
     let frame8 = spatial_robot(SpatialKind::T3, &frame8, &[[0.0; 3]; 8]);
-    let ring = |r: f64, i: usize| {
-        let t = i as f64 * 30.0 * DEG;
+    // Anchor or attachment i at (30 i + 30 twist)°.
+    let ring = |r: f64, i: usize, twist: f64| {
+        let t = (i as f64 + twist) * 30.0 * DEG;
         [r * t.cos(), r * t.sin()]
     };
     let twelve: Vec<[f64; 3]> = (0..12)
         .map(|i| {
-            let [x, y] = ring(2.0, i);
+            let [x, y] = ring(2.0, i, 0.0);
             [x, y, if i % 2 == 0 { 3.0 } else { 0.0 }]
         })
         .collect();
     let at12: Vec<[f64; 3]> = (0..12)
         .map(|i| {
-            let [x, y] = ring(0.1, i);
+            let twist = if i % 2 == 0 { 0.5 } else { -0.5 };
+            let [x, y] = ring(0.1, i, twist);
             [x, y, 0.0]
         })
         .collect();

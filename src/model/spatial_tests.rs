@@ -1386,31 +1386,34 @@ fn spatial_constructor_errors() {
     let (twelve, at) = twelve_cables();
     let big = spatial_robot(SpatialKind::R3T3, &twelve, &at, 10.0, [0.0; 6]);
     let out = big.evaluate(
-        [0.0, 0.0, 1.5, 0.0, 0.0, 0.0],
+        [0.2, 0.1, 1.4, 0.0, 0.0, 0.0],
         &Options {
             policy: TensionPolicy::MinNorm,
             stiffness: StiffnessForm::Complete,
         },
     );
-    assert_eq!(out.status, Status::Feasible, "12-cable 3R3T at its centre");
+    assert_eq!(out.status, Status::Feasible, "12-cable 3R3T off its centre");
 }
 
 /// Twelve anchors every 30° on a circle of radius 2 m, alternately at z = 3 and 0, and
-/// attachments on a 0.1 m circle in the platform plane.
+/// attachments on a 0.1 m circle in the platform plane, turned +15° (upper cables) and
+/// −15° (lower) from their anchors' directions so that the cables have arms about Z
+/// (radial cables leave J without rank at a level platform and infeasible when yawed).
 fn twelve_cables() -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
-    let ring = |r: f64, i: usize| {
-        let t = i as f64 * 30.0 * DEG;
+    let ring = |r: f64, deg: f64| {
+        let t = deg * DEG;
         [r * t.cos(), r * t.sin()]
     };
     let anchors = (0..12)
         .map(|i| {
-            let [x, y] = ring(2.0, i);
+            let [x, y] = ring(2.0, 30.0 * i as f64);
             [x, y, if i % 2 == 0 { 3.0 } else { 0.0 }]
         })
         .collect();
     let attach = (0..12)
         .map(|i| {
-            let [x, y] = ring(0.1, i);
+            let twist = if i % 2 == 0 { 15.0 } else { -15.0 };
+            let [x, y] = ring(0.1, 30.0 * i as f64 + twist);
             [x, y, 0.0]
         })
         .collect();
@@ -1450,6 +1453,7 @@ fn polytope_vertices_by_bases_match_active_set_enumeration() {
     ];
     let mut compared = 0;
     for (name, robot, rpy, k, centroid_tol) in cases {
+        let before = compared;
         let o = robot.at_rpy(rpy[0], rpy[1], rpy[2]);
         for policy in [TensionPolicy::MaxStiffness, TensionPolicy::Centroid] {
             let opts = Options {
@@ -1490,6 +1494,8 @@ fn polytope_vertices_by_bases_match_active_set_enumeration() {
                 }
             }
         }
+        // Every case compares tensions, not only statuses.
+        assert!(compared > before, "{name}: no feasible pose compared");
     }
     assert!(compared > 100, "{compared} feasible poses compared");
 }
