@@ -166,7 +166,14 @@ pub struct PoseRows {
     pub status: Vec<Status>,
     /// kx, ky, krz, ke_x, ke_y, kappa, ellipse_area, energy_x, energy_y, energy_rz,
     /// k_xx, k_xy, k_xrz, k_yy, k_yrz, k_rzrz, c_xx, c_xy, c_xrz, c_yy, c_yrz, c_rzrz.
-    pub vals: [Vec<f64>; POSE_VALUES],
+    /// Only the push methods write them (they keep `n_valid` in step).
+    pub(crate) vals: [Vec<f64>; POSE_VALUES],
+    /// Non-NaN values of each column of `vals`: lets [`poses_batch`] reuse one validity
+    /// bitmap (`tau_valid`) for every column whose count equals the feasible rows', and
+    /// an all-null one for columns without a value, instead of scanning each column.
+    ///
+    /// [`poses_batch`]: super::tables::poses_batch
+    pub(crate) n_valid: [usize; POSE_VALUES],
     /// `n_cables` tensions per row.
     pub tau: Vec<f64>,
     /// Whether the row's tau list is present (tensions feasible).
@@ -186,6 +193,7 @@ impl PoseRows {
             y: Vec::with_capacity(cap),
             status: Vec::with_capacity(cap),
             vals: std::array::from_fn(|_| Vec::with_capacity(cap)),
+            n_valid: [0; POSE_VALUES],
             tau: Vec::with_capacity(cap * n_cables),
             tau_valid: Vec::with_capacity(cap),
         }
@@ -234,13 +242,90 @@ impl PoseRows {
             rz(r.c[(1, 2)]),
             rz(r.c[(2, 2)]),
         ];
-        for (col, x) in self.vals.iter_mut().zip(v) {
+        for ((col, n), x) in self.vals.iter_mut().zip(&mut self.n_valid).zip(v) {
             col.push(x);
+            *n += !x.is_nan() as usize;
         }
         for k in 0..self.n_cables {
             self.tau.push(if ok { r.tau[k] } else { nan });
         }
         self.tau_valid.push(ok);
+    }
+    /// The first `used` lanes of `lo` (poses `ix0 ..` of row `iy`, at `xs`, `y`) as rows,
+    /// column by column: the same values as [`LaneOut::pose`] then `push` per lane.
+    #[inline]
+    fn push_lanes(
+        &mut self,
+        ix0: u32,
+        iy: u32,
+        xs: &[f64; LANES],
+        y: f64,
+        t2: bool,
+        lo: &LaneOut,
+        used: usize,
+    ) {
+        // A full group copies fixed-size arrays (no length-dependent memcpy calls).
+        #[inline(always)]
+        fn put<T: Copy>(col: &mut Vec<T>, w: &[T; LANES], used: usize) {
+            if used == LANES {
+                col.extend(*w);
+            } else {
+                col.extend_from_slice(&w[..used]);
+            }
+        }
+        put(&mut self.job_id, &[self.job; LANES], used);
+        put(&mut self.ix, &std::array::from_fn(|l| ix0 + l as u32), used);
+        put(&mut self.iy, &[iy; LANES], used);
+        put(&mut self.x, xs, used);
+        put(&mut self.y, &[y; LANES], used);
+        put(&mut self.status, &lo.status, used);
+        // Lanes past `used` count as rows without tensions: NaN, not counted.
+        let ok: [bool; LANES] = std::array::from_fn(|l| l < used && lo.status[l].has_tensions());
+        let i = &lo.idx;
+        // poses.v1 value order; `true` marks the rotational columns (null for 2T).
+        let src: [(&[f64; LANES], bool); POSE_VALUES] = [
+            (&i.kx, false),
+            (&i.ky, false),
+            (&i.krz, true),
+            (&i.ke_x, false),
+            (&i.ke_y, false),
+            (&i.kappa, false),
+            (&i.ellipse_area, false),
+            (&i.energy_x, false),
+            (&i.energy_y, false),
+            (&i.energy_rz, true),
+            (&lo.k[0], false),
+            (&lo.k[1], false),
+            (&lo.k[2], true),
+            (&lo.k[3], false),
+            (&lo.k[4], true),
+            (&lo.k[5], true),
+            (&lo.c[0], false),
+            (&lo.c[1], false),
+            (&lo.c[2], true),
+            (&lo.c[3], false),
+            (&lo.c[4], true),
+            (&lo.c[5], true),
+        ];
+        // Bit masks (not branches) so that the lanes stay in vector registers.
+        let nan = f64::NAN.to_bits();
+        let keep: [u64; LANES] = std::array::from_fn(|l| 0u64.wrapping_sub(ok[l] as u64));
+        let keep_rot = if t2 { [0; LANES] } else { keep };
+        for ((col, n), (v, rot)) in self.vals.iter_mut().zip(&mut self.n_valid).zip(src) {
+            let m = if rot { &keep_rot } else { &keep };
+            let w: [f64; LANES] =
+                std::array::from_fn(|l| f64::from_bits((v[l].to_bits() & m[l]) | (nan & !m[l])));
+            *n += w.iter().filter(|x| !x.is_nan()).count();
+            put(col, &w, used);
+        }
+        let nc = self.n_cables;
+        self.tau.reserve(used * nc);
+        for (l, &ok) in ok.iter().enumerate().take(used) {
+            for t in &lo.tau[..nc] {
+                self.tau.push(if ok { t[l] } else { f64::NAN });
+            }
+        }
+        put(&mut self.tau_valid, &ok, used);
     }
     /// Rows for every pose of a job whose robot could not be built (status singular).
     pub fn push_degenerate(&mut self, grid: &Grid, rows: std::ops::Range<u32>) {
@@ -339,12 +424,11 @@ pub fn evaluate_rows(
             let used = (grid.nx - ix0).min(LANES as u32) as usize;
             let xs: [f64; LANES] = std::array::from_fn(|l| grid.x(ix0 + l.min(used - 1) as u32));
             lk.evaluate(xs, y, lo);
-            for (l, &x) in xs.iter().enumerate().take(used) {
+            for l in 0..used {
                 acc.add_pose(analysis, t2, lo.status[l], &lo.idx.get(l));
-                if let Some(p) = poses.as_deref_mut() {
-                    lo.pose(l, &mut scratch.pose);
-                    p.push(ix0 + l as u32, iy, x, y, kind, &scratch.pose);
-                }
+            }
+            if let Some(p) = poses.as_deref_mut() {
+                p.push_lanes(ix0, iy, &xs, y, t2, lo, used);
             }
         }
     }
@@ -483,6 +567,7 @@ mod tests {
             ),
             (t2r4, 0.0, "2t r = 2 (scalar)"),
         ];
+        let mut paths = Vec::new();
         // 103 × 97 poses, 3 chunks; x hits anchors' columns only by chance.
         let grid = Grid {
             x0: -1.1,
@@ -528,7 +613,72 @@ mod tests {
             }
             assert!(same_bits(&got_rows.tau, &want_rows.tau), "{name}: tau");
             assert_eq!(got_rows.tau_valid, want_rows.tau_valid, "{name}: tau_valid");
+            assert_eq!(got_rows.n_valid, want_rows.n_valid, "{name}: n_valid");
+            paths.extend(check_nulls(got_rows, name));
         }
+        // Both short cuts of `poses_batch` were taken: all null (2T's rotational
+        // columns) and the feasible rows' bitmap (see the next test for the scan).
+        for path in ["all null", "feasible"] {
+            assert!(
+                paths.contains(&path),
+                "no column took path {path}: {paths:?}"
+            );
+        }
+    }
+
+    /// A value that is NaN in a row with tensions (e.g. a compliance entry where K is
+    /// singular) is null, like the NaNs of rows without tensions: the column is scanned.
+    #[test]
+    fn a_nan_in_a_feasible_row_is_null() {
+        let mut rows = PoseRows::with_capacity(3, 4);
+        let mut r = PoseResult {
+            status: Status::Feasible,
+            ..Default::default()
+        };
+        r.idx.kx = 1.0;
+        r.idx.ky = 2.0;
+        r.tau = [10.0; crate::model::MAX_CABLES];
+        rows.push(0, 0, 0.0, 0.0, Kind::T2, &r);
+        r.idx.kx = f64::NAN;
+        rows.push(1, 0, 1.0, 0.0, Kind::T2, &r);
+        r.status = Status::Infeasible;
+        rows.push(2, 0, 2.0, 0.0, Kind::T2, &r);
+        assert_eq!(rows.vals[0].len(), 3);
+        let paths = check_nulls(rows, "hand-made rows");
+        assert_eq!(paths[0], "scan", "kx: {paths:?}");
+        assert_eq!(paths[1], "feasible", "ky: {paths:?}");
+        assert_eq!(paths[2], "all null", "krz: {paths:?}");
+    }
+
+    /// Checks that every value column of `poses_batch(rows)` is null exactly where its value
+    /// is NaN, and returns how each column's nulls were found.
+    fn check_nulls(rows: PoseRows, name: &str) -> Vec<&'static str> {
+        use arrow::array::{Array, AsArray};
+        use arrow::datatypes::Float64Type;
+        let n_ok = rows.tau_valid.iter().filter(|&&v| v).count();
+        let paths: Vec<&str> = rows
+            .n_valid
+            .iter()
+            .map(|&n| match n {
+                0 => "all null",
+                n if n == n_ok => "feasible",
+                _ => "scan",
+            })
+            .collect();
+        let vals = rows.vals.clone();
+        let batch = super::super::tables::poses_batch(rows).unwrap();
+        for (k, v) in vals.iter().enumerate() {
+            let col = batch.column(6 + k).as_primitive::<Float64Type>();
+            let nulls: Vec<bool> = (0..col.len()).map(|i| col.is_null(i)).collect();
+            let nan: Vec<bool> = v.iter().map(|x| x.is_nan()).collect();
+            assert_eq!(nulls, nan, "{name}: value column {k} ({}): nulls", paths[k]);
+            let non_null = col.iter().flatten().map(f64::to_bits);
+            assert!(
+                non_null.eq(v.iter().filter(|x| !x.is_nan()).map(|x| x.to_bits())),
+                "{name}: value column {k}: values"
+            );
+        }
+        paths
     }
 
     #[test]

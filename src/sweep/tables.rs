@@ -127,6 +127,21 @@ pub(crate) fn nullable_vec(v: Vec<f64>) -> ArrayRef {
     Arc::new(Float64Array::new(ScalarBuffer::from(v), nulls))
 }
 
+/// [`nullable_vec`] of a column with `n_valid` non-NaN values, NaN wherever `feasible`
+/// is null: all null without values, `feasible`'s bitmap with as many values as it has
+/// valid rows, otherwise (a NaN in a feasible row) a scan of the values.
+pub(crate) fn nullable_vec_counted(v: Vec<f64>, n_valid: usize, feasible: &NullBuffer) -> ArrayRef {
+    let nulls = if n_valid == 0 {
+        NullBuffer::new_null(v.len())
+    } else if n_valid == feasible.len() - feasible.null_count() {
+        feasible.clone()
+    } else {
+        return nullable_vec(v);
+    };
+    let nulls = (nulls.null_count() > 0).then_some(nulls);
+    Arc::new(Float64Array::new(ScalarBuffer::from(v), nulls))
+}
+
 /// The poses table for `rows` (consumed: the columns are moved, not copied).
 pub fn poses_batch(rows: PoseRows) -> Result<RecordBatch, arrow::error::ArrowError> {
     let n = rows.n_cables;
@@ -141,8 +156,11 @@ pub fn poses_batch(rows: PoseRows) -> Result<RecordBatch, arrow::error::ArrowErr
             rows.status.iter().map(|s| s.as_str()),
         )),
     ];
-    for v in rows.vals {
-        cols.push(nullable_vec(v));
+    // Every value is NaN where the row has no tensions, so a column with as many values
+    // as feasible rows is valid exactly there: one bitmap serves all such columns.
+    let feasible = NullBuffer::from(rows.tau_valid.as_slice());
+    for (v, n_valid) in rows.vals.into_iter().zip(rows.n_valid) {
+        cols.push(nullable_vec_counted(v, n_valid, &feasible));
     }
     cols.push(tau_list(n, len, rows.tau, rows.tau_valid)?);
     RecordBatch::try_new(TableSchema::poses().arrow(), cols)
