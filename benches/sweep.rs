@@ -18,11 +18,13 @@
 //! --overwrite`, whose summary prints poses/s.
 use cdpr::lake::TableSchema;
 use cdpr::lake::encode::{PosesLayout, encode_parallel, poses_properties};
+use cdpr::sweep::eval::{chunk_range, evaluate_rows, n_chunks};
 use cdpr::sweep::run::{self, Mode, NoProgress, RunConfig, Shard};
 use cdpr::sweep::tables::poses_batch;
 use cdpr::sweep::{Plan, PoseRows, Scratch, Spec, evaluate_map};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use parquet::basic::{Compression, Encoding};
+use parquet::file::properties::EnabledStatistics;
 use rayon::prelude::*;
 use std::hint::black_box;
 use std::path::Path;
@@ -132,32 +134,35 @@ y = { start = -2.0, stop = 2.0, step = 0.02 }
 poses = true
 "#;
 
-/// The poses rows of W1's first batch, one record batch per job.
-fn w1_batch() -> Vec<arrow::array::RecordBatch> {
+/// The poses rows of W1's first batch as sweeps build them: one record batch per chunk of
+/// grid rows (`evaluate_rows`, then `poses_batch`), or the statistics only (`poses: false`).
+fn w1_batch(poses: bool) -> Vec<arrow::array::RecordBatch> {
     let spec = Spec::from_str_at(W1, Path::new("w1.toml")).unwrap();
     let plan = Plan::new(&spec).unwrap();
+    let grid = spec.grid;
     let mut scratch = Scratch::default();
-    plan.batch_range(0)
-        .map(|id| {
-            let p = plan.params(id);
-            let robot = spec.robot(&p).unwrap();
-            let mut rows = PoseRows::with_capacity(robot.n_cables(), spec.grid.points() as usize);
-            rows.job = id;
-            evaluate_map(
-                &robot,
-                p.phi_deg.to_radians(),
-                &spec.grid,
-                &spec.analysis,
-                &mut scratch,
-                Some(&mut rows),
-            );
-            poses_batch(rows).unwrap()
-        })
-        .collect()
+    let mut out = Vec::new();
+    for id in plan.batch_range(0) {
+        let p = plan.params(id);
+        let robot = spec.robot(&p).unwrap();
+        let or = robot.at_phi(p.phi_deg.to_radians());
+        for c in 0..n_chunks(&grid) {
+            let rows = chunk_range(&grid, c);
+            let n = (rows.end - rows.start) as usize * grid.nx as usize;
+            let mut pr = poses.then(|| PoseRows::with_capacity(robot.n_cables(), n));
+            if let Some(pr) = pr.as_mut() {
+                pr.job = id;
+            }
+            let acc = evaluate_rows(&or, &grid, &spec.analysis, rows, &mut scratch, pr.as_mut());
+            black_box(acc.map);
+            out.extend(pr.map(|pr| poses_batch(pr).unwrap()));
+        }
+    }
+    out
 }
 
 fn poses_writer(c: &mut Criterion) {
-    let batches = w1_batch();
+    let batches = w1_batch(true);
     let schema = TableSchema::poses().arrow();
     let n: usize = batches.iter().map(|b| b.num_rows()).sum();
     let mut g = c.benchmark_group("poses_writer");
@@ -180,6 +185,28 @@ fn poses_writer(c: &mut Criterion) {
             },
         ),
         ("dict_everywhere", PosesLayout::DEFAULT),
+        (
+            "delta_ids",
+            PosesLayout {
+                delta_ids: true,
+                ..PosesLayout::CHOSEN
+            },
+        ),
+        (
+            "chunk_stats",
+            PosesLayout {
+                value_statistics: EnabledStatistics::Chunk,
+                ..PosesLayout::CHOSEN
+            },
+        ),
+        (
+            "delta_ids_chunk_stats",
+            PosesLayout {
+                delta_ids: true,
+                value_statistics: EnabledStatistics::Chunk,
+                ..PosesLayout::CHOSEN
+            },
+        ),
     ];
     let encode = |l: PosesLayout| {
         encode_parallel(schema.clone(), &batches, poses_properties(l), &[], 1 << 20).unwrap()
@@ -209,6 +236,19 @@ fn poses_writer(c: &mut Criterion) {
         bytes as f64 / n as f64
     );
     g.bench_function("before_serial", |b| b.iter(|| black_box(serial().len())));
+    g.finish();
+
+    // Building the rows (kernel, pose rows, Arrow arrays) against the kernel alone, on one
+    // thread, for the same batch.
+    let mut g = c.benchmark_group("poses_rows");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function("kernel_only", |b| {
+        b.iter(|| black_box(w1_batch(false).len()))
+    });
+    g.bench_function("rows_and_arrays", |b| {
+        b.iter(|| black_box(w1_batch(true).len()))
+    });
     g.finish();
 }
 

@@ -10,12 +10,13 @@ use parquet::arrow::arrow_writer::{ArrowColumnChunk, compute_leaves};
 use parquet::basic::{Compression, Encoding};
 use parquet::errors::ParquetError;
 use parquet::file::metadata::KeyValue;
-use parquet::file::properties::{WriterProperties, WriterPropertiesBuilder};
+use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterPropertiesBuilder};
 use parquet::schema::types::ColumnPath;
 use rayon::prelude::*;
 
-/// How the float value columns of the poses table are stored (the other columns: `job_id`,
-/// `ix`, `iy`, `x`, `y` and `status` are dictionary-encoded; they repeat few values).
+/// How the poses table is stored: the float value columns, the integer id columns
+/// (`job_id`, `ix`, `iy`) and compression; `x`, `y` and `status` are always
+/// dictionary-encoded (they repeat few values).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PosesLayout {
     /// PLAIN or BYTE_STREAM_SPLIT for the float columns.
@@ -23,6 +24,11 @@ pub struct PosesLayout {
     /// Dictionary for the float columns too (parquet's default; falls back to `floats`
     /// once the dictionary outgrows its page).
     pub float_dictionary: bool,
+    /// `job_id`, `ix` and `iy` DELTA_BINARY_PACKED (runs and steps of one) instead of
+    /// dictionary-encoded.
+    pub delta_ids: bool,
+    /// Min / max statistics of the float value columns (the other columns: per page).
+    pub value_statistics: EnabledStatistics,
     pub compression: Compression,
 }
 
@@ -32,29 +38,46 @@ impl PosesLayout {
     pub const CHOSEN: PosesLayout = PosesLayout {
         floats: Encoding::PLAIN,
         float_dictionary: false,
+        delta_ids: false,
+        value_statistics: EnabledStatistics::Page,
         compression: Compression::SNAPPY,
     };
     /// Parquet's defaults with Snappy: what sweeps wrote before (dictionary everywhere).
     pub const DEFAULT: PosesLayout = PosesLayout {
         floats: Encoding::PLAIN,
         float_dictionary: true,
+        delta_ids: false,
+        value_statistics: EnabledStatistics::Page,
         compression: Compression::SNAPPY,
     };
 }
 
+/// The poses table's integer id columns (see [`PosesLayout::delta_ids`]).
+const POSES_ID_COLUMNS: [&str; 3] = ["job_id", "ix", "iy"];
 /// Columns of the poses table that are dictionary-encoded whatever the layout.
-const POSES_DICT_COLUMNS: [&str; 6] = ["job_id", "ix", "iy", "x", "y", "status"];
+const POSES_DICT_COLUMNS: [&str; 3] = ["x", "y", "status"];
 
 /// Writer properties of the poses table for `layout` (without key-value metadata).
 pub fn poses_properties(layout: PosesLayout) -> WriterPropertiesBuilder {
     let mut b = WriterProperties::builder()
         .set_compression(layout.compression)
         .set_dictionary_enabled(layout.float_dictionary)
-        .set_encoding(layout.floats);
-    for c in POSES_DICT_COLUMNS {
+        .set_encoding(layout.floats)
+        .set_statistics_enabled(layout.value_statistics);
+    for c in POSES_ID_COLUMNS.iter().chain(&POSES_DICT_COLUMNS) {
+        let path = ColumnPath::from(*c);
+        let delta = layout.delta_ids && POSES_ID_COLUMNS.contains(c);
         b = b
-            .set_column_dictionary_enabled(ColumnPath::from(c), true)
-            .set_column_encoding(ColumnPath::from(c), Encoding::PLAIN);
+            .set_column_dictionary_enabled(path.clone(), !delta)
+            .set_column_statistics_enabled(path.clone(), EnabledStatistics::Page)
+            .set_column_encoding(
+                path,
+                if delta {
+                    Encoding::DELTA_BINARY_PACKED
+                } else {
+                    Encoding::PLAIN
+                },
+            );
     }
     b
 }

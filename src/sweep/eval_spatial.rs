@@ -299,8 +299,10 @@ pub struct SpatialPoseRows {
     pub y: Vec<f64>,
     pub z: Vec<f64>,
     pub status: Vec<Status>,
-    /// See [`SPATIAL_POSE_VALUES`].
-    pub vals: Vec<Vec<f64>>,
+    /// See [`SPATIAL_POSE_VALUES`]. Only `push` writes them (it keeps `n_valid` in step).
+    pub(crate) vals: Vec<Vec<f64>>,
+    /// Non-NaN values of each column of `vals` (see [`super::eval::PoseRows`]'s).
+    pub(crate) n_valid: Vec<usize>,
     /// `n_cables` tensions per row.
     pub tau: Vec<f64>,
     pub tau_valid: Vec<bool>,
@@ -323,6 +325,7 @@ impl SpatialPoseRows {
             vals: (0..SPATIAL_POSE_VALUES)
                 .map(|_| Vec::with_capacity(cap))
                 .collect(),
+            n_valid: vec![0; SPATIAL_POSE_VALUES],
             tau: Vec::with_capacity(cap * n_cables),
             tau_valid: Vec::with_capacity(cap),
         }
@@ -343,8 +346,10 @@ impl SpatialPoseRows {
         self.y.push(p[1]);
         self.z.push(p[2]);
         self.status.push(r.status);
-        for (col, x) in self.vals.iter_mut().zip(pose_values(t3, r)) {
+        let vals = self.vals.iter_mut().zip(&mut self.n_valid);
+        for ((col, n), x) in vals.zip(pose_values(t3, r)) {
             col.push(x);
+            *n += !x.is_nan() as usize;
         }
         let ok = r.status.has_tensions();
         for k in 0..self.n_cables {

@@ -2,9 +2,10 @@
 //! v1 columns in v1 order (planar-only ones null), then the spatial columns.
 use super::eval_spatial::{SpatialJobStats, SpatialPoseRows};
 use super::spec::JobParams;
-use super::tables::{failures, list, nullable, nullable_vec, tau_list};
+use super::tables::{failures, list, nullable, nullable_vec_counted, tau_list};
 use crate::lake::TableSchema;
 use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
+use arrow::buffer::NullBuffer;
 use std::sync::Arc;
 
 /// One spatial jobs-table row's inputs.
@@ -106,7 +107,14 @@ pub fn jobs_batch_v2(
 pub fn poses_batch_v2(rows: SpatialPoseRows) -> Result<RecordBatch, arrow::error::ArrowError> {
     let n = rows.n_cables;
     let len = rows.len();
-    let mut vals = rows.vals.into_iter();
+    // One validity bitmap for the columns valid exactly on the feasible rows (see
+    // `poses_batch`).
+    let feasible = NullBuffer::from(rows.tau_valid.as_slice());
+    let mut vals = rows
+        .vals
+        .into_iter()
+        .zip(rows.n_valid)
+        .map(|(v, n)| nullable_vec_counted(v, n, &feasible));
     let mut cols: Vec<ArrayRef> = vec![
         Arc::new(UInt64Array::from(rows.job_id)),
         Arc::new(UInt32Array::from(rows.ix)),
@@ -117,14 +125,10 @@ pub fn poses_batch_v2(rows: SpatialPoseRows) -> Result<RecordBatch, arrow::error
             rows.status.iter().map(|s| s.as_str()),
         )),
     ];
-    cols.extend(
-        vals.by_ref()
-            .take(super::eval_spatial::V2_VALUES_FROM)
-            .map(nullable_vec),
-    );
+    cols.extend(vals.by_ref().take(super::eval_spatial::V2_VALUES_FROM));
     cols.push(tau_list(n, len, rows.tau, rows.tau_valid)?);
     cols.push(Arc::new(UInt32Array::from(rows.iz)));
     cols.push(Arc::new(Float64Array::from(rows.z)));
-    cols.extend(vals.map(nullable_vec));
+    cols.extend(vals);
     RecordBatch::try_new(TableSchema::poses_v2().arrow(), cols)
 }
