@@ -650,6 +650,55 @@ mod tests {
         assert_eq!(paths[2], "all null", "krz: {paths:?}");
     }
 
+    /// Rows of every status, written as sweeps write them, read back: the file has the
+    /// poses.v1 schema (status Utf8) and each row its status's spelling and values.
+    #[test]
+    fn rows_of_every_status_read_back_from_parquet() {
+        use arrow::array::AsArray;
+        use arrow::datatypes::Float64Type;
+        let all = [
+            Status::NotPd,
+            Status::Singular,
+            Status::Feasible,
+            Status::Infeasible,
+            Status::NotPd,
+        ];
+        let mut rows = PoseRows::with_capacity(3, all.len());
+        for (i, &st) in all.iter().enumerate() {
+            let mut r = PoseResult {
+                status: st,
+                ..Default::default()
+            };
+            r.idx.kx = i as f64;
+            rows.push(i as u32, 0, i as f64, 0.0, Kind::T2, &r);
+        }
+        let batch = super::super::tables::poses_batch(rows).unwrap();
+        let table = crate::lake::TableSchema::poses();
+        let props = crate::lake::encode::poses_properties(crate::lake::encode::PosesLayout::CHOSEN);
+        let bytes =
+            crate::lake::encode::encode_parallel(table.arrow(), &[batch], props, &[], 1 << 20)
+                .unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("poses.parquet");
+        std::fs::write(&path, bytes).unwrap();
+        let file = std::fs::File::open(&path).unwrap();
+        let rd =
+            parquet::arrow::arrow_reader::ParquetRecordBatchReader::try_new(file, 1024).unwrap();
+        let got: Vec<_> = rd.map(|b| b.unwrap()).collect();
+        assert_eq!(got.len(), 1);
+        assert_eq!(got[0].schema(), table.arrow(), "file schema");
+        let status = got[0].column_by_name("status").unwrap().as_string::<i32>();
+        let kx = got[0]
+            .column_by_name("kx")
+            .unwrap()
+            .as_primitive::<Float64Type>();
+        for (i, st) in all.iter().enumerate() {
+            assert_eq!(status.value(i), st.as_str(), "row {i}");
+            let want = st.has_tensions().then_some(i as f64);
+            assert_eq!(kx.iter().nth(i).unwrap(), want, "row {i}: kx");
+        }
+    }
+
     /// Checks that every value column of `poses_batch(rows)` is null exactly where its value
     /// is NaN, and returns how each column's nulls were found.
     fn check_nulls(rows: PoseRows, name: &str) -> Vec<&'static str> {

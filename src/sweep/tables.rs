@@ -2,14 +2,14 @@
 use super::eval::{JobStats, PoseRows};
 use super::spec::JobParams;
 use crate::lake::TableSchema;
-use crate::model::Kind;
+use crate::model::{Kind, Status};
 use arrow::array::{
-    ArrayRef, Float64Array, ListArray, RecordBatch, StringArray, StringBuilder, UInt32Array,
-    UInt64Array,
+    ArrayRef, DictionaryArray, Float64Array, ListArray, RecordBatch, StringArray, StringBuilder,
+    UInt8Array, UInt32Array, UInt64Array,
 };
 use arrow::buffer::{BooleanBuffer, NullBuffer, OffsetBuffer, ScalarBuffer};
-use arrow::datatypes::{DataType, Field};
-use std::sync::Arc;
+use arrow::datatypes::{DataType, Field, Schema, SchemaRef, UInt8Type};
+use std::sync::{Arc, LazyLock};
 
 pub(crate) fn opt(v: f64) -> Option<f64> {
     (!v.is_nan()).then_some(v)
@@ -142,7 +142,51 @@ pub(crate) fn nullable_vec_counted(v: Vec<f64>, n_valid: usize, feasible: &NullB
     Arc::new(Float64Array::new(ScalarBuffer::from(v), nulls))
 }
 
-/// The poses table for `rows` (consumed: the columns are moved, not copied).
+/// The `status` column of a poses batch: a dictionary array (UInt8 keys) over one shared
+/// array of the four spellings. Parquet's writer interns each spelling once per column
+/// chunk instead of hashing every row's string; the file stores the same dictionary-encoded
+/// Utf8 column as from a string array (the file's schema says Utf8).
+pub(crate) fn status_column(status: &[Status]) -> ArrayRef {
+    const ALL: [Status; 4] = [
+        Status::Feasible,
+        Status::Infeasible,
+        Status::Singular,
+        Status::NotPd,
+    ];
+    static VALUES: LazyLock<ArrayRef> =
+        LazyLock::new(|| Arc::new(StringArray::from_iter_values(ALL.map(Status::as_str))));
+    let key = |s: &Status| match s {
+        Status::Feasible => 0u8,
+        Status::Infeasible => 1,
+        Status::Singular => 2,
+        Status::NotPd => 3,
+    };
+    let keys = UInt8Array::from_iter_values(status.iter().map(key));
+    Arc::new(DictionaryArray::<UInt8Type>::new(keys, VALUES.clone()))
+}
+
+/// `table`'s Arrow schema with `status` as the dictionary type of [`status_column`]: the
+/// schema of the record batches the poses writers build (not of the files).
+pub(crate) fn with_status_dictionary(table: &TableSchema) -> SchemaRef {
+    let s = table.arrow();
+    let fields: Vec<Field> = s
+        .fields()
+        .iter()
+        .map(|f| {
+            let f = f.as_ref().clone();
+            if f.name() == "status" {
+                let t = DataType::Dictionary(Box::new(DataType::UInt8), Box::new(DataType::Utf8));
+                f.with_data_type(t)
+            } else {
+                f
+            }
+        })
+        .collect();
+    Arc::new(Schema::new_with_metadata(fields, s.metadata().clone()))
+}
+
+/// The poses table for `rows` (consumed: the columns are moved, not copied), `status` as
+/// a dictionary array (see [`status_column`]): encode it with the table's file schema.
 pub fn poses_batch(rows: PoseRows) -> Result<RecordBatch, arrow::error::ArrowError> {
     let n = rows.n_cables;
     let len = rows.len();
@@ -152,9 +196,7 @@ pub fn poses_batch(rows: PoseRows) -> Result<RecordBatch, arrow::error::ArrowErr
         Arc::new(UInt32Array::from(rows.iy)),
         Arc::new(Float64Array::from(rows.x)),
         Arc::new(Float64Array::from(rows.y)),
-        Arc::new(StringArray::from_iter_values(
-            rows.status.iter().map(|s| s.as_str()),
-        )),
+        status_column(&rows.status),
     ];
     // Every value is NaN where the row has no tensions, so a column with as many values
     // as feasible rows is valid exactly there: one bitmap serves all such columns.
@@ -163,7 +205,9 @@ pub fn poses_batch(rows: PoseRows) -> Result<RecordBatch, arrow::error::ArrowErr
         cols.push(nullable_vec_counted(v, n_valid, &feasible));
     }
     cols.push(tau_list(n, len, rows.tau, rows.tau_valid)?);
-    RecordBatch::try_new(TableSchema::poses().arrow(), cols)
+    static SCHEMA: LazyLock<SchemaRef> =
+        LazyLock::new(|| with_status_dictionary(TableSchema::poses()));
+    RecordBatch::try_new(SCHEMA.clone(), cols)
 }
 
 /// The `tau` column of `len` rows of `n` tensions each: every row holds n tensions (NaN

@@ -2,11 +2,15 @@
 //! v1 columns in v1 order (planar-only ones null), then the spatial columns.
 use super::eval_spatial::{SpatialJobStats, SpatialPoseRows};
 use super::spec::JobParams;
-use super::tables::{failures, list, nullable, nullable_vec_counted, tau_list};
+use super::tables::{
+    failures, list, nullable, nullable_vec_counted, status_column, tau_list, with_status_dictionary,
+};
 use crate::lake::TableSchema;
 use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
 use arrow::buffer::NullBuffer;
+use arrow::datatypes::SchemaRef;
 use std::sync::Arc;
+use std::sync::LazyLock;
 
 /// One spatial jobs-table row's inputs.
 pub struct SpatialJobRow<'a> {
@@ -103,7 +107,8 @@ pub fn jobs_batch_v2(
     RecordBatch::try_new(TableSchema::jobs_v2().arrow(), cols)
 }
 
-/// The poses.v2 table for `rows` (consumed: the columns are moved, not copied).
+/// The poses.v2 table for `rows` (consumed: the columns are moved, not copied), `status`
+/// as in [`super::tables::poses_batch`].
 pub fn poses_batch_v2(rows: SpatialPoseRows) -> Result<RecordBatch, arrow::error::ArrowError> {
     let n = rows.n_cables;
     let len = rows.len();
@@ -121,14 +126,14 @@ pub fn poses_batch_v2(rows: SpatialPoseRows) -> Result<RecordBatch, arrow::error
         Arc::new(UInt32Array::from(rows.iy)),
         Arc::new(Float64Array::from(rows.x)),
         Arc::new(Float64Array::from(rows.y)),
-        Arc::new(StringArray::from_iter_values(
-            rows.status.iter().map(|s| s.as_str()),
-        )),
+        status_column(&rows.status),
     ];
     cols.extend(vals.by_ref().take(super::eval_spatial::V2_VALUES_FROM));
     cols.push(tau_list(n, len, rows.tau, rows.tau_valid)?);
     cols.push(Arc::new(UInt32Array::from(rows.iz)));
     cols.push(Arc::new(Float64Array::from(rows.z)));
     cols.extend(vals);
-    RecordBatch::try_new(TableSchema::poses_v2().arrow(), cols)
+    static SCHEMA: LazyLock<SchemaRef> =
+        LazyLock::new(|| with_status_dictionary(TableSchema::poses_v2()));
+    RecordBatch::try_new(SCHEMA.clone(), cols)
 }
