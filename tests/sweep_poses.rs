@@ -109,7 +109,7 @@ fn poses_read_back_equal_direct_model_evaluation_and_use_the_chosen_layout() {
     let lake = sweep(dir.path(), "2");
     let mut batches: Vec<RecordBatch> = Vec::new();
     for f in files(&lake.join("poses")) {
-        // Layout: status dictionary-encoded, float columns not.
+        // Layout: status dictionary-encoded, ids delta-encoded, float columns plain.
         let r = SerializedFileReader::new(std::fs::File::open(&f).unwrap()).unwrap();
         let rg = r.metadata().row_group(0);
         let enc = |name: &str| {
@@ -123,6 +123,14 @@ fn poses_read_back_equal_direct_model_evaluation_and_use_the_chosen_layout() {
             "{:?}",
             enc("status")
         );
+        for c in ["job_id", "ix", "iy"] {
+            let e = enc(c);
+            assert!(
+                e.contains(&Encoding::DELTA_BINARY_PACKED)
+                    && !e.contains(&Encoding::RLE_DICTIONARY),
+                "{c}: {e:?}"
+            );
+        }
         for c in ["kx", "k_xx", "c_xx", "tau.list.item"] {
             let e = enc(c);
             assert!(

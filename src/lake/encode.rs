@@ -15,7 +15,7 @@ use parquet::schema::types::ColumnPath;
 use rayon::prelude::*;
 
 /// How the poses table is stored: the float value columns, the integer id columns
-/// (`job_id`, `ix`, `iy`) and compression; `x`, `y` and `status` are always
+/// (`job_id`, `ix`, `iy`, `iz`) and compression; `x`, `y`, `z` and `status` are always
 /// dictionary-encoded (they repeat few values).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PosesLayout {
@@ -24,8 +24,8 @@ pub struct PosesLayout {
     /// Dictionary for the float columns too (parquet's default; falls back to `floats`
     /// once the dictionary outgrows its page).
     pub float_dictionary: bool,
-    /// `job_id`, `ix` and `iy` DELTA_BINARY_PACKED (runs and steps of one) instead of
-    /// dictionary-encoded.
+    /// `job_id`, `ix`, `iy` (and `iz`) DELTA_BINARY_PACKED (runs and steps of one) instead
+    /// of dictionary-encoded.
     pub delta_ids: bool,
     /// Min / max statistics of the float value columns (the other columns: per page).
     pub value_statistics: EnabledStatistics,
@@ -34,11 +34,11 @@ pub struct PosesLayout {
 
 impl PosesLayout {
     /// What sweeps write (chosen from `cargo bench --bench sweep -- poses_writer`, see the
-    /// README's Performance section): plain floats, no float dictionary, Snappy.
+    /// README's Performance section): plain floats, no float dictionary, delta ids, Snappy.
     pub const CHOSEN: PosesLayout = PosesLayout {
         floats: Encoding::PLAIN,
         float_dictionary: false,
-        delta_ids: false,
+        delta_ids: true,
         value_statistics: EnabledStatistics::Page,
         compression: Compression::SNAPPY,
     };
@@ -52,10 +52,11 @@ impl PosesLayout {
     };
 }
 
-/// The poses table's integer id columns (see [`PosesLayout::delta_ids`]).
-const POSES_ID_COLUMNS: [&str; 3] = ["job_id", "ix", "iy"];
-/// Columns of the poses table that are dictionary-encoded whatever the layout.
-const POSES_DICT_COLUMNS: [&str; 3] = ["x", "y", "status"];
+/// The poses tables' integer id columns (see [`PosesLayout::delta_ids`]; `iz`: poses.v2).
+const POSES_ID_COLUMNS: [&str; 4] = ["job_id", "ix", "iy", "iz"];
+/// Columns of the poses tables that are dictionary-encoded whatever the layout (`z`:
+/// poses.v2).
+const POSES_DICT_COLUMNS: [&str; 4] = ["x", "y", "z", "status"];
 
 /// Writer properties of the poses table for `layout` (without key-value metadata).
 pub fn poses_properties(layout: PosesLayout) -> WriterPropertiesBuilder {
