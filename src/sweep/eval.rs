@@ -281,6 +281,17 @@ impl PoseRows {
         put(&mut self.status, &lo.status, used);
         // Lanes past `used` count as rows without tensions: NaN, not counted.
         let ok: [bool; LANES] = std::array::from_fn(|l| l < used && lo.status[l].has_tensions());
+        if ok == [false; LANES] {
+            // Most groups of a map lie outside the workspace: NaN everywhere, nothing read.
+            let nan = [f64::NAN; LANES];
+            for col in &mut self.vals {
+                put(col, &nan, used);
+            }
+            let nc = self.n_cables;
+            self.tau.extend(std::iter::repeat_n(f64::NAN, used * nc));
+            put(&mut self.tau_valid, &ok, used);
+            return;
+        }
         let i = &lo.idx;
         // poses.v1 value order; `true` marks the rotational columns (null for 2T).
         let src: [(&[f64; LANES], bool); POSE_VALUES] = [
