@@ -6,12 +6,17 @@
 //!   into a temp lake, jobs table only;
 //! * `sweep/end_to_end_poses`: the same with the poses table written;
 //! * `poses_writer/*`: one W1 batch (3 jobs of 201 x 201 poses, `../shared/bench/w1.toml`)
-//!   of poses rows encoded to Parquet bytes in memory, per layout: `chosen` (what sweeps
-//!   write: dictionary for ids, grid and status, plain floats, Snappy), `bss_snappy`
-//!   (byte-stream-split floats), `plain_uncompressed`, `dict_everywhere` (parquet's default
-//!   with Snappy, i.e. what sweeps wrote before) on all threads, and `before_serial` (the
-//!   previous writer: one ArrowWriter on one thread, dictionary everywhere). Each variant
-//!   prints its bytes per pose once.
+//!   of poses rows, one record batch per chunk as sweeps build them, encoded to Parquet
+//!   bytes in memory, per layout: `chosen` (what sweeps write: delta-encoded ids,
+//!   dictionary for x, y and status, plain floats, Snappy), `bss_snappy` (byte-stream-split
+//!   floats), `plain_uncompressed`, `dict_everywhere` (parquet's default with Snappy),
+//!   `dict_ids` (ids dictionary-encoded: the layout before delta ids), `chunk_stats`
+//!   (value-column statistics per column chunk, not per page) on all threads, and
+//!   `before_serial` (one ArrowWriter on one thread, dictionary everywhere). Each variant
+//!   prints its bytes per pose once;
+//! * `poses_rows/*`: the same batch computed on one thread, statistics only
+//!   (`kernel_only`) against statistics, pose rows and their Arrow arrays
+//!   (`rows_and_arrays`).
 //!
 //! The target: end_to_end >= 80 % of kernel_only. For the full-size run
 //! (1.16e8 poses) use `target/release/cdpr sweep sweeps/bench-1e8.toml --out /tmp/cdpr-bench
@@ -186,23 +191,15 @@ fn poses_writer(c: &mut Criterion) {
         ),
         ("dict_everywhere", PosesLayout::DEFAULT),
         (
-            "delta_ids",
+            "dict_ids",
             PosesLayout {
-                delta_ids: true,
+                delta_ids: false,
                 ..PosesLayout::CHOSEN
             },
         ),
         (
             "chunk_stats",
             PosesLayout {
-                value_statistics: EnabledStatistics::Chunk,
-                ..PosesLayout::CHOSEN
-            },
-        ),
-        (
-            "delta_ids_chunk_stats",
-            PosesLayout {
-                delta_ids: true,
                 value_statistics: EnabledStatistics::Chunk,
                 ..PosesLayout::CHOSEN
             },

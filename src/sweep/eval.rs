@@ -251,15 +251,13 @@ impl PoseRows {
         }
         self.tau_valid.push(ok);
     }
-    /// The first `used` lanes of `lo` (poses `ix0 ..` of row `iy`, at `xs`, `y`) as rows,
-    /// column by column: the same values as [`LaneOut::pose`] then `push` per lane.
+    /// The first `used` lanes of `lo` (grid poses `ix0 ..` of row `iy`, at `xs`, `y`) as
+    /// rows, column by column: the same values as [`LaneOut::pose`] then `push` per lane.
     #[inline]
     fn push_lanes(
         &mut self,
-        ix0: u32,
-        iy: u32,
-        xs: &[f64; LANES],
-        y: f64,
+        (ix0, iy): (u32, u32),
+        (xs, y): (&[f64; LANES], f64),
         t2: bool,
         lo: &LaneOut,
         used: usize,
@@ -294,7 +292,7 @@ impl PoseRows {
         }
         let i = &lo.idx;
         // poses.v1 value order; `true` marks the rotational columns (null for 2T).
-        let src: [(&[f64; LANES], bool); POSE_VALUES] = [
+        let indices: [(&[f64; LANES], bool); 10] = [
             (&i.kx, false),
             (&i.ky, false),
             (&i.krz, true),
@@ -305,19 +303,11 @@ impl PoseRows {
             (&i.energy_x, false),
             (&i.energy_y, false),
             (&i.energy_rz, true),
-            (&lo.k[0], false),
-            (&lo.k[1], false),
-            (&lo.k[2], true),
-            (&lo.k[3], false),
-            (&lo.k[4], true),
-            (&lo.k[5], true),
-            (&lo.c[0], false),
-            (&lo.c[1], false),
-            (&lo.c[2], true),
-            (&lo.c[3], false),
-            (&lo.c[4], true),
-            (&lo.c[5], true),
         ];
+        // K's, then C's upper triangle: xx, xy, xrz, yy, yrz, rzrz.
+        const ROT: [bool; 6] = [false, false, true, false, true, true];
+        let entries = lo.k.iter().chain(&lo.c).zip(ROT.iter().cycle());
+        let src = indices.into_iter().chain(entries.map(|(v, &r)| (v, r)));
         // Bit masks (not branches) so that the lanes stay in vector registers.
         let nan = f64::NAN.to_bits();
         let keep: [u64; LANES] = std::array::from_fn(|l| 0u64.wrapping_sub(ok[l] as u64));
@@ -439,7 +429,7 @@ pub fn evaluate_rows(
                 acc.add_pose(analysis, t2, lo.status[l], &lo.idx.get(l));
             }
             if let Some(p) = poses.as_deref_mut() {
-                p.push_lanes(ix0, iy, &xs, y, t2, lo, used);
+                p.push_lanes((ix0, iy), (&xs, y), t2, lo, used);
             }
         }
     }
