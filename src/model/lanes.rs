@@ -143,10 +143,11 @@ struct CableConst {
     orig: usize,
 }
 
-/// The lane kernel for one oriented robot and one set of options.
+/// The lane kernel for one oriented robot and one set of options. It borrows the robot
+/// (building one per job copies no robot).
 #[derive(Clone, Copy, Debug)]
-pub struct LaneKernel {
-    or: Oriented,
+pub struct LaneKernel<'a> {
+    or: &'a Oriented,
     opts: Options,
     kind: Kind,
     n_def: usize,
@@ -299,10 +300,10 @@ impl LaneOut {
     }
 }
 
-impl LaneKernel {
+impl<'a> LaneKernel<'a> {
     /// The lane kernel for `or` under `opts`, or `None` when the robot is outside the lane
     /// case (n ≠ M + 1 modelled cables, or a jammed motor): use [`Oriented::evaluate`].
-    pub fn new(or: &Oriented, opts: &Options) -> Option<LaneKernel> {
+    pub fn new(or: &'a Oriented, opts: &Options) -> Option<LaneKernel<'a>> {
         let r = &or.robot;
         let m = r.kind.dof();
         if r.n != m + 1 || r.jam.is_some() || r.n > LANE_CABLES {
@@ -335,7 +336,7 @@ impl LaneKernel {
             };
         }
         Some(LaneKernel {
-            or: *or,
+            or,
             opts: *opts,
             kind: r.kind,
             n_def: r.n_def,
@@ -347,19 +348,27 @@ impl LaneKernel {
 
     /// The same kernel with the AVX2 copy switched on or off (tests run both copies).
     #[cfg(test)]
-    pub(crate) fn with_avx2(mut self, on: bool) -> LaneKernel {
+    pub(crate) fn with_avx2(mut self, on: bool) -> LaneKernel<'a> {
         self.avx2 = on && avx2_detected();
         self
     }
 
     /// The oriented robot this kernel evaluates.
-    pub fn oriented(&self) -> &Oriented {
-        &self.or
+    pub fn oriented(&self) -> &'a Oriented {
+        self.or
     }
 
     /// Evaluates the poses `(x[l], y)` into `out`. Allocation-free.
     #[inline]
     pub fn evaluate(&self, x: [f64; LANES], y: f64, out: &mut LaneOut) {
+        self.evaluate_xy(x, [y; LANES], out);
+    }
+
+    /// Evaluates the poses `(x[l], y[l])` into `out` (lanes may span grid rows, so short
+    /// rows fill every lane). Allocation-free; each lane's bits do not depend on the
+    /// other lanes.
+    #[inline]
+    pub fn evaluate_xy(&self, x: [f64; LANES], y: [f64; LANES], out: &mut LaneOut) {
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
             // SAFETY: `avx2` is set only when the running CPU has AVX2.
@@ -372,27 +381,27 @@ impl LaneKernel {
     /// The kernel compiled for AVX2 (four lanes a register).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn evaluate_avx2(&self, x: [f64; LANES], y: f64, out: &mut LaneOut) {
+    fn evaluate_avx2(&self, x: [f64; LANES], y: [f64; LANES], out: &mut LaneOut) {
         self.run(x, y, out);
     }
 
     /// The kernel for the build's baseline target (SSE2 on x86-64).
-    fn evaluate_base(&self, x: [f64; LANES], y: f64, out: &mut LaneOut) {
+    fn evaluate_base(&self, x: [f64; LANES], y: [f64; LANES], out: &mut LaneOut) {
         self.run(x, y, out);
     }
 
     /// Lane code for the robot's M, then the scalar kernel for the lanes it left open.
     #[inline(always)]
-    fn run(&self, x: [f64; LANES], y: f64, out: &mut LaneOut) {
+    fn run(&self, x: [f64; LANES], y: [f64; LANES], out: &mut LaneOut) {
         let redo = match self.kind {
-            Kind::T2 => self.lanes::<2>(F(x), y, out),
-            Kind::R1T2 => self.lanes::<3>(F(x), y, out),
+            Kind::T2 => self.lanes::<2>(F(x), F(y), out),
+            Kind::R1T2 => self.lanes::<3>(F(x), F(y), out),
         };
         if redo.0.iter().any(|&b| b) {
             let mut p = PoseResult::default();
             for l in 0..LANES {
                 if redo.0[l] {
-                    self.or.evaluate(x[l], y, &self.opts, &mut p);
+                    self.or.evaluate(x[l], y[l], &self.opts, &mut p);
                     out.set(l, &p);
                 }
             }
@@ -402,12 +411,11 @@ impl LaneKernel {
     /// The scalar kernel's arithmetic on lanes for M degrees of freedom (n = M + 1);
     /// returns the lanes the scalar kernel must redo.
     #[inline(always)]
-    fn lanes<const M: usize>(&self, x: F, y: f64, out: &mut LaneOut) -> Mask {
+    fn lanes<const M: usize>(&self, x: F, yv: F, out: &mut LaneOut) -> Mask {
         const N: usize = LANE_CABLES;
         let n = M + 1;
         let zero = F::splat(0.0);
         let nan = F::splat(f64::NAN);
-        let yv = F::splat(y);
         let mut redo = Mask([false; LANES]);
         // Geometry (eval.rs `evaluate_m`): rows of J and G, 1/l, k_i.
         let mut j = [[zero; 3]; N];

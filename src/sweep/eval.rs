@@ -300,10 +300,11 @@ impl Acc {
 
 /// Evaluates rows `rows` of the grid (y outer, x inner); pushes pose rows if asked.
 ///
-/// Robots in the lane case (see [`LaneKernel`]) go [`LANES`] poses of a row at a time
-/// through the lane kernel, the rest pose by pose through the scalar kernel; both give the
-/// same bits per pose, and poses are accumulated in the same order, so the statistics do
-/// not depend on which kernel ran.
+/// Robots in the lane case (see [`LaneKernel`]) go [`LANES`] poses at a time through the
+/// lane kernel (of a row when pose rows are pushed, across row ends otherwise, see
+/// [`lane_stats`]), the rest pose by pose through the scalar kernel; both give the same
+/// bits per pose, and poses are accumulated in the same order, so the statistics do not
+/// depend on which kernel ran.
 pub fn evaluate_rows(
     or: &Oriented,
     grid: &Grid,
@@ -332,6 +333,9 @@ pub fn evaluate_rows(
         return acc;
     };
     let lo = &mut scratch.lanes;
+    if poses.is_none() {
+        return lane_stats(&lk, grid, analysis, rows, t2, lo);
+    }
     for iy in rows {
         let y = grid.y(iy);
         for ix0 in (0..grid.nx).step_by(LANES) {
@@ -347,6 +351,46 @@ pub fn evaluate_rows(
                 }
             }
         }
+    }
+    acc
+}
+
+/// The statistics of rows `rows` through the lane kernel, the chunk's poses taken in
+/// row-major order [`LANES`] at a time with lanes spanning row ends: a 5 × 5 grid takes 7
+/// lane groups, not 10 (row by row, 5 poses fill 8 lanes). Poses are accumulated in the
+/// same order as row by row, so the statistics are the same bits.
+fn lane_stats(
+    lk: &LaneKernel,
+    grid: &Grid,
+    analysis: &Analysis,
+    rows: std::ops::Range<u32>,
+    t2: bool,
+    lo: &mut LaneOut,
+) -> Acc {
+    let mut acc = Acc::default();
+    let mut left = rows.len() * grid.nx as usize;
+    let (mut ix, mut iy) = (0, rows.start);
+    while left > 0 {
+        let used = left.min(LANES);
+        let (mut xs, mut ys) = ([0.0; LANES], [0.0; LANES]);
+        for l in 0..LANES {
+            if l < used {
+                xs[l] = grid.x(ix);
+                ys[l] = grid.y(iy);
+                ix += 1;
+                if ix == grid.nx {
+                    (ix, iy) = (0, iy + 1);
+                }
+            } else {
+                // The last group of the chunk repeats its last pose in the unused lanes.
+                (xs[l], ys[l]) = (xs[used - 1], ys[used - 1]);
+            }
+        }
+        lk.evaluate_xy(xs, ys, lo);
+        for l in 0..used {
+            acc.add_pose(analysis, t2, lo.status[l], &lo.idx.get(l));
+        }
+        left -= used;
     }
     acc
 }
@@ -528,6 +572,38 @@ mod tests {
             }
             assert!(same_bits(&got_rows.tau, &want_rows.tau), "{name}: tau");
             assert_eq!(got_rows.tau_valid, want_rows.tau_valid, "{name}: tau_valid");
+        }
+    }
+
+    /// Jobs-only statistics with lanes spanning row ends equal the scalar kernel's bit for
+    /// bit on grids of short rows (1 to 7 poses wide) and on a 1-wide grid of two chunks.
+    #[test]
+    fn lanes_across_row_ends_equal_scalar() {
+        let d = std::f64::consts::PI / 180.0;
+        let circle: Vec<[f64; 2]> = [45.0f64, 165.0, 285.0]
+            .iter()
+            .map(|a| [(a * d).cos(), (a * d).sin()])
+            .collect();
+        let t2 = robot(Kind::T2, &circle, &[[0.0; 2]; 3]);
+        let analysis = Analysis {
+            min_kx: Some(1e5),
+            ..Analysis::default()
+        };
+        for (nx, ny) in [(1, 5000), (2, 9), (3, 7), (5, 5), (6, 11), (7, 3)] {
+            let grid = Grid {
+                x0: -0.45,
+                dx: 0.9 / nx as f64,
+                nx,
+                y0: -0.5,
+                dy: 1.0 / ny as f64,
+                ny,
+            };
+            let mut rows = PoseRows::with_capacity(3, 0);
+            let want = scalar_map(&t2, 0.0, &grid, &analysis, &mut rows);
+            let got = evaluate_map(&t2, 0.0, &grid, &analysis, &mut Scratch::default(), None);
+            assert!(want.map_count > 0, "{nx} x {ny}: {want:?}");
+            let (a, b) = (format!("{got:?}"), format!("{want:?}"));
+            assert_eq!(a, b, "{nx} x {ny}: jobs statistics (bitwise via Debug)");
         }
     }
 
