@@ -374,21 +374,32 @@ pub(crate) fn finite(field: impl Fn() -> String, v: f64) -> Result<f64, ModelErr
 impl Robot {
     /// Validates a definition: finite numbers, EA > 0, τ_min ≤ τ_max, n ≥ M+1, distinct anchors.
     pub fn new(def: &RobotDef) -> Result<Robot, ModelError> {
-        let m = def.kind.dof();
-        let n = def.cables.len();
-        let (mass, g) = (def.mass, def.g);
+        Robot::from_parts(def.kind, &def.cables, def.mass, def.g, def.wrench)
+    }
+
+    /// [`Robot::new`] of a definition given by its parts: `cables` may live on the stack,
+    /// so building a robot per sweep job allocates nothing.
+    pub fn from_parts(
+        kind: Kind,
+        cables: &[CableDef],
+        mass: f64,
+        g: f64,
+        wrench: [f64; 3],
+    ) -> Result<Robot, ModelError> {
+        let m = kind.dof();
+        let n = cables.len();
         check_robot(&RobotShape {
-            kind: def.kind.as_str(),
+            kind: kind.as_str(),
             dof: m,
             n,
             min_cables: m + 1,
             mass,
             g,
-            wrench: &def.wrench,
+            wrench: &wrench,
             names: &["fx", "fy", "mz"],
         })?;
         let mut robot = Robot {
-            kind: def.kind,
+            kind: kind,
             n_def: n,
             n,
             orig: [0; MAX_CABLES],
@@ -396,23 +407,23 @@ impl Robot {
             attach: [[0.0; 2]; MAX_CABLES],
             cable: [Cable::thesis(); MAX_CABLES],
             tol: [[0.0; 2]; MAX_CABLES],
-            load: [def.wrench[0], def.wrench[1] - mass * g, def.wrench[2]],
+            load: [wrench[0], wrench[1] - mass * g, wrench[2]],
             mass,
             g,
-            wrench: def.wrench,
+            wrench: wrench,
             failure: Failure::None,
             jam: None,
         };
-        if def.kind == Kind::T2 {
+        if kind == Kind::T2 {
             robot.load[2] = 0.0;
         }
-        for (i, c) in def.cables.iter().enumerate() {
+        for (i, c) in cables.iter().enumerate() {
             let no = i + 1;
             for k in 0..2 {
                 finite(|| format!("cable {no}: anchor[{k}]"), c.anchor[k])?;
                 finite(|| format!("cable {no}: attach[{k}]"), c.attach[k])?;
             }
-            if def.kind == Kind::T2 && (c.attach[0] != 0.0 || c.attach[1] != 0.0) {
+            if kind == Kind::T2 && (c.attach[0] != 0.0 || c.attach[1] != 0.0) {
                 return Err(ModelError::AttachOn2T { cable: no });
             }
             let cb = c.cable;
@@ -424,7 +435,7 @@ impl Robot {
                 return Err(ModelError::CoincidentAnchor { cable: no });
             }
             for j in 0..i {
-                if def.cables[j].anchor == c.anchor && def.cables[j].attach == c.attach {
+                if cables[j].anchor == c.anchor && cables[j].attach == c.attach {
                     return Err(ModelError::DuplicateAnchor {
                         cable: no,
                         other: j + 1,

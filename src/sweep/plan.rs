@@ -44,10 +44,10 @@ impl Plan {
                 });
             }
         }
-        for (f, v) in value_dims(spec) {
+        for v in value_dims(spec) {
             dims.push(Dim {
-                field: f.into(),
-                len: v.len() as u64,
+                field: v.field.into(),
+                len: (v.values)(spec).len() as u64,
             });
         }
         dims.push(Dim {
@@ -128,67 +128,70 @@ impl Plan {
         self.digits_into(job_id, d);
         let s = &self.spec;
         let mut k = 0;
-        let mut at = Vec::new();
+        let mut at = [0.0; crate::model::MAX_CABLES];
         for c in &s.cables {
             if let Mount::Rail { at: v, .. } = &c.mount {
-                at.push(v[d[k] as usize]);
+                at[k] = v[d[k] as usize];
                 k += 1;
             }
         }
+        let n_rails = k;
         let mut v = JobValues::default();
-        for (slot, (_, values)) in value_slots(&mut v, s).into_iter().zip(value_dims(s)) {
-            *slot = values[d[k] as usize];
+        for dim in value_dims(s) {
+            *(dim.slot)(&mut v) = (dim.values)(s)[d[k] as usize];
             k += 1;
         }
         v.failure = s.failures[d[k] as usize];
-        s.params_from_values(&at, v)
+        s.params_from_values(&at[..n_rails], v)
             .expect("values from a validated spec")
     }
 }
 
-/// The swept value digits after the rails, in odometer order (failure modes follow).
-fn value_dims(s: &Spec) -> Vec<(&'static str, &[f64])> {
-    if s.kind.is_spatial() {
-        vec![
-            ("platform.roll_deg", &s.roll_deg),
-            ("platform.pitch_deg", &s.pitch_deg),
-            ("platform.yaw_deg", &s.yaw_deg),
-            ("wrench.fx", &s.fx),
-            ("wrench.fy", &s.fy),
-            ("wrench.fz", &s.fz),
-            ("wrench.mx", &s.mx),
-            ("wrench.my", &s.my),
-            ("wrench.mz", &s.mz),
-        ]
-    } else {
-        vec![
-            ("platform.phi_deg", &s.phi_deg),
-            ("wrench.fx", &s.fx),
-            ("wrench.fy", &s.fy),
-            ("wrench.mz", &s.mz),
-        ]
-    }
+/// A swept value digit after the rails: its field, its values in the spec and its slot
+/// in [`JobValues`].
+struct ValueDim {
+    field: &'static str,
+    values: fn(&Spec) -> &[f64],
+    slot: fn(&mut JobValues) -> &mut f64,
 }
 
-/// The [`JobValues`] fields of [`value_dims`], in the same order.
-fn value_slots<'a>(v: &'a mut JobValues, s: &Spec) -> Vec<&'a mut f64> {
-    let JobValues {
-        phi_deg,
-        fx,
-        fy,
-        mz,
-        roll_deg,
-        pitch_deg,
-        yaw_deg,
-        fz,
-        mx,
-        my,
-        ..
-    } = v;
+macro_rules! value_dim {
+    ($field:literal, $name:ident) => {
+        ValueDim {
+            field: $field,
+            values: |s| &s.$name,
+            slot: |v| &mut v.$name,
+        }
+    };
+}
+
+/// The planar value digits in odometer order (failure modes follow).
+const PLANAR_DIMS: [ValueDim; 4] = [
+    value_dim!("platform.phi_deg", phi_deg),
+    value_dim!("wrench.fx", fx),
+    value_dim!("wrench.fy", fy),
+    value_dim!("wrench.mz", mz),
+];
+
+/// The spatial value digits in odometer order (failure modes follow).
+const SPATIAL_DIMS: [ValueDim; 9] = [
+    value_dim!("platform.roll_deg", roll_deg),
+    value_dim!("platform.pitch_deg", pitch_deg),
+    value_dim!("platform.yaw_deg", yaw_deg),
+    value_dim!("wrench.fx", fx),
+    value_dim!("wrench.fy", fy),
+    value_dim!("wrench.fz", fz),
+    value_dim!("wrench.mx", mx),
+    value_dim!("wrench.my", my),
+    value_dim!("wrench.mz", mz),
+];
+
+/// The swept value digits of `s` after the rails, in odometer order.
+fn value_dims(s: &Spec) -> &'static [ValueDim] {
     if s.kind.is_spatial() {
-        vec![roll_deg, pitch_deg, yaw_deg, fx, fy, fz, mx, my, mz]
+        &SPATIAL_DIMS
     } else {
-        vec![phi_deg, fx, fy, mz]
+        &PLANAR_DIMS
     }
 }
 

@@ -9,8 +9,8 @@ pub use crate::spec::blocks::{Axis, Rail, RobotKind};
 pub use crate::spec::{SpecError, Swept, range_len};
 
 use crate::model::{
-    Cable, CableDef, Failure, Kind, ModelError, Options, Robot, RobotDef, SpatialCableDef,
-    SpatialKind, SpatialRobot, SpatialRobotDef, StiffnessForm, TensionPolicy,
+    Cable, CableDef, Failure, Kind, MAX_CABLES, ModelError, Options, Robot, RobotDef,
+    SpatialCableDef, SpatialKind, SpatialRobot, SpatialRobotDef, StiffnessForm, TensionPolicy,
 };
 use crate::spec::blocks::{
     self, CableEntry, CableProps, Coords, POLICIES, RawAttach, RawAxis, RawRail, RawRobot,
@@ -881,15 +881,19 @@ impl Spec {
             line: None,
             message,
         };
-        let rails = self.rail_cables();
-        if rail_at.len() != rails.len() {
+        let n_rails = self
+            .cables
+            .iter()
+            .filter(|c| matches!(c.mount, Mount::Rail { .. }))
+            .count();
+        if rail_at.len() != n_rails {
             return Err(bad(
                 "rail_at".into(),
                 format!(
                     "{} values given, the spec has {} cables on rails ({:?}, 0-based)",
                     rail_at.len(),
-                    rails.len(),
-                    rails
+                    n_rails,
+                    self.rail_cables()
                 ),
             ));
         }
@@ -911,8 +915,8 @@ impl Spec {
             }
         }
         let mut it = rail_at.iter();
-        let mut at = Vec::with_capacity(self.cables.len());
-        let mut anchors = Vec::with_capacity(self.cables.len());
+        let mut at = PerCable::default();
+        let mut anchors = PerCable::default();
         for (i, c) in self.cables.iter().enumerate() {
             match &c.mount {
                 Mount::Fixed(p) => {
@@ -975,11 +979,7 @@ impl Spec {
                 .cables
                 .iter()
                 .zip(&p.anchors)
-                .map(|(c, a)| CableDef {
-                    anchor: [a[0], a[1]],
-                    attach: [c.attach[0], c.attach[1]],
-                    cable: c.cable,
-                })
+                .map(|(c, a)| cable_def(c, a))
                 .collect(),
             mass: self.mass,
             g: self.g,
@@ -1022,8 +1022,18 @@ impl Spec {
     /// spatial spec (see [`Spec::spatial_robot`]).
     pub fn robot(&self, p: &JobParams) -> Result<Robot, SpecError> {
         let wrap = |e: ModelError| self.job_error(p, e);
-        let def = self.robot_def(p).map_err(|(e, _)| wrap(e))?;
-        Robot::new(&def)
+        // The cables on the stack: no allocation per job.
+        let mut cables = [CableDef {
+            anchor: [0.0; 2],
+            attach: [0.0; 2],
+            cable: Cable::thesis(),
+        }; MAX_CABLES];
+        let n = self.cables.len().min(p.anchors.len());
+        for ((d, c), a) in cables.iter_mut().zip(&self.cables).zip(&p.anchors) {
+            *d = cable_def(c, a);
+        }
+        let w = [p.fx, p.fy, p.mz];
+        Robot::from_parts(self.planar_kind(), &cables[..n], self.mass, self.g, w)
             .and_then(|r| r.with_failure(p.failure))
             .map_err(wrap)
     }
@@ -1103,14 +1113,82 @@ impl Spec {
     }
 }
 
+/// The planar cable definition of spec cable `c` with its anchor at `a` (z dropped).
+fn cable_def(c: &CableSpec, a: &[f64; 3]) -> CableDef {
+    CableDef {
+        anchor: [a[0], a[1]],
+        attach: [c.attach[0], c.attach[1]],
+        cable: c.cable,
+    }
+}
+
+/// One value per cable, up to [`MAX_CABLES`], stored inline (no allocation per job); reads
+/// as a slice.
+#[derive(Clone, Copy)]
+pub struct PerCable<T: Copy + Default> {
+    n: usize,
+    v: [T; MAX_CABLES],
+}
+
+impl<T: Copy + Default> Default for PerCable<T> {
+    fn default() -> Self {
+        PerCable {
+            n: 0,
+            v: [T::default(); MAX_CABLES],
+        }
+    }
+}
+
+impl<T: Copy + Default> PerCable<T> {
+    /// Appends a value; panics past [`MAX_CABLES`] (a spec never has more cables).
+    pub fn push(&mut self, x: T) {
+        assert!(self.n < MAX_CABLES, "more than {MAX_CABLES} cables");
+        self.v[self.n] = x;
+        self.n += 1;
+    }
+}
+
+impl<T: Copy + Default> std::ops::Deref for PerCable<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        &self.v[..self.n]
+    }
+}
+
+impl<'a, T: Copy + Default> IntoIterator for &'a PerCable<T> {
+    type Item = &'a T;
+    type IntoIter = std::slice::Iter<'a, T>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+impl<T: Copy + Default + std::fmt::Debug> std::fmt::Debug for PerCable<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+impl<T: Copy + Default + PartialEq> PartialEq for PerCable<T> {
+    fn eq(&self, o: &Self) -> bool {
+        **self == **o
+    }
+}
+
+impl<T: Copy + Default + PartialEq> PartialEq<Vec<T>> for PerCable<T> {
+    fn eq(&self, o: &Vec<T>) -> bool {
+        **self == **o
+    }
+}
+
 /// One concrete job: anchor positions, orientation, wrench and failure. Independent of
 /// grid indices, so an optimiser can build one from continuous values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JobParams {
     /// Rail coordinate of each cable (None for a fixed anchor).
-    pub rail_at: Vec<Option<f64>>,
+    pub rail_at: PerCable<Option<f64>>,
     /// Anchor of each cable, `[x, y, z]` (z = 0 for planar robots).
-    pub anchors: Vec<[f64; 3]>,
+    pub anchors: PerCable<[f64; 3]>,
     pub phi_deg: f64,
     pub fx: f64,
     pub fy: f64,
