@@ -431,7 +431,8 @@ impl Robot {
             // The reference pose is the origin at phi = 0: a cable of length zero there
             // means anchor and attachment coincide.
             let d = [c.attach[0] - c.anchor[0], c.attach[1] - c.anchor[1]];
-            if d[0].hypot(d[1]) == 0.0 {
+            // (The numbers are finite: this is `hypot(d) == 0`.)
+            if d[0] == 0.0 && d[1] == 0.0 {
                 return Err(ModelError::CoincidentAnchor { cable: no });
             }
             for j in 0..i {

@@ -275,13 +275,6 @@ fn metadata(
     meta
 }
 
-/// One job of a batch, ready for the kernel (None: degenerate layout).
-struct Prepared {
-    id: u64,
-    params: JobParams,
-    oriented: Option<Oriented>,
-}
-
 /// Runs this shard's pending batches into the lake (call inside a rayon pool to limit threads).
 pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outcome, SweepError> {
     let t0 = Instant::now();
@@ -357,40 +350,34 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         // no robot stored); a job of several chunks once, shared by its chunks. Both in
         // parallel: with small grids this is a large part of a job.
         let one_chunk = n_ch == 1;
-        let jobs: Vec<Prepared> = ids
-            .par_iter()
-            .map(|&id| {
-                let params = plan.params(id);
-                let oriented = if one_chunk { None } else { build(&params) };
-                Prepared {
-                    id,
-                    params,
-                    oriented,
-                }
-            })
-            .collect();
+        let params: Vec<JobParams> = ids.par_iter().map(|&id| plan.params(id)).collect();
+        let shared: Vec<Option<Oriented>> = if one_chunk {
+            Vec::new()
+        } else {
+            params.par_iter().map(build).collect()
+        };
         // (statistics, pose rows, whether the job's robot could not be built).
         type Part = (
             Acc,
             Option<Result<RecordBatch, arrow::error::ArrowError>>,
             bool,
         );
-        let parts: Vec<Part> = (0..jobs.len() * n_ch)
+        let parts: Vec<Part> = (0..ids.len() * n_ch)
             .into_par_iter()
             .map_init(Scratch::default, |scratch, w| {
-                let job = &jobs[w / n_ch];
+                let j = w / n_ch;
                 let built;
                 let oriented = if one_chunk {
-                    built = build(&job.params);
+                    built = build(&params[j]);
                     &built
                 } else {
-                    &job.oriented
+                    &shared[j]
                 };
                 let rows = chunk_range(&grid, (w % n_ch) as u32);
                 let n_poses = (rows.end - rows.start) as u64 * grid.nx as u64;
                 let mut pr = want_poses.then(|| {
                     let mut p = PoseRows::with_capacity(n_cables, n_poses as usize);
-                    p.job = job.id;
+                    p.job = ids[j];
                     p
                 });
                 let acc = match oriented {
@@ -407,21 +394,22 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
             })
             .collect();
         let degenerate = parts.iter().step_by(n_ch.max(1)).filter(|p| p.2).count() as u64;
-        let mut stats = Vec::with_capacity(jobs.len());
-        for j in 0..jobs.len() {
+        let mut stats = Vec::with_capacity(ids.len());
+        for j in 0..ids.len() {
             let mut acc = Acc::default();
             for p in &parts[j * n_ch..(j + 1) * n_ch] {
                 acc.merge(&p.0);
             }
             stats.push(acc.finish(&grid, spec.planar_kind()));
         }
-        let rows: Vec<JobRow> = jobs
+        let rows: Vec<JobRow> = ids
             .iter()
+            .zip(&params)
             .zip(&stats)
-            .map(|(j, s)| JobRow {
-                job_id: j.id,
-                params: &j.params,
-                stats: s,
+            .map(|((&job_id, params), stats)| JobRow {
+                job_id,
+                params,
+                stats,
             })
             .collect();
         // The jobs table in fixed slices of rows, built in parallel (one record batch each).
@@ -435,11 +423,11 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         } else {
             None
         };
-        let batch_poses = jobs.len() as u64 * grid.points();
+        let batch_poses = ids.len() as u64 * grid.points();
         let elapsed = tb.elapsed().as_secs_f64();
         Ok(Computed {
             batch: b,
-            n_jobs: jobs.len() as u64,
+            n_jobs: ids.len() as u64,
             n_poses: batch_poses,
             degenerate,
             jobs: jobs_rb,

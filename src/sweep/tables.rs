@@ -2,7 +2,8 @@
 use super::eval::{JobStats, PoseRows};
 use super::spec::JobParams;
 use crate::lake::TableSchema;
-use crate::model::Kind;
+use crate::model::{Failure, Kind};
+use arrow::array::BooleanBufferBuilder;
 use arrow::array::{
     ArrayRef, Float64Array, ListArray, RecordBatch, StringArray, StringBuilder, UInt32Array,
     UInt64Array,
@@ -22,18 +23,33 @@ pub(crate) fn nullable(it: impl Iterator<Item = f64>) -> ArrayRef {
 /// A list column of `n` values per row, from the rows' values in order (no per-row lists).
 pub(crate) fn list(n: usize, rows: usize, values: impl Iterator<Item = Option<f64>>) -> ArrayRef {
     let item = Arc::new(Field::new_list_field(DataType::Float64, true));
-    let values: Float64Array = values.collect();
+    let mut v = Vec::with_capacity(n * rows);
+    let mut valid = BooleanBufferBuilder::new(n * rows);
+    for x in values {
+        v.push(x.unwrap_or(0.0));
+        valid.append(x.is_some());
+    }
+    let nulls = NullBuffer::new(valid.finish());
+    let nulls = (nulls.null_count() > 0).then_some(nulls);
+    let values = Float64Array::new(ScalarBuffer::from(v), nulls);
     let offsets = OffsetBuffer::from_lengths(std::iter::repeat_n(n, rows));
     Arc::new(ListArray::new(item, offsets, Arc::new(values), None))
 }
 
 /// The `failure` column: each row's mode as text, formatted into one buffer.
 pub(crate) fn failures<'a>(rows: impl ExactSizeIterator<Item = &'a JobParams>) -> ArrayRef {
-    use std::fmt::Write;
     let mut b = StringBuilder::with_capacity(rows.len(), rows.len() * 8);
+    // Runs of one mode (the usual case) are formatted once.
+    let mut last: Option<(Failure, String)> = None;
     for r in rows {
-        let _ = write!(b, "{}", r.failure);
-        b.append_value("");
+        match &last {
+            Some((f, text)) if *f == r.failure => b.append_value(text),
+            _ => {
+                let text = r.failure.to_string();
+                b.append_value(&text);
+                last = Some((r.failure, text));
+            }
+        }
     }
     Arc::new(b.finish())
 }
@@ -61,14 +77,16 @@ pub fn jobs_batch(kind: Kind, rows: &[JobRow]) -> Result<RecordBatch, arrow::err
         )));
     }
     let f = |g: fn(&JobRow) -> f64| -> ArrayRef {
-        Arc::new(rows.iter().map(g).collect::<Float64Array>())
+        Arc::new(Float64Array::from_iter_values(rows.iter().map(g)))
     };
-    let s = |g: fn(&JobStats) -> f64| nullable(rows.iter().map(|r| g(r.stats)));
+    let s = |g: fn(&JobStats) -> f64| nullable_vec(rows.iter().map(|r| g(r.stats)).collect());
     let u = |g: fn(&JobStats) -> u64| -> ArrayRef {
-        Arc::new(rows.iter().map(|r| g(r.stats)).collect::<UInt64Array>())
+        Arc::new(UInt64Array::from_iter_values(
+            rows.iter().map(|r| g(r.stats)),
+        ))
     };
     let cols: Vec<ArrayRef> = vec![
-        Arc::new(rows.iter().map(|r| r.job_id).collect::<UInt64Array>()),
+        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.job_id))),
         Arc::new(StringArray::from_iter_values(
             rows.iter().map(|_| kind.as_str()),
         )),
