@@ -28,6 +28,8 @@ pub struct Dim {
 pub struct Plan {
     spec: Spec,
     dims: Vec<Dim>,
+    /// Per rail cable (in cable order), the anchor at each of its `at` values.
+    rail_points: Vec<Vec<[f64; 3]>>,
     n_jobs: u64,
     batch_jobs: u64,
 }
@@ -36,12 +38,14 @@ impl Plan {
     /// The odometer of `spec`; fails if the job count overflows u64.
     pub fn new(spec: &Spec) -> Result<Plan, SpecError> {
         let mut dims = Vec::new();
+        let mut rail_points = Vec::new();
         for (i, c) in spec.cables.iter().enumerate() {
-            if let Mount::Rail { at, .. } = &c.mount {
+            if let Mount::Rail { at, rail } = &c.mount {
                 dims.push(Dim {
                     field: format!("cables[{i}].at"),
                     len: at.len() as u64,
                 });
+                rail_points.push(at.iter().map(|&v| rail.point(v)).collect());
             }
         }
         for v in value_dims(spec) {
@@ -74,6 +78,7 @@ impl Plan {
         Ok(Plan {
             spec: spec.clone(),
             dims,
+            rail_points,
             n_jobs: n,
             batch_jobs,
         })
@@ -142,7 +147,9 @@ impl Plan {
             k += 1;
         }
         v.failure = s.failures[d[k] as usize];
-        s.params_from_values(&at[..n_rails], v)
+        s.params_with_points(&at[..n_rails], v, |r, _, _| {
+            self.rail_points[r][d[r] as usize]
+        })
             .expect("values from a validated spec")
     }
 }
@@ -234,6 +241,38 @@ modes = ["none", "cable:2"]
 x = { start = 0, stop = 0.2, step = 0.1 }
 y = { start = 0, stop = 0.1, step = 0.1 }
 "#;
+
+    /// The plan's anchors (rail points computed once per rail value) equal those of
+    /// `params_from_values` (the rail's point per job) for every job of a spec with a
+    /// circle and a segment rail.
+    #[test]
+    fn plan_params_equal_params_from_values() {
+        let text = SPEC
+            .replace(
+                "anchor = [1, -1]\nattach = [0.1, 0]",
+                "rail = { circle = { center = [0, 0], radius = 1.5 } }\nat = [200, 250, 300]\nattach = [0.1, 0]",
+            )
+            .replace("modes = [\"none\", \"cable:2\"]", "modes = [\"none\", \"cable:4\"]");
+        let s = Spec::from_str_at(&text, Path::new("p.toml")).unwrap();
+        let p = Plan::new(&s).unwrap();
+        assert_eq!(s.rail_cables(), vec![1, 2]);
+        assert_eq!(p.n_jobs(), 3 * 2 * 3 * 2 * 2);
+        for id in 0..p.n_jobs() {
+            let j = p.params(id);
+            let at: Vec<f64> = j.rail_at.iter().flatten().copied().collect();
+            let v = JobValues {
+                phi_deg: j.phi_deg,
+                fx: j.fx,
+                fy: j.fy,
+                mz: j.mz,
+                failure: j.failure,
+                ..JobValues::default()
+            };
+            assert_eq!(s.params_from_values(&at, v).unwrap(), j, "job {id}");
+        }
+        // The circle rail's anchor moves with its digit (the slowest).
+        assert_ne!(p.params(0).anchors[1], p.params(p.n_jobs() - 1).anchors[1]);
+    }
 
     #[test]
     fn odometer_order() {

@@ -862,6 +862,18 @@ impl Spec {
         rail_at: &[f64],
         values: JobValues,
     ) -> Result<JobParams, SpecError> {
+        self.params_with_points(rail_at, values, |_, rail, v| rail.point(v))
+    }
+
+    /// [`Spec::params_from_values`] with rail cable `k`'s anchor at `v` given by
+    /// `point(k, rail, v)`, which must equal `rail.point(v)` (the plan passes points it
+    /// computed once per rail value).
+    pub(crate) fn params_with_points(
+        &self,
+        rail_at: &[f64],
+        values: JobValues,
+        point: impl Fn(usize, &Rail, f64) -> [f64; 3],
+    ) -> Result<JobParams, SpecError> {
         let JobValues {
             phi_deg,
             fx,
@@ -924,12 +936,13 @@ impl Spec {
                     anchors.push(*p);
                 }
                 Mount::Rail { rail, .. } => {
+                    let k = rail_at.len() - it.len();
                     let v = *it.next().unwrap();
                     if let Some(m) = rail.check(v) {
                         return Err(bad(format!("cables[{i}].at"), m));
                     }
                     at.push(Some(v));
-                    anchors.push(rail.point(v));
+                    anchors.push(point(k, rail, v));
                 }
             }
         }
