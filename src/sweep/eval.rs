@@ -499,16 +499,22 @@ mod tests {
                 .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
     }
 
+    /// Three anchors on the unit circle at 45°, 165° and 285°.
+    fn circle3() -> Vec<[f64; 2]> {
+        let d = std::f64::consts::PI / 180.0;
+        [45.0f64, 165.0, 285.0]
+            .iter()
+            .map(|a| [(a * d).cos(), (a * d).sin()])
+            .collect()
+    }
+
     /// `evaluate_map` (the lane kernel for r = 1 robots) gives the jobs-table statistics and
     /// pose rows of the scalar kernel bit for bit, on grids whose rows are not a multiple
     /// of the lane count, for lane-case robots and for robots the lane kernel leaves alone.
     #[test]
     fn lane_path_equals_scalar_path() {
         let d = std::f64::consts::PI / 180.0;
-        let circle: Vec<[f64; 2]> = [45.0f64, 165.0, 285.0]
-            .iter()
-            .map(|a| [(a * d).cos(), (a * d).sin()])
-            .collect();
+        let circle = circle3();
         let rect = [[-1.0, -0.75], [1.0, -0.75], [1.0, 0.75], [-1.0, 0.75]];
         let attach: Vec<[f64; 2]> = [180.0f64, 0.0, 0.0, 180.0]
             .iter()
@@ -579,12 +585,7 @@ mod tests {
     /// bit on grids of short rows (1 to 7 poses wide) and on a 1-wide grid of two chunks.
     #[test]
     fn lanes_across_row_ends_equal_scalar() {
-        let d = std::f64::consts::PI / 180.0;
-        let circle: Vec<[f64; 2]> = [45.0f64, 165.0, 285.0]
-            .iter()
-            .map(|a| [(a * d).cos(), (a * d).sin()])
-            .collect();
-        let t2 = robot(Kind::T2, &circle, &[[0.0; 2]; 3]);
+        let t2 = robot(Kind::T2, &circle3(), &[[0.0; 2]; 3]);
         let analysis = Analysis {
             min_kx: Some(1e5),
             ..Analysis::default()

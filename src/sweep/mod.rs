@@ -1,7 +1,9 @@
 //! Sweeps: a TOML [`Spec`] → an odometer [`Plan`] of jobs → parallel map evaluation
-//! ([`run`]) → the Parquet lake. Planar robots go through [`eval`] and [`tables`]
-//! (jobs.v1, poses.v1), spatial robots through [`eval_spatial`], [`run_spatial`] and
-//! [`tables_spatial`] (jobs.v2, poses.v2); spec, plan and run are shared.
+//! ([`run`], batch by batch through [`batch`]) → the Parquet lake. Planar robots go
+//! through [`eval`] and [`tables`] (jobs.v1, poses.v1), spatial robots through
+//! [`eval_spatial`], [`run_spatial`] and [`tables_spatial`] (jobs.v2, poses.v2); spec,
+//! plan, run and the batch driver are shared.
+pub mod batch;
 pub mod eval;
 pub mod eval_spatial;
 pub mod plan;
@@ -19,6 +21,6 @@ pub use eval_spatial::{
 pub use plan::{Dim, Plan};
 pub use run::{Mode, Outcome, RunConfig, Shard, SweepError};
 pub use spec::{
-    Analysis, Axis, CableSpec, Grid, JobParams, JobValues, Mount, Rail, RobotKind, Spec, SpecError,
-    Swept,
+    Analysis, Axis, CableSpec, Grid, JobParams, JobValues, Mount, PerCable, Rail, RobotKind, Spec,
+    SpecError, Swept,
 };

@@ -150,7 +150,7 @@ impl Plan {
         s.params_with_points(&at[..n_rails], v, |r, _, _| {
             self.rail_points[r][d[r] as usize]
         })
-            .expect("values from a validated spec")
+        .expect("values from a validated spec")
     }
 }
 

@@ -8,15 +8,13 @@
 //! memory.
 pub use super::eval::{JobStats, PoseRows, Scratch, evaluate_map};
 
-use super::eval::{Acc, chunk_range, evaluate_rows, n_chunks};
+use super::batch::{PlanarJobs, compute_batch};
 use super::plan::Plan;
-use super::spec::{JobParams, SpecError};
-use super::tables::{JobRow, jobs_batch, poses_batch};
+use super::run_spatial::SpatialJobs;
+use super::spec::SpecError;
 use crate::lake::encode::{PosesLayout, jobs_properties, poses_properties};
 use crate::lake::{self, JobSet, LakeDir, LakeError, TableSchema};
-use crate::model::Oriented;
 use arrow::array::RecordBatch;
-use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::sync::mpsc;
@@ -286,11 +284,7 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
     } = prepare(plan, cfg)?;
     let spec = plan.spec();
     let hash = spec.hash();
-    let grid = spec.grid;
-    let analysis = spec.analysis;
-    let n_ch = n_chunks(&grid) as usize;
     let shard = cfg.shard;
-    let n_cables = spec.cables.len();
     // Planar lakes write jobs.v1 / poses.v1, spatial lakes jobs.v2 / poses.v2.
     let spatial = spec.kind.is_spatial();
     let jobs_table = TableSchema::jobs_for(spatial);
@@ -325,113 +319,22 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
     // Arrow on the worker that computed them).
     let compute = |b: u64, ids: Vec<u64>| -> Result<Computed, SweepError> {
         let tb = Instant::now();
-        if spatial {
-            let c =
-                super::run_spatial::compute_batch(plan, &ids, want_poses, progress, JOBS_SLICE)?;
-            let batch_poses = ids.len() as u64 * poses_per_job;
-            let elapsed = tb.elapsed().as_secs_f64();
-            return Ok(Computed {
-                batch: b,
-                n_jobs: ids.len() as u64,
-                n_poses: batch_poses,
-                degenerate: c.degenerate,
-                jobs: c.jobs,
-                poses: c.poses,
-                meta: metadata(&hash, &jobs_schema, b, shard, elapsed, batch_poses),
-                poses_meta: metadata(&hash, &poses_schema, b, shard, elapsed, batch_poses),
-            });
-        }
-        let build = |params: &JobParams| {
-            spec.robot(params)
-                .ok()
-                .map(|r| r.at_phi(params.phi_deg.to_radians()))
-        };
-        // A job of one chunk builds its robot in its work item (one pass over the jobs,
-        // no robot stored); a job of several chunks once, shared by its chunks. Both in
-        // parallel: with small grids this is a large part of a job.
-        let one_chunk = n_ch == 1;
-        let params: Vec<JobParams> = ids.par_iter().map(|&id| plan.params(id)).collect();
-        let shared: Vec<Option<Oriented>> = if one_chunk {
-            Vec::new()
+        let t = if spatial {
+            let eval = SpatialJobs::new(spec);
+            compute_batch(&eval, plan, &ids, want_poses, progress, JOBS_SLICE)?
         } else {
-            params.par_iter().map(build).collect()
+            let eval = PlanarJobs::new(spec);
+            compute_batch(&eval, plan, &ids, want_poses, progress, JOBS_SLICE)?
         };
-        // (statistics, pose rows, whether the job's robot could not be built).
-        type Part = (
-            Acc,
-            Option<Result<RecordBatch, arrow::error::ArrowError>>,
-            bool,
-        );
-        let parts: Vec<Part> = (0..ids.len() * n_ch)
-            .into_par_iter()
-            .map_init(Scratch::default, |scratch, w| {
-                let j = w / n_ch;
-                let built;
-                let oriented = if one_chunk {
-                    built = build(&params[j]);
-                    &built
-                } else {
-                    &shared[j]
-                };
-                let rows = chunk_range(&grid, (w % n_ch) as u32);
-                let n_poses = (rows.end - rows.start) as u64 * grid.nx as u64;
-                let mut pr = want_poses.then(|| {
-                    let mut p = PoseRows::with_capacity(n_cables, n_poses as usize);
-                    p.job = ids[j];
-                    p
-                });
-                let acc = match oriented {
-                    Some(or) => evaluate_rows(or, &grid, &analysis, rows, scratch, pr.as_mut()),
-                    None => {
-                        if let Some(p) = pr.as_mut() {
-                            p.push_degenerate(&grid, rows);
-                        }
-                        Acc::default()
-                    }
-                };
-                progress.poses(n_poses);
-                (acc, pr.map(poses_batch), oriented.is_none())
-            })
-            .collect();
-        let degenerate = parts.iter().step_by(n_ch.max(1)).filter(|p| p.2).count() as u64;
-        let mut stats = Vec::with_capacity(ids.len());
-        for j in 0..ids.len() {
-            let mut acc = Acc::default();
-            for p in &parts[j * n_ch..(j + 1) * n_ch] {
-                acc.merge(&p.0);
-            }
-            stats.push(acc.finish(&grid, spec.planar_kind()));
-        }
-        let rows: Vec<JobRow> = ids
-            .iter()
-            .zip(&params)
-            .zip(&stats)
-            .map(|((&job_id, params), stats)| JobRow {
-                job_id,
-                params,
-                stats,
-            })
-            .collect();
-        // The jobs table in fixed slices of rows, built in parallel (one record batch each).
-        let jobs_rb = rows
-            .par_chunks(JOBS_SLICE)
-            .map(|r| jobs_batch(spec.planar_kind(), r))
-            .collect::<Result<Vec<_>, _>>()?;
-        let poses = if want_poses {
-            let v: Result<Vec<RecordBatch>, _> = parts.into_iter().filter_map(|p| p.1).collect();
-            Some(v?)
-        } else {
-            None
-        };
-        let batch_poses = ids.len() as u64 * grid.points();
+        let batch_poses = ids.len() as u64 * poses_per_job;
         let elapsed = tb.elapsed().as_secs_f64();
         Ok(Computed {
             batch: b,
             n_jobs: ids.len() as u64,
             n_poses: batch_poses,
-            degenerate,
-            jobs: jobs_rb,
-            poses,
+            degenerate: t.degenerate,
+            jobs: t.jobs,
+            poses: t.poses,
             meta: metadata(&hash, &jobs_schema, b, shard, elapsed, batch_poses),
             poses_meta: metadata(&hash, &poses_schema, b, shard, elapsed, batch_poses),
         })

@@ -1,31 +1,23 @@
-//! The compute step of a spatial sweep batch (see [`super::run`]): jobs built in
-//! parallel, (job, chunk) items evaluated with per-thread scratch (`map_init`) and
-//! collected in order, statistics merged in chunk order, tables in jobs.v2 / poses.v2.
-use super::eval_spatial::{SpatialAcc, SpatialGrid, SpatialPoseRows, evaluate_rows_spatial};
+//! The spatial jobs of a sweep batch (see [`super::batch`]): robots oriented by roll,
+//! pitch and yaw, the grid's (z, y) rows in chunks, [`evaluate_rows_spatial`], tables in
+//! jobs.v2 / poses.v2.
+use super::batch::JobEval;
+use super::eval_spatial::{
+    SpatialAcc, SpatialGrid, SpatialJobStats, SpatialPoseRows, evaluate_rows_spatial,
+};
 use super::plan::Plan;
-use super::run::{Progress, SweepError};
-use super::spec::JobParams;
+use super::spec::{Analysis, JobParams, Spec};
 use super::tables_spatial::{SpatialJobRow, jobs_batch_v2, poses_batch_v2};
 use crate::model::{SpatialKind, SpatialOriented, SpatialPoseResult};
 use arrow::array::RecordBatch;
-use rayon::prelude::*;
-
-/// A spatial batch's tables, not yet encoded.
-pub(crate) struct SpatialBatch {
-    pub jobs: Vec<RecordBatch>,
-    pub poses: Option<Vec<RecordBatch>>,
-    pub degenerate: u64,
-}
-
-struct Prepared {
-    id: u64,
-    params: JobParams,
-    oriented: Option<SpatialOriented>,
-}
+use arrow::error::ArrowError;
 
 /// The spatial grid of a plan's spec (which must be spatial).
 pub fn spatial_grid(plan: &Plan) -> SpatialGrid {
-    let spec = plan.spec();
+    grid_of(plan.spec())
+}
+
+fn grid_of(spec: &Spec) -> SpatialGrid {
     SpatialGrid {
         xy: spec.grid,
         z: spec.grid_z.expect("a spatial spec has grid.z"),
@@ -34,7 +26,11 @@ pub fn spatial_grid(plan: &Plan) -> SpatialGrid {
 
 /// The oriented robot of a job (None: degenerate layout, e.g. coincident anchors).
 pub fn oriented(plan: &Plan, params: &JobParams) -> Option<SpatialOriented> {
-    plan.spec().spatial_robot(params).ok().map(|r| {
+    orient(plan.spec(), params)
+}
+
+fn orient(spec: &Spec, params: &JobParams) -> Option<SpatialOriented> {
+    spec.spatial_robot(params).ok().map(|r| {
         r.at_rpy(
             params.roll_deg.to_radians(),
             params.pitch_deg.to_radians(),
@@ -43,97 +39,77 @@ pub fn oriented(plan: &Plan, params: &JobParams) -> Option<SpatialOriented> {
     })
 }
 
-/// Evaluates jobs `ids` of a spatial plan into jobs.v2 (and poses.v2) record batches of
-/// at most `slice` job rows each.
-pub(crate) fn compute_batch(
-    plan: &Plan,
-    ids: &[u64],
-    want_poses: bool,
-    progress: &dyn Progress,
-    slice: usize,
-) -> Result<SpatialBatch, SweepError> {
-    let spec = plan.spec();
-    let kind: SpatialKind = spec.spatial_kind().expect("a spatial spec");
-    let grid = spatial_grid(plan);
-    let analysis = spec.analysis;
-    let n_ch = grid.n_chunks() as usize;
-    let n_cables = spec.cables.len();
-    let jobs: Vec<Prepared> = ids
-        .par_iter()
-        .map(|&id| {
-            let params = plan.params(id);
-            let oriented = oriented(plan, &params);
-            Prepared {
-                id,
-                params,
-                oriented,
-            }
-        })
-        .collect();
-    let degenerate = jobs.iter().filter(|j| j.oriented.is_none()).count() as u64;
-    type Part = (
-        SpatialAcc,
-        Option<Result<RecordBatch, arrow::error::ArrowError>>,
-    );
-    let parts: Vec<Part> = (0..jobs.len() * n_ch)
-        .into_par_iter()
-        .map_init(SpatialPoseResult::default, |scratch, w| {
-            let job = &jobs[w / n_ch];
-            let rows = grid.chunk_range((w % n_ch) as u64);
-            let n_poses = (rows.end - rows.start) * grid.xy.nx as u64;
-            let mut pr = want_poses.then(|| {
-                let mut p = SpatialPoseRows::with_capacity(n_cables, n_poses as usize);
-                p.job = job.id;
-                p
-            });
-            let acc = match &job.oriented {
-                Some(or) => evaluate_rows_spatial(or, &grid, &analysis, rows, scratch, pr.as_mut()),
-                None => {
-                    if let Some(p) = pr.as_mut() {
-                        p.push_degenerate(&grid, rows);
-                    }
-                    SpatialAcc::default()
-                }
-            };
-            progress.poses(n_poses);
-            (acc, pr.map(poses_batch_v2))
-        })
-        .collect();
-    let stats: Vec<_> = (0..jobs.len())
-        .map(|j| {
-            let mut acc = SpatialAcc::default();
-            for p in &parts[j * n_ch..(j + 1) * n_ch] {
-                acc.merge(&p.0);
-            }
-            acc.finish(&grid, kind)
-        })
-        .collect();
-    let rows: Vec<SpatialJobRow> = jobs
-        .iter()
-        .zip(&stats)
-        .map(|(j, s)| SpatialJobRow {
-            job_id: j.id,
-            params: &j.params,
-            stats: s,
-        })
-        .collect();
-    let jobs_rb = rows
-        .par_chunks(slice)
-        .map(|r| jobs_batch_v2(kind.as_str(), r))
-        .collect::<Result<Vec<_>, _>>()?;
-    let poses = if want_poses {
-        Some(
-            parts
-                .into_iter()
-                .filter_map(|p| p.1)
-                .collect::<Result<Vec<_>, _>>()?,
-        )
-    } else {
-        None
-    };
-    Ok(SpatialBatch {
-        jobs: jobs_rb,
-        poses,
-        degenerate,
-    })
+/// The spatial jobs of a spec (jobs.v2, poses.v2).
+pub(crate) struct SpatialJobs<'a> {
+    spec: &'a Spec,
+    grid: SpatialGrid,
+    analysis: Analysis,
+    kind: SpatialKind,
+    n_chunks: usize,
+}
+
+impl<'a> SpatialJobs<'a> {
+    /// Panics for a planar spec.
+    pub fn new(spec: &'a Spec) -> SpatialJobs<'a> {
+        let grid = grid_of(spec);
+        SpatialJobs {
+            spec,
+            grid,
+            analysis: spec.analysis,
+            kind: spec.spatial_kind().expect("a spatial spec"),
+            n_chunks: grid.n_chunks() as usize,
+        }
+    }
+}
+
+impl JobEval for SpatialJobs<'_> {
+    type Robot = SpatialOriented;
+    type Scratch = SpatialPoseResult;
+    type Acc = SpatialAcc;
+    type Stats = SpatialJobStats;
+    type Rows = SpatialPoseRows;
+
+    fn n_chunks(&self) -> usize {
+        self.n_chunks
+    }
+    fn chunk_poses(&self, c: usize) -> u64 {
+        let rows = self.grid.chunk_range(c as u64);
+        (rows.end - rows.start) * self.grid.xy.nx as u64
+    }
+    fn robot(&self, params: &JobParams) -> Option<SpatialOriented> {
+        orient(self.spec, params)
+    }
+    fn scratch(&self) -> SpatialPoseResult {
+        SpatialPoseResult::default()
+    }
+    fn rows(&self, job: u64, cap: usize) -> SpatialPoseRows {
+        let mut p = SpatialPoseRows::with_capacity(self.spec.cables.len(), cap);
+        p.job = job;
+        p
+    }
+    fn evaluate(
+        &self,
+        robot: &SpatialOriented,
+        c: usize,
+        scratch: &mut SpatialPoseResult,
+        rows: Option<&mut SpatialPoseRows>,
+    ) -> SpatialAcc {
+        let range = self.grid.chunk_range(c as u64);
+        evaluate_rows_spatial(robot, &self.grid, &self.analysis, range, scratch, rows)
+    }
+    fn push_degenerate(&self, c: usize, rows: &mut SpatialPoseRows) {
+        rows.push_degenerate(&self.grid, self.grid.chunk_range(c as u64));
+    }
+    fn merge(&self, acc: &mut SpatialAcc, part: &SpatialAcc) {
+        acc.merge(part);
+    }
+    fn finish(&self, acc: &SpatialAcc) -> SpatialJobStats {
+        acc.finish(&self.grid, self.kind)
+    }
+    fn poses_batch(&self, rows: SpatialPoseRows) -> Result<RecordBatch, ArrowError> {
+        poses_batch_v2(rows)
+    }
+    fn jobs_batch(&self, rows: &[SpatialJobRow]) -> Result<RecordBatch, ArrowError> {
+        jobs_batch_v2(self.kind.as_str(), rows)
+    }
 }

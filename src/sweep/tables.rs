@@ -54,11 +54,24 @@ pub(crate) fn failures<'a>(rows: impl ExactSizeIterator<Item = &'a JobParams>) -
     Arc::new(b.finish())
 }
 
-/// One jobs-table row's inputs.
-pub struct JobRow<'a> {
+/// One jobs-table row's inputs (`S`: the planar or spatial statistics).
+pub struct JobRow<'a, S = JobStats> {
     pub job_id: u64,
     pub params: &'a JobParams,
-    pub stats: &'a JobStats,
+    pub stats: &'a S,
+}
+
+/// The rows of jobs `ids` with their params and statistics (in order).
+pub fn job_rows<'a, S>(ids: &[u64], params: &'a [JobParams], stats: &'a [S]) -> Vec<JobRow<'a, S>> {
+    ids.iter()
+        .zip(params)
+        .zip(stats)
+        .map(|((&job_id, params), stats)| JobRow {
+            job_id,
+            params,
+            stats,
+        })
+        .collect()
 }
 
 /// The jobs table for `rows` (in the given order).

@@ -2,17 +2,13 @@
 //! v1 columns in v1 order (planar-only ones null), then the spatial columns.
 use super::eval_spatial::{SpatialJobStats, SpatialPoseRows};
 use super::spec::JobParams;
-use super::tables::{failures, list, nullable, nullable_vec, tau_list};
+use super::tables::{JobRow, failures, list, nullable, nullable_vec, tau_list};
 use crate::lake::TableSchema;
 use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
 use std::sync::Arc;
 
 /// One spatial jobs-table row's inputs.
-pub struct SpatialJobRow<'a> {
-    pub job_id: u64,
-    pub params: &'a JobParams,
-    pub stats: &'a SpatialJobStats,
-}
+pub type SpatialJobRow<'a> = JobRow<'a, SpatialJobStats>;
 
 /// The jobs.v2 table for `rows` (in the given order); `kind` is `3t` or `3r3t`.
 pub fn jobs_batch_v2(
