@@ -5,6 +5,8 @@
 //! * `sweep/end_to_end`: `cdpr sweep`'s engine (plan, parallel batches, Parquet writer)
 //!   into a temp lake, jobs table only;
 //! * `sweep/end_to_end_poses`: the same with the poses table written;
+//! * `per_job/kernel_only`, `per_job/end_to_end` (elements = jobs): q1m's 5 x 5 jobs, one
+//!   batch of 16,380, through `evaluate_map` alone and through the whole engine;
 //! * `poses_writer/*`: one W1 batch (3 jobs of 201 x 201 poses, `../shared/bench/w1.toml`)
 //!   of poses rows encoded to Parquet bytes in memory, per layout: `chosen` (what sweeps
 //!   write: dictionary for ids, grid and status, plain floats, Snappy), `bss_snappy`
@@ -101,6 +103,71 @@ fn bench(c: &mut Criterion) {
     let plan_p = Plan::new(&with_poses).unwrap();
     g.bench_function("end_to_end_poses", |b| {
         b.iter(|| black_box(run::run(&plan_p, &cfg, &NoProgress).unwrap().poses_computed))
+    });
+    g.finish();
+}
+
+/// q1m's robot (../shared/bench/q1m.toml) cut to 180 x 91 = 16,380 jobs (one batch) of
+/// 5 x 5 poses: the per-job fixed cost.
+const Q1M_BATCH: &str = r#"
+name = "q1m_batch"
+[robot]
+kind = "2t"
+mass = 2.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+anchor = [0.0, 1.0]
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = { start = 180.5, stop = 359.5, step = 1 }
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = { start = 0.5, stop = 90.5, step = 1 }
+[wrench]
+fx = [3.0]
+[grid]
+x = { start = -0.5, stop = 0.5, step = 0.25 }
+y = { start = -0.5, stop = 0.5, step = 0.25 }
+"#;
+
+/// `per_job/*` (elements = jobs): `kernel_only` is the 25 poses of each job through
+/// `evaluate_map` (params, robot, lane kernel; nothing written), `end_to_end` the whole
+/// engine into a temp lake (jobs table). Their difference is the per-job cost of the
+/// batch driver, the jobs table and the Parquet writer.
+fn per_job(c: &mut Criterion) {
+    let spec = Spec::from_str_at(Q1M_BATCH, Path::new("q1m_batch.toml")).unwrap();
+    let plan = Plan::new(&spec).unwrap();
+    let mut g = c.benchmark_group("per_job");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(plan.n_jobs()));
+    g.bench_function("kernel_only", |b| {
+        b.iter(|| {
+            let area: f64 = (0..plan.n_jobs())
+                .into_par_iter()
+                .map_init(Scratch::default, |scratch, id| {
+                    let p = plan.params(id);
+                    let robot = spec.robot(&p).unwrap();
+                    let s = evaluate_map(&robot, 0.0, &spec.grid, &spec.analysis, scratch, None);
+                    s.area
+                })
+                .sum();
+            black_box(area)
+        })
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = RunConfig {
+        out: dir.path().to_path_buf(),
+        shard: Shard::default(),
+        mode: Mode::Overwrite,
+        force: false,
+    };
+    g.bench_function("end_to_end", |b| {
+        b.iter(|| black_box(run::run(&plan, &cfg, &NoProgress).unwrap().jobs_computed))
     });
     g.finish();
 }
@@ -212,5 +279,5 @@ fn poses_writer(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, poses_writer);
+criterion_group!(benches, bench, per_job, poses_writer);
 criterion_main!(benches);

@@ -119,13 +119,12 @@ pub(crate) fn compute_batch<E: JobEval>(
         )
         .collect();
     let degenerate = parts.iter().step_by(n_ch.max(1)).filter(|p| p.2).count() as u64;
-    let (accs, poses): (Vec<E::Acc>, Vec<_>) = parts.into_iter().map(|p| (p.0, p.1)).unzip();
-    let stats: Vec<E::Stats> = accs
+    let stats: Vec<E::Stats> = parts
         .par_chunks(n_ch.max(1))
         .map(|chunks| {
             let mut acc = E::Acc::default();
-            for a in chunks {
-                eval.merge(&mut acc, a);
+            for p in chunks {
+                eval.merge(&mut acc, &p.0);
             }
             eval.finish(&acc)
         })
@@ -139,7 +138,12 @@ pub(crate) fn compute_batch<E: JobEval>(
         })
         .collect::<Result<Vec<_>, _>>()?;
     let poses = if want_poses {
-        Some(poses.into_iter().flatten().collect::<Result<Vec<_>, _>>()?)
+        Some(
+            parts
+                .into_iter()
+                .filter_map(|p| p.1)
+                .collect::<Result<Vec<_>, _>>()?,
+        )
     } else {
         None
     };

@@ -1046,9 +1046,12 @@ impl Spec {
             *d = cable_def(c, a);
         }
         let w = [p.fx, p.fy, p.mz];
-        Robot::from_parts(self.planar_kind(), &cables[..n], self.mass, self.g, w)
-            .and_then(|r| r.with_failure(p.failure))
-            .map_err(wrap)
+        let r = Robot::from_parts(self.planar_kind(), &cables[..n], self.mass, self.g, w);
+        match p.failure {
+            Failure::None => r,
+            f => r.and_then(|r| r.with_failure(f)),
+        }
+        .map_err(wrap)
     }
 
     /// The robot of a job of a spatial spec (wrench and failure applied); errors as
