@@ -399,7 +399,7 @@ impl Robot {
             names: &["fx", "fy", "mz"],
         })?;
         let mut robot = Robot {
-            kind: kind,
+            kind,
             n_def: n,
             n,
             orig: [0; MAX_CABLES],
@@ -410,7 +410,7 @@ impl Robot {
             load: [wrench[0], wrench[1] - mass * g, wrench[2]],
             mass,
             g,
-            wrench: wrench,
+            wrench,
             failure: Failure::None,
             jam: None,
         };
