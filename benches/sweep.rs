@@ -57,6 +57,30 @@ x = { start = -1.0, stop = 1.0, step = 0.01 }
 y = { start = -0.75, stop = 0.75, step = 0.01 }
 "#;
 
+/// Every job of `plan` through `evaluate_map` in parallel, nothing written: the sum of
+/// the map areas.
+fn kernel_only(spec: &Spec, plan: &Plan) -> f64 {
+    (0..plan.n_jobs())
+        .into_par_iter()
+        .map_init(Scratch::default, |scratch, id| {
+            let p = plan.params(id);
+            let robot = spec.robot(&p).unwrap();
+            let phi = p.phi_deg.to_radians();
+            evaluate_map(&robot, phi, &spec.grid, &spec.analysis, scratch, None).area
+        })
+        .sum()
+}
+
+/// A run into a lake under `dir`, replaced at each iteration.
+fn temp_lake(dir: &Path) -> RunConfig {
+    RunConfig {
+        out: dir.to_path_buf(),
+        shard: Shard::default(),
+        mode: Mode::Overwrite,
+        force: false,
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let spec = Spec::from_str_at(SPEC, Path::new("bench.toml")).unwrap();
     let plan = Plan::new(&spec).unwrap();
@@ -66,34 +90,11 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(poses));
 
     g.bench_function("kernel_only", |b| {
-        b.iter(|| {
-            let area: f64 = (0..plan.n_jobs())
-                .into_par_iter()
-                .map_init(Scratch::default, |scratch, id| {
-                    let p = plan.params(id);
-                    let robot = spec.robot(&p).unwrap();
-                    let s = evaluate_map(
-                        &robot,
-                        p.phi_deg.to_radians(),
-                        &spec.grid,
-                        &spec.analysis,
-                        scratch,
-                        None,
-                    );
-                    s.area
-                })
-                .sum();
-            black_box(area)
-        })
+        b.iter(|| black_box(kernel_only(&spec, &plan)))
     });
 
     let dir = tempfile::tempdir().unwrap();
-    let cfg = RunConfig {
-        out: dir.path().to_path_buf(),
-        shard: Shard::default(),
-        mode: Mode::Overwrite,
-        force: false,
-    };
+    let cfg = temp_lake(dir.path());
     g.bench_function("end_to_end", |b| {
         b.iter(|| black_box(run::run(&plan, &cfg, &NoProgress).unwrap().poses_computed))
     });
@@ -146,26 +147,10 @@ fn per_job(c: &mut Criterion) {
     g.sample_size(20);
     g.throughput(Throughput::Elements(plan.n_jobs()));
     g.bench_function("kernel_only", |b| {
-        b.iter(|| {
-            let area: f64 = (0..plan.n_jobs())
-                .into_par_iter()
-                .map_init(Scratch::default, |scratch, id| {
-                    let p = plan.params(id);
-                    let robot = spec.robot(&p).unwrap();
-                    let s = evaluate_map(&robot, 0.0, &spec.grid, &spec.analysis, scratch, None);
-                    s.area
-                })
-                .sum();
-            black_box(area)
-        })
+        b.iter(|| black_box(kernel_only(&spec, &plan)))
     });
     let dir = tempfile::tempdir().unwrap();
-    let cfg = RunConfig {
-        out: dir.path().to_path_buf(),
-        shard: Shard::default(),
-        mode: Mode::Overwrite,
-        force: false,
-    };
+    let cfg = temp_lake(dir.path());
     g.bench_function("end_to_end", |b| {
         b.iter(|| black_box(run::run(&plan, &cfg, &NoProgress).unwrap().jobs_computed))
     });

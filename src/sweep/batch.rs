@@ -228,3 +228,108 @@ impl JobEval for PlanarJobs<'_> {
         jobs_batch(self.kind, rows)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::evaluate_map;
+    use crate::sweep::run::NoProgress;
+    use arrow::array::{Array, Float64Array, UInt64Array};
+    use std::path::Path;
+
+    /// 2T, one fixed anchor and a rail whose first position (0) is that anchor
+    /// (degenerate job); 151 × 120 poses = 5 chunks of 27 rows.
+    const SPEC: &str = r#"
+name = "b"
+[robot]
+kind = "2t"
+mass = 2.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+anchor = [0.0, 1.0]
+[[cables]]
+rail = { segment = { from = [0.0, 1.0], to = [-1.0, -1.0] } }
+at = [0.0, 0.6, 0.9]
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = [300.0, 330.0]
+[grid]
+x = { start = -0.75, stop = 0.75, step = 0.01 }
+y = { start = -0.6, stop = 0.59, step = 0.01 }
+"#;
+
+    /// The batch driver's jobs table equals `evaluate_map` job by job, bit for bit, on a
+    /// grid of several chunks (so the chunks' statistics are merged in chunk order), and
+    /// counts the degenerate jobs, whatever the thread count.
+    #[test]
+    fn batch_statistics_equal_evaluate_map() {
+        let spec = Spec::from_str_at(SPEC, Path::new("b.toml")).unwrap();
+        let plan = Plan::new(&spec).unwrap();
+        let eval = PlanarJobs::new(&spec);
+        assert_eq!(eval.n_chunks(), 5);
+        let ids: Vec<u64> = (0..plan.n_jobs()).collect();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let t = pool
+                .install(|| compute_batch(&eval, &plan, &ids, false, &NoProgress, 4))
+                .unwrap();
+            assert_eq!(t.degenerate, 2, "the two jobs with the rail at 0");
+            assert_eq!(t.jobs.len(), 2, "6 jobs in slices of 4");
+            let mut scratch = Scratch::default();
+            let (mut row, mut nonempty) = (0, 0);
+            for rb in &t.jobs {
+                let f = |n: &str| {
+                    rb.column_by_name(n)
+                        .unwrap()
+                        .as_any()
+                        .downcast_ref::<Float64Array>()
+                        .unwrap()
+                        .clone()
+                };
+                let map = rb.column_by_name("map_count").unwrap();
+                let map = map.as_any().downcast_ref::<UInt64Array>().unwrap();
+                for i in 0..rb.num_rows() {
+                    let id = ids[row];
+                    let want = match spec.robot(&plan.params(id)) {
+                        Ok(r) => {
+                            evaluate_map(&r, 0.0, &spec.grid, &spec.analysis, &mut scratch, None)
+                        }
+                        Err(_) => Acc::default().finish(&spec.grid, Kind::T2),
+                    };
+                    assert_eq!(map.value(i), want.map_count, "job {id}");
+                    nonempty += (want.map_count > 1000) as usize;
+                    let cols = [
+                        ("mean_kx", want.mean_kx),
+                        ("min_kx", want.min_kx),
+                        ("max_ky", want.max_ky),
+                        ("mean_ky", want.mean_ky),
+                        ("mean_kappa", want.mean_kappa),
+                        ("mean_ellipse_area", want.mean_ellipse_area),
+                        ("area", want.area),
+                    ];
+                    for (name, w) in cols {
+                        let c = f(name);
+                        let got = if c.is_null(i) { f64::NAN } else { c.value(i) };
+                        // Tolerance 0: the same bits (NaN for null).
+                        assert_eq!(
+                            got.to_bits(),
+                            w.to_bits(),
+                            "job {id} {name}, {threads} threads"
+                        );
+                    }
+                    row += 1;
+                }
+            }
+            assert_eq!(row, ids.len());
+            assert_eq!(nonempty, 4, "every job but the degenerate two has a map");
+        }
+    }
+}
