@@ -28,6 +28,8 @@ pub struct Dim {
 pub struct Plan {
     spec: Spec,
     dims: Vec<Dim>,
+    /// Per rail cable (in cable order), the anchor at each of its `at` values.
+    rail_points: Vec<Vec<[f64; 3]>>,
     n_jobs: u64,
     batch_jobs: u64,
 }
@@ -36,18 +38,20 @@ impl Plan {
     /// The odometer of `spec`; fails if the job count overflows u64.
     pub fn new(spec: &Spec) -> Result<Plan, SpecError> {
         let mut dims = Vec::new();
+        let mut rail_points = Vec::new();
         for (i, c) in spec.cables.iter().enumerate() {
-            if let Mount::Rail { at, .. } = &c.mount {
+            if let Mount::Rail { at, rail } = &c.mount {
                 dims.push(Dim {
                     field: format!("cables[{i}].at"),
                     len: at.len() as u64,
                 });
+                rail_points.push(at.iter().map(|&v| rail.point(v)).collect());
             }
         }
-        for (f, v) in value_dims(spec) {
+        for v in value_dims(spec) {
             dims.push(Dim {
-                field: f.into(),
-                len: v.len() as u64,
+                field: v.field.into(),
+                len: (v.values)(spec).len() as u64,
             });
         }
         dims.push(Dim {
@@ -74,6 +78,7 @@ impl Plan {
         Ok(Plan {
             spec: spec.clone(),
             dims,
+            rail_points,
             n_jobs: n,
             batch_jobs,
         })
@@ -128,67 +133,72 @@ impl Plan {
         self.digits_into(job_id, d);
         let s = &self.spec;
         let mut k = 0;
-        let mut at = Vec::new();
+        let mut at = [0.0; crate::model::MAX_CABLES];
         for c in &s.cables {
             if let Mount::Rail { at: v, .. } = &c.mount {
-                at.push(v[d[k] as usize]);
+                at[k] = v[d[k] as usize];
                 k += 1;
             }
         }
+        let n_rails = k;
         let mut v = JobValues::default();
-        for (slot, (_, values)) in value_slots(&mut v, s).into_iter().zip(value_dims(s)) {
-            *slot = values[d[k] as usize];
+        for dim in value_dims(s) {
+            *(dim.slot)(&mut v) = (dim.values)(s)[d[k] as usize];
             k += 1;
         }
         v.failure = s.failures[d[k] as usize];
-        s.params_from_values(&at, v)
-            .expect("values from a validated spec")
+        s.params_with_points(&at[..n_rails], v, |r, _, _| {
+            self.rail_points[r][d[r] as usize]
+        })
+        .expect("values from a validated spec")
     }
 }
 
-/// The swept value digits after the rails, in odometer order (failure modes follow).
-fn value_dims(s: &Spec) -> Vec<(&'static str, &[f64])> {
-    if s.kind.is_spatial() {
-        vec![
-            ("platform.roll_deg", &s.roll_deg),
-            ("platform.pitch_deg", &s.pitch_deg),
-            ("platform.yaw_deg", &s.yaw_deg),
-            ("wrench.fx", &s.fx),
-            ("wrench.fy", &s.fy),
-            ("wrench.fz", &s.fz),
-            ("wrench.mx", &s.mx),
-            ("wrench.my", &s.my),
-            ("wrench.mz", &s.mz),
-        ]
-    } else {
-        vec![
-            ("platform.phi_deg", &s.phi_deg),
-            ("wrench.fx", &s.fx),
-            ("wrench.fy", &s.fy),
-            ("wrench.mz", &s.mz),
-        ]
-    }
+/// A swept value digit after the rails: its field, its values in the spec and its slot
+/// in [`JobValues`].
+struct ValueDim {
+    field: &'static str,
+    values: fn(&Spec) -> &[f64],
+    slot: fn(&mut JobValues) -> &mut f64,
 }
 
-/// The [`JobValues`] fields of [`value_dims`], in the same order.
-fn value_slots<'a>(v: &'a mut JobValues, s: &Spec) -> Vec<&'a mut f64> {
-    let JobValues {
-        phi_deg,
-        fx,
-        fy,
-        mz,
-        roll_deg,
-        pitch_deg,
-        yaw_deg,
-        fz,
-        mx,
-        my,
-        ..
-    } = v;
+macro_rules! value_dim {
+    ($field:literal, $name:ident) => {
+        ValueDim {
+            field: $field,
+            values: |s| &s.$name,
+            slot: |v| &mut v.$name,
+        }
+    };
+}
+
+/// The planar value digits in odometer order (failure modes follow).
+const PLANAR_DIMS: [ValueDim; 4] = [
+    value_dim!("platform.phi_deg", phi_deg),
+    value_dim!("wrench.fx", fx),
+    value_dim!("wrench.fy", fy),
+    value_dim!("wrench.mz", mz),
+];
+
+/// The spatial value digits in odometer order (failure modes follow).
+const SPATIAL_DIMS: [ValueDim; 9] = [
+    value_dim!("platform.roll_deg", roll_deg),
+    value_dim!("platform.pitch_deg", pitch_deg),
+    value_dim!("platform.yaw_deg", yaw_deg),
+    value_dim!("wrench.fx", fx),
+    value_dim!("wrench.fy", fy),
+    value_dim!("wrench.fz", fz),
+    value_dim!("wrench.mx", mx),
+    value_dim!("wrench.my", my),
+    value_dim!("wrench.mz", mz),
+];
+
+/// The swept value digits of `s` after the rails, in odometer order.
+fn value_dims(s: &Spec) -> &'static [ValueDim] {
     if s.kind.is_spatial() {
-        vec![roll_deg, pitch_deg, yaw_deg, fx, fy, fz, mx, my, mz]
+        &SPATIAL_DIMS
     } else {
-        vec![phi_deg, fx, fy, mz]
+        &PLANAR_DIMS
     }
 }
 
@@ -231,6 +241,38 @@ modes = ["none", "cable:2"]
 x = { start = 0, stop = 0.2, step = 0.1 }
 y = { start = 0, stop = 0.1, step = 0.1 }
 "#;
+
+    /// The plan's anchors (rail points computed once per rail value) equal those of
+    /// `params_from_values` (the rail's point per job) for every job of a spec with a
+    /// circle and a segment rail.
+    #[test]
+    fn plan_params_equal_params_from_values() {
+        let text = SPEC
+            .replace(
+                "anchor = [1, -1]\nattach = [0.1, 0]",
+                "rail = { circle = { center = [0, 0], radius = 1.5 } }\nat = [200, 250, 300]\nattach = [0.1, 0]",
+            )
+            .replace("modes = [\"none\", \"cable:2\"]", "modes = [\"none\", \"cable:4\"]");
+        let s = Spec::from_str_at(&text, Path::new("p.toml")).unwrap();
+        let p = Plan::new(&s).unwrap();
+        assert_eq!(s.rail_cables(), vec![1, 2]);
+        assert_eq!(p.n_jobs(), 3 * 2 * 3 * 2 * 2);
+        for id in 0..p.n_jobs() {
+            let j = p.params(id);
+            let at: Vec<f64> = j.rail_at.iter().flatten().copied().collect();
+            let v = JobValues {
+                phi_deg: j.phi_deg,
+                fx: j.fx,
+                fy: j.fy,
+                mz: j.mz,
+                failure: j.failure,
+                ..JobValues::default()
+            };
+            assert_eq!(s.params_from_values(&at, v).unwrap(), j, "job {id}");
+        }
+        // The circle rail's anchor moves with its digit (the slowest).
+        assert_ne!(p.params(0).anchors[1], p.params(p.n_jobs() - 1).anchors[1]);
+    }
 
     #[test]
     fn odometer_order() {

@@ -3,7 +3,8 @@
 use super::eval_spatial::{SpatialJobStats, SpatialPoseRows};
 use super::spec::JobParams;
 use super::tables::{
-    failures, list, nullable, nullable_vec_counted, status_column, tau_list, with_status_dictionary,
+    JobRow, failures, list, nullable, nullable_vec_counted, status_column, tau_list,
+    with_status_dictionary,
 };
 use crate::lake::TableSchema;
 use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
@@ -13,11 +14,7 @@ use std::sync::Arc;
 use std::sync::LazyLock;
 
 /// One spatial jobs-table row's inputs.
-pub struct SpatialJobRow<'a> {
-    pub job_id: u64,
-    pub params: &'a JobParams,
-    pub stats: &'a SpatialJobStats,
-}
+pub type SpatialJobRow<'a> = JobRow<'a, SpatialJobStats>;
 
 /// The jobs.v2 table for `rows` (in the given order); `kind` is `3t` or `3r3t`.
 pub fn jobs_batch_v2(
