@@ -20,7 +20,7 @@
 //! does not depend on M beyond the solve and the indices, so the spatial kinds can reuse
 //! it with their own geometry rows.
 use super::eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
-use super::robot::{Kind, MAX_CABLES};
+use super::robot::{Cable, Kind, MAX_CABLES};
 use super::tension::TensionPolicy;
 use nalgebra::Matrix3;
 use std::f64::consts::PI;
@@ -126,21 +126,57 @@ impl Mask {
 /// Cables the lane kernel handles: n = M + 1 with M ≤ 3.
 const LANE_CABLES: usize = 4;
 
-/// Per-cable constants of one job, hoisted out of the pose loop.
+/// Per-cable constants of one job, hoisted out of the pose loop (`D` = 2 planar, 3 spatial).
 #[derive(Clone, Copy, Debug)]
-struct CableConst {
-    /// Rotated attachment `b = R(φ) b'`.
-    b: [f64; 2],
-    anchor: [f64; 2],
-    ea: f64,
-    lc: f64,
-    lo: f64,
-    hi: f64,
+pub(crate) struct CableConst<const D: usize> {
+    /// Rotated attachment `b = R b'` (zero for point masses).
+    pub(crate) b: [f64; D],
+    pub(crate) anchor: [f64; D],
+    pub(crate) ea: f64,
+    pub(crate) lc: f64,
+    pub(crate) lo: f64,
+    pub(crate) hi: f64,
     /// `τ_min − tol_lo` and `τ_max + tol_hi`: the widened bounds of `solve_r1`.
-    lo_w: f64,
-    hi_w: f64,
+    pub(crate) lo_w: f64,
+    pub(crate) hi_w: f64,
     /// Index in the intact robot.
-    orig: usize,
+    pub(crate) orig: usize,
+}
+
+impl<const D: usize> CableConst<D> {
+    /// An unused slot.
+    pub(crate) const NONE: CableConst<D> = CableConst {
+        b: [0.0; D],
+        anchor: [0.0; D],
+        ea: 1.0,
+        lc: 0.0,
+        lo: 0.0,
+        hi: 0.0,
+        lo_w: 0.0,
+        hi_w: 0.0,
+        orig: 0,
+    };
+    /// Cable `c` with rotated attachment `b`, its round-off tolerances `tol` on the lower
+    /// and upper bound, and index `orig` in the intact robot.
+    pub(crate) fn new(
+        b: [f64; D],
+        anchor: [f64; D],
+        c: &Cable,
+        tol: [f64; 2],
+        orig: usize,
+    ) -> CableConst<D> {
+        CableConst {
+            b,
+            anchor,
+            ea: c.ea,
+            lc: c.lc,
+            lo: c.tau_min,
+            hi: c.tau_max,
+            lo_w: c.tau_min - tol[0],
+            hi_w: c.tau_max + tol[1],
+            orig,
+        }
+    }
 }
 
 /// The lane kernel for one oriented robot and one set of options. It borrows the robot
@@ -151,7 +187,7 @@ pub struct LaneKernel<'a> {
     opts: Options,
     kind: Kind,
     n_def: usize,
-    cab: [CableConst; LANE_CABLES],
+    cab: [CableConst<2>; LANE_CABLES],
     load: [f64; 3],
     avx2: bool,
 }
@@ -309,31 +345,9 @@ impl<'a> LaneKernel<'a> {
         if r.n != m + 1 || r.jam.is_some() || r.n > LANE_CABLES {
             return None;
         }
-        let mut cab = [CableConst {
-            b: [0.0; 2],
-            anchor: [0.0; 2],
-            ea: 1.0,
-            lc: 0.0,
-            lo: 0.0,
-            hi: 0.0,
-            lo_w: 0.0,
-            hi_w: 0.0,
-            orig: 0,
-        }; LANE_CABLES];
+        let mut cab = [CableConst::NONE; LANE_CABLES];
         for (i, c) in cab.iter_mut().enumerate().take(r.n) {
-            let cb = &r.cable[i];
-            let [el, eh] = r.tol[i];
-            *c = CableConst {
-                b: or.b[i],
-                anchor: r.anchor[i],
-                ea: cb.ea,
-                lc: cb.lc,
-                lo: cb.tau_min,
-                hi: cb.tau_max,
-                lo_w: cb.tau_min - el,
-                hi_w: cb.tau_max + eh,
-                orig: r.orig[i],
-            };
+            *c = CableConst::new(or.b[i], r.anchor[i], &r.cable[i], r.tol[i], r.orig[i]);
         }
         Some(LaneKernel {
             or,

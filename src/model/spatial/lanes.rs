@@ -20,30 +20,15 @@
 use super::indices::{SQRT_3, SpatialIndices};
 use super::{SpatialKind, SpatialOriented, SpatialPoseResult};
 use crate::model::eval::{Options, Status, StiffnessForm};
-use crate::model::lanes::{F, LANES, Mask, avx2_detected, null_vector4, solve_normal3, solve_r1};
+use crate::model::lanes::{
+    CableConst, F, LANES, Mask, avx2_detected, null_vector4, solve_normal3, solve_r1,
+};
 use crate::model::robot::MAX_CABLES;
 use nalgebra::Matrix6;
 use std::f64::consts::PI;
 
 /// Modelled cables of the lane case: n = M + 1 = 4.
 const N: usize = 4;
-
-/// Per-cable constants of one job, hoisted out of the pose loop.
-#[derive(Clone, Copy, Debug, Default)]
-struct CableConst {
-    /// `b = R b'` (zero for 3T, added as the scalar kernel adds it).
-    b: [f64; 3],
-    anchor: [f64; 3],
-    ea: f64,
-    lc: f64,
-    lo: f64,
-    hi: f64,
-    /// `τ_min − tol_lo` and `τ_max + tol_hi`: the widened bounds of `solve_r1`.
-    lo_w: f64,
-    hi_w: f64,
-    /// Index in the intact robot.
-    orig: usize,
-}
 
 /// The spatial lane kernel for one oriented 3T robot and one set of options (borrows the
 /// robot: building one per chunk copies only the hoisted constants).
@@ -52,7 +37,7 @@ pub struct SpatialLaneKernel<'a> {
     or: &'a SpatialOriented,
     opts: Options,
     n_def: usize,
-    cab: [CableConst; N],
+    cab: [CableConst<3>; N],
     load: [f64; 3],
     avx2: bool,
 }
@@ -191,21 +176,9 @@ impl<'a> SpatialLaneKernel<'a> {
         if r.kind != SpatialKind::T3 || r.n != N || r.jam.is_some() {
             return None;
         }
-        let mut cab = [CableConst::default(); N];
+        let mut cab = [CableConst::NONE; N];
         for (i, c) in cab.iter_mut().enumerate() {
-            let cb = &r.cable[i];
-            let [el, eh] = r.tol[i];
-            *c = CableConst {
-                b: or.b[i],
-                anchor: r.anchor[i],
-                ea: cb.ea,
-                lc: cb.lc,
-                lo: cb.tau_min,
-                hi: cb.tau_max,
-                lo_w: cb.tau_min - el,
-                hi_w: cb.tau_max + eh,
-                orig: r.orig[i],
-            };
+            *c = CableConst::new(or.b[i], r.anchor[i], &r.cable[i], r.tol[i], r.orig[i]);
         }
         Some(SpatialLaneKernel {
             or,
