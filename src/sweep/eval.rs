@@ -419,9 +419,9 @@ pub fn evaluate_rows(
         return acc;
     };
     let lo = &mut scratch.lanes;
-    if poses.is_none() {
+    let Some(p) = poses else {
         return lane_stats(&lk, grid, analysis, rows, t2, lo);
-    }
+    };
     for iy in rows {
         let y = grid.y(iy);
         for ix0 in (0..grid.nx).step_by(LANES) {
@@ -432,9 +432,7 @@ pub fn evaluate_rows(
             for l in 0..used {
                 acc.add_pose(analysis, t2, lo.status[l], &lo.idx.get(l));
             }
-            if let Some(p) = poses.as_deref_mut() {
-                p.push_lanes((ix0, iy), (&xs, y), t2, lo, used);
-            }
+            p.push_lanes((ix0, iy), (&xs, y), t2, lo, used);
         }
     }
     acc

@@ -235,23 +235,22 @@ pub fn poses_batch(rows: PoseRows) -> Result<RecordBatch, arrow::error::ArrowErr
     for (v, n_valid) in rows.vals.into_iter().zip(rows.n_valid) {
         cols.push(nullable_vec_counted(v, n_valid, &feasible));
     }
-    cols.push(tau_list(n, len, rows.tau, rows.tau_valid)?);
+    cols.push(tau_list(n, len, rows.tau, &feasible)?);
     static SCHEMA: LazyLock<SchemaRef> =
         LazyLock::new(|| with_status_dictionary(TableSchema::poses()));
     RecordBatch::try_new(SCHEMA.clone(), cols)
 }
 
 /// The `tau` column of `len` rows of `n` tensions each: every row holds n tensions (NaN
-/// for infeasible rows, whose list is null, as `valid` says), so the list is the tau
+/// for infeasible rows, whose list is null, as `feasible` says), so the list is the tau
 /// vector itself with fixed offsets, no copy.
 pub(crate) fn tau_list(
     n: usize,
     len: usize,
     tau: Vec<f64>,
-    valid: Vec<bool>,
+    feasible: &NullBuffer,
 ) -> Result<ArrayRef, arrow::error::ArrowError> {
-    let valid = NullBuffer::from(valid);
-    let valid = (valid.null_count() > 0).then_some(valid);
+    let valid = (feasible.null_count() > 0).then(|| feasible.clone());
     let offsets = OffsetBuffer::from_lengths(std::iter::repeat_n(n, len));
     let item = Arc::new(Field::new_list_field(DataType::Float64, true));
     Ok(Arc::new(ListArray::try_new(

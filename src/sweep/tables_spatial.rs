@@ -126,7 +126,7 @@ pub fn poses_batch_v2(rows: SpatialPoseRows) -> Result<RecordBatch, arrow::error
         status_column(&rows.status),
     ];
     cols.extend(vals.by_ref().take(super::eval_spatial::V2_VALUES_FROM));
-    cols.push(tau_list(n, len, rows.tau, rows.tau_valid)?);
+    cols.push(tau_list(n, len, rows.tau, &feasible)?);
     cols.push(Arc::new(UInt32Array::from(rows.iz)));
     cols.push(Arc::new(Float64Array::from(rows.z)));
     cols.extend(vals);
