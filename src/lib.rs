@@ -1,18 +1,21 @@
 //! cdpr: complete stiffness of planar and spatial cable-driven parallel robots, at sweep scale.
 //!
-//! Data flow: [`sweep`] (spec → plan → run) evaluates [`model`] poses in parallel and
-//! writes through [`lake`]; [`query`], [`plot`], [`optimize`] and [`trajectory`] build on
-//! the lake and the model. [`spec`] is the spec layer every spec kind reads through (one
-//! error type naming file:line:field); [`numeric`] holds the search shared by the
-//! optimiser and the trajectory planner. [`cli`] holds the argument types and handlers of
-//! the binary.
+//! Three crates, dependencies running one way:
+//! - `cdpr-model` ([`model`]): the science, nalgebra only;
+//! - `cdpr-core`: [`spec`] → [`sweep`] (plan, parallel run) → [`lake`], and [`optimize`],
+//!   [`trajectory`] and [`numeric`] over them; no polars;
+//! - this crate: [`query`] (polars), [`plot`] (plotters) and [`cli`], the binary's
+//!   subcommands.
+//!
+//! The lower crates' modules are re-exported here, so `cdpr::model`, `cdpr::sweep`, …
+//! name the same items as `cdpr_model` and `cdpr_core::sweep`.
+pub use cdpr_core::{lake, model, numeric, optimize, spec, sweep, trajectory};
+
 pub mod cli;
-pub mod lake;
-pub mod model;
-pub mod numeric;
-pub mod optimize;
 pub mod plot;
 pub mod query;
-pub mod spec;
-pub mod sweep;
-pub mod trajectory;
+
+/// The test robots, defined once for every crate's tests (`tests/common/robots.rs`).
+#[cfg(test)]
+#[path = "../tests/common/robots.rs"]
+pub(crate) mod test_robots;

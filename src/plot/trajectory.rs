@@ -476,7 +476,7 @@ start_deg = [45.0, 165.0, 285.0]
 [path]
 line = {{ from = [0.0, 0.0], to = [0.1, 0.0], duration = 2 }}
 "#,
-            crate::spec::blocks::TEST_ROBOT_2T
+            crate::test_robots::ROBOT_2T_FLAT_TOML
         );
         let spec = TrajectorySpec::from_toml(&text).unwrap();
         let p = crate::trajectory::plan(&spec).unwrap();

@@ -1,6 +1,6 @@
 //! The thesis robots (MODEL.md §8), defined once: plain numbers, and the TOML a spec
 //! writes for them. Used by the integration tests (`tests/common`) and, through
-//! `#[path]`, by the model's unit tests (`src/model/tests.rs`), so it depends on nothing.
+//! `#[path]`, by the unit tests of every crate (`cdpr-model`, `cdpr-core`, `cdpr`), so it depends on nothing.
 #![allow(dead_code)]
 
 /// The thesis cable: 7×7 stainless rope, E = 57.3 GPa, d = 1.5 mm, l_c = 0.3 m.
@@ -111,3 +111,17 @@ pub fn ipanema_toml(name: &str, rail1: Option<&str>) -> String {
     }
     s
 }
+
+/// `[robot]` and `[cable]` of the thesis's planar point-mass robot in the horizontal
+/// plane (g = 0; the thesis cable above), for test specs.
+pub const ROBOT_2T_FLAT_TOML: &str = r#"[robot]
+kind = "2t"
+mass = 2.0
+g = 0.0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+"#;
