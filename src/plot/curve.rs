@@ -214,12 +214,9 @@ fn legend_corner(
     .unwrap_or(SeriesLabelPosition::UpperRight)
 }
 
-/// Draws the curve plot into the PNG `out`; returns the lines drawn.
-pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>> {
-    let (lines, shared) = curve_lines(lake, o)?;
-    let spec = lake.spec()?;
-    let xl = column_label(spec.as_ref(), o.table, &o.x);
-    let yl = column_label(spec.as_ref(), o.table, &o.y);
+/// The axes' ranges `(x0, x1, y0, y1)` of `lines`: their extent padded (3 % in x, 6 %
+/// in y), y from 0 when the lowest value is near 0, and widened when flat.
+fn axis_ranges(lines: &[Line]) -> (f64, f64, f64, f64) {
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -245,13 +242,21 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>
         y1 += d;
     }
     let (xp, yp) = ((x1 - x0) * 0.03, (y1 - y0) * 0.06);
-    let (x0, x1, y0, y1) = (
+    (
         x0 - xp,
         x1 + xp,
         if y0 == 0.0 { 0.0 } else { y0 - yp },
         y1 + yp,
-    );
+    )
+}
 
+/// Draws the curve plot into the PNG `out`; returns the lines drawn.
+pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>> {
+    let (lines, shared) = curve_lines(lake, o)?;
+    let spec = lake.spec()?;
+    let xl = column_label(spec.as_ref(), o.table, &o.x);
+    let yl = column_label(spec.as_ref(), o.table, &o.y);
+    let (x0, x1, y0, y1) = axis_ranges(&lines);
     let title = o.title.clone().unwrap_or_else(|| format!("{yl} vs {xl}"));
     let mut sub = lake.name();
     if let Some(f) = &o.filter {

@@ -16,7 +16,7 @@ use polars::prelude::*;
 
 use super::index::{self, IndexDef};
 use super::panel::{MapPoses, Margins, Panel, Slice};
-use super::util::{Scale, colour_bar, heading, write_png};
+use super::util::{ColourBar, Scale, colour_bar, heading, write_png};
 use super::zgrid::ZGrid;
 use super::{PlotError, Result, Size};
 use crate::query::{Lake, Table, columns};
@@ -343,14 +343,13 @@ pub fn draw_map(lake: &Lake, o: &MapOptions, out: &Path) -> Result<MapSummary> {
         let rows = panel.draw(&main)?;
         if let Some(s) = scale {
             let (_, by) = bar.get_base_pixel();
-            colour_bar(
-                &bar,
-                s,
-                &o.index,
-                def.unit,
-                (rows.start - by, rows.end - by),
-                out,
-            )?;
+            let b = ColourBar {
+                scale: s,
+                label: &o.index,
+                unit: def.unit,
+                rows: (rows.start - by, rows.end - by),
+            };
+            colour_bar(&bar, &b, out)?;
         }
         Ok(())
     })?;

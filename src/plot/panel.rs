@@ -11,7 +11,7 @@ use plotters::prelude::*;
 use polars::prelude::*;
 
 use super::map::{JobInfo, failed_cable};
-use super::util::{FONT, Scale, centred_text, draw_err, tick, viridis};
+use super::util::{Centred, FONT, Scale, centred_text, draw_err, tick, viridis};
 use super::zgrid::ZGrid;
 use super::{PlotError, Result, index};
 use crate::query::{Lake, Table};
@@ -376,15 +376,14 @@ impl Panel<'_> {
         let (cx, cy) = chart.backend_coord(&((v.x0 + v.x1) / 2.0, (v.y0 + v.y1) / 2.0));
         let (ox, oy) = area.get_base_pixel();
         let (w, _) = area.dim_in_pixel();
-        centred_text(
-            area,
-            self.empty,
-            (cx - ox, cy - oy),
-            self.margins.font + 3,
-            w.saturating_sub(40),
-            &RGBColor(160, 0, 0),
-            out,
-        )
+        let t = Centred {
+            text: self.empty,
+            at: (cx - ox, cy - oy),
+            size: self.margins.font + 3,
+            max_w: w.saturating_sub(40),
+            color: RGBColor(160, 0, 0),
+        };
+        centred_text(area, &t, out)
     }
 
     /// The rails, dashed, projected onto x-y; a rail seen end-on (a vertical segment) is

@@ -3,11 +3,14 @@
 //! count, so the 3-D map is seen at a glance.
 use std::path::Path;
 
-use super::map::{SliceInfo, TitleFacts, check_request, rails};
+use super::index::IndexDef;
+use super::map::{JobInfo, SliceInfo, TitleFacts, check_request, rails};
 use super::panel::{MapPoses, Margins, Panel};
-use super::util::{Scale, centred_text, colour_bar, heading, write_png};
+use super::util::{Centred, ColourBar, Scale, centred_text, colour_bar, heading, write_png};
+use super::zgrid::ZGrid;
 use super::{PlotError, Result, Size};
 use crate::query::Lake;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// At most this many panels in one figure.
@@ -87,8 +90,8 @@ pub fn default_size(k: usize) -> Size {
     }
 }
 
-/// Draws the slices of `o.index` for spatial job `o.job` into the PNG `out`.
-pub fn draw_slices(lake: &Lake, o: &SlicesOptions, out: &Path) -> Result<SlicesSummary> {
+/// The index and the job of a slices request; a planar job is refused.
+fn spatial_job(lake: &Lake, o: &SlicesOptions) -> Result<(&'static IndexDef, JobInfo)> {
     let (def, job) = check_request(lake, o.job, &o.index, false)?;
     if !job.spatial() {
         return Err(PlotError::Invalid(format!(
@@ -98,9 +101,25 @@ pub fn draw_slices(lake: &Lake, o: &SlicesOptions, out: &Path) -> Result<SlicesS
             job.kind.to_uppercase()
         )));
     }
-    let all = MapPoses::read(lake, o.job, &o.index, true)?;
-    let zg = all.z_grid();
-    let picked = match &o.pick {
+    Ok((def, job))
+}
+
+/// What each panel shows: its z, poses and coloured cells.
+fn panels(slices: &[(SliceInfo, MapPoses)], cells: &[Vec<(f64, f64, f64)>]) -> Vec<SlicePanel> {
+    slices
+        .iter()
+        .zip(cells)
+        .map(|((s, p), c)| SlicePanel {
+            z: s.z,
+            poses: p.xs.len(),
+            coloured: c.len(),
+        })
+        .collect()
+}
+
+/// The indices into `zg` of the slices `pick` chooses.
+fn pick_slices(zg: &ZGrid, pick: &Pick) -> Result<Vec<usize>> {
+    Ok(match pick {
         Pick::Default => zg.evenly(DEFAULT_SLICES),
         Pick::Count(k) => {
             if let Some(p) = count_problem(*k) {
@@ -115,8 +134,38 @@ pub fn draw_slices(lake: &Lake, o: &SlicesOptions, out: &Path) -> Result<SlicesS
             zg.pick_all(v)
                 .map_err(|e| PlotError::Invalid(format!("--z: {e}")))?
         }
+    })
+}
+
+/// A panel's title line, its z and `(coloured, poses)`, centred in `area` (the title's
+/// height, the panel's width).
+fn panel_title(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    z: f64,
+    (coloured, poses): (usize, usize),
+    out: &Path,
+) -> Result<()> {
+    let text = format!(
+        "z = {} m: {coloured} of {poses} poses in the map",
+        crate::query::format::human_f64(z)
+    );
+    let (aw, ah) = area.dim_in_pixel();
+    let t = Centred {
+        text: &text,
+        at: (aw as i32 / 2, ah as i32 / 2 + 2),
+        size: 14,
+        max_w: aw.saturating_sub(8),
+        color: RGBColor(0, 0, 0),
     };
-    let slices: Vec<(SliceInfo, MapPoses)> = picked
+    centred_text(area, &t, out)
+}
+
+/// Draws the slices of `o.index` for spatial job `o.job` into the PNG `out`.
+pub fn draw_slices(lake: &Lake, o: &SlicesOptions, out: &Path) -> Result<SlicesSummary> {
+    let (def, job) = spatial_job(lake, o)?;
+    let all = MapPoses::read(lake, o.job, &o.index, true)?;
+    let zg = all.z_grid();
+    let slices: Vec<(SliceInfo, MapPoses)> = pick_slices(&zg, &o.pick)?
         .iter()
         .map(|&p| (SliceInfo::new(&zg, p), all.slice(zg.iz[p])))
         .collect();
@@ -158,15 +207,7 @@ pub fn draw_slices(lake: &Lake, o: &SlicesOptions, out: &Path) -> Result<SlicesS
     let z_text = format!("{} of {} z slices, {}", slices.len(), zg.len(), zg.span());
     let lines = facts.lines("Slices", Some(z_text));
     let summary = SlicesSummary {
-        panels: slices
-            .iter()
-            .zip(&cells)
-            .map(|((s, p), c)| SlicePanel {
-                z: s.z,
-                poses: p.xs.len(),
-                coloured: c.len(),
-            })
-            .collect(),
+        panels: panels(&slices, &cells),
         z_values: zg.len(),
         range: scale.map(|s| (s.min, s.max)),
     };
@@ -178,22 +219,8 @@ pub fn draw_slices(lake: &Lake, o: &SlicesOptions, out: &Path) -> Result<SlicesS
         let mut plot_rows = None;
         for (k, ((info, poses), c)) in slices.iter().zip(&cells).enumerate() {
             let area = &areas[k];
-            let (aw, _) = area.dim_in_pixel();
             let (ptitle, body) = area.split_vertically(panel_title_h);
-            centred_text(
-                &ptitle,
-                &format!(
-                    "z = {} m: {} of {} poses in the map",
-                    crate::query::format::human_f64(info.z),
-                    c.len(),
-                    poses.xs.len()
-                ),
-                (aw as i32 / 2, panel_title_h / 2 + 2),
-                14,
-                aw.saturating_sub(8),
-                &RGBColor(0, 0, 0),
-                out,
-            )?;
+            panel_title(&ptitle, info.z, (c.len(), poses.xs.len()), out)?;
             let panel = Panel {
                 cells: c,
                 cell: (dx, dy),
@@ -215,14 +242,13 @@ pub fn draw_slices(lake: &Lake, o: &SlicesOptions, out: &Path) -> Result<SlicesS
             // last row's plotting-area bottom.
             let (_, by) = bar.get_base_pixel();
             let bottom = first.end + (rows as i32 - 1) * cell_h;
-            colour_bar(
-                &bar,
-                s,
-                &o.index,
-                def.unit,
-                (first.start - by, bottom - by),
-                out,
-            )?;
+            let b = ColourBar {
+                scale: s,
+                label: &o.index,
+                unit: def.unit,
+                rows: (first.start - by, bottom - by),
+            };
+            colour_bar(&bar, &b, out)?;
         }
         Ok(())
     })?;

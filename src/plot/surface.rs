@@ -6,11 +6,15 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::curve::{ordered_bits, read_xyz};
 use super::map::column_label;
-use super::util::{FONT, Scale, colour_bar, draw_err, heading, tick, viridis, write_png};
+use super::util::{
+    ColourBar, FONT, Scale, colour_bar, draw_err, heading, tick, viridis, write_png,
+};
 use super::{Agg, PlotError, Result, Size};
 use crate::query::{Lake, Table, columns};
 
@@ -120,20 +124,8 @@ fn edges(c: &[f64]) -> Vec<f64> {
     e
 }
 
-/// Draws the surface into the PNG `out`; returns the grid drawn.
-pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid> {
-    let g = surface_grid(lake, o)?;
-    let scale = Scale::spanning(g.z.iter().flatten().copied(), o.log)
-        .ok_or_else(|| PlotError::Empty(format!("`{}` has no finite value to colour", o.z)))?;
-    let spec = lake.spec()?;
-    let xl = column_label(spec.as_ref(), o.table, &o.x);
-    let yl = column_label(spec.as_ref(), o.table, &o.y);
-    let zl = column_label(spec.as_ref(), o.table, &o.z);
-    let ex = edges(&g.xs);
-    let ey = edges(&g.ys);
-    let (x0, x1) = (ex[0], *ex.last().unwrap());
-    let (y0, y1) = (ey[0], *ey.last().unwrap());
-    // The best cell.
+/// The finite cell `(i, j, value)` with the largest value (the first of equals).
+fn best_cell(g: &Grid) -> Option<(usize, usize, f64)> {
     let mut best: Option<(usize, usize, f64)> = None;
     for (j, row) in g.z.iter().enumerate() {
         for (i, v) in row.iter().enumerate() {
@@ -142,16 +134,16 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
             }
         }
     }
-    let z_unit = {
-        let base = columns::list_element(&o.z)
-            .map(|(b, _)| b)
-            .unwrap_or(o.z.clone());
-        columns::unit(o.table, &base).to_string()
-    };
-    let title = o
-        .title
-        .clone()
-        .unwrap_or_else(|| format!("{zl} over {xl} × {yl}"));
+    best
+}
+
+/// The second title line: the lake, the filter, how rows are combined, the best cell.
+fn subtitle(
+    lake: &Lake,
+    o: &SurfaceOptions,
+    g: &Grid,
+    best: Option<(usize, usize, f64)>,
+) -> String {
     let mut sub = lake.name();
     if let Some(f) = &o.filter {
         sub.push_str(&format!(", where {f}"));
@@ -173,6 +165,74 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
             crate::query::format::human_f64(g.ys[j])
         ));
     }
+    sub
+}
+
+/// The cell values to label on each axis (empty: the axis has its own ticks), and the
+/// axes' lower ends, where the labels go.
+struct CellAxes<'a> {
+    xs: &'a [f64],
+    ys: &'a [f64],
+    x0: f64,
+    y0: f64,
+}
+
+/// Labels the cells' own x and y values (at most about 12 per axis) below and left of
+/// the chart.
+fn label_cells(
+    root: &DrawingArea<BitMapBackend, Shift>,
+    chart: &ChartContext<BitMapBackend, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    a: &CellAxes,
+    out: &Path,
+) -> Result<()> {
+    let label = TextStyle::from((FONT, 15).into_font());
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let step = a.xs.len().div_ceil(12).max(1);
+    for &x in a.xs.iter().step_by(step) {
+        let (px, py) = chart.backend_coord(&(x, a.y0));
+        root.draw(&PathElement::new(vec![(px, py), (px, py + 5)], BLACK))
+            .map_err(draw_err(out))?;
+        let st = label.pos(Pos::new(HPos::Center, VPos::Top));
+        root.draw_text(&crate::query::format::human_f64(x), &st, (px, py + 8))
+            .map_err(draw_err(out))?;
+    }
+    let step = a.ys.len().div_ceil(12).max(1);
+    for &y in a.ys.iter().step_by(step) {
+        let (px, py) = chart.backend_coord(&(a.x0, y));
+        root.draw(&PathElement::new(vec![(px - 5, py), (px, py)], BLACK))
+            .map_err(draw_err(out))?;
+        let st = label.pos(Pos::new(HPos::Right, VPos::Center));
+        root.draw_text(&crate::query::format::human_f64(y), &st, (px - 8, py))
+            .map_err(draw_err(out))?;
+    }
+    Ok(())
+}
+
+/// Draws the surface into the PNG `out`; returns the grid drawn.
+pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid> {
+    let g = surface_grid(lake, o)?;
+    let scale = Scale::spanning(g.z.iter().flatten().copied(), o.log)
+        .ok_or_else(|| PlotError::Empty(format!("`{}` has no finite value to colour", o.z)))?;
+    let spec = lake.spec()?;
+    let xl = column_label(spec.as_ref(), o.table, &o.x);
+    let yl = column_label(spec.as_ref(), o.table, &o.y);
+    let zl = column_label(spec.as_ref(), o.table, &o.z);
+    let ex = edges(&g.xs);
+    let ey = edges(&g.ys);
+    let (x0, x1) = (ex[0], *ex.last().unwrap());
+    let (y0, y1) = (ey[0], *ey.last().unwrap());
+    let best = best_cell(&g);
+    let z_unit = {
+        let base = columns::list_element(&o.z)
+            .map(|(b, _)| b)
+            .unwrap_or(o.z.clone());
+        columns::unit(o.table, &base).to_string()
+    };
+    let title = o
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("{zl} over {xl} × {yl}"));
+    let sub = subtitle(lake, o, &g, best);
     let size = o.size.check()?;
     let (w, hgt) = (size.width as i32, size.height as i32);
     let bar_w = 140.min(w / 4);
@@ -202,30 +262,13 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
             .y_label_formatter(&|v| tick(*v, yr))
             .draw()
             .map_err(draw_err(out))?;
-        let label = TextStyle::from((FONT, 15).into_font());
-        use plotters::style::text_anchor::{HPos, Pos, VPos};
-        if few_x {
-            let step = g.xs.len().div_ceil(12).max(1);
-            for &x in g.xs.iter().step_by(step) {
-                let (px, py) = chart.backend_coord(&(x, y0));
-                root.draw(&PathElement::new(vec![(px, py), (px, py + 5)], BLACK))
-                    .map_err(draw_err(out))?;
-                let st = label.pos(Pos::new(HPos::Center, VPos::Top));
-                root.draw_text(&crate::query::format::human_f64(x), &st, (px, py + 8))
-                    .map_err(draw_err(out))?;
-            }
-        }
-        if few_y {
-            let step = g.ys.len().div_ceil(12).max(1);
-            for &y in g.ys.iter().step_by(step) {
-                let (px, py) = chart.backend_coord(&(x0, y));
-                root.draw(&PathElement::new(vec![(px - 5, py), (px, py)], BLACK))
-                    .map_err(draw_err(out))?;
-                let st = label.pos(Pos::new(HPos::Right, VPos::Center));
-                root.draw_text(&crate::query::format::human_f64(y), &st, (px - 8, py))
-                    .map_err(draw_err(out))?;
-            }
-        }
+        let axes = CellAxes {
+            xs: if few_x { &g.xs } else { &[] },
+            ys: if few_y { &g.ys } else { &[] },
+            x0,
+            y0,
+        };
+        label_cells(root, &chart, &axes, out)?;
         let mut rects = Vec::new();
         for (j, row) in g.z.iter().enumerate() {
             for (i, v) in row.iter().enumerate() {
@@ -250,7 +293,13 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
         let (_, py) = chart.plotting_area().get_pixel_range();
         let (py0, py1) = (py.start, py.end);
         let (_, by) = bar.get_base_pixel();
-        colour_bar(&bar, scale, &o.z, &z_unit, (py0 - by, py1 - by), out)?;
+        let b = ColourBar {
+            scale,
+            label: &o.z,
+            unit: &z_unit,
+            rows: (py0 - by, py1 - by),
+        };
+        colour_bar(&bar, &b, out)?;
         Ok(())
     })?;
     Ok(g)

@@ -289,28 +289,42 @@ pub fn heading(
         } else {
             (46 + 22 * (k as i32 - 1), 15, RGBColor(70, 70, 70))
         };
-        centred_text(
-            head,
-            line,
-            (width / 2, y),
+        let t = Centred {
+            text: line,
+            at: (width / 2, y),
             size,
-            (width - 20) as u32,
-            &color,
-            out,
-        )?;
+            max_w: (width - 20) as u32,
+            color,
+        };
+        centred_text(head, &t, out)?;
     }
     Ok(())
 }
 
+/// One line of text for [`centred_text`].
+pub struct Centred<'a> {
+    pub text: &'a str,
+    /// The centre, in pixels of the area.
+    pub at: (i32, i32),
+    /// The font size in pixels, shrunk (down to 9) until the text is at most `max_w` wide.
+    pub size: u32,
+    pub max_w: u32,
+    pub color: RGBColor,
+}
+
+/// Draws `t` centred at `t.at` in `area`.
 pub fn centred_text(
     area: &DrawingArea<BitMapBackend, Shift>,
-    text: &str,
-    (x, y): (i32, i32),
-    size: u32,
-    max_w: u32,
-    color: &RGBColor,
+    t: &Centred,
     out: &Path,
 ) -> Result<()> {
+    let Centred {
+        text,
+        at: (x, y),
+        size,
+        max_w,
+        color,
+    } = *t;
     let mut s = size;
     loop {
         let font = (FONT, s).into_font();
@@ -320,7 +334,7 @@ pub fn centred_text(
         if w <= max_w || s <= 9 {
             let style =
                 TextStyle::from(font)
-                    .color(color)
+                    .color(&color)
                     .pos(plotters::style::text_anchor::Pos::new(
                         plotters::style::text_anchor::HPos::Center,
                         plotters::style::text_anchor::VPos::Center,
@@ -333,16 +347,29 @@ pub fn centred_text(
     }
 }
 
-/// Draws a vertical colour bar for `scale` in `area`, its gradient spanning pixel rows
-/// `top..bottom` of the area, with ticks in `unit` (prefixed) and the rotated `label`.
+/// A vertical colour bar for [`colour_bar`].
+pub struct ColourBar<'a> {
+    pub scale: Scale,
+    /// Drawn rotated along the right edge, with the unit.
+    pub label: &'a str,
+    /// The ticks' unit (prefixed to suit the values).
+    pub unit: &'a str,
+    /// The pixel rows `top..bottom` of the area the gradient spans.
+    pub rows: (i32, i32),
+}
+
+/// Draws the colour bar `b` in `area`.
 pub fn colour_bar(
     area: &DrawingArea<BitMapBackend, Shift>,
-    scale: Scale,
-    label: &str,
-    unit: &str,
-    (top, bottom): (i32, i32),
+    b: &ColourBar,
     out: &Path,
 ) -> Result<()> {
+    let ColourBar {
+        scale,
+        label,
+        unit,
+        rows: (top, bottom),
+    } = *b;
     let (w, _) = area.dim_in_pixel();
     let bar_x0 = 10;
     let bar_x1 = 34;
