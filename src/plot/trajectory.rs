@@ -4,6 +4,7 @@
 //! Emergency stops are shaded red, the failure time is a vertical line. Every PNG is
 //! written to a temporary name and renamed.
 use crate::trajectory::{StepStatus, TrajectoryError, TrajectoryRow, TrajectorySpec};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -70,73 +71,83 @@ struct Series {
     color: RGBColor,
 }
 
-/// A time plot of one or more series with e-stop shading and the failure line.
-fn time_plot(
-    path: &Path,
-    title: &str,
-    y_desc: &str,
-    series: &[Series],
+/// One time plot: its series against t, titled, in `y_range`.
+struct TimePlot {
+    title: String,
+    y_desc: String,
+    series: Vec<Series>,
     y_range: (f64, f64),
-    rows: &[TrajectoryRow],
+}
+
+/// What every time plot of a run shares: the rows (the t axis and the e-stop shading)
+/// and the failure time (a vertical line).
+struct Timeline<'a> {
+    rows: &'a [TrajectoryRow],
     failure_t: Option<f64>,
-) -> Result<(), TrajectoryError> {
-    let t_max = rows.last().map_or(1.0, |r| r.t).max(1e-9);
-    let (y0, y1) = y_range;
-    atomic_png(path, (900, 500), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..t_max, y0..y1)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("t (s)")
-            .y_desc(y_desc)
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 17))
-            .draw()
-            .map_err(|e| e.to_string())?;
-        for (a, b) in estop_intervals(rows) {
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(a, y0), (b.max(a + 0.004 * t_max), y1)],
-                    RED.mix(0.15).filled(),
-                )))
+}
+
+impl Timeline<'_> {
+    /// Draws `p` into the PNG at `path`.
+    fn draw(&self, path: &Path, p: &TimePlot) -> Result<(), TrajectoryError> {
+        let rows = self.rows;
+        let t_max = rows.last().map_or(1.0, |r| r.t).max(1e-9);
+        let (y0, y1) = p.y_range;
+        atomic_png(path, (900, 500), |root| {
+            let mut chart = ChartBuilder::on(root)
+                .caption(&p.title, ("sans-serif", 22))
+                .margin(12)
+                .x_label_area_size(45)
+                .y_label_area_size(80)
+                .build_cartesian_2d(0.0..t_max, y0..y1)
                 .map_err(|e| e.to_string())?;
-        }
-        if let Some(tf) = failure_t {
             chart
-                .draw_series(LineSeries::new(
-                    vec![(tf, y0), (tf, y1)],
-                    BLACK.mix(0.6).stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?
-                .label(format!("failure at {tf} s"))
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
-        }
-        for s in series {
-            let c = s.color;
+                .configure_mesh()
+                .x_desc("t (s)")
+                .y_desc(&p.y_desc)
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .label_style(("sans-serif", 15))
+                .axis_desc_style(("sans-serif", 17))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            for (a, b) in estop_intervals(rows) {
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(a, y0), (b.max(a + 0.004 * t_max), y1)],
+                        RED.mix(0.15).filled(),
+                    )))
+                    .map_err(|e| e.to_string())?;
+            }
+            if let Some(tf) = self.failure_t {
+                chart
+                    .draw_series(LineSeries::new(
+                        vec![(tf, y0), (tf, y1)],
+                        BLACK.mix(0.6).stroke_width(2),
+                    ))
+                    .map_err(|e| e.to_string())?
+                    .label(format!("failure at {tf} s"))
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
+            }
+            for s in &p.series {
+                let c = s.color;
+                chart
+                    .draw_series(LineSeries::new(s.points.clone(), c.stroke_width(2)))
+                    .map_err(|e| e.to_string())?
+                    .label(s.label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    });
+            }
             chart
-                .draw_series(LineSeries::new(s.points.clone(), c.stroke_width(2)))
-                .map_err(|e| e.to_string())?
-                .label(s.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(|e| e.to_string())?;
-        Ok(())
-    })
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 15))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            Ok(())
+        })
+    }
 }
 
 fn color(i: usize) -> RGBColor {
@@ -169,7 +180,34 @@ pub fn draw_all(
 ) -> Result<Vec<PathBuf>, TrajectoryError> {
     register_font();
     std::fs::create_dir_all(dir).map_err(|e| err(dir)(e.to_string()))?;
-    // Snapshots of an earlier run at other times would be stale: remove them.
+    remove_snapshots(dir);
+    if rows.is_empty() {
+        return Ok(vec![]);
+    }
+    let timeline = Timeline {
+        rows,
+        failure_t: spec.failure.map(|(_, t)| t),
+    };
+    let mut out = Vec::new();
+    for (file, plot) in [
+        ("kappa.png", kappa_plot(rows, &spec.name)),
+        ("ellipse_area.png", area_plot(rows, &spec.name)),
+        ("anchors.png", anchors_plot(rows, spec)),
+    ] {
+        let p = dir.join(file);
+        timeline.draw(&p, &plot)?;
+        out.push(p);
+    }
+    for k in snapshot_rows(rows, &spec.snapshots) {
+        let p = dir.join(format!("snapshot_t{:06.1}.png", rows[k].t));
+        snapshot(&p, rows, k, spec)?;
+        out.push(p);
+    }
+    Ok(out)
+}
+
+/// Removes the snapshots of an earlier run (at other times they would be stale).
+fn remove_snapshots(dir: &Path) {
     if let Ok(entries) = std::fs::read_dir(dir) {
         for e in entries.flatten() {
             let n = e.file_name().to_string_lossy().to_string();
@@ -178,35 +216,28 @@ pub fn draw_all(
             }
         }
     }
-    if rows.is_empty() {
-        return Ok(vec![]);
-    }
-    let mut out = Vec::new();
-    let failure_t = spec.failure.map(|(_, t)| t);
-    let n = spec.n;
-    let name = &spec.name;
+}
 
-    let p = dir.join("kappa.png");
+/// κ(t), titled with its mean.
+fn kappa_plot(rows: &[TrajectoryRow], name: &str) -> TimePlot {
     let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.t, r.kappa)).collect();
     let mean = rows.iter().map(|r| r.kappa).sum::<f64>() / rows.len() as f64;
-    time_plot(
-        &p,
-        &format!("{name}: condition number κ (mean {mean:.4})"),
-        "κ = λmin/λmax",
-        &[series("κ", pts, color(0))],
-        (0.0, 1.05),
-        rows,
-        failure_t,
-    )?;
-    out.push(p);
+    TimePlot {
+        title: format!("{name}: condition number κ (mean {mean:.4})"),
+        y_desc: "κ = λmin/λmax".into(),
+        series: vec![series("κ", pts, color(0))],
+        y_range: (0.0, 1.05),
+    }
+}
 
-    let p = dir.join("ellipse_area.png");
+/// The stiffness-ellipse area(t), in units of 10^e (e a multiple of 3) so tick labels
+/// stay short.
+fn area_plot(rows: &[TrajectoryRow], name: &str) -> TimePlot {
     let pts: Vec<(f64, f64)> = rows
         .iter()
         .map(|r| (r.t, r.ellipse_area.unwrap_or(0.0)))
         .collect();
     let top = pts.iter().map(|p| p.1).fold(0.0, f64::max).max(1.0);
-    // Label in units of 10^e (e a multiple of 3) so tick labels stay short.
     let e = ((top.log10() / 3.0).floor() * 3.0).max(0.0) as i32;
     let scale = 10f64.powi(e);
     let pts: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1 / scale)).collect();
@@ -215,22 +246,19 @@ pub fn draw_all(
     } else {
         format!("area π λ1 λ2 (10^{e} N²/m²)")
     };
-    let top = 1.1 * top / scale;
-    time_plot(
-        &p,
-        &format!("{name}: stiffness-ellipse area"),
-        &unit,
-        &[series("ellipse area", pts, color(1))],
-        (0.0, top),
-        rows,
-        failure_t,
-    )?;
-    out.push(p);
+    TimePlot {
+        title: format!("{name}: stiffness-ellipse area"),
+        y_desc: unit,
+        series: vec![series("ellipse area", pts, color(1))],
+        y_range: (0.0, 1.1 * top / scale),
+    }
+}
 
-    let p = dir.join("anchors.png");
+/// The anchor angles(t), one series per cable, the failing one marked.
+fn anchors_plot(rows: &[TrajectoryRow], spec: &TrajectorySpec) -> TimePlot {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
-    let ser: Vec<Series> = (0..n)
+    let ser: Vec<Series> = (0..spec.n)
         .map(|i| {
             let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.t, r.anchor_deg[i])).collect();
             for q in &pts {
@@ -246,24 +274,21 @@ pub fn draw_all(
         })
         .collect();
     let pad = ((hi - lo) * 0.05).max(5.0);
-    time_plot(
-        &p,
-        &format!(
-            "{name}: anchor angles (rate limit {} °/s)",
-            spec.rate_limit_deg_s
+    TimePlot {
+        title: format!(
+            "{}: anchor angles (rate limit {} °/s)",
+            spec.name, spec.rate_limit_deg_s
         ),
-        "angle on the rail (°)",
-        &ser,
-        (lo - pad, hi + pad),
-        rows,
-        failure_t,
-    )?;
-    out.push(p);
+        y_desc: "angle on the rail (°)".into(),
+        series: ser,
+        y_range: (lo - pad, hi + pad),
+    }
+}
 
-    // The row nearest each snapshot time, and always the last row (after emergency
-    // stops the clock ends later than the path).
-    let mut picked: Vec<usize> = spec
-        .snapshots
+/// The rows of the snapshots, in order without repeats: the row nearest each time, and
+/// always the last row (after emergency stops the clock ends later than the path).
+fn snapshot_rows(rows: &[TrajectoryRow], times: &[f64]) -> Vec<usize> {
+    let mut picked: Vec<usize> = times
         .iter()
         .map(|&ts| {
             rows.iter()
@@ -275,15 +300,8 @@ pub fn draw_all(
         .collect();
     picked.push(rows.len() - 1);
     let mut seen = std::collections::BTreeSet::new();
-    for k in picked {
-        if !seen.insert(k) {
-            continue;
-        }
-        let p = dir.join(format!("snapshot_t{:06.1}.png", rows[k].t));
-        snapshot(&p, rows, k, spec)?;
-        out.push(p);
-    }
-    Ok(out)
+    picked.retain(|k| seen.insert(*k));
+    picked
 }
 
 /// Redraws the plots of a `trajectory.parquet` into `dir` from the file alone (rows and
@@ -301,6 +319,10 @@ pub fn draw_from_file(
     draw_all(&rows, &spec, dir)
 }
 
+/// The chart of a snapshot: metres on both axes.
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
 /// One configuration: rail, path, anchors, cables and platform at row `k`.
 pub fn snapshot(
     path: &Path,
@@ -311,9 +333,7 @@ pub fn snapshot(
     register_font();
     let r = &rows[k];
     let c = spec.rail_center;
-    let rad = spec.rail_radius;
-    let m = 1.2 * rad;
-    let failed = r.failed_cable.map(|i| i as usize - 1);
+    let m = 1.2 * spec.rail_radius;
     let title = format!(
         "{}: t = {:.1} s, κ = {:.3}, {}",
         spec.name,
@@ -338,72 +358,8 @@ pub fn snapshot(
             .light_line_style(WHITE)
             .draw()
             .map_err(|e| e.to_string())?;
-        // Rail.
-        let rail: Vec<(f64, f64)> = (0..=360)
-            .map(|d| {
-                let a = (d as f64).to_radians();
-                (c[0] + rad * a.cos(), c[1] + rad * a.sin())
-            })
-            .collect();
-        chart
-            .draw_series(LineSeries::new(rail, BLACK.mix(0.5).stroke_width(2)))
-            .map_err(|e| e.to_string())?
-            .label("rail")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
-        // Path, and the part already travelled.
-        let pl: Vec<(f64, f64)> = spec
-            .path
-            .polyline(240)
-            .iter()
-            .map(|p| (p[0], p[1]))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(pl, RGBColor(120, 120, 220).stroke_width(1)))
-            .map_err(|e| e.to_string())?
-            .label("path")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(120, 120, 220)));
-        let done: Vec<(f64, f64)> = rows[..=k].iter().map(|q| (q.x, q.y)).collect();
-        chart
-            .draw_series(LineSeries::new(done, BLUE.stroke_width(2)))
-            .map_err(|e| e.to_string())?
-            .label("travelled")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-        // Cables and anchors.
-        for i in 0..spec.n {
-            let a = (r.anchor_x[i], r.anchor_y[i]);
-            let col = color(i);
-            if Some(i) == failed {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        vec![a, (r.x, r.y)],
-                        6,
-                        6,
-                        RGBColor(170, 170, 170).stroke_width(1),
-                    ))
-                    .map_err(|e| e.to_string())?;
-            } else {
-                chart
-                    .draw_series(LineSeries::new(vec![a, (r.x, r.y)], col.stroke_width(2)))
-                    .map_err(|e| e.to_string())?;
-            }
-            chart
-                .draw_series(std::iter::once(Circle::new(a, 7, col.filled())))
-                .map_err(|e| e.to_string())?;
-            let (dx, dy) = (r.anchor_x[i] - c[0], r.anchor_y[i] - c[1]);
-            let lbl = (c[0] + dx * 1.09 - 0.03, c[1] + dy * 1.09 + 0.03);
-            let text = if Some(i) == failed {
-                format!("{} ✕", i + 1)
-            } else {
-                format!("{}", i + 1)
-            };
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    text,
-                    lbl,
-                    ("sans-serif", 16).into_font().color(&col),
-                )))
-                .map_err(|e| e.to_string())?;
-        }
+        draw_rail_and_path(&mut chart, &rows[..=k], spec)?;
+        draw_cables(&mut chart, r, spec)?;
         chart
             .draw_series(std::iter::once(Circle::new((r.x, r.y), 6, BLACK.filled())))
             .map_err(|e| e.to_string())?
@@ -419,6 +375,87 @@ pub fn snapshot(
             .map_err(|e| e.to_string())?;
         Ok(())
     })
+}
+
+/// The rail, the path, and the part of it travelled in `done` (the rows so far).
+fn draw_rail_and_path(
+    chart: &mut Chart,
+    done: &[TrajectoryRow],
+    spec: &TrajectorySpec,
+) -> DrawResult<()> {
+    let c = spec.rail_center;
+    let rad = spec.rail_radius;
+    let rail: Vec<(f64, f64)> = (0..=360)
+        .map(|d| {
+            let a = (d as f64).to_radians();
+            (c[0] + rad * a.cos(), c[1] + rad * a.sin())
+        })
+        .collect();
+    chart
+        .draw_series(LineSeries::new(rail, BLACK.mix(0.5).stroke_width(2)))
+        .map_err(|e| e.to_string())?
+        .label("rail")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
+    let pl: Vec<(f64, f64)> = spec
+        .path
+        .polyline(240)
+        .iter()
+        .map(|p| (p[0], p[1]))
+        .collect();
+    chart
+        .draw_series(LineSeries::new(pl, RGBColor(120, 120, 220).stroke_width(1)))
+        .map_err(|e| e.to_string())?
+        .label("path")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(120, 120, 220)));
+    let done: Vec<(f64, f64)> = done.iter().map(|q| (q.x, q.y)).collect();
+    chart
+        .draw_series(LineSeries::new(done, BLUE.stroke_width(2)))
+        .map_err(|e| e.to_string())?
+        .label("travelled")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+    Ok(())
+}
+
+/// The cables (a failed one dashed grey) and the numbered anchors at row `r`.
+fn draw_cables(chart: &mut Chart, r: &TrajectoryRow, spec: &TrajectorySpec) -> DrawResult<()> {
+    let c = spec.rail_center;
+    let failed = r.failed_cable.map(|i| i as usize - 1);
+    for i in 0..spec.n {
+        let a = (r.anchor_x[i], r.anchor_y[i]);
+        let col = color(i);
+        if Some(i) == failed {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![a, (r.x, r.y)],
+                    6,
+                    6,
+                    RGBColor(170, 170, 170).stroke_width(1),
+                ))
+                .map_err(|e| e.to_string())?;
+        } else {
+            chart
+                .draw_series(LineSeries::new(vec![a, (r.x, r.y)], col.stroke_width(2)))
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .draw_series(std::iter::once(Circle::new(a, 7, col.filled())))
+            .map_err(|e| e.to_string())?;
+        let (dx, dy) = (r.anchor_x[i] - c[0], r.anchor_y[i] - c[1]);
+        let lbl = (c[0] + dx * 1.09 - 0.03, c[1] + dy * 1.09 + 0.03);
+        let text = if Some(i) == failed {
+            format!("{} ✕", i + 1)
+        } else {
+            format!("{}", i + 1)
+        };
+        chart
+            .draw_series(std::iter::once(Text::new(
+                text,
+                lbl,
+                ("sans-serif", 16).into_font().color(&col),
+            )))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
