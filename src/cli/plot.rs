@@ -1,5 +1,5 @@
 //! `cdpr plot`: PNG stiffness maps, curves and surfaces from a lake.
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
@@ -25,108 +25,18 @@ pub enum PlotKind {
     /// A stiffness map of one job over the workspace (needs the poses table); one
     /// horizontal slice of a spatial job.
     #[command(after_help = INDEX_HELP)]
-    Map {
-        /// The lake folder `<out>/<name>`.
-        lake: PathBuf,
-        /// The job to draw.
-        #[arg(long, required_unless_present = "best", conflicts_with = "best")]
-        job: Option<u64>,
-        /// Draw the job with the largest value of this jobs column (e.g. area_req).
-        #[arg(long, value_name = "COL")]
-        best: Option<String>,
-        /// Leave poses whose index is below this value blank (e.g. 150e3 for kx ≥ 150 kN/m).
-        #[arg(long)]
-        min: Option<f64>,
-        /// The index to colour the map by.
-        #[arg(long, default_value = "kx")]
-        index: String,
-        /// Logarithmic colour scale.
-        #[arg(long)]
-        log: bool,
-        /// Spatial jobs: draw the grid's z value nearest this (m; default: the middle one).
-        #[arg(long, allow_negative_numbers = true, value_name = "VALUE")]
-        z: Option<f64>,
-        #[command(flatten)]
-        common: Common,
-    },
+    Map(MapArgs),
     /// A panel of horizontal slices of one spatial job, one colour scale for all.
     #[command(after_help = SLICES_HELP)]
-    Slices {
-        /// The lake folder `<out>/<name>`.
-        lake: PathBuf,
-        /// The job to draw.
-        #[arg(long, required_unless_present = "best", conflicts_with = "best")]
-        job: Option<u64>,
-        /// Draw the job with the largest value of this jobs column (e.g. volume).
-        #[arg(long, value_name = "COL")]
-        best: Option<String>,
-        /// The index to colour the slices by.
-        #[arg(long, default_value = "kx")]
-        index: String,
-        /// This many z values, evenly chosen from the first to the last (default: all,
-        /// up to 9).
-        #[arg(long, conflicts_with = "z")]
-        count: Option<usize>,
-        /// These z values (m, comma-separated; each the nearest grid z).
-        #[arg(
-            long,
-            value_delimiter = ',',
-            allow_negative_numbers = true,
-            value_name = "A,B,C"
-        )]
-        z: Option<Vec<f64>>,
-        /// Leave poses whose index is below this value blank.
-        #[arg(long)]
-        min: Option<f64>,
-        /// Logarithmic colour scale.
-        #[arg(long)]
-        log: bool,
-        #[command(flatten)]
-        common: Common,
-    },
+    Slices(SlicesArgs),
     /// One column against another, one line per value of --series.
     #[command(after_help = "Example (thesis Fig. 5.12):\n  \
 cdpr plot curve lake/fig5_12 --x rail4_at --y area --series failure -o area_vs_anchor4.png")]
-    Curve {
-        /// The lake folder `<out>/<name>`.
-        lake: PathBuf,
-        /// X column (list elements: rail4_at, anchor2_x, …).
-        #[arg(long)]
-        x: String,
-        /// Y column.
-        #[arg(long)]
-        y: String,
-        /// One line per distinct value of this column.
-        #[arg(long)]
-        series: Option<String>,
-        #[command(flatten)]
-        rows: Rows,
-        #[command(flatten)]
-        common: Common,
-    },
+    Curve(CurveArgs),
     /// A heat map of --z over --x × --y.
     #[command(after_help = "Example (thesis Fig. 5.19):\n  \
 cdpr plot surface lake/fig5_19 --x phi_deg --y rail4_at --z area -o area_phi_anchor.png")]
-    Surface {
-        /// The lake folder `<out>/<name>`.
-        lake: PathBuf,
-        /// Horizontal axis column.
-        #[arg(long)]
-        x: String,
-        /// Vertical axis column.
-        #[arg(long)]
-        y: String,
-        /// Coloured column.
-        #[arg(long)]
-        z: String,
-        /// Logarithmic colour scale.
-        #[arg(long)]
-        log: bool,
-        #[command(flatten)]
-        rows: Rows,
-        #[command(flatten)]
-        common: Common,
-    },
+    Surface(SurfaceArgs),
     /// Redraws the `[[plots]]` of the lake's spec.toml into `<lake>/plots/`.
     Spec {
         /// The lake folder `<out>/<name>`.
@@ -135,16 +45,126 @@ cdpr plot surface lake/fig5_19 --x phi_deg --y rail4_at --z area -o area_phi_anc
     /// Redraws a trajectory's κ(t), ellipse area(t), anchor angles(t) and snapshots.
     #[command(after_help = "Example:\n  \
 cdpr plot trajectory lake/traj_line_3 --snapshots 0,25,50 -o figs/")]
-    Trajectory {
-        /// The trajectory folder `<out>/<name>` (holds trajectory.parquet).
-        lake: PathBuf,
-        /// Snapshot times in seconds (default: the spec's).
-        #[arg(long, value_delimiter = ',')]
-        snapshots: Option<Vec<f64>>,
-        /// Output folder for the PNGs (default `<lake>/plots`).
-        #[arg(short = 'o', long = "out", value_name = "DIR")]
-        out: Option<PathBuf>,
-    },
+    Trajectory(TrajectoryArgs),
+}
+
+/// Arguments of `cdpr plot map`.
+#[derive(Debug, Args)]
+pub struct MapArgs {
+    /// The lake folder `<out>/<name>`.
+    lake: PathBuf,
+    /// The job to draw.
+    #[arg(long, required_unless_present = "best", conflicts_with = "best")]
+    job: Option<u64>,
+    /// Draw the job with the largest value of this jobs column (e.g. area_req).
+    #[arg(long, value_name = "COL")]
+    best: Option<String>,
+    /// Leave poses whose index is below this value blank (e.g. 150e3 for kx ≥ 150 kN/m).
+    #[arg(long)]
+    min: Option<f64>,
+    /// The index to colour the map by.
+    #[arg(long, default_value = "kx")]
+    index: String,
+    /// Logarithmic colour scale.
+    #[arg(long)]
+    log: bool,
+    /// Spatial jobs: draw the grid's z value nearest this (m; default: the middle one).
+    #[arg(long, allow_negative_numbers = true, value_name = "VALUE")]
+    z: Option<f64>,
+    #[command(flatten)]
+    common: Common,
+}
+
+/// Arguments of `cdpr plot slices`.
+#[derive(Debug, Args)]
+pub struct SlicesArgs {
+    /// The lake folder `<out>/<name>`.
+    lake: PathBuf,
+    /// The job to draw.
+    #[arg(long, required_unless_present = "best", conflicts_with = "best")]
+    job: Option<u64>,
+    /// Draw the job with the largest value of this jobs column (e.g. volume).
+    #[arg(long, value_name = "COL")]
+    best: Option<String>,
+    /// The index to colour the slices by.
+    #[arg(long, default_value = "kx")]
+    index: String,
+    /// This many z values, evenly chosen from the first to the last (default: all,
+    /// up to 9).
+    #[arg(long, conflicts_with = "z")]
+    count: Option<usize>,
+    /// These z values (m, comma-separated; each the nearest grid z).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        value_name = "A,B,C"
+    )]
+    z: Option<Vec<f64>>,
+    /// Leave poses whose index is below this value blank.
+    #[arg(long)]
+    min: Option<f64>,
+    /// Logarithmic colour scale.
+    #[arg(long)]
+    log: bool,
+    #[command(flatten)]
+    common: Common,
+}
+
+/// Arguments of `cdpr plot curve`.
+#[derive(Debug, Args)]
+pub struct CurveArgs {
+    /// The lake folder `<out>/<name>`.
+    lake: PathBuf,
+    /// X column (list elements: rail4_at, anchor2_x, …).
+    #[arg(long)]
+    x: String,
+    /// Y column.
+    #[arg(long)]
+    y: String,
+    /// One line per distinct value of this column.
+    #[arg(long)]
+    series: Option<String>,
+    #[command(flatten)]
+    rows: Rows,
+    #[command(flatten)]
+    common: Common,
+}
+
+/// Arguments of `cdpr plot surface`.
+#[derive(Debug, Args)]
+pub struct SurfaceArgs {
+    /// The lake folder `<out>/<name>`.
+    lake: PathBuf,
+    /// Horizontal axis column.
+    #[arg(long)]
+    x: String,
+    /// Vertical axis column.
+    #[arg(long)]
+    y: String,
+    /// Coloured column.
+    #[arg(long)]
+    z: String,
+    /// Logarithmic colour scale.
+    #[arg(long)]
+    log: bool,
+    #[command(flatten)]
+    rows: Rows,
+    #[command(flatten)]
+    common: Common,
+}
+
+/// Arguments of `cdpr plot trajectory`.
+#[derive(Debug, Args)]
+pub struct TrajectoryArgs {
+    /// The trajectory folder `<out>/<name>` (holds trajectory.parquet).
+    lake: PathBuf,
+    /// Snapshot times in seconds (default: the spec's).
+    #[arg(long, value_delimiter = ',')]
+    snapshots: Option<Vec<f64>>,
+    /// Output folder for the PNGs (default `<lake>/plots`).
+    #[arg(short = 'o', long = "out", value_name = "DIR")]
+    out: Option<PathBuf>,
 }
 
 const INDEX_HELP: &str = "Indices (kinds without one refuse it, naming the kind):
@@ -209,173 +229,158 @@ impl Common {
 /// Runs `cdpr plot`.
 pub fn run(a: PlotArgs) -> anyhow::Result<()> {
     match a.kind {
-        PlotKind::Map {
-            lake,
-            job,
-            best,
-            min,
-            index,
-            log,
-            z,
-            common,
-        } => {
-            let l = Lake::open(&lake)?;
-            let job = pick_job(&l, job, best)?;
-            let o = MapOptions {
-                min,
-                job,
-                index,
-                size: common.size(900, 780),
-                log,
-                title: common.title.clone(),
-                z,
-            };
-            let s = draw_map(&l, &o, &common.out)?;
-            eprintln!(
-                "wrote {}: {}{} of {} poses in the map{}",
-                common.out.display(),
-                s.slice_text(),
-                s.coloured,
-                s.poses,
-                range_text(&o.index, s.range)
-            );
-        }
-        PlotKind::Slices {
-            lake,
-            job,
-            best,
-            index,
-            count,
-            z,
-            min,
-            log,
-            common,
-        } => {
-            let l = Lake::open(&lake)?;
-            let job = pick_job(&l, job, best)?;
-            let pick = match (count, z) {
-                (Some(k), _) => Pick::Count(k),
-                (None, Some(v)) => Pick::Values(v),
-                (None, None) => Pick::Default,
-            };
-            let size = match (common.width, common.height) {
-                (None, None) => None,
-                _ => Some(common.size(1260, 1240)),
-            };
-            let o = SlicesOptions {
-                job,
-                index,
-                pick,
-                size,
-                log,
-                title: common.title.clone(),
-                min,
-            };
-            let s = draw_slices(&l, &o, &common.out)?;
-            eprintln!(
-                "wrote {}: {} of {} z slices of job {job}{}",
-                common.out.display(),
-                s.panels.len(),
-                s.z_values,
-                range_text(&o.index, s.range)
-            );
-            for p in &s.panels {
-                eprintln!(
-                    "  z = {} m: {} of {} poses in the map",
-                    crate::query::format::human_f64(p.z),
-                    p.coloured,
-                    p.poses
-                );
-            }
-        }
-        PlotKind::Curve {
-            lake,
-            x,
-            y,
-            series,
-            rows,
-            common,
-        } => {
-            let l = Lake::open(&lake)?;
-            let o = CurveOptions {
-                table: rows.table.parse::<Table>()?,
-                x,
-                y,
-                series,
-                filter: rows.filter,
-                agg: rows.agg.parse::<Agg>()?,
-                size: common.size(960, 620),
-                title: common.title.clone(),
-            };
-            let lines = draw_curve(&l, &o, &common.out)?;
-            eprintln!(
-                "wrote {}: {} line(s), {} points",
-                common.out.display(),
-                lines.len(),
-                lines.iter().map(|l| l.points.len()).sum::<usize>()
-            );
-        }
-        PlotKind::Surface {
-            lake,
-            x,
-            y,
-            z,
-            log,
-            rows,
-            common,
-        } => {
-            let l = Lake::open(&lake)?;
-            let o = SurfaceOptions {
-                table: rows.table.parse::<Table>()?,
-                x,
-                y,
-                z,
-                filter: rows.filter,
-                agg: rows.agg.parse::<Agg>()?,
-                log,
-                size: common.size(960, 700),
-                title: common.title.clone(),
-            };
-            let g = draw_surface(&l, &o, &common.out)?;
-            eprintln!(
-                "wrote {}: {} × {} cells",
-                common.out.display(),
-                g.xs.len(),
-                g.ys.len()
-            );
-        }
-        PlotKind::Trajectory {
-            lake,
-            snapshots,
-            out,
-        } => {
-            let file = lake.join("trajectory.parquet");
-            anyhow::ensure!(
-                file.is_file(),
-                "{} not found: run `cdpr trajectory SPEC` first",
-                file.display()
-            );
-            let dir = out.unwrap_or_else(|| lake.join("plots"));
-            for p in crate::plot::trajectory::draw_from_file(&file, &dir, snapshots)? {
-                eprintln!("wrote {}", p.display());
-            }
-        }
-        PlotKind::Spec { lake } => {
-            let l = Lake::open(&lake)?;
-            let spec = l
-                .spec()?
-                .with_context(|| format!("{} has no spec.toml", lake.display()))?;
-            let plots = spec_plots(&spec)?;
-            if plots.is_empty() {
-                anyhow::bail!("{}/spec.toml has no [[plots]] entries", lake.display());
-            }
-            // Every entry against the lake's sweep before any figure is drawn.
-            let sweep = crate::sweep::Spec::from_file(&lake.join("spec.toml"))?;
-            crate::plot::check_plots(&sweep, crate::sweep::Plan::new(&sweep)?.n_jobs())?;
-            for p in draw_spec_plots(&lake, &plots)? {
-                eprintln!("wrote {}", p.display());
-            }
-        }
+        PlotKind::Map(m) => map(m),
+        PlotKind::Slices(s) => slices(s),
+        PlotKind::Curve(c) => curve(c),
+        PlotKind::Surface(s) => surface(s),
+        PlotKind::Spec { lake } => spec(&lake),
+        PlotKind::Trajectory(t) => trajectory(t),
+    }
+}
+
+/// `cdpr plot map`.
+fn map(a: MapArgs) -> anyhow::Result<()> {
+    let l = Lake::open(&a.lake)?;
+    let job = pick_job(&l, a.job, a.best)?;
+    let o = MapOptions {
+        min: a.min,
+        job,
+        index: a.index,
+        size: a.common.size(900, 780),
+        log: a.log,
+        title: a.common.title.clone(),
+        z: a.z,
+    };
+    let s = draw_map(&l, &o, &a.common.out)?;
+    eprintln!(
+        "wrote {}: {}{} of {} poses in the map{}",
+        a.common.out.display(),
+        s.slice_text(),
+        s.coloured,
+        s.poses,
+        range_text(&o.index, s.range)
+    );
+    Ok(())
+}
+
+/// `cdpr plot slices`.
+fn slices(a: SlicesArgs) -> anyhow::Result<()> {
+    let l = Lake::open(&a.lake)?;
+    let job = pick_job(&l, a.job, a.best)?;
+    let pick = match (a.count, a.z) {
+        (Some(k), _) => Pick::Count(k),
+        (None, Some(v)) => Pick::Values(v),
+        (None, None) => Pick::Default,
+    };
+    let size = match (a.common.width, a.common.height) {
+        (None, None) => None,
+        _ => Some(a.common.size(1260, 1240)),
+    };
+    let o = SlicesOptions {
+        job,
+        index: a.index,
+        pick,
+        size,
+        log: a.log,
+        title: a.common.title.clone(),
+        min: a.min,
+    };
+    let s = draw_slices(&l, &o, &a.common.out)?;
+    eprintln!(
+        "wrote {}: {} of {} z slices of job {job}{}",
+        a.common.out.display(),
+        s.panels.len(),
+        s.z_values,
+        range_text(&o.index, s.range)
+    );
+    for p in &s.panels {
+        eprintln!(
+            "  z = {} m: {} of {} poses in the map",
+            crate::query::format::human_f64(p.z),
+            p.coloured,
+            p.poses
+        );
+    }
+    Ok(())
+}
+
+/// `cdpr plot curve`.
+fn curve(a: CurveArgs) -> anyhow::Result<()> {
+    let l = Lake::open(&a.lake)?;
+    let o = CurveOptions {
+        table: a.rows.table.parse::<Table>()?,
+        x: a.x,
+        y: a.y,
+        series: a.series,
+        filter: a.rows.filter,
+        agg: a.rows.agg.parse::<Agg>()?,
+        size: a.common.size(960, 620),
+        title: a.common.title.clone(),
+    };
+    let lines = draw_curve(&l, &o, &a.common.out)?;
+    eprintln!(
+        "wrote {}: {} line(s), {} points",
+        a.common.out.display(),
+        lines.len(),
+        lines.iter().map(|l| l.points.len()).sum::<usize>()
+    );
+    Ok(())
+}
+
+/// `cdpr plot surface`.
+fn surface(a: SurfaceArgs) -> anyhow::Result<()> {
+    let l = Lake::open(&a.lake)?;
+    let o = SurfaceOptions {
+        table: a.rows.table.parse::<Table>()?,
+        x: a.x,
+        y: a.y,
+        z: a.z,
+        filter: a.rows.filter,
+        agg: a.rows.agg.parse::<Agg>()?,
+        log: a.log,
+        size: a.common.size(960, 700),
+        title: a.common.title.clone(),
+    };
+    let g = draw_surface(&l, &o, &a.common.out)?;
+    eprintln!(
+        "wrote {}: {} × {} cells",
+        a.common.out.display(),
+        g.xs.len(),
+        g.ys.len()
+    );
+    Ok(())
+}
+
+/// `cdpr plot spec`: every entry checked against the lake's sweep before any figure is
+/// drawn.
+fn spec(lake: &Path) -> anyhow::Result<()> {
+    let l = Lake::open(lake)?;
+    let spec = l
+        .spec()?
+        .with_context(|| format!("{} has no spec.toml", lake.display()))?;
+    let plots = spec_plots(&spec)?;
+    if plots.is_empty() {
+        anyhow::bail!("{}/spec.toml has no [[plots]] entries", lake.display());
+    }
+    let sweep = crate::sweep::Spec::from_file(&lake.join("spec.toml"))?;
+    crate::plot::check_plots(&sweep, crate::sweep::Plan::new(&sweep)?.n_jobs())?;
+    for p in draw_spec_plots(lake, &plots)? {
+        eprintln!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+/// `cdpr plot trajectory`.
+fn trajectory(a: TrajectoryArgs) -> anyhow::Result<()> {
+    let file = a.lake.join("trajectory.parquet");
+    anyhow::ensure!(
+        file.is_file(),
+        "{} not found: run `cdpr trajectory SPEC` first",
+        file.display()
+    );
+    let dir = a.out.unwrap_or_else(|| a.lake.join("plots"));
+    for p in crate::plot::trajectory::draw_from_file(&file, &dir, a.snapshots)? {
+        eprintln!("wrote {}", p.display());
     }
     Ok(())
 }
