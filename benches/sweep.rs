@@ -1,12 +1,12 @@
 //! End-to-end sweep throughput against the bare kernel on the same jobs.
 //!
 //! `cargo bench --bench sweep` reports elements/s (= poses/s) for
-//! * `sweep/kernel_only`: `evaluate_map` of every job in parallel (rayon), nothing written;
+//! * `sweep/kernel_only`: `MapJob::evaluate` of every job in parallel (rayon), nothing written;
 //! * `sweep/end_to_end`: `cdpr sweep`'s engine (plan, parallel batches, Parquet writer)
 //!   into a temp lake, jobs table only;
 //! * `sweep/end_to_end_poses`: the same with the poses table written;
 //! * `per_job/kernel_only`, `per_job/end_to_end` (elements = jobs): q1m's 5 x 5 jobs, one
-//!   batch of 16,380, through `evaluate_map` alone and through the whole engine;
+//!   batch of 16,380, through `MapJob::evaluate` alone and through the whole engine;
 //! * `poses_writer/*`: one W1 batch (3 jobs of 201 x 201 poses, `../shared/bench/w1.toml`)
 //!   of poses rows, one record batch per chunk as sweeps build them, encoded to Parquet
 //!   bytes in memory, per layout: `chosen` (what sweeps write: delta-encoded ids,
@@ -25,10 +25,9 @@
 //! --overwrite`, whose summary prints poses/s.
 use cdpr::lake::TableSchema;
 use cdpr::lake::encode::{PosesLayout, encode_parallel, poses_properties};
-use cdpr::sweep::eval::{chunk_range, evaluate_rows, n_chunks};
 use cdpr::sweep::run::{self, Mode, NoProgress, RunConfig, Shard};
 use cdpr::sweep::tables::poses_batch;
-use cdpr::sweep::{Plan, PoseRows, Scratch, Spec, evaluate_map};
+use cdpr::sweep::{MapGrid, MapJob, Plan, PoseRows, Scratch, Spec};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use parquet::basic::{Compression, Encoding};
 use parquet::file::properties::EnabledStatistics;
@@ -64,16 +63,21 @@ x = { start = -1.0, stop = 1.0, step = 0.01 }
 y = { start = -0.75, stop = 0.75, step = 0.01 }
 "#;
 
-/// Every job of `plan` through `evaluate_map` in parallel, nothing written: the sum of
-/// the map areas.
+/// Every job of `plan` through `MapJob::evaluate` in parallel, nothing written: the sum
+/// of the map areas.
 fn kernel_only(spec: &Spec, plan: &Plan) -> f64 {
+    let grid = MapGrid::planar(spec.grid);
     (0..plan.n_jobs())
         .into_par_iter()
         .map_init(Scratch::default, |scratch, id| {
             let p = plan.params(id);
-            let robot = spec.robot(&p).unwrap();
-            let phi = p.phi_deg.to_radians();
-            evaluate_map(&robot, phi, &spec.grid, &spec.analysis, scratch, None).area
+            let robot = spec.robot(&p).unwrap().at_phi(p.phi_deg.to_radians());
+            let job = MapJob {
+                robot: &robot,
+                grid: &grid,
+                analysis: &spec.analysis,
+            };
+            job.evaluate(scratch, None).area
         })
         .sum()
 }
@@ -144,7 +148,7 @@ y = { start = -0.5, stop = 0.5, step = 0.25 }
 "#;
 
 /// `per_job/*` (elements = jobs): `kernel_only` is the 25 poses of each job through
-/// `evaluate_map` (params, robot, lane kernel; nothing written), `end_to_end` the whole
+/// `MapJob::evaluate` (params, robot, lane kernel; nothing written), `end_to_end` the whole
 /// engine into a temp lake (jobs table). Their difference is the per-job cost of the
 /// batch driver, the jobs table and the Parquet writer.
 fn per_job(c: &mut Criterion) {
@@ -192,25 +196,29 @@ poses = true
 "#;
 
 /// The poses rows of W1's first batch as sweeps build them: one record batch per chunk of
-/// grid rows (`evaluate_rows`, then `poses_batch`), or the statistics only (`poses: false`).
+/// grid rows (`MapJob::rows`, then `poses_batch`), or the statistics only (`poses: false`).
 fn w1_batch(poses: bool) -> Vec<arrow::array::RecordBatch> {
     let spec = Spec::from_str_at(W1, Path::new("w1.toml")).unwrap();
     let plan = Plan::new(&spec).unwrap();
-    let grid = spec.grid;
+    let grid = MapGrid::planar(spec.grid);
     let mut scratch = Scratch::default();
     let mut out = Vec::new();
     for id in plan.batch_range(0) {
         let p = plan.params(id);
         let robot = spec.robot(&p).unwrap();
         let or = robot.at_phi(p.phi_deg.to_radians());
-        for c in 0..n_chunks(&grid) {
-            let rows = chunk_range(&grid, c);
-            let n = (rows.end - rows.start) as usize * grid.nx as usize;
-            let mut pr = poses.then(|| PoseRows::with_capacity(robot.n_cables(), n));
+        let job = MapJob {
+            robot: &or,
+            grid: &grid,
+            analysis: &spec.analysis,
+        };
+        for c in 0..grid.n_chunks() {
+            let n = grid.chunk_poses(c) as usize;
+            let mut pr = poses.then(|| PoseRows::with_capacity(false, robot.n_cables(), n));
             if let Some(pr) = pr.as_mut() {
                 pr.job = id;
             }
-            let acc = evaluate_rows(&or, &grid, &spec.analysis, rows, &mut scratch, pr.as_mut());
+            let acc = job.rows(grid.chunk_range(c), &mut scratch, pr.as_mut());
             black_box(acc.map);
             out.extend(pr.map(|pr| poses_batch(pr).unwrap()));
         }

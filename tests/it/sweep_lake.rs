@@ -322,18 +322,18 @@ fn rigid_body_sweep_matches_the_library_and_min_stiffness() {
     );
     let req = jobs.column("req_count").unwrap().u64().unwrap();
     let mut scratch = cdpr::sweep::Scratch::default();
+    let grid = cdpr::sweep::MapGrid::planar(spec.grid);
     let mut nonempty = 0;
     for j in 0..90u64 {
         let p = plan.params(j);
         let robot = spec.robot(&p).unwrap();
-        let s = cdpr::sweep::evaluate_map(
-            &robot,
-            p.phi_deg.to_radians(),
-            &spec.grid,
-            &spec.analysis,
-            &mut scratch,
-            None,
-        );
+        let oriented = robot.at_phi(p.phi_deg.to_radians());
+        let job = cdpr::sweep::MapJob {
+            robot: &oriented,
+            grid: &grid,
+            analysis: &spec.analysis,
+        };
+        let s = job.evaluate(&mut scratch, None);
         let i = j as usize;
         // The library call is bit-identical to the lake (tolerance 0), nulls as NaN.
         assert_eq!(area.get(i), Some(s.area), "job {j}");

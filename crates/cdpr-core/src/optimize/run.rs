@@ -1,7 +1,7 @@
 //! `cdpr optimize`: every swept field of a sweep spec becomes a continuous search interval;
 //! each candidate is one whole stiffness map, evaluated exactly as `cdpr sweep` evaluates a
-//! job (planar: [`evaluate_map`]; spatial `3t`/`3r3t`: [`evaluate_map_spatial`] over the
-//! x-y-z grid), and scored by one jobs-table column (jobs.v1 planar, jobs.v2 spatial).
+//! job ([`MapJob::evaluate`]; spatial `3t`/`3r3t` over the x-y-z grid), and scored by one
+//! jobs-table column (jobs.v1 planar, jobs.v2 spatial; see [`crate::sweep::STATS`]).
 //!
 //! Outputs in `<out>/<name>/optimize/`: `history.parquet` (one row per generation, plus a
 //! final `polish` row when the polish is on) and `best.toml` (a ready-to-run sweep spec of
@@ -10,13 +10,12 @@ use super::ga::{self, Generation, Sense};
 use super::polish;
 use super::spec::{MinSeparation, ObjectiveKind, OptimizeSpec, Separation};
 use crate::lake;
-use crate::model::Failure;
-use crate::model::SpatialPoseResult;
+use crate::model::{Failure, Oriented, SpatialOriented};
 use crate::numeric::angular_distance;
 use crate::spec::Source;
 use crate::sweep::{
-    JobParams, JobStats, JobValues, Mount, Rail, RobotKind, Scratch, SpatialGrid, SpatialJobStats,
-    Spec, evaluate_map, evaluate_map_spatial,
+    JobParams, JobStats, JobValues, MapGrid, MapJob, MapRobot, Mount, Rail, RobotKind, Scratch,
+    Spec,
 };
 use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
@@ -322,103 +321,44 @@ impl Problem {
         };
         let column = &self.opt.objective;
         match self.spec.kind {
-            RobotKind::Planar(_) => match self.spec.robot(&p) {
-                Ok(robot) => map_objective(&self.spec, &robot, p.phi_deg, column),
-                Err(_) => f64::NAN,
-            },
-            RobotKind::Spatial(_) => match spatial_map(&self.spec, &p) {
-                Some(stats) => spatial_stat_column(&stats, column).unwrap_or(f64::NAN),
-                None => f64::NAN,
-            },
+            RobotKind::Planar(_) => planar_map(&self.spec, &p),
+            RobotKind::Spatial(_) => spatial_map(&self.spec, &p),
         }
+        .and_then(|stats| stat_column(&stats, column))
+        .unwrap_or(f64::NAN)
     }
 }
 
 /// The jobs.v2 statistics of one job of a spatial spec, exactly as `cdpr sweep` computes
 /// them (None for a layout the model rejects).
-pub fn spatial_map(spec: &Spec, p: &JobParams) -> Option<SpatialJobStats> {
-    let robot = spec.spatial_robot(p).ok()?;
-    let oriented = robot.at_rpy(
-        p.roll_deg.to_radians(),
-        p.pitch_deg.to_radians(),
-        p.yaw_deg.to_radians(),
-    );
-    let grid = SpatialGrid {
+pub fn spatial_map(spec: &Spec, p: &JobParams) -> Option<JobStats> {
+    let robot = SpatialOriented::of_job(spec, p)?;
+    let grid = MapGrid {
         xy: spec.grid,
         z: spec.grid_z?,
     };
-    let mut scratch = SpatialPoseResult::default();
-    Some(evaluate_map_spatial(
-        &oriented,
-        &grid,
-        &spec.analysis,
-        &mut scratch,
-        None,
-    ))
+    Some(map_stats(&robot, &grid, spec))
 }
 
-/// One whole map of `robot` scored by a jobs column (NaN when the statistic is null).
-fn map_objective(spec: &Spec, robot: &crate::model::Robot, phi_deg: f64, column: &str) -> f64 {
-    let stats = evaluate_map(
+/// The jobs.v1 statistics of one job of a planar spec, exactly as `cdpr sweep` computes
+/// them (None for a layout the model rejects).
+pub fn planar_map(spec: &Spec, p: &JobParams) -> Option<JobStats> {
+    let robot = Oriented::of_job(spec, p)?;
+    Some(map_stats(&robot, &MapGrid::planar(spec.grid), spec))
+}
+
+fn map_stats<R: MapRobot>(robot: &R, grid: &MapGrid, spec: &Spec) -> JobStats {
+    let job = MapJob {
         robot,
-        phi_deg.to_radians(),
-        &spec.grid,
-        &spec.analysis,
-        &mut Scratch::default(),
-        None,
-    );
-    stat_column(&stats, column).unwrap_or(f64::NAN)
-}
-
-/// The value of jobs.v2 column `name` in `s` (None for a column that is not a map
-/// statistic); the jobs.v1 columns come from [`stat_column`].
-pub fn spatial_stat_column(s: &SpatialJobStats, name: &str) -> Option<f64> {
-    Some(match name {
-        "grid_z_points" => s.grid_z_points as f64,
-        "cell_volume" => s.cell_volume,
-        "volume" => s.volume,
-        "volume_req" => s.volume_req,
-        "max_kz" => s.max_kz,
-        "mean_kz" => s.mean_kz,
-        "min_kz" => s.min_kz,
-        "max_krx" => s.max_krx,
-        "mean_krx" => s.mean_krx,
-        "min_krx" => s.min_krx,
-        "max_kry" => s.max_kry,
-        "mean_kry" => s.mean_kry,
-        "min_kry" => s.min_kry,
-        "max_ellipsoid_volume" => s.max_ellipsoid_volume,
-        "mean_ellipsoid_volume" => s.mean_ellipsoid_volume,
-        _ => return stat_column(&s.base, name),
-    })
+        grid,
+        analysis: &spec.analysis,
+    };
+    job.evaluate(&mut Scratch::default(), None)
 }
 
 /// The value of jobs column `name` in `s` (None for a column that is not a map statistic).
 pub fn stat_column(s: &JobStats, name: &str) -> Option<f64> {
-    Some(match name {
-        "grid_points" => s.grid_points as f64,
-        "cell_area" => s.cell_area,
-        "feasible_count" => s.feasible_count as f64,
-        "map_count" => s.map_count as f64,
-        "req_count" => s.req_count as f64,
-        "area" => s.area,
-        "area_req" => s.area_req,
-        "max_kx" => s.max_kx,
-        "mean_kx" => s.mean_kx,
-        "min_kx" => s.min_kx,
-        "max_ky" => s.max_ky,
-        "mean_ky" => s.mean_ky,
-        "min_ky" => s.min_ky,
-        "max_krz" => s.max_krz,
-        "mean_krz" => s.mean_krz,
-        "min_krz" => s.min_krz,
-        "max_kappa" => s.max_kappa,
-        "mean_kappa" => s.mean_kappa,
-        "min_kappa" => s.min_kappa,
-        "max_ellipse_area" => s.max_ellipse_area,
-        "mean_ellipse_area" => s.mean_ellipse_area,
-        _ => return None,
-    })
+    s.get(name)
 }
 
 /// The outcome of `cdpr optimize`.
@@ -706,7 +646,7 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
         Problem::new(Spec::from_str_at(text, Path::new("t.toml"))?, None)
     }
 
-    /// Job statistics numbered 1..=21 in field (= schema) order.
+    /// Job statistics numbered 1..=36 in jobs.v2 column order.
     fn numbered_stats() -> JobStats {
         JobStats {
             grid_points: 1,
@@ -730,6 +670,21 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
             min_kappa: 19.0,
             max_ellipse_area: 20.0,
             mean_ellipse_area: 21.0,
+            grid_z_points: 22,
+            cell_volume: 23.0,
+            volume: 24.0,
+            volume_req: 25.0,
+            max_kz: 26.0,
+            mean_kz: 27.0,
+            min_kz: 28.0,
+            max_krx: 29.0,
+            mean_krx: 30.0,
+            min_krx: 31.0,
+            max_kry: 32.0,
+            mean_kry: 33.0,
+            min_kry: 34.0,
+            max_ellipsoid_volume: 35.0,
+            mean_ellipsoid_volume: 36.0,
         }
     }
 
@@ -777,14 +732,7 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
         let x = [225.0, 315.0, 0.0];
         let job = p.params(&x).unwrap();
         let robot = p.spec.robot(&job).unwrap();
-        let s = evaluate_map(
-            &robot,
-            0.0,
-            &p.spec.grid,
-            &p.spec.analysis,
-            &mut Scratch::default(),
-            None,
-        );
+        let s = map_stats(&robot.at_phi(0.0), &MapGrid::planar(p.spec.grid), &p.spec);
         assert_eq!(p.objective(&x), s.area);
         assert!(s.area > 0.5, "{}", s.area);
     }
@@ -821,14 +769,7 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
             )
             .unwrap();
         let robot = s.robot(&job).unwrap();
-        let st = evaluate_map(
-            &robot,
-            0.0,
-            &s.grid,
-            &s.analysis,
-            &mut Scratch::default(),
-            None,
-        );
+        let st = map_stats(&robot.at_phi(0.0), &MapGrid::planar(s.grid), &s);
         assert_eq!(st.area, p.objective(&x));
     }
 
@@ -977,46 +918,22 @@ min_separation = [{ cables = [3, 4], deg = 60 }, { cables = [2, 5], distance = 3
         let x = [45.0, 300.0, 0.75, -10.0];
         let job = p.params(&x).unwrap();
         let robot = p.spec.spatial_robot(&job).unwrap();
-        let grid = SpatialGrid {
+        let grid = MapGrid {
             xy: p.spec.grid,
             z: p.spec.grid_z.unwrap(),
         };
-        let s = evaluate_map_spatial(
-            &robot.at_rpy(0.0, 0.0, 0.0),
-            &grid,
-            &p.spec.analysis,
-            &mut SpatialPoseResult::default(),
-            None,
-        );
+        let s = map_stats(&robot.at_rpy(0.0, 0.0, 0.0), &grid, &p.spec);
         assert_eq!(p.objective(&x).to_bits(), s.volume.to_bits());
         // A real map: some poses in, not all (the box reaches past the anchors' hull).
-        assert!(s.base.map_count > 0 && s.base.map_count < 405, "{s:?}");
+        assert!(s.map_count > 0 && s.map_count < 405, "{s:?}");
         // map_count cells of 0.25 x 0.25 x 0.5 m (exact in binary).
-        assert_eq!(s.volume, s.base.map_count as f64 * 0.03125);
+        assert_eq!(s.volume, s.map_count as f64 * 0.03125);
     }
 
     #[test]
     fn every_spatial_objective_column_has_a_statistic() {
         use crate::optimize::spec::ObjectiveKind;
-        let base = numbered_stats();
-        let s = SpatialJobStats {
-            base,
-            grid_z_points: 22,
-            cell_volume: 23.0,
-            volume: 24.0,
-            volume_req: 25.0,
-            max_kz: 26.0,
-            mean_kz: 27.0,
-            min_kz: 28.0,
-            max_krx: 29.0,
-            mean_krx: 30.0,
-            min_krx: 31.0,
-            max_kry: 32.0,
-            mean_kry: 33.0,
-            min_kry: 34.0,
-            max_ellipsoid_volume: 35.0,
-            mean_ellipsoid_volume: 36.0,
-        };
+        let s = numbered_stats();
         let all = ObjectiveKind {
             kind: RobotKind::Spatial(crate::model::SpatialKind::R3T3),
             z_points: 5,
@@ -1024,17 +941,14 @@ min_separation = [{ cables = [3, 4], deg = 60 }, { cables = [2, 5], distance = 3
         let cols = all.columns();
         // 3r3t with a volume: everything but area, area_req and the two ellipse columns.
         assert_eq!(cols.len(), 36 - 4, "{cols:?}");
-        let got: Vec<f64> = cols
-            .iter()
-            .map(|c| spatial_stat_column(&s, c).unwrap())
-            .collect();
+        let got: Vec<f64> = cols.iter().map(|c| stat_column(&s, c).unwrap()).collect();
         let want: Vec<f64> = (1..=36)
             .filter(|i| ![6, 7, 20, 21].contains(i))
             .map(f64::from)
             .collect();
         // The schema order is the struct order, so each column maps to its own field.
         assert_eq!(got, want);
-        assert_eq!(spatial_stat_column(&s, "yaw_deg"), None);
+        assert_eq!(stat_column(&s, "yaw_deg"), None);
         let t3 = ObjectiveKind {
             kind: RobotKind::Spatial(crate::model::SpatialKind::T3),
             z_points: 1,

@@ -1,267 +1,287 @@
-//! Map evaluation of one job over its grid: allocation-free, chunked so that results do not
-//! depend on how chunks are spread over threads.
-use super::spec::{Analysis, Grid};
-use crate::model::{
-    Indices, Kind, LANES, LaneKernel, LaneOut, Oriented, PoseResult, Robot, Status,
-};
+//! Map evaluation of one job over its grid, for every robot kind: allocation-free,
+//! chunked (see [`super::grid`]) so that results do not depend on how chunks are spread
+//! over threads. [`MapJob`] is written once against [`MapRobot`], which planar robots
+//! ([`Oriented`], here) and spatial robots ([`SpatialOriented`], in
+//! [`super::eval_spatial`]) implement.
+//!
+//! [`SpatialOriented`]: crate::model::SpatialOriented
+use super::grid::MapGrid;
+use super::pose_rows::{PLANAR_VALUES, PoseRows, at};
+use super::spec::{Analysis, JobParams, Spec};
+use super::stats::{Acc, JobStats, PoseStat};
+use crate::model::{Indices, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult};
+use std::ops::Range;
 
-/// Poses per chunk (whole grid rows); the chunking depends only on the grid.
-pub const CHUNK_POSES: u32 = 4096;
+/// A robot at one orientation, as the map loop evaluates it: the per-kind parts of a
+/// map (how a pose is evaluated, read and stored, and the lane kernel).
+pub trait MapRobot: Sized + Send + Sync {
+    /// One pose's result.
+    type Pose: Default + Send;
+    /// The lane kernel's output.
+    type Lanes: Default + Send;
+    /// Spatial robots write jobs.v2 and poses.v2, planar ones jobs.v1 and poses.v1.
+    const SPATIAL: bool;
+
+    /// The robot of a job at its orientation; `None` for a degenerate layout (e.g.
+    /// coincident anchors).
+    fn of_job(spec: &Spec, params: &JobParams) -> Option<Self>;
+    /// The grid of a spec's jobs.
+    fn grid(spec: &Spec) -> MapGrid;
+    /// The spec's robot kind as the jobs table spells it (`2t`, `3r3t`, ...).
+    fn kind_name(spec: &Spec) -> &'static str;
+    /// Whether the robot turns (1r2t, 3r3t): its rotational values are not null.
+    fn rotational(&self) -> bool;
+    /// Which directions of [`PoseStat::k`] a robot has.
+    fn dirs(rotational: bool) -> [bool; 6];
+    fn evaluate_pose(&self, p: [f64; 3], opts: &Options, out: &mut Self::Pose);
+    /// The statistics' view of a pose with tensions.
+    fn pose_stat(r: &Self::Pose) -> PoseStat;
+    fn status(r: &Self::Pose) -> crate::model::Status;
+    /// Pushes one pose's row.
+    fn push_pose(rows: &mut PoseRows, at: ([u32; 3], [f64; 3]), rot: bool, r: &Self::Pose);
+    /// Rows `rows` through the lane kernel; `None` when it does not take this robot.
+    fn lane_rows(
+        job: &MapJob<Self>,
+        rows: Range<u64>,
+        scratch: &mut Scratch<Self>,
+        poses: Option<&mut PoseRows>,
+    ) -> Option<Acc>;
+}
 
 /// Per-thread scratch of the pose loop.
-#[derive(Clone, Debug, Default)]
-pub struct Scratch {
-    pub pose: PoseResult,
-    pub lanes: LaneOut,
+pub struct Scratch<R: MapRobot> {
+    pub pose: R::Pose,
+    pub lanes: R::Lanes,
 }
 
-/// Running min / max / sum of one index over map poses.
-#[derive(Clone, Copy, Debug)]
-pub struct Stat {
-    pub min: f64,
-    pub max: f64,
-    pub sum: f64,
-    pub n: u64,
-}
-
-impl Default for Stat {
+impl<R: MapRobot> Default for Scratch<R> {
     fn default() -> Self {
-        Stat {
-            min: f64::INFINITY,
-            max: f64::NEG_INFINITY,
-            sum: 0.0,
-            n: 0,
+        Scratch {
+            pose: R::Pose::default(),
+            lanes: R::Lanes::default(),
         }
     }
 }
 
-impl Stat {
-    #[inline]
-    pub(crate) fn add(&mut self, v: f64) {
-        if v.is_finite() {
-            self.min = self.min.min(v);
-            self.max = self.max.max(v);
-            self.sum += v;
-            self.n += 1;
-        }
-    }
-    pub(crate) fn merge(&mut self, o: &Stat) {
-        self.min = self.min.min(o.min);
-        self.max = self.max.max(o.max);
-        self.sum += o.sum;
-        self.n += o.n;
-    }
-    pub(crate) fn min(&self) -> f64 {
-        if self.n > 0 { self.min } else { f64::NAN }
-    }
-    pub(crate) fn max(&self) -> f64 {
-        if self.n > 0 { self.max } else { f64::NAN }
-    }
-    pub(crate) fn mean(&self) -> f64 {
-        if self.n > 0 {
-            self.sum / self.n as f64
-        } else {
-            f64::NAN
-        }
-    }
+/// One job's map: an oriented robot over a grid.
+pub struct MapJob<'a, R> {
+    pub robot: &'a R,
+    pub grid: &'a MapGrid,
+    pub analysis: &'a Analysis,
 }
 
-/// Partial statistics of some poses of one job; merged in chunk order.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Acc {
-    pub feasible: u64,
-    pub map: u64,
-    pub req: u64,
-    pub kx: Stat,
-    pub ky: Stat,
-    pub krz: Stat,
-    pub kappa: Stat,
-    pub ellipse: Stat,
-}
-
-impl Acc {
-    pub fn merge(&mut self, o: &Acc) {
-        self.feasible += o.feasible;
-        self.map += o.map;
-        self.req += o.req;
-        self.kx.merge(&o.kx);
-        self.ky.merge(&o.ky);
-        self.krz.merge(&o.krz);
-        self.kappa.merge(&o.kappa);
-        self.ellipse.merge(&o.ellipse);
-    }
-    /// The jobs-table statistics of a whole grid.
-    pub fn finish(&self, grid: &Grid, kind: Kind) -> JobStats {
-        let cell = grid.cell_area();
-        let rz = |v: f64| if kind == Kind::T2 { f64::NAN } else { v };
-        JobStats {
-            grid_points: grid.points(),
-            cell_area: cell,
-            feasible_count: self.feasible,
-            map_count: self.map,
-            req_count: self.req,
-            area: self.map as f64 * cell,
-            area_req: self.req as f64 * cell,
-            max_kx: self.kx.max(),
-            mean_kx: self.kx.mean(),
-            min_kx: self.kx.min(),
-            max_ky: self.ky.max(),
-            mean_ky: self.ky.mean(),
-            min_ky: self.ky.min(),
-            max_krz: rz(self.krz.max()),
-            mean_krz: rz(self.krz.mean()),
-            min_krz: rz(self.krz.min()),
-            max_kappa: self.kappa.max(),
-            mean_kappa: self.kappa.mean(),
-            min_kappa: self.kappa.min(),
-            max_ellipse_area: self.ellipse.max(),
-            mean_ellipse_area: self.ellipse.mean(),
-        }
-    }
-}
-
-/// Every statistic of a jobs-table row (NaN where the column is null).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct JobStats {
-    pub grid_points: u64,
-    pub cell_area: f64,
-    /// Poses with feasible tensions (positive definite or not).
-    pub feasible_count: u64,
-    /// Poses in the map: feasible and K positive definite.
-    pub map_count: u64,
-    /// Map poses that also meet the minimum stiffness.
-    pub req_count: u64,
-    pub area: f64,
-    pub area_req: f64,
-    pub max_kx: f64,
-    pub mean_kx: f64,
-    pub min_kx: f64,
-    pub max_ky: f64,
-    pub mean_ky: f64,
-    pub min_ky: f64,
-    pub max_krz: f64,
-    pub mean_krz: f64,
-    pub min_krz: f64,
-    pub max_kappa: f64,
-    pub mean_kappa: f64,
-    pub min_kappa: f64,
-    pub max_ellipse_area: f64,
-    pub mean_ellipse_area: f64,
-}
-
-/// Number of value columns of [`PoseRows`]: kx … energy_rz (10), K (6), C (6).
-pub const POSE_VALUES: usize = 22;
-
-/// Per-pose output rows in column form (poses.v1 order); NaN means null.
-#[derive(Clone, Debug, Default)]
-pub struct PoseRows {
-    /// Job id stamped on rows pushed from now on.
-    pub job: u64,
-    pub n_cables: usize,
-    pub job_id: Vec<u64>,
-    pub ix: Vec<u32>,
-    pub iy: Vec<u32>,
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub status: Vec<Status>,
-    /// kx, ky, krz, ke_x, ke_y, kappa, ellipse_area, energy_x, energy_y, energy_rz,
-    /// k_xx, k_xy, k_xrz, k_yy, k_yrz, k_rzrz, c_xx, c_xy, c_xrz, c_yy, c_yrz, c_rzrz.
-    /// Only the push methods write them (they keep `n_valid` in step).
-    pub(crate) vals: [Vec<f64>; POSE_VALUES],
-    /// Non-NaN values of each column of `vals`: lets [`poses_batch`] reuse one validity
-    /// bitmap (`tau_valid`) for every column whose count equals the feasible rows', and
-    /// an all-null one for columns without a value, instead of scanning each column.
+impl<R: MapRobot> MapJob<'_, R> {
+    /// Evaluates grid rows `rows` (see [`MapGrid::row`]); pushes pose rows if asked.
     ///
-    /// [`poses_batch`]: super::tables::poses_batch
-    pub(crate) n_valid: [usize; POSE_VALUES],
-    /// `n_cables` tensions per row.
-    pub tau: Vec<f64>,
-    /// Whether the row's tau list is present (tensions feasible).
-    pub tau_valid: Vec<bool>,
+    /// Robots in the lane case go [`LANES`] poses at a time through the lane kernel, the
+    /// rest pose by pose through the scalar kernel; both give the same bits per pose, and
+    /// poses are accumulated in the same order, so the statistics and pose rows do not
+    /// depend on which kernel ran.
+    pub fn rows(
+        &self,
+        rows: Range<u64>,
+        scratch: &mut Scratch<R>,
+        mut poses: Option<&mut PoseRows>,
+    ) -> Acc {
+        if let Some(acc) = R::lane_rows(self, rows.clone(), scratch, poses.as_deref_mut()) {
+            return acc;
+        }
+        let rot = self.robot.rotational();
+        let dirs = R::dirs(rot);
+        let mut acc = Acc::default();
+        for_each_pose(self.grid, rows, |at| {
+            let r = &mut scratch.pose;
+            self.robot.evaluate_pose(at.1, &self.analysis.options, r);
+            acc.add_pose(self.analysis, &dirs, R::status(r), || R::pose_stat(r));
+            if let Some(p) = poses.as_deref_mut() {
+                R::push_pose(p, at, rot, r);
+            }
+        });
+        acc
+    }
+
+    /// The jobs-table statistics of the whole grid, chunk by chunk in order. Sequential
+    /// and allocation-free (apart from pushing into `poses`, whose `job` field stamps the
+    /// rows); bit-identical to what `cdpr sweep` writes for the same job.
+    pub fn evaluate(&self, scratch: &mut Scratch<R>, mut poses: Option<&mut PoseRows>) -> JobStats {
+        let mut acc = Acc::default();
+        for c in 0..self.grid.n_chunks() {
+            let part = self.rows(self.grid.chunk_range(c), scratch, poses.as_deref_mut());
+            acc.merge(&part);
+        }
+        acc.finish(self.grid)
+    }
 }
+
+/// Every pose of grid rows `rows` in order (x inner): `f(([ix, iy, iz], [x, y, z]))`.
+#[inline(always)]
+pub(crate) fn for_each_pose(
+    grid: &MapGrid,
+    rows: Range<u64>,
+    mut f: impl FnMut(([u32; 3], [f64; 3])),
+) {
+    for row in rows {
+        let (iz, iy) = grid.row(row);
+        let (y, z) = (grid.xy.y(iy), grid.z(iz));
+        for ix in 0..grid.xy.nx {
+            f(([ix, iy, iz], [grid.xy.x(ix), y, z]));
+        }
+    }
+}
+
+/// [`LANES`] poses of one grid row: `xs` from `ix0`, of which the first `used` are grid
+/// poses (the last group of a row repeats its last pose in the unused lanes).
+pub(crate) struct LaneGroup {
+    pub ix0: u32,
+    pub iy: u32,
+    pub iz: u32,
+    pub used: usize,
+    pub xs: [f64; LANES],
+    pub y: f64,
+    pub z: f64,
+}
+
+/// The lane groups of grid rows `rows`, row by row.
+#[inline(always)]
+pub(crate) fn for_each_lane_group(grid: &MapGrid, rows: Range<u64>, mut f: impl FnMut(&LaneGroup)) {
+    let nx = grid.xy.nx;
+    for row in rows {
+        let (iz, iy) = grid.row(row);
+        let (y, z) = (grid.xy.y(iy), grid.z(iz));
+        for ix0 in (0..nx).step_by(LANES) {
+            let used = (nx - ix0).min(LANES as u32) as usize;
+            let xs = std::array::from_fn(|l| grid.xy.x(ix0 + l.min(used - 1) as u32));
+            f(&LaneGroup {
+                ix0,
+                iy,
+                iz,
+                used,
+                xs,
+                y,
+                z,
+            });
+        }
+    }
+}
+
+fn planar_stat(i: &Indices) -> PoseStat {
+    let nan = f64::NAN;
+    PoseStat {
+        k: [i.kx, i.ky, nan, nan, nan, i.krz],
+        kappa: i.kappa,
+        ellipse_area: i.ellipse_area,
+        ellipsoid_volume: nan,
+    }
+}
+
+impl MapRobot for Oriented {
+    type Pose = PoseResult;
+    type Lanes = LaneOut;
+    const SPATIAL: bool = false;
+
+    fn of_job(spec: &Spec, params: &JobParams) -> Option<Oriented> {
+        let robot = spec.robot(params).ok()?;
+        Some(robot.at_phi(params.phi_deg.to_radians()))
+    }
+    fn grid(spec: &Spec) -> MapGrid {
+        MapGrid::planar(spec.grid)
+    }
+    fn kind_name(spec: &Spec) -> &'static str {
+        spec.planar_kind().as_str()
+    }
+    fn rotational(&self) -> bool {
+        self.robot().kind() != Kind::T2
+    }
+    fn dirs(rot: bool) -> [bool; 6] {
+        [true, true, false, false, false, rot]
+    }
+    #[inline]
+    fn evaluate_pose(&self, [x, y, _]: [f64; 3], opts: &Options, out: &mut PoseResult) {
+        self.evaluate(x, y, opts, out);
+    }
+    #[inline]
+    fn pose_stat(r: &PoseResult) -> PoseStat {
+        planar_stat(&r.idx)
+    }
+    #[inline]
+    fn status(r: &PoseResult) -> crate::model::Status {
+        r.status
+    }
+    #[inline]
+    fn push_pose(rows: &mut PoseRows, at: ([u32; 3], [f64; 3]), rot: bool, r: &PoseResult) {
+        rows.push(at, r.status, &planar_values(rot, r), &r.tau);
+    }
+    fn lane_rows(
+        job: &MapJob<Oriented>,
+        rows: Range<u64>,
+        scratch: &mut Scratch<Oriented>,
+        poses: Option<&mut PoseRows>,
+    ) -> Option<Acc> {
+        let lk = LaneKernel::new(job.robot, &job.analysis.options)?;
+        let lo = &mut scratch.lanes;
+        let dirs = Self::dirs(job.robot.rotational());
+        let Some(p) = poses else {
+            return Some(lane_stats(&lk, job, rows, &dirs, lo));
+        };
+        let mut acc = Acc::default();
+        for_each_lane_group(job.grid, rows, |g| {
+            lk.evaluate(g.xs, g.y, lo);
+            for l in 0..g.used {
+                acc.add_pose(job.analysis, &dirs, lo.status[l], || {
+                    planar_stat(&lo.idx.get(l))
+                });
+            }
+            p.push_lanes(g, !dirs[5], lo);
+        });
+        Some(acc)
+    }
+}
+
+/// The poses.v1 values of one planar pose (NaN = null): everything null without
+/// tensions, the rotational columns null for 2T.
+#[inline]
+fn planar_values(rot: bool, r: &PoseResult) -> [f64; PLANAR_VALUES] {
+    let mut v = [f64::NAN; PLANAR_VALUES];
+    if !r.status.has_tensions() {
+        return v;
+    }
+    let (i, k, c) = (&r.idx, &r.k, &r.c);
+    let rz = |v: f64| if rot { v } else { f64::NAN };
+    v[at!("kx")] = i.kx;
+    v[at!("ky")] = i.ky;
+    v[at!("krz")] = rz(i.krz);
+    v[at!("ke_x")] = i.ke_x;
+    v[at!("ke_y")] = i.ke_y;
+    v[at!("kappa")] = i.kappa;
+    v[at!("ellipse_area")] = i.ellipse_area;
+    v[at!("energy_x")] = i.energy_x;
+    v[at!("energy_y")] = i.energy_y;
+    v[at!("energy_rz")] = rz(i.energy_rz);
+    // K's, then C's upper triangle: xx, xy, xrz, yy, yrz, rzrz.
+    for (m, from) in [(k, at!("k_xx")), (c, at!("c_xx"))] {
+        for (j, (a, b, rot_entry)) in PLANAR_UPPER.into_iter().enumerate() {
+            v[from + j] = if rot_entry { rz(m[(a, b)]) } else { m[(a, b)] };
+        }
+    }
+    v
+}
+
+/// The planar K and C entries of poses.v1 (from `k_xx`, `c_xx`): `(row, column)` and
+/// whether the entry is rotational (null for 2T).
+const PLANAR_UPPER: [(usize, usize, bool); 6] = [
+    (0, 0, false),
+    (0, 1, false),
+    (0, 2, true),
+    (1, 1, false),
+    (1, 2, true),
+    (2, 2, true),
+];
 
 impl PoseRows {
-    /// Empty rows for a robot with `n_cables` cables, with room for `cap` poses.
-    pub fn with_capacity(n_cables: usize, cap: usize) -> PoseRows {
-        PoseRows {
-            job: 0,
-            n_cables,
-            job_id: Vec::with_capacity(cap),
-            ix: Vec::with_capacity(cap),
-            iy: Vec::with_capacity(cap),
-            x: Vec::with_capacity(cap),
-            y: Vec::with_capacity(cap),
-            status: Vec::with_capacity(cap),
-            vals: std::array::from_fn(|_| Vec::with_capacity(cap)),
-            n_valid: [0; POSE_VALUES],
-            tau: Vec::with_capacity(cap * n_cables),
-            tau_valid: Vec::with_capacity(cap),
-        }
-    }
-    pub fn len(&self) -> usize {
-        self.job_id.len()
-    }
-    pub fn is_empty(&self) -> bool {
-        self.job_id.is_empty()
-    }
+    /// The first `g.used` lanes of `lo` as rows, column by column: the same values as
+    /// [`LaneOut::pose`] then [`MapRobot::push_pose`] per lane.
     #[inline]
-    fn push(&mut self, ix: u32, iy: u32, x: f64, y: f64, kind: Kind, r: &PoseResult) {
-        self.job_id.push(self.job);
-        self.ix.push(ix);
-        self.iy.push(iy);
-        self.x.push(x);
-        self.y.push(y);
-        self.status.push(r.status);
-        let ok = r.status.has_tensions();
-        let t2 = kind == Kind::T2;
-        let i = &r.idx;
-        let nan = f64::NAN;
-        let rz = |v: f64| if t2 || !ok { nan } else { v };
-        let tr = |v: f64| if ok { v } else { nan };
-        let v = [
-            tr(i.kx),
-            tr(i.ky),
-            rz(i.krz),
-            tr(i.ke_x),
-            tr(i.ke_y),
-            tr(i.kappa),
-            tr(i.ellipse_area),
-            tr(i.energy_x),
-            tr(i.energy_y),
-            rz(i.energy_rz),
-            tr(r.k[(0, 0)]),
-            tr(r.k[(0, 1)]),
-            rz(r.k[(0, 2)]),
-            tr(r.k[(1, 1)]),
-            rz(r.k[(1, 2)]),
-            rz(r.k[(2, 2)]),
-            tr(r.c[(0, 0)]),
-            tr(r.c[(0, 1)]),
-            rz(r.c[(0, 2)]),
-            tr(r.c[(1, 1)]),
-            rz(r.c[(1, 2)]),
-            rz(r.c[(2, 2)]),
-        ];
-        for ((col, n), x) in self.vals.iter_mut().zip(&mut self.n_valid).zip(v) {
-            col.push(x);
-            *n += !x.is_nan() as usize;
-        }
-        for k in 0..self.n_cables {
-            self.tau.push(if ok { r.tau[k] } else { nan });
-        }
-        self.tau_valid.push(ok);
-    }
-    /// The first `used` lanes of `lo` (grid poses `ix0 ..` of row `iy`, at `xs`, `y`) as
-    /// rows, column by column: the same values as [`LaneOut::pose`] then `push` per lane.
-    #[inline]
-    fn push_lanes(
-        &mut self,
-        (ix0, iy): (u32, u32),
-        (xs, y): (&[f64; LANES], f64),
-        t2: bool,
-        lo: &LaneOut,
-        used: usize,
-    ) {
+    fn push_lanes(&mut self, g: &LaneGroup, t2: bool, lo: &LaneOut) {
         // A full group copies fixed-size arrays (no length-dependent memcpy calls).
         #[inline(always)]
         fn put<T: Copy>(col: &mut Vec<T>, w: &[T; LANES], used: usize) {
@@ -271,11 +291,16 @@ impl PoseRows {
                 col.extend_from_slice(&w[..used]);
             }
         }
+        let used = g.used;
         put(&mut self.job_id, &[self.job; LANES], used);
-        put(&mut self.ix, &std::array::from_fn(|l| ix0 + l as u32), used);
-        put(&mut self.iy, &[iy; LANES], used);
-        put(&mut self.x, xs, used);
-        put(&mut self.y, &[y; LANES], used);
+        put(
+            &mut self.ix,
+            &std::array::from_fn(|l| g.ix0 + l as u32),
+            used,
+        );
+        put(&mut self.iy, &[g.iy; LANES], used);
+        put(&mut self.x, &g.xs, used);
+        put(&mut self.y, &[g.y; LANES], used);
         put(&mut self.status, &lo.status, used);
         // Lanes past `used` count as rows without tensions: NaN, not counted.
         let ok: [bool; LANES] = std::array::from_fn(|l| l < used && lo.status[l].has_tensions());
@@ -291,33 +316,33 @@ impl PoseRows {
             return;
         }
         let i = &lo.idx;
-        // poses.v1 value order; `true` marks the rotational columns (null for 2T).
-        let indices: [(&[f64; LANES], bool); 10] = [
-            (&i.kx, false),
-            (&i.ky, false),
-            (&i.krz, true),
-            (&i.ke_x, false),
-            (&i.ke_y, false),
-            (&i.kappa, false),
-            (&i.ellipse_area, false),
-            (&i.energy_x, false),
-            (&i.energy_y, false),
-            (&i.energy_rz, true),
+        // (column, lanes, rotational: null for 2T).
+        let indices: [(usize, &[f64; LANES], bool); 10] = [
+            (at!("kx"), &i.kx, false),
+            (at!("ky"), &i.ky, false),
+            (at!("krz"), &i.krz, true),
+            (at!("ke_x"), &i.ke_x, false),
+            (at!("ke_y"), &i.ke_y, false),
+            (at!("kappa"), &i.kappa, false),
+            (at!("ellipse_area"), &i.ellipse_area, false),
+            (at!("energy_x"), &i.energy_x, false),
+            (at!("energy_y"), &i.energy_y, false),
+            (at!("energy_rz"), &i.energy_rz, true),
         ];
-        // K's, then C's upper triangle: xx, xy, xrz, yy, yrz, rzrz.
-        const ROT: [bool; 6] = [false, false, true, false, true, true];
-        let entries = lo.k.iter().chain(&lo.c).zip(ROT.iter().cycle());
-        let src = indices.into_iter().chain(entries.map(|(v, &r)| (v, r)));
+        // `lo.k` and `lo.c` hold the upper triangles in PLANAR_UPPER's order.
+        let k = (0..6).map(|j| (at!("k_xx") + j, &lo.k[j], PLANAR_UPPER[j].2));
+        let c = (0..6).map(|j| (at!("c_xx") + j, &lo.c[j], PLANAR_UPPER[j].2));
+        let src = indices.into_iter().chain(k).chain(c);
         // Bit masks (not branches) so that the lanes stay in vector registers.
         let nan = f64::NAN.to_bits();
         let keep: [u64; LANES] = std::array::from_fn(|l| 0u64.wrapping_sub(ok[l] as u64));
         let keep_rot = if t2 { [0; LANES] } else { keep };
-        for ((col, n), (v, rot)) in self.vals.iter_mut().zip(&mut self.n_valid).zip(src) {
+        for (col, v, rot) in src {
             let m = if rot { &keep_rot } else { &keep };
             let w: [f64; LANES] =
                 std::array::from_fn(|l| f64::from_bits((v[l].to_bits() & m[l]) | (nan & !m[l])));
-            *n += w.iter().filter(|x| !x.is_nan()).count();
-            put(col, &w, used);
+            self.n_valid[col] += w.iter().filter(|x| !x.is_nan()).count();
+            put(&mut self.vals[col], &w, used);
         }
         let nc = self.n_cables;
         self.tau.reserve(used * nc);
@@ -328,114 +353,6 @@ impl PoseRows {
         }
         put(&mut self.tau_valid, &ok, used);
     }
-    /// Rows for every pose of a job whose robot could not be built (status singular).
-    pub fn push_degenerate(&mut self, grid: &Grid, rows: std::ops::Range<u32>) {
-        let r = PoseResult {
-            status: Status::Singular,
-            ..Default::default()
-        };
-        for iy in rows {
-            for ix in 0..grid.nx {
-                self.push(ix, iy, grid.x(ix), grid.y(iy), Kind::T2, &r);
-            }
-        }
-    }
-}
-
-/// Grid rows per chunk.
-pub fn chunk_rows(grid: &Grid) -> u32 {
-    (CHUNK_POSES / grid.nx.max(1)).max(1)
-}
-
-/// Number of chunks of a grid.
-pub fn n_chunks(grid: &Grid) -> u32 {
-    grid.ny.div_ceil(chunk_rows(grid))
-}
-
-/// Grid rows of chunk `c`.
-pub fn chunk_range(grid: &Grid, c: u32) -> std::ops::Range<u32> {
-    let r = chunk_rows(grid);
-    c * r..((c + 1) * r).min(grid.ny)
-}
-
-impl Acc {
-    /// Adds one pose of status `st` and indices `i` (read only when feasible).
-    #[inline]
-    fn add_pose(&mut self, analysis: &Analysis, t2: bool, st: Status, i: &Indices) {
-        if st.has_tensions() {
-            self.feasible += 1;
-        }
-        if st == Status::Feasible {
-            self.map += 1;
-            self.kx.add(i.kx);
-            self.ky.add(i.ky);
-            if !t2 {
-                self.krz.add(i.krz);
-            }
-            self.kappa.add(i.kappa);
-            self.ellipse.add(i.ellipse_area);
-            let meets = analysis.min_kx.is_none_or(|m| i.kx >= m)
-                && analysis.min_ky.is_none_or(|m| i.ky >= m)
-                && analysis.min_krz.is_none_or(|m| i.krz >= m);
-            if meets {
-                self.req += 1;
-            }
-        }
-    }
-}
-
-/// Evaluates rows `rows` of the grid (y outer, x inner); pushes pose rows if asked.
-///
-/// Robots in the lane case (see [`LaneKernel`]) go [`LANES`] poses at a time through the
-/// lane kernel (of a row when pose rows are pushed, across row ends otherwise, see
-/// [`lane_stats`]), the rest pose by pose through the scalar kernel; both give the same
-/// bits per pose, and poses are accumulated in the same order, so the statistics do not
-/// depend on which kernel ran.
-pub fn evaluate_rows(
-    or: &Oriented,
-    grid: &Grid,
-    analysis: &Analysis,
-    rows: std::ops::Range<u32>,
-    scratch: &mut Scratch,
-    mut poses: Option<&mut PoseRows>,
-) -> Acc {
-    let kind = or.robot().kind();
-    let mut acc = Acc::default();
-    let opts = &analysis.options;
-    let t2 = kind == Kind::T2;
-    let Some(lk) = LaneKernel::new(or, opts) else {
-        for iy in rows {
-            let y = grid.y(iy);
-            for ix in 0..grid.nx {
-                let x = grid.x(ix);
-                let r = &mut scratch.pose;
-                or.evaluate(x, y, opts, r);
-                acc.add_pose(analysis, t2, r.status, &r.idx);
-                if let Some(p) = poses.as_deref_mut() {
-                    p.push(ix, iy, x, y, kind, r);
-                }
-            }
-        }
-        return acc;
-    };
-    let lo = &mut scratch.lanes;
-    let Some(p) = poses else {
-        return lane_stats(&lk, grid, analysis, rows, t2, lo);
-    };
-    for iy in rows {
-        let y = grid.y(iy);
-        for ix0 in (0..grid.nx).step_by(LANES) {
-            // The last group of a row repeats its last pose in the unused lanes.
-            let used = (grid.nx - ix0).min(LANES as u32) as usize;
-            let xs: [f64; LANES] = std::array::from_fn(|l| grid.x(ix0 + l.min(used - 1) as u32));
-            lk.evaluate(xs, y, lo);
-            for l in 0..used {
-                acc.add_pose(analysis, t2, lo.status[l], &lo.idx.get(l));
-            }
-            p.push_lanes((ix0, iy), (&xs, y), t2, lo, used);
-        }
-    }
-    acc
 }
 
 /// The statistics of rows `rows` through the lane kernel, the chunk's poses taken in
@@ -444,15 +361,15 @@ pub fn evaluate_rows(
 /// same order as row by row, so the statistics are the same bits.
 fn lane_stats(
     lk: &LaneKernel,
-    grid: &Grid,
-    analysis: &Analysis,
-    rows: std::ops::Range<u32>,
-    t2: bool,
+    job: &MapJob<Oriented>,
+    rows: Range<u64>,
+    dirs: &[bool; 6],
     lo: &mut LaneOut,
 ) -> Acc {
+    let grid = &job.grid.xy;
     let mut acc = Acc::default();
-    let mut left = rows.len() * grid.nx as usize;
-    let (mut ix, mut iy) = (0, rows.start);
+    let mut left = (rows.end - rows.start) as usize * grid.nx as usize;
+    let (mut ix, mut iy) = (0, rows.start as u32);
     while left > 0 {
         let used = left.min(LANES);
         let (mut xs, mut ys) = ([0.0; LANES], [0.0; LANES]);
@@ -471,63 +388,22 @@ fn lane_stats(
         }
         lk.evaluate_xy(xs, ys, lo);
         for l in 0..used {
-            acc.add_pose(analysis, t2, lo.status[l], &lo.idx.get(l));
+            acc.add_pose(job.analysis, dirs, lo.status[l], || {
+                planar_stat(&lo.idx.get(l))
+            });
         }
         left -= used;
     }
     acc
 }
 
-/// The jobs-table statistics of `robot` at orientation `phi_rad` over `grid`. Sequential and
-/// allocation-free (apart from pushing into `poses`, whose `job` field stamps the rows);
-/// bit-identical to what `cdpr sweep` writes for the same job.
-pub fn evaluate_map(
-    robot: &Robot,
-    phi_rad: f64,
-    grid: &Grid,
-    analysis: &Analysis,
-    scratch: &mut Scratch,
-    mut poses: Option<&mut PoseRows>,
-) -> JobStats {
-    let or = robot.at_phi(phi_rad);
-    let mut acc = Acc::default();
-    for c in 0..n_chunks(grid) {
-        let part = evaluate_rows(
-            &or,
-            grid,
-            analysis,
-            chunk_range(grid, c),
-            scratch,
-            poses.as_deref_mut(),
-        );
-        acc.merge(&part);
-    }
-    acc.finish(grid, robot.kind())
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::spec::Grid;
     use super::*;
 
-    #[test]
-    fn chunks_tile_the_grid() {
-        let g = Grid {
-            x0: 0.0,
-            dx: 1.0,
-            nx: 1000,
-            y0: 0.0,
-            dy: 1.0,
-            ny: 11,
-        };
-        assert_eq!(chunk_rows(&g), 4);
-        assert_eq!(n_chunks(&g), 3);
-        assert_eq!(chunk_range(&g, 2), 8..11);
-        let g1 = Grid { nx: 10000, ..g };
-        assert_eq!(chunk_rows(&g1), 1);
-        assert_eq!(n_chunks(&g1), 11);
-    }
-
-    use crate::model::{Cable, CableDef, Failure, RobotDef};
+    use super::super::pose_rows::VALUE_COLUMNS;
+    use crate::model::{Cable, CableDef, Failure, Robot, RobotDef, Status};
 
     /// The scalar kernel pose by pose over the same chunks, in the same order.
     fn scalar_map(
@@ -538,22 +414,43 @@ mod tests {
         poses: &mut PoseRows,
     ) -> JobStats {
         let or = robot.at_phi(phi);
-        let t2 = robot.kind() == Kind::T2;
+        let grid = MapGrid::planar(*grid);
+        let rot = or.rotational();
+        let dirs = Oriented::dirs(rot);
         let mut acc = Acc::default();
         let mut r = PoseResult::default();
-        for c in 0..n_chunks(grid) {
+        for c in 0..grid.n_chunks() {
             let mut part = Acc::default();
-            for iy in chunk_range(grid, c) {
-                for ix in 0..grid.nx {
-                    let (x, y) = (grid.x(ix), grid.y(iy));
+            for row in grid.chunk_range(c) {
+                let iy = row as u32;
+                for ix in 0..grid.xy.nx {
+                    let (x, y) = (grid.xy.x(ix), grid.xy.y(iy));
                     or.evaluate(x, y, &analysis.options, &mut r);
-                    part.add_pose(analysis, t2, r.status, &r.idx);
-                    poses.push(ix, iy, x, y, robot.kind(), &r);
+                    part.add_pose(analysis, &dirs, r.status, || planar_stat(&r.idx));
+                    Oriented::push_pose(poses, ([ix, iy, 0], [x, y, 0.0]), rot, &r);
                 }
             }
             acc.merge(&part);
         }
-        acc.finish(grid, robot.kind())
+        acc.finish(&grid)
+    }
+
+    /// `MapJob::evaluate` of `robot` at `phi` over `grid`.
+    fn evaluate_map(
+        robot: &Robot,
+        phi: f64,
+        grid: &Grid,
+        analysis: &Analysis,
+        poses: Option<&mut PoseRows>,
+    ) -> JobStats {
+        let or = robot.at_phi(phi);
+        let grid = MapGrid::planar(*grid);
+        let job = MapJob {
+            robot: &or,
+            grid: &grid,
+            analysis,
+        };
+        job.evaluate(&mut Scratch::default(), poses)
     }
 
     fn robot(kind: Kind, anchors: &[[f64; 2]], attach: &[[f64; 2]]) -> Robot {
@@ -633,19 +530,11 @@ mod tests {
                 ..Analysis::default()
             };
             let n = robot.n_cables();
-            let mut want_rows = PoseRows::with_capacity(n, 0);
+            let mut want_rows = PoseRows::with_capacity(false, n, 0);
             let want = scalar_map(&robot, phi, &grid, &analysis, &mut want_rows);
-            let mut got_rows = PoseRows::with_capacity(n, 0);
-            let mut scratch = Scratch::default();
-            let got = evaluate_map(
-                &robot,
-                phi,
-                &grid,
-                &analysis,
-                &mut scratch,
-                Some(&mut got_rows),
-            );
-            let jobs_only = evaluate_map(&robot, phi, &grid, &analysis, &mut scratch, None);
+            let mut got_rows = PoseRows::with_capacity(false, n, 0);
+            let got = evaluate_map(&robot, phi, &grid, &analysis, Some(&mut got_rows));
+            let jobs_only = evaluate_map(&robot, phi, &grid, &analysis, None);
             assert!(
                 want.map_count > 1000 && want.req_count > 0 && want.req_count < want.map_count,
                 "{name}: {want:?}"
@@ -679,7 +568,7 @@ mod tests {
     /// singular) is null, like the NaNs of rows without tensions: the column is scanned.
     #[test]
     fn a_nan_in_a_feasible_row_is_null() {
-        let mut rows = PoseRows::with_capacity(3, 4);
+        let mut rows = PoseRows::with_capacity(false, 3, 4);
         let mut r = PoseResult {
             status: Status::Feasible,
             ..Default::default()
@@ -687,11 +576,12 @@ mod tests {
         r.idx.kx = 1.0;
         r.idx.ky = 2.0;
         r.tau = [10.0; crate::model::MAX_CABLES];
-        rows.push(0, 0, 0.0, 0.0, Kind::T2, &r);
+        let at = |i: u32| ([i, 0, 0], [i as f64, 0.0, 0.0]);
+        Oriented::push_pose(&mut rows, at(0), false, &r);
         r.idx.kx = f64::NAN;
-        rows.push(1, 0, 1.0, 0.0, Kind::T2, &r);
+        Oriented::push_pose(&mut rows, at(1), false, &r);
         r.status = Status::Infeasible;
-        rows.push(2, 0, 2.0, 0.0, Kind::T2, &r);
+        Oriented::push_pose(&mut rows, at(2), false, &r);
         assert_eq!(rows.vals[0].len(), 3);
         let paths = check_nulls(rows, "hand-made rows");
         assert_eq!(paths[0], "scan", "kx: {paths:?}");
@@ -712,14 +602,15 @@ mod tests {
             Status::Infeasible,
             Status::NotPd,
         ];
-        let mut rows = PoseRows::with_capacity(3, all.len());
+        let mut rows = PoseRows::with_capacity(false, 3, all.len());
         for (i, &st) in all.iter().enumerate() {
             let mut r = PoseResult {
                 status: st,
                 ..Default::default()
             };
             r.idx.kx = i as f64;
-            rows.push(i as u32, 0, i as f64, 0.0, Kind::T2, &r);
+            let at = ([i as u32, 0, 0], [i as f64, 0.0, 0.0]);
+            Oriented::push_pose(&mut rows, at, false, &r);
         }
         let batch = super::super::tables::poses_batch(rows).unwrap();
         let table = crate::lake::TableSchema::poses();
@@ -766,7 +657,8 @@ mod tests {
         let vals = rows.vals.clone();
         let batch = super::super::tables::poses_batch(rows).unwrap();
         for (k, v) in vals.iter().enumerate() {
-            let col = batch.column(6 + k).as_primitive::<Float64Type>();
+            let col = batch.column_by_name(VALUE_COLUMNS[k]).unwrap();
+            let col = col.as_primitive::<Float64Type>();
             let nulls: Vec<bool> = (0..col.len()).map(|i| col.is_null(i)).collect();
             let nan: Vec<bool> = v.iter().map(|x| x.is_nan()).collect();
             assert_eq!(nulls, nan, "{name}: value column {k} ({}): nulls", paths[k]);
@@ -797,23 +689,12 @@ mod tests {
                 dy: 1.0 / ny as f64,
                 ny,
             };
-            let mut rows = PoseRows::with_capacity(3, 0);
+            let mut rows = PoseRows::with_capacity(false, 3, 0);
             let want = scalar_map(&t2, 0.0, &grid, &analysis, &mut rows);
-            let got = evaluate_map(&t2, 0.0, &grid, &analysis, &mut Scratch::default(), None);
+            let got = evaluate_map(&t2, 0.0, &grid, &analysis, None);
             assert!(want.map_count > 0, "{nx} x {ny}: {want:?}");
             let (a, b) = (format!("{got:?}"), format!("{want:?}"));
             assert_eq!(a, b, "{nx} x {ny}: jobs statistics (bitwise via Debug)");
         }
-    }
-
-    #[test]
-    fn stat_empty_is_nan() {
-        let s = Stat::default();
-        assert!(s.mean().is_nan() && s.max().is_nan() && s.min().is_nan());
-        let mut a = Stat::default();
-        a.add(2.0);
-        a.add(f64::NAN);
-        a.add(4.0);
-        assert_eq!((a.min(), a.max(), a.mean()), (2.0, 4.0, 3.0));
     }
 }

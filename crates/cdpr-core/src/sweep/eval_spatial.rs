@@ -1,498 +1,169 @@
-//! Map evaluation of one spatial job (3t, 3r3t) over its x-y-z grid (MODEL-SPATIAL §6):
-//! allocation-free pose loop, chunked by grid rows so that results do not depend on how
-//! chunks are spread over threads (statistics are merged in chunk order).
-//!
-//! A grid row is one `(iz, iy)` pair (x inner); rows are numbered `iz·ny + iy`, so z is
-//! the slowest index. A pose is in the map when its status is `feasible` (tensions within
-//! bounds and K_s positive definite); the map volume is `map_count·ΔxΔyΔz`, and a grid
-//! with one z value is a horizontal slice whose map area is `map_count·ΔxΔy`.
-use super::eval::{CHUNK_POSES, JobStats, Stat};
-use super::spec::{Analysis, Axis, Grid};
+//! Spatial robots (3t, 3r3t) in the map loop (MODEL-SPATIAL §6): their [`MapRobot`]
+//! parts. A pose is in the map when its status is `feasible` (tensions within bounds and
+//! K_s positive definite); the map volume is `map_count·ΔxΔyΔz`, and a grid with one z
+//! value is a horizontal slice whose map area is `map_count·ΔxΔy`.
+use super::eval::{MapJob, MapRobot, Scratch, for_each_lane_group};
+use super::grid::MapGrid;
+use super::pose_rows::{KC_REST, KC_V1, PoseRows, SPATIAL_VALUES, at};
+use super::spec::{JobParams, Spec};
+use super::stats::{Acc, PoseStat};
 use crate::model::{
-    LANES, SpatialIndices, SpatialKind, SpatialLaneKernel, SpatialLaneOut, SpatialOriented,
+    Options, SpatialIndices, SpatialKind, SpatialLaneKernel, SpatialLaneOut, SpatialOriented,
     SpatialPoseResult, Status,
 };
+use std::ops::Range;
 
-/// The x-y-z grid of a spatial job: `z = z.start + iz·z.step` for `iz < z.n`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SpatialGrid {
-    pub xy: Grid,
-    pub z: Axis,
+fn spatial_stat(i: &SpatialIndices) -> PoseStat {
+    PoseStat {
+        k: i.k_dir,
+        kappa: i.kappa,
+        ellipse_area: f64::NAN,
+        ellipsoid_volume: i.ellipsoid_volume,
+    }
 }
 
-impl SpatialGrid {
-    pub fn z(&self, iz: u32) -> f64 {
-        self.z.start + iz as f64 * self.z.step
+impl MapRobot for SpatialOriented {
+    type Pose = SpatialPoseResult;
+    type Lanes = SpatialLaneOut;
+    const SPATIAL: bool = true;
+
+    fn of_job(spec: &Spec, params: &JobParams) -> Option<SpatialOriented> {
+        let robot = spec.spatial_robot(params).ok()?;
+        Some(robot.at_rpy(
+            params.roll_deg.to_radians(),
+            params.pitch_deg.to_radians(),
+            params.yaw_deg.to_radians(),
+        ))
     }
-    /// Grid rows `(iz, iy)`.
-    pub fn rows(&self) -> u64 {
-        self.xy.ny as u64 * self.z.n as u64
-    }
-    /// `(iz, iy)` of row `r`.
-    pub fn row(&self, r: u64) -> (u32, u32) {
-        let ny = self.xy.ny as u64;
-        ((r / ny) as u32, (r % ny) as u32)
-    }
-    /// Poses in the grid.
-    pub fn points(&self) -> u64 {
-        self.rows() * self.xy.nx as u64
-    }
-    /// One z value: a horizontal slice (reports an area, not a volume).
-    pub fn is_slice(&self) -> bool {
-        self.z.n == 1
-    }
-    /// `ΔxΔyΔz` (NaN for a slice).
-    pub fn cell_volume(&self) -> f64 {
-        if self.is_slice() {
-            f64::NAN
-        } else {
-            self.xy.dx * self.xy.dy * self.z.step
+    /// Panics for a planar spec.
+    fn grid(spec: &Spec) -> MapGrid {
+        MapGrid {
+            xy: spec.grid,
+            z: spec.grid_z.expect("a spatial spec has grid.z"),
         }
     }
-    /// Grid rows per chunk (whole x rows, about [`CHUNK_POSES`] poses).
-    pub fn chunk_rows(&self) -> u64 {
-        (CHUNK_POSES / self.xy.nx.max(1)).max(1) as u64
+    /// Panics for a planar spec.
+    fn kind_name(spec: &Spec) -> &'static str {
+        spec.spatial_kind().expect("a spatial spec").as_str()
     }
-    pub fn n_chunks(&self) -> u64 {
-        self.rows().div_ceil(self.chunk_rows())
+    fn rotational(&self) -> bool {
+        self.robot().kind() != SpatialKind::T3
     }
-    /// Grid rows of chunk `c`.
-    pub fn chunk_range(&self, c: u64) -> std::ops::Range<u64> {
-        let r = self.chunk_rows();
-        c * r..((c + 1) * r).min(self.rows())
+    fn dirs(rot: bool) -> [bool; 6] {
+        [true, true, true, rot, rot, rot]
     }
-}
-
-/// Partial statistics of some poses of one spatial job; merged in chunk order.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct SpatialAcc {
-    pub feasible: u64,
-    pub map: u64,
-    pub req: u64,
-    /// Directional stiffness along X, Y, Z and about X, Y, Z.
-    pub k: [Stat; 6],
-    pub kappa: Stat,
-    pub ellipsoid: Stat,
-}
-
-/// Every statistic of a spatial jobs-table row (jobs.v2; NaN where the column is null).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SpatialJobStats {
-    /// The jobs.v1 columns: kx, ky, krz, kappa from the spatial indices; `area`,
-    /// `area_req` only for a slice; the ellipse columns NaN.
-    pub base: JobStats,
-    pub grid_z_points: u32,
-    pub cell_volume: f64,
-    pub volume: f64,
-    pub volume_req: f64,
-    pub max_kz: f64,
-    pub mean_kz: f64,
-    pub min_kz: f64,
-    pub max_krx: f64,
-    pub mean_krx: f64,
-    pub min_krx: f64,
-    pub max_kry: f64,
-    pub mean_kry: f64,
-    pub min_kry: f64,
-    pub max_ellipsoid_volume: f64,
-    pub mean_ellipsoid_volume: f64,
-}
-
-impl SpatialAcc {
-    pub fn merge(&mut self, o: &SpatialAcc) {
-        self.feasible += o.feasible;
-        self.map += o.map;
-        self.req += o.req;
-        for (a, b) in self.k.iter_mut().zip(&o.k) {
-            a.merge(b);
-        }
-        self.kappa.merge(&o.kappa);
-        self.ellipsoid.merge(&o.ellipsoid);
-    }
-
-    /// Adds one pose of status `st` and indices `i` (read only when in the map).
     #[inline]
-    pub fn add_pose(&mut self, analysis: &Analysis, t3: bool, st: Status, i: &SpatialIndices) {
-        if st.has_tensions() {
-            self.feasible += 1;
-        }
-        if st != Status::Feasible {
-            return;
-        }
-        self.map += 1;
-        let dirs = if t3 { 3 } else { 6 };
-        for j in 0..dirs {
-            self.k[j].add(i.k_dir[j]);
-        }
-        self.kappa.add(i.kappa);
-        self.ellipsoid.add(i.ellipsoid_volume);
-        let a = analysis;
-        let mins = [
-            a.min_kx, a.min_ky, a.min_kz, a.min_krx, a.min_kry, a.min_krz,
-        ];
-        if mins
-            .iter()
-            .zip(&i.k_dir)
-            .all(|(m, k)| m.is_none_or(|m| *k >= m))
-        {
-            self.req += 1;
-        }
+    fn evaluate_pose(&self, [x, y, z]: [f64; 3], opts: &Options, out: &mut SpatialPoseResult) {
+        self.evaluate(x, y, z, opts, out);
     }
-
-    /// The jobs-table statistics of a whole grid.
-    pub fn finish(&self, grid: &SpatialGrid, kind: SpatialKind) -> SpatialJobStats {
-        let t3 = kind == SpatialKind::T3;
-        let rot = |v: f64| if t3 { f64::NAN } else { v };
-        let cell_area = grid.xy.cell_area();
-        let slice = grid.is_slice();
-        let area = |n: u64| {
-            if slice {
-                n as f64 * cell_area
-            } else {
-                f64::NAN
-            }
-        };
-        let cell_volume = grid.cell_volume();
-        let [kx, ky, kz, krx, kry, krz] = self.k;
-        SpatialJobStats {
-            base: JobStats {
-                grid_points: grid.points(),
-                cell_area,
-                feasible_count: self.feasible,
-                map_count: self.map,
-                req_count: self.req,
-                area: area(self.map),
-                area_req: area(self.req),
-                max_kx: kx.max(),
-                mean_kx: kx.mean(),
-                min_kx: kx.min(),
-                max_ky: ky.max(),
-                mean_ky: ky.mean(),
-                min_ky: ky.min(),
-                max_krz: rot(krz.max()),
-                mean_krz: rot(krz.mean()),
-                min_krz: rot(krz.min()),
-                max_kappa: self.kappa.max(),
-                mean_kappa: self.kappa.mean(),
-                min_kappa: self.kappa.min(),
-                max_ellipse_area: f64::NAN,
-                mean_ellipse_area: f64::NAN,
-            },
-            grid_z_points: grid.z.n,
-            cell_volume,
-            volume: self.map as f64 * cell_volume,
-            volume_req: self.req as f64 * cell_volume,
-            max_kz: kz.max(),
-            mean_kz: kz.mean(),
-            min_kz: kz.min(),
-            max_krx: rot(krx.max()),
-            mean_krx: rot(krx.mean()),
-            min_krx: rot(krx.min()),
-            max_kry: rot(kry.max()),
-            mean_kry: rot(kry.mean()),
-            min_kry: rot(kry.min()),
-            max_ellipsoid_volume: self.ellipsoid.max(),
-            mean_ellipsoid_volume: self.ellipsoid.mean(),
-        }
+    #[inline]
+    fn pose_stat(r: &SpatialPoseResult) -> PoseStat {
+        spatial_stat(&r.idx)
     }
-}
-
-/// Axis names of the rows and columns of K and C: `[δp, δθ]`.
-pub const AXES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
-/// The K (and C) entries poses.v1 already has, in its order: xx, xy, xrz, yy, yrz, rzrz.
-pub const KC_V1: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 5), (1, 1), (1, 5), (5, 5)];
-
-const fn kc_rest() -> [(usize, usize); 30] {
-    let mut out = [(0, 0); 30];
-    let (mut r, mut k) = (0, 0);
-    while r < 6 {
-        let mut c = 0;
-        while c < 6 {
-            let mut in_v1 = false;
-            let mut j = 0;
-            while j < 6 {
-                if KC_V1[j].0 == r && KC_V1[j].1 == c {
-                    in_v1 = true;
+    #[inline]
+    fn status(r: &SpatialPoseResult) -> Status {
+        r.status
+    }
+    #[inline]
+    fn push_pose(rows: &mut PoseRows, at: ([u32; 3], [f64; 3]), rot: bool, r: &SpatialPoseResult) {
+        rows.push(at, r.status, &pose_values(rot, r), &r.tau);
+    }
+    /// 3T on four cables (see [`SpatialLaneKernel`]): [`crate::model::LANES`] poses of a
+    /// row at a time.
+    fn lane_rows(
+        job: &MapJob<SpatialOriented>,
+        rows: Range<u64>,
+        scratch: &mut Scratch<SpatialOriented>,
+        mut poses: Option<&mut PoseRows>,
+    ) -> Option<Acc> {
+        let lk = SpatialLaneKernel::new(job.robot, &job.analysis.options)?;
+        let rot = job.robot.rotational();
+        let dirs = Self::dirs(rot);
+        // A fresh lane output per call, as the kernel expects nothing of the last one.
+        let lo = &mut scratch.lanes;
+        *lo = SpatialLaneOut::default();
+        let mut acc = Acc::default();
+        for_each_lane_group(job.grid, rows, |g| {
+            lk.evaluate(g.xs, g.y, g.z, lo);
+            for (l, &x) in g.xs.iter().enumerate().take(g.used) {
+                acc.add_pose(job.analysis, &dirs, lo.status[l], || {
+                    spatial_stat(&lo.indices(l))
+                });
+                if let Some(p) = poses.as_deref_mut() {
+                    let r = &mut scratch.pose;
+                    lo.pose(l, r);
+                    let at = ([g.ix0 + l as u32, g.iy, g.iz], [x, g.y, g.z]);
+                    Self::push_pose(p, at, rot, r);
                 }
-                j += 1;
             }
-            if !in_v1 {
-                out[k] = (r, c);
-                k += 1;
-            }
-            c += 1;
-        }
-        r += 1;
+        });
+        Some(acc)
     }
-    out
 }
 
-/// The other 30 entries of K (and C), row-major, appended by poses.v2.
-pub const KC_REST: [(usize, usize); 30] = kc_rest();
-
-/// Value columns of [`SpatialPoseRows`]: poses.v1's 22, then kz, krx, kry, ke_z,
-/// ellipsoid_volume, energy_z, energy_rx, energy_ry (8), then [`KC_REST`] of K and of C (60).
-pub const SPATIAL_POSE_VALUES: usize = 22 + 8 + 60;
-/// Index of the first poses.v2-only value column.
-pub const V2_VALUES_FROM: usize = 22;
-
-/// The value columns of one pose (NaN = null): everything null without feasible
+/// The poses.v2 values of one pose (NaN = null): everything null without feasible
 /// tensions, rotational entries null for 3t.
 #[inline]
-pub fn pose_values(t3: bool, r: &SpatialPoseResult) -> [f64; SPATIAL_POSE_VALUES] {
-    let mut v = [f64::NAN; SPATIAL_POSE_VALUES];
+pub fn pose_values(rotational: bool, r: &SpatialPoseResult) -> [f64; SPATIAL_VALUES] {
+    let mut v = [f64::NAN; SPATIAL_VALUES];
     if !r.status.has_tensions() {
         return v;
     }
     let i = &r.idx;
-    let rot = |v: f64| if t3 { f64::NAN } else { v };
+    let rot = |v: f64| if rotational { v } else { f64::NAN };
     let entry = |m: &nalgebra::Matrix6<f64>, (a, b): (usize, usize)| {
-        if t3 && (a >= 3 || b >= 3) {
+        if !rotational && (a >= 3 || b >= 3) {
             f64::NAN
         } else {
             m[(a, b)]
         }
     };
-    let head = [
-        i.k_dir[0],
-        i.k_dir[1],
-        rot(i.k_dir[5]),
-        i.k_e[0],
-        i.k_e[1],
-        i.kappa,
-        f64::NAN,
-        i.energy[0],
-        i.energy[1],
-        rot(i.energy[5]),
-    ];
-    v[..10].copy_from_slice(&head);
-    for (j, &e) in KC_V1.iter().enumerate() {
-        v[10 + j] = entry(&r.k, e);
-        v[16 + j] = entry(&r.c, e);
-    }
-    let tail = [
-        i.k_dir[2],
-        rot(i.k_dir[3]),
-        rot(i.k_dir[4]),
-        i.k_e[2],
-        i.ellipsoid_volume,
-        i.energy[2],
-        rot(i.energy[3]),
-        rot(i.energy[4]),
-    ];
-    v[22..30].copy_from_slice(&tail);
-    for (j, &e) in KC_REST.iter().enumerate() {
-        v[30 + j] = entry(&r.k, e);
-        v[60 + j] = entry(&r.c, e);
+    v[at!("kx")] = i.k_dir[0];
+    v[at!("ky")] = i.k_dir[1];
+    v[at!("krz")] = rot(i.k_dir[5]);
+    v[at!("ke_x")] = i.k_e[0];
+    v[at!("ke_y")] = i.k_e[1];
+    v[at!("kappa")] = i.kappa;
+    v[at!("energy_x")] = i.energy[0];
+    v[at!("energy_y")] = i.energy[1];
+    v[at!("energy_rz")] = rot(i.energy[5]);
+    v[at!("kz")] = i.k_dir[2];
+    v[at!("krx")] = rot(i.k_dir[3]);
+    v[at!("kry")] = rot(i.k_dir[4]);
+    v[at!("ke_z")] = i.k_e[2];
+    v[at!("ellipsoid_volume")] = i.ellipsoid_volume;
+    v[at!("energy_z")] = i.energy[2];
+    v[at!("energy_rx")] = rot(i.energy[3]);
+    v[at!("energy_ry")] = rot(i.energy[4]);
+    for (m, v1, rest) in [
+        (&r.k, at!("k_xx"), at!("k_xz")),
+        (&r.c, at!("c_xx"), at!("c_xz")),
+    ] {
+        for (j, &e) in KC_V1.iter().enumerate() {
+            v[v1 + j] = entry(m, e);
+        }
+        for (j, &e) in KC_REST.iter().enumerate() {
+            v[rest + j] = entry(m, e);
+        }
     }
     v
 }
 
-/// Per-pose output rows of a spatial job in column form (poses.v2); NaN means null.
-#[derive(Clone, Debug, Default)]
-pub struct SpatialPoseRows {
-    /// Job id stamped on rows pushed from now on.
-    pub job: u64,
-    pub n_cables: usize,
-    pub job_id: Vec<u64>,
-    pub ix: Vec<u32>,
-    pub iy: Vec<u32>,
-    pub iz: Vec<u32>,
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub z: Vec<f64>,
-    pub status: Vec<Status>,
-    /// See [`SPATIAL_POSE_VALUES`]. Only `push` writes them (it keeps `n_valid` in step).
-    pub(crate) vals: Vec<Vec<f64>>,
-    /// Non-NaN values of each column of `vals` (see [`super::eval::PoseRows`]'s).
-    pub(crate) n_valid: Vec<usize>,
-    /// `n_cables` tensions per row.
-    pub tau: Vec<f64>,
-    pub tau_valid: Vec<bool>,
-}
-
-impl SpatialPoseRows {
-    /// Empty rows for a robot with `n_cables` cables, with room for `cap` poses.
-    pub fn with_capacity(n_cables: usize, cap: usize) -> SpatialPoseRows {
-        SpatialPoseRows {
-            job: 0,
-            n_cables,
-            job_id: Vec::with_capacity(cap),
-            ix: Vec::with_capacity(cap),
-            iy: Vec::with_capacity(cap),
-            iz: Vec::with_capacity(cap),
-            x: Vec::with_capacity(cap),
-            y: Vec::with_capacity(cap),
-            z: Vec::with_capacity(cap),
-            status: Vec::with_capacity(cap),
-            vals: (0..SPATIAL_POSE_VALUES)
-                .map(|_| Vec::with_capacity(cap))
-                .collect(),
-            n_valid: vec![0; SPATIAL_POSE_VALUES],
-            tau: Vec::with_capacity(cap * n_cables),
-            tau_valid: Vec::with_capacity(cap),
-        }
-    }
-    pub fn len(&self) -> usize {
-        self.job_id.len()
-    }
-    pub fn is_empty(&self) -> bool {
-        self.job_id.is_empty()
-    }
-    #[inline]
-    pub fn push(&mut self, idx: [u32; 3], p: [f64; 3], t3: bool, r: &SpatialPoseResult) {
-        self.job_id.push(self.job);
-        self.ix.push(idx[0]);
-        self.iy.push(idx[1]);
-        self.iz.push(idx[2]);
-        self.x.push(p[0]);
-        self.y.push(p[1]);
-        self.z.push(p[2]);
-        self.status.push(r.status);
-        let vals = self.vals.iter_mut().zip(&mut self.n_valid);
-        for ((col, n), x) in vals.zip(pose_values(t3, r)) {
-            col.push(x);
-            *n += !x.is_nan() as usize;
-        }
-        let ok = r.status.has_tensions();
-        for k in 0..self.n_cables {
-            self.tau.push(if ok { r.tau[k] } else { f64::NAN });
-        }
-        self.tau_valid.push(ok);
-    }
-    /// Rows (status singular) for every pose of `rows` of a job whose robot could not be
-    /// built.
-    pub fn push_degenerate(&mut self, grid: &SpatialGrid, rows: std::ops::Range<u64>) {
-        let r = SpatialPoseResult {
-            status: Status::Singular,
-            ..Default::default()
-        };
-        for row in rows {
-            let (iz, iy) = grid.row(row);
-            for ix in 0..grid.xy.nx {
-                let p = [grid.xy.x(ix), grid.xy.y(iy), grid.z(iz)];
-                self.push([ix, iy, iz], p, true, &r);
-            }
-        }
-    }
-}
-
-/// Evaluates grid rows `rows` (see [`SpatialGrid::row`]) of one oriented robot; pushes
-/// pose rows if asked. Allocation-free apart from pushing into `poses`.
-///
-/// Robots in the spatial lane case (see [`SpatialLaneKernel`]: 3T on four cables) go
-/// [`LANES`] poses of a row at a time through the lane kernel, the rest pose by pose
-/// through the scalar kernel; both give the same bits per pose and poses are accumulated
-/// in the same order, so the statistics and pose rows do not depend on which kernel ran.
-pub fn evaluate_rows_spatial(
-    or: &SpatialOriented,
-    grid: &SpatialGrid,
-    analysis: &Analysis,
-    rows: std::ops::Range<u64>,
-    scratch: &mut SpatialPoseResult,
-    mut poses: Option<&mut SpatialPoseRows>,
-) -> SpatialAcc {
-    let t3 = or.robot().kind() == SpatialKind::T3;
-    let opts = &analysis.options;
-    let mut acc = SpatialAcc::default();
-    if let Some(lk) = SpatialLaneKernel::new(or, opts) {
-        let mut lo = SpatialLaneOut::default();
-        let nx = grid.xy.nx;
-        for row in rows {
-            let (iz, iy) = grid.row(row);
-            let (y, z) = (grid.xy.y(iy), grid.z(iz));
-            for ix0 in (0..nx).step_by(LANES) {
-                // The last group of a row repeats its last pose in the unused lanes.
-                let used = (nx - ix0).min(LANES as u32) as usize;
-                let xs: [f64; LANES] =
-                    std::array::from_fn(|l| grid.xy.x(ix0 + l.min(used - 1) as u32));
-                lk.evaluate(xs, y, z, &mut lo);
-                for (l, &x) in xs.iter().enumerate().take(used) {
-                    acc.add_pose(analysis, t3, lo.status[l], &lo.indices(l));
-                    if let Some(p) = poses.as_deref_mut() {
-                        lo.pose(l, scratch);
-                        p.push([ix0 + l as u32, iy, iz], [x, y, z], t3, scratch);
-                    }
-                }
-            }
-        }
-        return acc;
-    }
-    for row in rows {
-        let (iz, iy) = grid.row(row);
-        let (y, z) = (grid.xy.y(iy), grid.z(iz));
-        for ix in 0..grid.xy.nx {
-            let x = grid.xy.x(ix);
-            or.evaluate(x, y, z, opts, scratch);
-            acc.add_pose(analysis, t3, scratch.status, &scratch.idx);
-            if let Some(p) = poses.as_deref_mut() {
-                p.push([ix, iy, iz], [x, y, z], t3, scratch);
-            }
-        }
-    }
-    acc
-}
-
-/// The jobs-table statistics of one oriented spatial robot over `grid`, sequential, in
-/// chunk order: bit-identical to what `cdpr sweep` writes for the same job.
-pub fn evaluate_map_spatial(
-    or: &SpatialOriented,
-    grid: &SpatialGrid,
-    analysis: &Analysis,
-    scratch: &mut SpatialPoseResult,
-    mut poses: Option<&mut SpatialPoseRows>,
-) -> SpatialJobStats {
-    let mut acc = SpatialAcc::default();
-    for c in 0..grid.n_chunks() {
-        let part = evaluate_rows_spatial(
-            or,
-            grid,
-            analysis,
-            grid.chunk_range(c),
-            scratch,
-            poses.as_deref_mut(),
-        );
-        acc.merge(&part);
-    }
-    acc.finish(grid, or.robot().kind())
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::spec::{Analysis, Axis, Grid};
     use super::*;
-    use crate::lake::TableSchema;
-
-    /// The value columns line up with poses.v2's column names.
-    #[test]
-    fn value_columns_follow_the_schema() {
-        let s = TableSchema::poses_v2();
-        let names: Vec<&str> = s.columns.iter().map(|c| c.name.as_str()).collect();
-        let kx = names.iter().position(|n| *n == "kx").unwrap();
-        assert_eq!(names[kx + 21], "c_rzrz");
-        assert_eq!(names[kx + 22], "tau");
-        assert_eq!(names[kx + 23], "iz");
-        assert_eq!(names[kx + 24], "z");
-        assert_eq!(names[kx + 25], "kz");
-        assert_eq!(names[kx + 32], "energy_ry");
-        for (j, (a, b)) in KC_REST.iter().enumerate() {
-            assert_eq!(names[kx + 33 + j], format!("k_{}{}", AXES[*a], AXES[*b]));
-            assert_eq!(names[kx + 63 + j], format!("c_{}{}", AXES[*a], AXES[*b]));
-        }
-        assert_eq!(names.len(), kx + 93);
-        for (j, (a, b)) in KC_V1.iter().enumerate() {
-            assert_eq!(names[kx + 10 + j], format!("k_{}{}", AXES[*a], AXES[*b]));
-        }
-    }
 
     /// The pose-by-pose scalar loop the lane path must reproduce.
     fn scalar_rows(
         or: &SpatialOriented,
-        grid: &SpatialGrid,
+        grid: &MapGrid,
         analysis: &Analysis,
-        poses: &mut SpatialPoseRows,
-    ) -> SpatialAcc {
-        let t3 = or.robot().kind() == SpatialKind::T3;
-        let mut acc = SpatialAcc::default();
+        poses: &mut PoseRows,
+    ) -> Acc {
+        let rot = or.rotational();
+        let dirs = SpatialOriented::dirs(rot);
+        let mut acc = Acc::default();
         let mut r = SpatialPoseResult::default();
         for row in 0..grid.rows() {
             let (iz, iy) = grid.row(row);
@@ -500,8 +171,8 @@ mod tests {
             for ix in 0..grid.xy.nx {
                 let x = grid.xy.x(ix);
                 or.evaluate(x, y, z, &analysis.options, &mut r);
-                acc.add_pose(analysis, t3, r.status, &r.idx);
-                poses.push([ix, iy, iz], [x, y, z], t3, &r);
+                acc.add_pose(analysis, &dirs, r.status, || spatial_stat(&r.idx));
+                SpatialOriented::push_pose(poses, ([ix, iy, iz], [x, y, z]), rot, &r);
             }
         }
         acc
@@ -539,7 +210,7 @@ mod tests {
             length: 3.4,
         };
         // x = -2.4 + 0.4 i reaches outside; z = 3 is the anchors' plane (singular).
-        let grid = SpatialGrid {
+        let grid = MapGrid {
             xy: Grid {
                 x0: -2.4,
                 dx: 0.4,
@@ -573,21 +244,18 @@ mod tests {
                 lanes,
                 "{name}"
             );
-            let mut want_rows = SpatialPoseRows::with_capacity(4, 0);
+            let mut want_rows = PoseRows::with_capacity(true, 4, 0);
             let want = scalar_rows(&or, &grid, &analysis, &mut want_rows);
-            let mut got_rows = SpatialPoseRows::with_capacity(4, 0);
-            let mut scratch = SpatialPoseResult::default();
-            let mut got = SpatialAcc::default();
+            let mut got_rows = PoseRows::with_capacity(true, 4, 0);
+            let mut scratch = Scratch::default();
+            let mut got = Acc::default();
+            let job = MapJob {
+                robot: &or,
+                grid: &grid,
+                analysis: &analysis,
+            };
             for c in 0..grid.n_chunks() {
-                let rows = grid.chunk_range(c);
-                let part = evaluate_rows_spatial(
-                    &or,
-                    &grid,
-                    &analysis,
-                    rows,
-                    &mut scratch,
-                    Some(&mut got_rows),
-                );
+                let part = job.rows(grid.chunk_range(c), &mut scratch, Some(&mut got_rows));
                 got.merge(&part);
             }
             // Debug output prints every f64 exactly (round trip), so equal text = equal bits.
@@ -606,39 +274,12 @@ mod tests {
             assert!(!lanes || want.req < want.map, "{name}: {want:?}");
             let singular = want_rows.status.iter().filter(|s| **s == Status::Singular);
             assert!(singular.count() > 0, "{name}: no singular pose");
-            let statistics_only =
-                evaluate_rows_spatial(&or, &grid, &analysis, 0..grid.rows(), &mut scratch, None);
+            let statistics_only = job.rows(0..grid.rows(), &mut scratch, None);
             assert_eq!(
                 format!("{statistics_only:?}"),
                 format!("{want:?}"),
                 "{name}"
             );
         }
-    }
-
-    #[test]
-    fn rows_and_chunks_tile_the_grid() {
-        let g = SpatialGrid {
-            xy: Grid {
-                x0: 0.0,
-                dx: 0.5,
-                nx: 1000,
-                y0: 0.0,
-                dy: 0.5,
-                ny: 3,
-            },
-            z: Axis {
-                start: 1.0,
-                step: 0.25,
-                n: 5,
-            },
-        };
-        assert_eq!(g.rows(), 15);
-        assert_eq!(g.row(7), (2, 1));
-        assert_eq!(g.chunk_rows(), 4);
-        assert_eq!(g.n_chunks(), 4);
-        assert_eq!(g.chunk_range(3), 12..15);
-        assert_eq!(g.z(4), 2.0);
-        assert_eq!(g.cell_volume(), 0.0625);
     }
 }

@@ -1,26 +1,30 @@
 //! Sweeps: a TOML [`Spec`] → an odometer [`Plan`] of jobs → parallel map evaluation
-//! ([`run`], batch by batch through [`batch`]) → the Parquet lake. Planar robots go
-//! through [`eval`] and [`tables`] (jobs.v1, poses.v1), spatial robots through
-//! [`eval_spatial`], [`run_spatial`] and [`tables_spatial`] (jobs.v2, poses.v2); spec,
-//! plan, run and the batch driver are shared.
+//! ([`run`], batch by batch through [`batch`]) → the Parquet lake. One code path serves
+//! planar robots (jobs.v1, poses.v1) and spatial robots (jobs.v2, poses.v2): [`eval`]
+//! evaluates a job's [`grid`] for any [`MapRobot`] (spatial parts in [`eval_spatial`])
+//! into the statistics of [`stats`] and the rows of [`pose_rows`], and [`tables`] builds
+//! both schemas' record batches from their column lists.
 pub mod batch;
 pub mod eval;
 pub mod eval_spatial;
+pub mod grid;
 pub mod plan;
+pub mod pose_rows;
+pub mod progress;
 pub mod run;
-pub mod run_spatial;
 pub mod shard;
 pub mod spec;
+pub mod stats;
 pub mod tables;
-pub mod tables_spatial;
 
-pub use eval::{Acc, JobStats, PoseRows, Scratch, evaluate_map};
-pub use eval_spatial::{
-    SpatialAcc, SpatialGrid, SpatialJobStats, SpatialPoseRows, evaluate_map_spatial,
-};
+pub use eval::{MapJob, MapRobot, Scratch};
+pub use grid::MapGrid;
 pub use plan::{Dim, Plan};
+pub use pose_rows::PoseRows;
+pub use progress::{NoProgress, Progress};
 pub use run::{Mode, Outcome, RunConfig, Shard, SweepError};
 pub use spec::{
     Analysis, Axis, CableSpec, Grid, JobParams, JobValues, Mount, PerCable, Rail, RobotKind, Spec,
     SpecError, Swept,
 };
+pub use stats::{Acc, JobStats, STATS, StatDef, StatValue};

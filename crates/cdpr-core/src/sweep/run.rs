@@ -6,14 +6,14 @@
 //! pool (every column on its own task), and a writer thread writes the files of earlier
 //! batches (poses part, then jobs part, each atomically); a few batches at most are in
 //! memory.
-pub use super::eval::{JobStats, PoseRows, Scratch, evaluate_map};
+pub use super::progress::{NoProgress, Progress};
 
-use super::batch::{PlanarJobs, compute_batch};
+use super::batch::Jobs;
 use super::plan::Plan;
-use super::run_spatial::SpatialJobs;
 use super::spec::SpecError;
 use crate::lake::encode::{PosesLayout, jobs_properties, poses_properties};
 use crate::lake::{self, JobSet, LakeDir, LakeError, TableSchema};
+use crate::model::{Oriented, SpatialOriented};
 use arrow::array::RecordBatch;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -132,20 +132,6 @@ pub struct Outcome {
     pub quarantined: Vec<(PathBuf, PathBuf)>,
 }
 
-/// Progress reports of a run; `poses` is called from worker threads.
-pub trait Progress: Sync {
-    /// The run starts: jobs and poses this run will compute.
-    fn start(&self, _jobs: u64, _poses: u64) {}
-    /// `n` more poses evaluated.
-    fn poses(&self, _n: u64) {}
-    /// `n` more jobs finished (their batch handed to the writer).
-    fn jobs(&self, _n: u64) {}
-}
-
-/// No progress output.
-pub struct NoProgress;
-impl Progress for NoProgress {}
-
 /// Checks everything that can fail before computing: size limit, the lake's spec hash,
 /// that `--out` is writable. On success the lake folders and spec.toml exist and the
 /// returned set holds the jobs already done.
@@ -255,22 +241,17 @@ struct Encoded {
     jobs: Vec<u8>,
 }
 
-fn metadata(
-    hash: &str,
-    schema: &str,
-    batch: u64,
+/// What the steps of one run share.
+struct Runner<'a> {
+    plan: &'a Plan,
+    lake: LakeDir,
+    hash: String,
     shard: Shard,
-    elapsed: f64,
-    poses: u64,
-) -> Vec<(String, String)> {
-    let mut meta = lake::base_metadata(schema, Some(hash));
-    meta.extend([
-        (lake::META_BATCH.into(), batch.to_string()),
-        (lake::META_SHARD.into(), shard.to_string()),
-        (lake::META_ELAPSED.into(), format!("{elapsed:.6}")),
-        (lake::META_POSES.into(), poses.to_string()),
-    ]);
-    meta
+    done: JobSet,
+    progress: &'a dyn Progress,
+    /// Planar lakes write jobs.v1 / poses.v1, spatial lakes jobs.v2 / poses.v2.
+    jobs_table: &'static TableSchema,
+    poses_table: &'static TableSchema,
 }
 
 /// Runs this shard's pending batches into the lake (call inside a rayon pool to limit threads).
@@ -283,19 +264,20 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         quarantined,
     } = prepare(plan, cfg)?;
     let spec = plan.spec();
-    let hash = spec.hash();
-    let shard = cfg.shard;
-    // Planar lakes write jobs.v1 / poses.v1, spatial lakes jobs.v2 / poses.v2.
     let spatial = spec.kind.is_spatial();
-    let jobs_table = TableSchema::jobs_for(spatial);
-    let poses_table = TableSchema::poses_for(spatial);
-    let jobs_schema = jobs_table.id();
-    let poses_schema = poses_table.id();
-    let poses_per_job = spec.poses_per_job();
-
-    let mut out = Outcome {
+    let runner = Runner {
+        plan,
         lake: lake.clone(),
-        spec_hash: hash.clone(),
+        hash: spec.hash(),
+        shard: cfg.shard,
+        done,
+        progress,
+        jobs_table: TableSchema::jobs_for(spatial),
+        poses_table: TableSchema::poses_for(spatial),
+    };
+    let mut out = Outcome {
+        lake,
+        spec_hash: runner.hash.clone(),
         jobs_total: plan.n_jobs(),
         jobs_shard: 0,
         jobs_before: 0,
@@ -307,44 +289,95 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         resumed,
         quarantined,
     };
-    let mut pending = 0u64;
-    let mut b = shard.k;
-    while b < plan.n_batches() {
-        pending += plan.batch_range(b).filter(|id| !done.contains(*id)).count() as u64;
-        b += shard.n;
+    let pending = runner.pending();
+    progress.start(pending, pending * spec.poses_per_job());
+    runner.write_all(&mut out)?;
+    out.elapsed_s = t0.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+impl Runner<'_> {
+    /// Jobs of this shard not yet in the lake.
+    fn pending(&self) -> u64 {
+        let (plan, shard) = (self.plan, self.shard);
+        let mut pending = 0u64;
+        let mut b = shard.k;
+        while b < plan.n_batches() {
+            let range = plan.batch_range(b);
+            pending += range.filter(|id| !self.done.contains(*id)).count() as u64;
+            b += shard.n;
+        }
+        pending
     }
-    progress.start(pending, pending * poses_per_job);
-    let want_poses = spec.poses;
-    // Evaluates batch `b`'s pending jobs `ids` into its tables (pose chunks converted to
-    // Arrow on the worker that computed them).
-    let compute = |b: u64, ids: Vec<u64>| -> Result<Computed, SweepError> {
+
+    /// The next batch of this shard from `*b` on with pending jobs, and those jobs;
+    /// counts the batches passed over into `out`.
+    fn next_batch(&self, b: &mut u64, out: &mut Outcome) -> Option<(u64, Vec<u64>)> {
+        while *b < self.plan.n_batches() {
+            let batch = *b;
+            let range = self.plan.batch_range(batch);
+            *b += self.shard.n;
+            out.jobs_shard += range.end - range.start;
+            let ids: Vec<u64> = range
+                .clone()
+                .filter(|id| !self.done.contains(*id))
+                .collect();
+            out.jobs_before += range.end - range.start - ids.len() as u64;
+            if !ids.is_empty() {
+                return Some((batch, ids));
+            }
+        }
+        None
+    }
+
+    /// The part files' key-value metadata of one batch.
+    fn metadata(
+        &self,
+        table: &TableSchema,
+        batch: u64,
+        elapsed: f64,
+        poses: u64,
+    ) -> Vec<(String, String)> {
+        let mut meta = lake::base_metadata(&table.id(), Some(&self.hash));
+        meta.extend([
+            (lake::META_BATCH.into(), batch.to_string()),
+            (lake::META_SHARD.into(), self.shard.to_string()),
+            (lake::META_ELAPSED.into(), format!("{elapsed:.6}")),
+            (lake::META_POSES.into(), poses.to_string()),
+        ]);
+        meta
+    }
+
+    /// Evaluates batch `b`'s pending jobs `ids` into its tables (pose chunks converted to
+    /// Arrow on the worker that computed them).
+    fn compute(&self, b: u64, ids: Vec<u64>) -> Result<Computed, SweepError> {
         let tb = Instant::now();
-        let t = if spatial {
-            let eval = SpatialJobs::new(spec);
-            compute_batch(&eval, plan, &ids, want_poses, progress, JOBS_SLICE)?
+        let (plan, progress) = (self.plan, self.progress);
+        let t = if plan.spec().kind.is_spatial() {
+            Jobs::<SpatialOriented>::new(plan, JOBS_SLICE).compute(&ids, progress)?
         } else {
-            let eval = PlanarJobs::new(spec);
-            compute_batch(&eval, plan, &ids, want_poses, progress, JOBS_SLICE)?
+            Jobs::<Oriented>::new(plan, JOBS_SLICE).compute(&ids, progress)?
         };
-        let batch_poses = ids.len() as u64 * poses_per_job;
+        let n_poses = ids.len() as u64 * plan.spec().poses_per_job();
         let elapsed = tb.elapsed().as_secs_f64();
         Ok(Computed {
             batch: b,
             n_jobs: ids.len() as u64,
-            n_poses: batch_poses,
+            n_poses,
             degenerate: t.degenerate,
             jobs: t.jobs,
             poses: t.poses,
-            meta: metadata(&hash, &jobs_schema, b, shard, elapsed, batch_poses),
-            poses_meta: metadata(&hash, &poses_schema, b, shard, elapsed, batch_poses),
+            meta: self.metadata(self.jobs_table, b, elapsed, n_poses),
+            poses_meta: self.metadata(self.poses_table, b, elapsed, n_poses),
         })
-    };
-    // Encodes a computed batch into the bytes of its part files (columns in parallel).
-    let encode = |c: Computed| -> Result<Encoded, SweepError> {
+    }
+
+    /// Encodes a computed batch into the bytes of its part files (columns in parallel).
+    fn encode(&self, c: Computed) -> Result<Encoded, SweepError> {
         let poses = match &c.poses {
             Some(p) => Some(lake::encode_parquet(
-                &lake.poses_part(c.batch),
-                poses_table.arrow(),
+                &self.lake.poses_part(c.batch),
+                self.poses_table.arrow(),
                 p,
                 Some(poses_properties(PosesLayout::CHOSEN)),
                 &c.poses_meta,
@@ -352,8 +385,8 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
             None => None,
         };
         let jobs = lake::encode_parquet(
-            &lake.jobs_part(c.batch),
-            jobs_table.arrow(),
+            &self.lake.jobs_part(c.batch),
+            self.jobs_table.arrow(),
             &c.jobs,
             Some(jobs_properties()),
             &c.meta,
@@ -365,84 +398,75 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
             poses,
             jobs,
         })
-    };
-    // Batch b computes while batch b-1 is encoded (rayon::join: both on this pool, so idle
-    // workers steal column-encoding tasks) and earlier batches are written and fsynced by
-    // the writer thread (one more waits in the channel): at most two batches in memory as
-    // Arrow arrays and three as encoded bytes.
-    let (tx, rx) = mpsc::sync_channel::<Encoded>(1);
-    let writer_lake = lake.clone();
-    let result: Result<(), SweepError> = std::thread::scope(|s| {
-        let writer = s.spawn(move || -> Result<(), SweepError> {
-            for e in rx {
-                // The poses part first: the jobs part is the batch's commit marker.
-                if let Some(p) = &e.poses {
-                    lake::write_bytes_atomic(&writer_lake.poses_part(e.batch), p)?;
-                }
-                lake::write_bytes_atomic(&writer_lake.jobs_part(e.batch), &e.jobs)?;
+    }
+
+    /// Computes, encodes and writes every pending batch. Batch b computes while batch b-1
+    /// is encoded (rayon::join: both on this pool, so idle workers steal column-encoding
+    /// tasks) and earlier batches are written and fsynced by the writer thread (one more
+    /// waits in the channel): at most two batches in memory as Arrow arrays and three as
+    /// encoded bytes.
+    fn write_all(&self, out: &mut Outcome) -> Result<(), SweepError> {
+        let (tx, rx) = mpsc::sync_channel::<Encoded>(1);
+        let writer_lake = self.lake.clone();
+        std::thread::scope(|s| {
+            let writer = s.spawn(move || write_parts(&writer_lake, rx));
+            let res = self.produce(out, &tx);
+            drop(tx);
+            // The writer's error explains a failed send; otherwise the loop's error.
+            writer.join().expect("writer thread panicked")?;
+            if !res? {
+                return Err(SweepError::Refused(
+                    "the writer stopped unexpectedly".into(),
+                ));
             }
             Ok(())
-        });
-        let mut send_failed = false;
-        let mut b = shard.k;
+        })
+    }
+
+    /// The compute / encode loop of [`Runner::write_all`], handing encoded batches to
+    /// `tx`; `Ok(false)` when the writer stopped taking them.
+    fn produce(
+        &self,
+        out: &mut Outcome,
+        tx: &mpsc::SyncSender<Encoded>,
+    ) -> Result<bool, SweepError> {
+        let mut b = self.shard.k;
         let mut prev: Option<Computed> = None;
-        let res = loop {
-            // The next batch with pending jobs.
-            let mut next = None;
-            while b < plan.n_batches() && next.is_none() {
-                let range = plan.batch_range(b);
-                out.jobs_shard += range.end - range.start;
-                let ids: Vec<u64> = range.clone().filter(|id| !done.contains(*id)).collect();
-                out.jobs_before += range.end - range.start - ids.len() as u64;
-                if !ids.is_empty() {
-                    next = Some((b, ids));
-                }
-                b += shard.n;
-            }
+        loop {
+            let next = self.next_batch(&mut b, out);
             if next.is_none() && prev.is_none() {
-                break Ok(());
+                return Ok(true);
             }
             let (computed, encoded) = rayon::join(
-                || next.map(|(b, ids)| compute(b, ids)).transpose(),
-                || prev.take().map(encode).transpose(),
+                || next.map(|(b, ids)| self.compute(b, ids)).transpose(),
+                || prev.take().map(|c| self.encode(c)).transpose(),
             );
             // Finished work is handed on before an error of the next batch is reported.
-            match encoded {
-                Ok(Some(e)) => {
-                    let (n_jobs, n_poses) = (e.n_jobs, e.n_poses);
-                    if tx.send(e).is_err() {
-                        send_failed = true;
-                        break Ok(());
-                    }
-                    out.jobs_computed += n_jobs;
-                    out.poses_computed += n_poses;
-                    out.batches_written += 1;
-                    progress.jobs(n_jobs);
+            if let Some(e) = encoded? {
+                let (n_jobs, n_poses) = (e.n_jobs, e.n_poses);
+                if tx.send(e).is_err() {
+                    return Ok(false);
                 }
-                Ok(None) => {}
-                Err(e) => break Err(e),
+                out.jobs_computed += n_jobs;
+                out.poses_computed += n_poses;
+                out.batches_written += 1;
+                self.progress.jobs(n_jobs);
             }
-            match computed {
-                Ok(c) => {
-                    out.degenerate += c.as_ref().map_or(0, |c| c.degenerate);
-                    prev = c;
-                }
-                Err(e) => break Err(e),
-            }
-        };
-        drop(tx);
-        let w = writer.join().expect("writer thread panicked");
-        // The writer's error explains a failed send; otherwise the loop's error.
-        w?;
-        res?;
-        if send_failed {
-            return Err(SweepError::Refused(
-                "the writer stopped unexpectedly".into(),
-            ));
+            let c = computed?;
+            out.degenerate += c.as_ref().map_or(0, |c| c.degenerate);
+            prev = c;
         }
-        Ok(())
-    });
-    result?;
-    out.elapsed_s = t0.elapsed().as_secs_f64();
-    Ok(out)
+    }
+}
+
+/// The writer thread: writes each batch's part files, the poses part first (the jobs part
+/// is the batch's commit marker).
+fn write_parts(lake: &LakeDir, rx: mpsc::Receiver<Encoded>) -> Result<(), SweepError> {
+    for e in rx {
+        if let Some(p) = &e.poses {
+            lake::write_bytes_atomic(&lake.poses_part(e.batch), p)?;
+        }
+        lake::write_bytes_atomic(&lake.jobs_part(e.batch), &e.jobs)?;
+    }
+    Ok(())
 }

@@ -1,8 +1,11 @@
-//! Arrow record batches of the jobs and poses tables (schemas `jobs.v1`, `poses.v1`).
-use super::eval::{JobStats, PoseRows};
+//! Arrow record batches of the jobs and poses tables, planar (`jobs.v1`, `poses.v1`) and
+//! spatial (`jobs.v2`, `poses.v2`): the columns are built by name, in the order of the
+//! schema's column list.
+use super::pose_rows::{PoseRows, VALUE_COLUMNS};
 use super::spec::JobParams;
-use crate::lake::TableSchema;
-use crate::model::{Failure, Kind, Status};
+use super::stats::{self, JobStats, StatValue};
+use crate::lake::{ColumnDef, TableSchema};
+use crate::model::{Failure, Status};
 use arrow::array::BooleanBufferBuilder;
 use arrow::array::{
     ArrayRef, DictionaryArray, Float64Array, ListArray, RecordBatch, StringArray, StringBuilder,
@@ -10,18 +13,12 @@ use arrow::array::{
 };
 use arrow::buffer::{BooleanBuffer, NullBuffer, OffsetBuffer, ScalarBuffer};
 use arrow::datatypes::{DataType, Field, Schema, SchemaRef, UInt8Type};
+use arrow::error::ArrowError;
+use std::mem::take;
 use std::sync::{Arc, LazyLock};
 
-pub(crate) fn opt(v: f64) -> Option<f64> {
-    (!v.is_nan()).then_some(v)
-}
-
-pub(crate) fn nullable(it: impl Iterator<Item = f64>) -> ArrayRef {
-    Arc::new(it.map(opt).collect::<Float64Array>())
-}
-
 /// A list column of `n` values per row, from the rows' values in order (no per-row lists).
-pub(crate) fn list(n: usize, rows: usize, values: impl Iterator<Item = Option<f64>>) -> ArrayRef {
+fn list(n: usize, rows: usize, values: impl Iterator<Item = Option<f64>>) -> ArrayRef {
     let item = Arc::new(Field::new_list_field(DataType::Float64, true));
     let mut v = Vec::with_capacity(n * rows);
     let mut valid = BooleanBufferBuilder::new(n * rows);
@@ -37,7 +34,7 @@ pub(crate) fn list(n: usize, rows: usize, values: impl Iterator<Item = Option<f6
 }
 
 /// The `failure` column: each row's mode as text, formatted into one buffer.
-pub(crate) fn failures<'a>(rows: impl ExactSizeIterator<Item = &'a JobParams>) -> ArrayRef {
+fn failures<'a>(rows: impl ExactSizeIterator<Item = &'a JobParams>) -> ArrayRef {
     let mut b = StringBuilder::with_capacity(rows.len(), rows.len() * 8);
     // Runs of one mode (the usual case) are formatted once.
     let mut last: Option<(Failure, String)> = None;
@@ -54,15 +51,19 @@ pub(crate) fn failures<'a>(rows: impl ExactSizeIterator<Item = &'a JobParams>) -
     Arc::new(b.finish())
 }
 
-/// One jobs-table row's inputs (`S`: the planar or spatial statistics).
-pub struct JobRow<'a, S = JobStats> {
+/// One jobs-table row's inputs.
+pub struct JobRow<'a> {
     pub job_id: u64,
     pub params: &'a JobParams,
-    pub stats: &'a S,
+    pub stats: &'a JobStats,
 }
 
 /// The rows of jobs `ids` with their params and statistics (in order).
-pub fn job_rows<'a, S>(ids: &[u64], params: &'a [JobParams], stats: &'a [S]) -> Vec<JobRow<'a, S>> {
+pub fn job_rows<'a>(
+    ids: &[u64],
+    params: &'a [JobParams],
+    stats: &'a [JobStats],
+) -> Vec<JobRow<'a>> {
     ids.iter()
         .zip(params)
         .zip(stats)
@@ -74,85 +75,147 @@ pub fn job_rows<'a, S>(ids: &[u64], params: &'a [JobParams], stats: &'a [S]) -> 
         .collect()
 }
 
-/// The jobs table for `rows` (in the given order).
-pub fn jobs_batch(kind: Kind, rows: &[JobRow]) -> Result<RecordBatch, arrow::error::ArrowError> {
+/// A job-parameter column of one value per job: its name, whether spatial jobs have it
+/// (planar jobs have every one their schema lists) and its getter.
+struct ParamDef {
+    name: &'static str,
+    spatial: bool,
+    get: fn(&JobParams) -> f64,
+}
+
+/// The numeric job parameters of the jobs tables.
+const PARAMS: &[ParamDef] = &[
+    ParamDef {
+        name: "phi_deg",
+        spatial: false,
+        get: |p| p.phi_deg,
+    },
+    ParamDef {
+        name: "fx",
+        spatial: true,
+        get: |p| p.fx,
+    },
+    ParamDef {
+        name: "fy",
+        spatial: true,
+        get: |p| p.fy,
+    },
+    ParamDef {
+        name: "mz",
+        spatial: true,
+        get: |p| p.mz,
+    },
+    ParamDef {
+        name: "roll_deg",
+        spatial: true,
+        get: |p| p.roll_deg,
+    },
+    ParamDef {
+        name: "pitch_deg",
+        spatial: true,
+        get: |p| p.pitch_deg,
+    },
+    ParamDef {
+        name: "yaw_deg",
+        spatial: true,
+        get: |p| p.yaw_deg,
+    },
+    ParamDef {
+        name: "fz",
+        spatial: true,
+        get: |p| p.fz,
+    },
+    ParamDef {
+        name: "mx",
+        spatial: true,
+        get: |p| p.mx,
+    },
+    ParamDef {
+        name: "my",
+        spatial: true,
+        get: |p| p.my,
+    },
+];
+
+/// A Float64 column of `table`'s column `c`: NaN is null where the schema allows nulls.
+fn float_column(c: &ColumnDef, v: Vec<f64>) -> ArrayRef {
+    if c.nullable {
+        nullable_vec(v)
+    } else {
+        Arc::new(Float64Array::from(v))
+    }
+}
+
+/// The jobs table for `rows` (in the given order) of a robot of kind `kind` (`2t`, ...):
+/// the columns of `jobs.v1` (planar) or `jobs.v2` (spatial), in the schema's order.
+pub fn jobs_batch(kind: &str, spatial: bool, rows: &[JobRow]) -> Result<RecordBatch, ArrowError> {
     let nc = rows.first().map(|r| r.params.anchors.len()).unwrap_or(0);
-    let n_cables = nc as u32;
     if let Some(r) = rows
         .iter()
         .find(|r| r.params.anchors.len() != nc || r.params.rail_at.len() != nc)
     {
-        return Err(arrow::error::ArrowError::InvalidArgumentError(format!(
+        return Err(ArrowError::InvalidArgumentError(format!(
             "job {}: {} anchors and {} rail positions in a batch of {nc}-cable jobs",
             r.job_id,
             r.params.anchors.len(),
             r.params.rail_at.len()
         )));
     }
-    let f = |g: fn(&JobRow) -> f64| -> ArrayRef {
-        Arc::new(Float64Array::from_iter_values(rows.iter().map(g)))
-    };
-    let s = |g: fn(&JobStats) -> f64| nullable_vec(rows.iter().map(|r| g(r.stats)).collect());
-    let u = |g: fn(&JobStats) -> u64| -> ArrayRef {
-        Arc::new(UInt64Array::from_iter_values(
-            rows.iter().map(|r| g(r.stats)),
-        ))
-    };
-    let cols: Vec<ArrayRef> = vec![
-        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.job_id))),
-        Arc::new(StringArray::from_iter_values(
-            rows.iter().map(|_| kind.as_str()),
-        )),
-        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|_| n_cables))),
+    let anchor = |k: usize| {
         list(
             nc,
             rows.len(),
             rows.iter()
-                .flat_map(|r| r.params.anchors.iter().map(|a| Some(a[0]))),
-        ),
-        list(
-            nc,
-            rows.len(),
-            rows.iter()
-                .flat_map(|r| r.params.anchors.iter().map(|a| Some(a[1]))),
-        ),
-        list(
-            nc,
-            rows.len(),
-            rows.iter().flat_map(|r| r.params.rail_at.iter().copied()),
-        ),
-        f(|r| r.params.phi_deg),
-        f(|r| r.params.fx),
-        f(|r| r.params.fy),
-        f(|r| r.params.mz),
-        failures(rows.iter().map(|r| r.params)),
-        u(|s| s.grid_points),
-        f(|r| r.stats.cell_area),
-        u(|s| s.feasible_count),
-        u(|s| s.map_count),
-        u(|s| s.req_count),
-        f(|r| r.stats.area),
-        f(|r| r.stats.area_req),
-        s(|s| s.max_kx),
-        s(|s| s.mean_kx),
-        s(|s| s.min_kx),
-        s(|s| s.max_ky),
-        s(|s| s.mean_ky),
-        s(|s| s.min_ky),
-        s(|s| s.max_krz),
-        s(|s| s.mean_krz),
-        s(|s| s.min_krz),
-        s(|s| s.max_kappa),
-        s(|s| s.mean_kappa),
-        s(|s| s.min_kappa),
-        s(|s| s.max_ellipse_area),
-        s(|s| s.mean_ellipse_area),
-    ];
-    RecordBatch::try_new(TableSchema::jobs().arrow(), cols)
+                .flat_map(move |r| r.params.anchors.iter().map(move |a| Some(a[k]))),
+        )
+    };
+    let table = TableSchema::jobs_for(spatial);
+    let mut cols: Vec<ArrayRef> = Vec::with_capacity(table.columns.len());
+    for c in &table.columns {
+        let col: ArrayRef = match c.name.as_str() {
+            "job_id" => Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.job_id))),
+            "kind" => Arc::new(StringArray::from_iter_values(rows.iter().map(|_| kind))),
+            "n_cables" => Arc::new(UInt32Array::from_iter_values(
+                rows.iter().map(|_| nc as u32),
+            )),
+            "anchor_x" => anchor(0),
+            "anchor_y" => anchor(1),
+            "anchor_z" => anchor(2),
+            "rail_at" => list(
+                nc,
+                rows.len(),
+                rows.iter().flat_map(|r| r.params.rail_at.iter().copied()),
+            ),
+            "failure" => failures(rows.iter().map(|r| r.params)),
+            name => {
+                if let Some(p) = PARAMS.iter().find(|p| p.name == name) {
+                    let has = p.spatial || !spatial;
+                    let v = rows
+                        .iter()
+                        .map(|r| if has { (p.get)(r.params) } else { f64::NAN });
+                    float_column(c, v.collect())
+                } else if let Some(s) = stats::stat(name) {
+                    let v = rows.iter().map(|r| (s.get)(r.stats));
+                    match c.ty.as_str() {
+                        "uint64" => Arc::new(v.map(StatValue::as_u64).collect::<UInt64Array>()),
+                        "uint32" => Arc::new(v.map(StatValue::as_u32).collect::<UInt32Array>()),
+                        _ => float_column(c, v.map(StatValue::as_f64).collect()),
+                    }
+                } else {
+                    return Err(ArrowError::SchemaError(format!(
+                        "{}: no values for column {name}",
+                        table.id()
+                    )));
+                }
+            }
+        };
+        cols.push(col);
+    }
+    RecordBatch::try_new(table.arrow(), cols)
 }
 
 /// A nullable Float64 column from values (NaN = null), without copying the values.
-pub(crate) fn nullable_vec(v: Vec<f64>) -> ArrayRef {
+fn nullable_vec(v: Vec<f64>) -> ArrayRef {
     let nulls = NullBuffer::new(BooleanBuffer::collect_bool(v.len(), |i| !v[i].is_nan()));
     let nulls = (nulls.null_count() > 0).then_some(nulls);
     Arc::new(Float64Array::new(ScalarBuffer::from(v), nulls))
@@ -161,7 +224,7 @@ pub(crate) fn nullable_vec(v: Vec<f64>) -> ArrayRef {
 /// [`nullable_vec`] of a column with `n_valid` non-NaN values, NaN wherever `feasible`
 /// is null: all null without values, `feasible`'s bitmap with as many values as it has
 /// valid rows, otherwise (a NaN in a feasible row) a scan of the values.
-pub(crate) fn nullable_vec_counted(v: Vec<f64>, n_valid: usize, feasible: &NullBuffer) -> ArrayRef {
+fn nullable_vec_counted(v: Vec<f64>, n_valid: usize, feasible: &NullBuffer) -> ArrayRef {
     let nulls = if n_valid == 0 {
         NullBuffer::new_null(v.len())
     } else if n_valid == feasible.len() - feasible.null_count() {
@@ -177,7 +240,7 @@ pub(crate) fn nullable_vec_counted(v: Vec<f64>, n_valid: usize, feasible: &NullB
 /// array of the four spellings. Parquet's writer interns each spelling once per column
 /// chunk instead of hashing every row's string; the file stores the same dictionary-encoded
 /// Utf8 column as from a string array (the file's schema says Utf8).
-pub(crate) fn status_column(status: &[Status]) -> ArrayRef {
+fn status_column(status: &[Status]) -> ArrayRef {
     const ALL: [Status; 4] = [
         Status::Feasible,
         Status::Infeasible,
@@ -198,7 +261,7 @@ pub(crate) fn status_column(status: &[Status]) -> ArrayRef {
 
 /// `table`'s Arrow schema with `status` as the dictionary type of [`status_column`]: the
 /// schema of the record batches the poses writers build (not of the files).
-pub(crate) fn with_status_dictionary(table: &TableSchema) -> SchemaRef {
+fn with_status_dictionary(table: &TableSchema) -> SchemaRef {
     let s = table.arrow();
     let fields: Vec<Field> = s
         .fields()
@@ -216,40 +279,62 @@ pub(crate) fn with_status_dictionary(table: &TableSchema) -> SchemaRef {
     Arc::new(Schema::new_with_metadata(fields, s.metadata().clone()))
 }
 
-/// The poses table for `rows` (consumed: the columns are moved, not copied), `status` as
-/// a dictionary array (see [`status_column`]): encode it with the table's file schema.
-pub fn poses_batch(rows: PoseRows) -> Result<RecordBatch, arrow::error::ArrowError> {
-    let n = rows.n_cables;
-    let len = rows.len();
-    let mut cols: Vec<ArrayRef> = vec![
-        Arc::new(UInt64Array::from(rows.job_id)),
-        Arc::new(UInt32Array::from(rows.ix)),
-        Arc::new(UInt32Array::from(rows.iy)),
-        Arc::new(Float64Array::from(rows.x)),
-        Arc::new(Float64Array::from(rows.y)),
-        status_column(&rows.status),
-    ];
+/// The poses table for `rows` (consumed: the columns are moved, not copied): the
+/// columns of `poses.v1` (planar rows) or `poses.v2` (spatial rows) in the schema's order,
+/// `status` as a dictionary array (see [`status_column`]): encode it with the table's
+/// file schema.
+pub fn poses_batch(mut rows: PoseRows) -> Result<RecordBatch, ArrowError> {
+    static V1: LazyLock<SchemaRef> = LazyLock::new(|| with_status_dictionary(TableSchema::poses()));
+    static V2: LazyLock<SchemaRef> =
+        LazyLock::new(|| with_status_dictionary(TableSchema::poses_v2()));
+    let (table, schema) = if rows.spatial {
+        (TableSchema::poses_v2(), &V2)
+    } else {
+        (TableSchema::poses(), &V1)
+    };
+    let (n, len) = (rows.n_cables, rows.len());
     // Every value is NaN where the row has no tensions, so a column with as many values
     // as feasible rows is valid exactly there: one bitmap serves all such columns.
     let feasible = NullBuffer::from(rows.tau_valid.as_slice());
-    for (v, n_valid) in rows.vals.into_iter().zip(rows.n_valid) {
-        cols.push(nullable_vec_counted(v, n_valid, &feasible));
+    let mut cols: Vec<ArrayRef> = Vec::with_capacity(table.columns.len());
+    for c in &table.columns {
+        let col: ArrayRef = match c.name.as_str() {
+            "job_id" => Arc::new(UInt64Array::from(take(&mut rows.job_id))),
+            "ix" => Arc::new(UInt32Array::from(take(&mut rows.ix))),
+            "iy" => Arc::new(UInt32Array::from(take(&mut rows.iy))),
+            "iz" => Arc::new(UInt32Array::from(take(&mut rows.iz))),
+            "x" => Arc::new(Float64Array::from(take(&mut rows.x))),
+            "y" => Arc::new(Float64Array::from(take(&mut rows.y))),
+            "z" => Arc::new(Float64Array::from(take(&mut rows.z))),
+            "status" => status_column(&rows.status),
+            "tau" => tau_list(n, len, take(&mut rows.tau), &feasible)?,
+            name => {
+                let k = VALUE_COLUMNS[..rows.vals.len()]
+                    .iter()
+                    .position(|v| *v == name)
+                    .ok_or_else(|| {
+                        ArrowError::SchemaError(format!(
+                            "{}: no values for column {name}",
+                            table.id()
+                        ))
+                    })?;
+                nullable_vec_counted(take(&mut rows.vals[k]), rows.n_valid[k], &feasible)
+            }
+        };
+        cols.push(col);
     }
-    cols.push(tau_list(n, len, rows.tau, &feasible)?);
-    static SCHEMA: LazyLock<SchemaRef> =
-        LazyLock::new(|| with_status_dictionary(TableSchema::poses()));
-    RecordBatch::try_new(SCHEMA.clone(), cols)
+    RecordBatch::try_new(SchemaRef::clone(schema), cols)
 }
 
 /// The `tau` column of `len` rows of `n` tensions each: every row holds n tensions (NaN
 /// for infeasible rows, whose list is null, as `feasible` says), so the list is the tau
 /// vector itself with fixed offsets, no copy.
-pub(crate) fn tau_list(
+fn tau_list(
     n: usize,
     len: usize,
     tau: Vec<f64>,
     feasible: &NullBuffer,
-) -> Result<ArrayRef, arrow::error::ArrowError> {
+) -> Result<ArrayRef, ArrowError> {
     let valid = (feasible.null_count() > 0).then(|| feasible.clone());
     let offsets = OffsetBuffer::from_lengths(std::iter::repeat_n(n, len));
     let item = Arc::new(Field::new_list_field(DataType::Float64, true));
