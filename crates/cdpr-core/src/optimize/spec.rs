@@ -56,34 +56,14 @@ pub fn objective_columns() -> Vec<String> {
     stat_columns(crate::lake::TableSchema::jobs())
 }
 
-/// The numeric columns of a jobs schema that are map statistics: those after `failure`
-/// that are not job parameters (jobs.v2 appends its parameters, `anchor_z` .. `my`,
-/// before its statistics).
+/// The columns of a jobs schema that are map statistics (those of
+/// [`crate::sweep::STATS`]), in the schema's order.
 fn stat_columns(schema: &crate::lake::TableSchema) -> Vec<String> {
-    const V2_PARAMS: [&str; 7] = [
-        "anchor_z",
-        "roll_deg",
-        "pitch_deg",
-        "yaw_deg",
-        "fz",
-        "mx",
-        "my",
-    ];
-    let mut after_params = false;
-    let mut out = Vec::new();
-    for c in &schema.columns {
-        let (name, ty) = (c.name.as_str(), c.ty.as_str());
-        if after_params
-            && (ty.starts_with("float") || ty.starts_with("uint"))
-            && !V2_PARAMS.contains(&name)
-        {
-            out.push(name.to_string());
-        }
-        if name == "failure" {
-            after_params = true;
-        }
-    }
-    out
+    let columns = schema.columns.iter();
+    columns
+        .filter(|c| crate::sweep::stats::stat(&c.name).is_some())
+        .map(|c| c.name.clone())
+        .collect()
 }
 
 /// The robot an objective is scored on: which jobs columns it fills.
