@@ -17,7 +17,6 @@
 //! ```
 use super::ga::{GaConfig, GaError, Sense};
 use super::polish::PolishConfig;
-use crate::model::SpatialKind;
 use crate::spec::blocks::RobotKind;
 use crate::spec::{FieldError, Source, SpecError};
 
@@ -88,17 +87,20 @@ impl ObjectiveKind {
         let RobotKind::Spatial(k) = self.kind else {
             return None;
         };
-        let rot = ["krx", "kry", "krz"].iter().any(|r| name.ends_with(r));
-        if k == SpatialKind::T3 && rot {
-            return Some(format!(
-                "{name:?} is null for a 3t robot (a point mass has no rotational stiffness)"
-            ));
-        }
-        if name.ends_with("ellipse_area") {
-            return Some(format!(
-                "{name:?} is a planar statistic (null for a spatial robot); the spatial one is {}",
-                name.replace("ellipse_area", "ellipsoid_volume")
-            ));
+        // A statistic the kind has not (STATS): rotational ones of 3t, planar ones.
+        if let Some(d) = crate::sweep::stats::stat(name)
+            && !d.has_kind(k.as_str())
+        {
+            return Some(if d.has_kind("2t") {
+                format!(
+                    "{name:?} is a planar statistic (null for a spatial robot); the spatial one is {}",
+                    name.replace("ellipse_area", "ellipsoid_volume")
+                )
+            } else {
+                format!(
+                    "{name:?} is null for a 3t robot (a point mass has no rotational stiffness)"
+                )
+            });
         }
         let slice = self.z_points == 1;
         if !slice && (name == "area" || name == "area_req") {
