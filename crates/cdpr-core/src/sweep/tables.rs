@@ -203,7 +203,7 @@ pub fn jobs_batch(kind: &str, spatial: bool, rows: &[JobRow]) -> Result<RecordBa
                     }
                 } else {
                     return Err(ArrowError::SchemaError(format!(
-                        "{}: no values for column {name}",
+                        "{}: no values for column {name}; list it in sweep::stats::STATS (a statistic) or in PARAMS of sweep/tables.rs (a job parameter)",
                         table.id()
                     )));
                 }
@@ -314,7 +314,7 @@ pub fn poses_batch(mut rows: PoseRows) -> Result<RecordBatch, ArrowError> {
                     .position(|v| *v == name)
                     .ok_or_else(|| {
                         ArrowError::SchemaError(format!(
-                            "{}: no values for column {name}",
+                            "{}: no values for column {name}; add it to sweep::pose_rows::VALUE_COLUMNS and fill it in the pose values",
                             table.id()
                         ))
                     })?;
@@ -344,4 +344,42 @@ fn tau_list(
         nullable_vec(tau),
         valid,
     )?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::stats::Acc;
+    use crate::sweep::{MapGrid, Plan, Spec};
+    use arrow::array::Array;
+    use std::path::Path;
+
+    /// A planar and a spatial spec's jobs batches have their schema's columns, types and
+    /// nulls: `phi_deg` null for spatial jobs, the statistics of an empty map null.
+    #[test]
+    fn jobs_batches_follow_their_schemas() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../sweeps");
+        for (file, spatial) in [
+            ("map-2t-rect.toml", false),
+            ("spatial/quickstart.toml", true),
+        ] {
+            let spec = Spec::from_file(&root.join(file)).unwrap();
+            let plan = Plan::new(&spec).unwrap();
+            let params = [plan.params(0), plan.params(1)];
+            let grid = match spec.grid_z {
+                Some(z) => MapGrid { xy: spec.grid, z },
+                None => MapGrid::planar(spec.grid),
+            };
+            let stats = [Acc::default().finish(&grid); 2];
+            let rows = job_rows(&[0, 1], &params, &stats);
+            let kind = if spatial { "3r3t" } else { "2t" };
+            let batch = jobs_batch(kind, spatial, &rows).unwrap();
+            let table = TableSchema::jobs_for(spatial);
+            table.validate(&batch).unwrap();
+            let phi = batch.column_by_name("phi_deg").unwrap();
+            assert_eq!(phi.null_count(), if spatial { 2 } else { 0 }, "{file}");
+            let kx = batch.column_by_name("max_kx").unwrap();
+            assert_eq!(kx.null_count(), 2, "{file}");
+        }
+    }
 }
