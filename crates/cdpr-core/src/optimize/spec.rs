@@ -17,7 +17,6 @@
 //! ```
 use super::ga::{GaConfig, GaError, Sense};
 use super::polish::PolishConfig;
-use crate::model::SpatialKind;
 use crate::spec::blocks::RobotKind;
 use crate::spec::{FieldError, Source, SpecError};
 
@@ -56,34 +55,14 @@ pub fn objective_columns() -> Vec<String> {
     stat_columns(crate::lake::TableSchema::jobs())
 }
 
-/// The numeric columns of a jobs schema that are map statistics: those after `failure`
-/// that are not job parameters (jobs.v2 appends its parameters, `anchor_z` .. `my`,
-/// before its statistics).
+/// The columns of a jobs schema that are map statistics (those of
+/// [`crate::sweep::STATS`]), in the schema's order.
 fn stat_columns(schema: &crate::lake::TableSchema) -> Vec<String> {
-    const V2_PARAMS: [&str; 7] = [
-        "anchor_z",
-        "roll_deg",
-        "pitch_deg",
-        "yaw_deg",
-        "fz",
-        "mx",
-        "my",
-    ];
-    let mut after_params = false;
-    let mut out = Vec::new();
-    for c in &schema.columns {
-        let (name, ty) = (c.name.as_str(), c.ty.as_str());
-        if after_params
-            && (ty.starts_with("float") || ty.starts_with("uint"))
-            && !V2_PARAMS.contains(&name)
-        {
-            out.push(name.to_string());
-        }
-        if name == "failure" {
-            after_params = true;
-        }
-    }
-    out
+    let columns = schema.columns.iter();
+    columns
+        .filter(|c| crate::sweep::stats::stat(&c.name).is_some())
+        .map(|c| c.name.clone())
+        .collect()
 }
 
 /// The robot an objective is scored on: which jobs columns it fills.
@@ -108,17 +87,20 @@ impl ObjectiveKind {
         let RobotKind::Spatial(k) = self.kind else {
             return None;
         };
-        let rot = ["krx", "kry", "krz"].iter().any(|r| name.ends_with(r));
-        if k == SpatialKind::T3 && rot {
-            return Some(format!(
-                "{name:?} is null for a 3t robot (a point mass has no rotational stiffness)"
-            ));
-        }
-        if name.ends_with("ellipse_area") {
-            return Some(format!(
-                "{name:?} is a planar statistic (null for a spatial robot); the spatial one is {}",
-                name.replace("ellipse_area", "ellipsoid_volume")
-            ));
+        // A statistic the kind has not (STATS): rotational ones of 3t, planar ones.
+        if let Some(d) = crate::sweep::stats::stat(name)
+            && !d.has_kind(k.as_str())
+        {
+            return Some(if d.has_kind("2t") {
+                format!(
+                    "{name:?} is a planar statistic (null for a spatial robot); the spatial one is {}",
+                    name.replace("ellipse_area", "ellipsoid_volume")
+                )
+            } else {
+                format!(
+                    "{name:?} is null for a 3t robot (a point mass has no rotational stiffness)"
+                )
+            });
         }
         let slice = self.z_points == 1;
         if !slice && (name == "area" || name == "area_req") {
