@@ -23,6 +23,7 @@ mod indices;
 mod lanes;
 mod linalg;
 mod robot;
+mod space;
 pub mod spatial;
 mod tension;
 
@@ -30,6 +31,7 @@ pub use error::ModelError;
 pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
 pub use lanes::{LANES, LaneIndices, LaneKernel, LaneOut};
 pub use robot::{Cable, CableDef, Failure, Kind, MAX_CABLES, Robot, RobotDef};
+pub use space::{Dim, KindOf, RobotKind, Space, WrenchOf};
 pub use spatial::{
     SpatialCableDef, SpatialIndices, SpatialKind, SpatialLaneKernel, SpatialLaneOut,
     SpatialOriented, SpatialPoseResult, SpatialRobot, SpatialRobotDef,

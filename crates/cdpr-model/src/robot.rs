@@ -1,5 +1,6 @@
 //! Robot definitions (MODEL.md §1, §8): anchors, attachments, cables, load, failure.
 use super::error::ModelError;
+use super::space::{Dim, KindOf, RobotKind, Space, WrenchOf};
 use std::fmt;
 use std::str::FromStr;
 
@@ -71,11 +72,12 @@ impl Cable {
     }
 }
 
-/// One cable's geometry: base anchor and platform-frame attachment (zero for 2T).
+/// One cable's geometry in D-space: base anchor `a_i` and platform-frame attachment
+/// `b'_i` (zero for a point mass). [`SpatialCableDef`](crate::SpatialCableDef) is D = 3.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CableDef {
-    pub anchor: [f64; 2],
-    pub attach: [f64; 2],
+pub struct CableDef<const D: usize = 2> {
+    pub anchor: [f64; D],
+    pub attach: [f64; D],
     pub cable: Cable,
 }
 
@@ -136,65 +138,76 @@ impl FromStr for Failure {
     }
 }
 
-/// Everything needed to build a [`Robot`]; validated by [`Robot::new`].
+/// Everything needed to build a [`Robot`] in D-space; validated by [`Robot::new`].
+/// [`SpatialRobotDef`](crate::SpatialRobotDef) is D = 3.
 #[derive(Clone, Debug, PartialEq)]
-pub struct RobotDef {
-    pub kind: Kind,
-    pub cables: Vec<CableDef>,
-    /// Platform mass in kg; 0 means a horizontal plane.
+pub struct RobotDef<const D: usize = 2>
+where
+    Dim<D>: Space,
+{
+    pub kind: KindOf<D>,
+    pub cables: Vec<CableDef<D>>,
+    /// Platform mass in kg (centre of mass at the platform point); 0 means no weight.
     pub mass: f64,
-    /// Gravity in m/s², acting along −Y.
+    /// Gravity in m/s², acting along −Y (planar) or −Z (spatial).
     pub g: f64,
-    /// External wrench `[F_x, F_y, M_z]` (M_z ignored for 2T).
-    pub wrench: [f64; 3],
+    /// External wrench, forces then moments: `[F_x, F_y, M_z]` (planar),
+    /// `[f_x, f_y, f_z, m_x, m_y, m_z]` (spatial; N, N·m about p). Moments are ignored
+    /// for a point mass.
+    pub wrench: WrenchOf<D>,
 }
 
-/// A validated robot: fixed-size arrays, cheap to copy, ready for the pose kernel.
+/// A validated robot in D-space (D = 2 planar, 3 spatial: [`SpatialRobot`](crate::SpatialRobot)):
+/// fixed-size arrays, cheap to copy, ready for the pose kernel.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Robot {
-    pub(crate) kind: Kind,
+pub struct Robot<const D: usize = 2>
+where
+    Dim<D>: Space,
+{
+    pub(crate) kind: KindOf<D>,
     /// Cables of the intact robot (before a cable failure removed one).
     pub(crate) n_def: usize,
     /// Cables the kernel models.
     pub(crate) n: usize,
     /// Index in the intact robot of each modelled cable.
     pub(crate) orig: [usize; MAX_CABLES],
-    pub(crate) anchor: [[f64; 2]; MAX_CABLES],
-    pub(crate) attach: [[f64; 2]; MAX_CABLES],
+    pub(crate) anchor: [[f64; D]; MAX_CABLES],
+    pub(crate) attach: [[f64; D]; MAX_CABLES],
     pub(crate) cable: [Cable; MAX_CABLES],
     /// Round-off tolerance on each cable's lower and upper tension bound: 1e-12 of that
     /// bound (at least 1e-12 N), so a huge τ_max never loosens τ_min.
     pub(crate) tol: [[f64; 2]; MAX_CABLES],
-    /// `F = [F_x, F_y − m g, M_z]`, the wrench the cables must balance (MODEL §3).
-    pub(crate) load: [f64; 3],
+    /// The wrench the cables must balance: the external wrench with the weight −m g on
+    /// its last force axis, moments zero for a point mass (MODEL §3, MODEL-SPATIAL §3).
+    pub(crate) load: WrenchOf<D>,
     pub(crate) mass: f64,
     pub(crate) g: f64,
-    pub(crate) wrench: [f64; 3],
+    pub(crate) wrench: WrenchOf<D>,
     pub(crate) failure: Failure,
     /// For a jammed motor: the modelled-cable index and its fixed length.
     pub(crate) jam: Option<(usize, f64)>,
 }
 
 /// What every robot definition states, for the checks all kinds share.
-pub(crate) struct RobotShape<'a> {
+struct RobotShape<'a> {
     /// The kind's spec spelling (`2t`, `3r3t`, ...).
-    pub kind: &'static str,
+    kind: &'static str,
     /// Degrees of freedom M.
-    pub dof: usize,
+    dof: usize,
     /// Cables given.
-    pub n: usize,
+    n: usize,
     /// Fewest cables accepted (M + 1 for a new robot).
-    pub min_cables: usize,
-    pub mass: f64,
-    pub g: f64,
+    min_cables: usize,
+    mass: f64,
+    g: f64,
     /// The external wrench and its field names (`fx`, `fy`, ...).
-    pub wrench: &'a [f64],
-    pub names: &'a [&'a str],
+    wrench: &'a [f64],
+    names: &'a [&'a str],
 }
 
 /// The checks every robot shares: `min_cables ≤ n ≤ MAX_CABLES` (the message asks for
 /// M + 1), finite mass ≥ 0, finite g and wrench.
-pub(crate) fn check_robot(shape: &RobotShape) -> Result<(), ModelError> {
+fn check_robot(shape: &RobotShape) -> Result<(), ModelError> {
     let RobotShape {
         kind,
         dof,
@@ -263,7 +276,7 @@ pub(crate) fn jam_state(jam: Option<(usize, f64)>, i: usize, l: f64) -> JamState
 
 /// Checks one cable's numbers (finite, EA > 0, l_c ≥ 0, τ_min ≤ τ_max; `no` counts from 1)
 /// and returns the round-off tolerance on its lower and upper bound.
-pub(crate) fn check_cable(no: usize, cb: &Cable) -> Result<[f64; 2], ModelError> {
+fn check_cable(no: usize, cb: &Cable) -> Result<[f64; 2], ModelError> {
     finite(|| format!("cable {no}: EA"), cb.ea)?;
     finite(|| format!("cable {no}: lc"), cb.lc)?;
     finite(|| format!("cable {no}: tau_min"), cb.tau_min)?;
@@ -295,7 +308,7 @@ pub(crate) fn check_cable(no: usize, cb: &Cable) -> Result<[f64; 2], ModelError>
 
 /// Checks a failure against a robot with `n` modelled cables and failure `current`;
 /// returns the failed cable's index (`None` for [`Failure::None`]).
-pub(crate) fn check_failure(
+fn check_failure(
     current: Failure,
     failure: Failure,
     n: usize,
@@ -324,43 +337,12 @@ pub(crate) fn check_failure(
     Ok(Some(i))
 }
 
-/// `with_failure` (MODEL §6) for a robot type with the per-cable arrays `orig`, `anchor`,
-/// `attach`, `cable`, `tol`, the count `n`, `failure` and `jam`: one definition for the
-/// planar and the spatial robots, whose anchors and attachments differ in dimension.
-macro_rules! with_failure_method {
-    ($robot:ty) => {
-        /// Applies a failure (MODEL §6): a broken cable is removed (n − 1 ≥ M cables
-        /// remain); a jammed motor keeps the cable and masks it per pose.
-        pub fn with_failure(&self, failure: Failure) -> Result<$robot, ModelError> {
-            let Some(i) = check_failure(self.failure, failure, self.n)? else {
-                return Ok(*self);
-            };
-            let mut r = *self;
-            r.failure = failure;
-            match failure {
-                Failure::Cable(_) => {
-                    remove_at(&mut r.orig, self.n, i);
-                    remove_at(&mut r.anchor, self.n, i);
-                    remove_at(&mut r.attach, self.n, i);
-                    remove_at(&mut r.cable, self.n, i);
-                    remove_at(&mut r.tol, self.n, i);
-                    r.n = self.n - 1;
-                }
-                Failure::Motor { length, .. } => r.jam = Some((i, length)),
-                Failure::None => {}
-            }
-            Ok(r)
-        }
-    };
-}
-pub(crate) use with_failure_method;
-
 /// Drops entry `i` of the first `n` entries of `a` (the later ones move up).
-pub(crate) fn remove_at<T: Copy>(a: &mut [T; MAX_CABLES], n: usize, i: usize) {
+fn remove_at<T: Copy>(a: &mut [T; MAX_CABLES], n: usize, i: usize) {
     a.copy_within(i + 1..n, i);
 }
 
-pub(crate) fn finite(field: impl Fn() -> String, v: f64) -> Result<f64, ModelError> {
+fn finite(field: impl Fn() -> String, v: f64) -> Result<f64, ModelError> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -371,70 +353,102 @@ pub(crate) fn finite(field: impl Fn() -> String, v: f64) -> Result<f64, ModelErr
     }
 }
 
-impl Robot {
-    /// Validates a definition: finite numbers, EA > 0, τ_min ≤ τ_max, n ≥ M+1, distinct anchors.
-    pub fn new(def: &RobotDef) -> Result<Robot, ModelError> {
-        Robot::from_parts(def.kind, &def.cables, def.mass, def.g, def.wrench)
+/// A definition with its cables borrowed (they may live on the stack).
+#[derive(Clone, Copy)]
+struct Parts<'a, const D: usize>
+where
+    Dim<D>: Space,
+{
+    kind: KindOf<D>,
+    cables: &'a [CableDef<D>],
+    mass: f64,
+    g: f64,
+    wrench: WrenchOf<D>,
+}
+
+impl<const D: usize> Robot<D>
+where
+    Dim<D>: Space,
+{
+    /// Validates a definition: finite numbers, EA > 0, τ_min ≤ τ_max, M + 1 ≤ n ≤
+    /// [`MAX_CABLES`], no attachment on a point mass, no zero-length cable at the
+    /// reference pose (origin, no rotation), no two identical cables.
+    pub fn new(def: &RobotDef<D>) -> Result<Robot<D>, ModelError> {
+        Robot::from_def(def, def.kind.dof() + 1)
+    }
+
+    /// [`Robot::new`] accepting as few as `min_cables` cables.
+    pub(crate) fn from_def(def: &RobotDef<D>, min_cables: usize) -> Result<Robot<D>, ModelError> {
+        let parts = Parts {
+            kind: def.kind,
+            cables: &def.cables,
+            mass: def.mass,
+            g: def.g,
+            wrench: def.wrench,
+        };
+        Robot::build(parts, min_cables)
     }
 
     /// [`Robot::new`] of a definition given by its parts: `cables` may live on the stack,
     /// so building a robot per sweep job allocates nothing.
     pub fn from_parts(
-        kind: Kind,
-        cables: &[CableDef],
+        kind: KindOf<D>,
+        cables: &[CableDef<D>],
         mass: f64,
         g: f64,
-        wrench: [f64; 3],
-    ) -> Result<Robot, ModelError> {
-        let m = kind.dof();
+        wrench: WrenchOf<D>,
+    ) -> Result<Robot<D>, ModelError> {
+        let parts = Parts {
+            kind,
+            cables,
+            mass,
+            g,
+            wrench,
+        };
+        Robot::build(parts, kind.dof() + 1)
+    }
+
+    /// The checks and arrays of every constructor; `min_cables` is M + 1 for a redundant
+    /// robot.
+    fn build(parts: Parts<'_, D>, min_cables: usize) -> Result<Robot<D>, ModelError> {
+        let Parts {
+            kind,
+            cables,
+            mass,
+            g,
+            wrench,
+        } = parts;
         let n = cables.len();
         check_robot(&RobotShape {
             kind: kind.as_str(),
-            dof: m,
+            dof: kind.dof(),
             n,
-            min_cables: m + 1,
+            min_cables,
             mass,
             g,
-            wrench: &wrench,
-            names: &["fx", "fy", "mz"],
+            wrench: wrench.as_ref(),
+            names: <Dim<D> as Space>::WRENCH_NAMES,
         })?;
         let mut robot = Robot {
             kind,
             n_def: n,
             n,
             orig: [0; MAX_CABLES],
-            anchor: [[0.0; 2]; MAX_CABLES],
-            attach: [[0.0; 2]; MAX_CABLES],
+            anchor: [[0.0; D]; MAX_CABLES],
+            attach: [[0.0; D]; MAX_CABLES],
             cable: [Cable::thesis(); MAX_CABLES],
             tol: [[0.0; 2]; MAX_CABLES],
-            load: [wrench[0], wrench[1] - mass * g, wrench[2]],
+            load: wrench,
             mass,
             g,
             wrench,
             failure: Failure::None,
             jam: None,
         };
-        if kind == Kind::T2 {
-            robot.load[2] = 0.0;
-        }
+        robot.set_load();
         for (i, c) in cables.iter().enumerate() {
             let no = i + 1;
-            for k in 0..2 {
-                finite(|| format!("cable {no}: anchor[{k}]"), c.anchor[k])?;
-                finite(|| format!("cable {no}: attach[{k}]"), c.attach[k])?;
-            }
-            if kind == Kind::T2 && (c.attach[0] != 0.0 || c.attach[1] != 0.0) {
-                return Err(ModelError::AttachOn2T { cable: no });
-            }
-            let cb = c.cable;
-            let tol = check_cable(no, &cb)?;
-            // The reference pose is the origin at phi = 0: a cable of length zero there
-            // means anchor and attachment coincide.
-            let d = [c.attach[0] - c.anchor[0], c.attach[1] - c.anchor[1]];
-            // (The numbers are finite: this is `hypot(d) == 0`.)
-            if d[0] == 0.0 && d[1] == 0.0 {
-                return Err(ModelError::CoincidentAnchor { cable: no });
-            }
+            robot.tol[i] = check_cable_def(no, c, kind)?;
             for j in 0..i {
                 if cables[j].anchor == c.anchor && cables[j].attach == c.attach {
                     return Err(ModelError::DuplicateAnchor {
@@ -446,15 +460,55 @@ impl Robot {
             robot.orig[i] = i;
             robot.anchor[i] = c.anchor;
             robot.attach[i] = c.attach;
-            robot.cable[i] = cb;
-            robot.tol[i] = tol;
+            robot.cable[i] = c.cable;
         }
         Ok(robot)
     }
 
-    with_failure_method!(Robot);
+    /// `load` from `wrench`: the weight on the last force axis, no moments for a point
+    /// mass.
+    fn set_load(&mut self) {
+        let mut load = self.wrench;
+        let f = load.as_mut();
+        f[D - 1] = self.wrench.as_ref()[D - 1] - self.mass * self.g;
+        if self.kind.is_point_mass() {
+            f[D..].fill(0.0);
+        }
+        self.load = load;
+    }
 
-    pub fn kind(&self) -> Kind {
+    /// Applies a failure (MODEL §6): a broken cable is removed (n − 1 ≥ M cables
+    /// remain); a jammed motor keeps the cable and masks it per pose.
+    pub fn with_failure(&self, failure: Failure) -> Result<Robot<D>, ModelError> {
+        let Some(i) = check_failure(self.failure, failure, self.n)? else {
+            return Ok(*self);
+        };
+        let mut r = *self;
+        r.failure = failure;
+        match failure {
+            Failure::Cable(_) => {
+                remove_at(&mut r.orig, self.n, i);
+                remove_at(&mut r.anchor, self.n, i);
+                remove_at(&mut r.attach, self.n, i);
+                remove_at(&mut r.cable, self.n, i);
+                remove_at(&mut r.tol, self.n, i);
+                r.n = self.n - 1;
+            }
+            Failure::Motor { length, .. } => r.jam = Some((i, length)),
+            Failure::None => {}
+        }
+        Ok(r)
+    }
+
+    /// The same robot with a different external wrench (gravity kept).
+    pub fn with_wrench(&self, wrench: WrenchOf<D>) -> Robot<D> {
+        let mut r = *self;
+        r.wrench = wrench;
+        r.set_load();
+        r
+    }
+
+    pub fn kind(&self) -> KindOf<D> {
         self.kind
     }
     /// Cables of the intact robot (the length of every per-cable output).
@@ -474,19 +528,21 @@ impl Robot {
     pub fn g(&self) -> f64 {
         self.g
     }
-    pub fn wrench(&self) -> [f64; 3] {
+    pub fn wrench(&self) -> WrenchOf<D> {
         self.wrench
     }
-    /// The wrench the cables balance, `[F_x, F_y − m g, M_z]` (MODEL §3).
-    pub fn load(&self) -> [f64; 3] {
+    /// The wrench the cables balance: `[F_x, F_y − m g, M_z]` (MODEL §3),
+    /// `[f_x, f_y, f_z − m g, m_x, m_y, m_z]` (MODEL-SPATIAL §3); moments 0 for a point
+    /// mass.
+    pub fn load(&self) -> WrenchOf<D> {
         self.load
     }
     /// Anchor of modelled cable `i`.
-    pub fn anchor(&self, i: usize) -> [f64; 2] {
+    pub fn anchor(&self, i: usize) -> [f64; D] {
         self.anchor[i]
     }
     /// Platform-frame attachment of modelled cable `i`.
-    pub fn attach(&self, i: usize) -> [f64; 2] {
+    pub fn attach(&self, i: usize) -> [f64; D] {
         self.attach[i]
     }
     /// Properties of modelled cable `i`.
@@ -497,16 +553,35 @@ impl Robot {
     pub fn original_index(&self, i: usize) -> usize {
         self.orig[i]
     }
-    /// The same robot with a different external wrench (gravity kept).
-    pub fn with_wrench(&self, wrench: [f64; 3]) -> Robot {
-        let mut r = *self;
-        r.wrench = wrench;
-        r.load = [wrench[0], wrench[1] - self.mass * self.g, wrench[2]];
-        if r.kind == Kind::T2 {
-            r.load[2] = 0.0;
-        }
-        r
+}
+
+/// Checks cable `no` (from 1) of a `kind` robot: finite anchor and attachment, none on a
+/// point mass, its numbers ([`check_cable`]), not of length zero at the reference pose.
+/// Returns the round-off tolerance on its bounds.
+fn check_cable_def<const D: usize>(
+    no: usize,
+    c: &CableDef<D>,
+    kind: KindOf<D>,
+) -> Result<[f64; 2], ModelError>
+where
+    Dim<D>: Space,
+{
+    for k in 0..D {
+        finite(|| format!("cable {no}: anchor[{k}]"), c.anchor[k])?;
+        finite(|| format!("cable {no}: attach[{k}]"), c.attach[k])?;
     }
+    if kind.is_point_mass() && c.attach.iter().any(|&v| v != 0.0) {
+        return Err(<KindOf<D> as RobotKind>::attach_error(no));
+    }
+    let tol = check_cable(no, &c.cable)?;
+    let d: [f64; D] = std::array::from_fn(|k| c.attach[k] - c.anchor[k]);
+    if <Dim<D> as Space>::zero_length(&d) {
+        return Err(ModelError::CoincidentAnchor { cable: no });
+    }
+    Ok(tol)
+}
+
+impl Robot<2> {
     /// Adds a force (e.g. centrifugal) to the load the cables balance.
     pub fn with_extra_load(&self, f: [f64; 3]) -> Robot {
         let mut r = *self;

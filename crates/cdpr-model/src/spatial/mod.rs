@@ -4,10 +4,10 @@
 //! The API parallels the planar one:
 //!
 //! * [`SpatialRobot::new`] validates a [`SpatialRobotDef`] (anchors and platform-frame
-//!   attachments in metres, [`Cable`]s, mass, gravity along −Z, external wrench
+//!   attachments in metres, [`Cable`](crate::Cable)s, mass, gravity along −Z, external wrench
 //!   `[f_x, f_y, f_z, m_x, m_y, m_z]`; moments are ignored for 3T) and returns a typed
 //!   [`ModelError`] naming the cable and field;
-//! * [`SpatialRobot::with_failure`] applies a cable or motor [`Failure`];
+//! * [`SpatialRobot::with_failure`] applies a cable or motor [`Failure`](crate::Failure);
 //! * [`SpatialRobot::at_rpy`] fixes the orientation (roll, pitch, yaw in radians,
 //!   `R = Rz(yaw) Ry(pitch) Rx(roll)`; ignored for 3T) once per job;
 //! * [`SpatialOriented::evaluate`]`(x, y, z, &opts, &mut out)` fills a reused
@@ -25,10 +25,7 @@ pub(crate) mod stiffness;
 use super::ModelError;
 use super::eval::{Options, Status};
 use super::linalg::Col;
-use super::robot::{
-    Cable, Failure, JamState, MAX_CABLES, RobotShape, check_cable, check_failure, check_robot,
-    finite, jam_state, remove_at, with_failure_method,
-};
+use super::robot::{CableDef, JamState, MAX_CABLES, Robot, RobotDef, jam_state};
 use super::tension::{self, Affine, CableGeometry, Objective, Polygon, Tensions};
 use nalgebra::{Matrix3, Matrix6};
 use std::fmt;
@@ -69,187 +66,21 @@ impl fmt::Display for SpatialKind {
 }
 
 /// One cable: base anchor `a_i` and platform-frame attachment `b'_i` (zero for 3T).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SpatialCableDef {
-    pub anchor: [f64; 3],
-    pub attach: [f64; 3],
-    pub cable: Cable,
-}
+pub type SpatialCableDef = CableDef<3>;
 
-/// Everything needed to build a [`SpatialRobot`]; validated by [`SpatialRobot::new`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct SpatialRobotDef {
-    pub kind: SpatialKind,
-    pub cables: Vec<SpatialCableDef>,
-    /// Platform mass in kg (centre of mass at p).
-    pub mass: f64,
-    /// Gravity in m/s², acting along −Z.
-    pub g: f64,
-    /// External wrench `[f_x, f_y, f_z, m_x, m_y, m_z]` (N, N·m about p; moments
-    /// ignored for 3T).
-    pub wrench: [f64; 6],
-}
+/// Everything needed to build a [`SpatialRobot`] (gravity along −Z; wrench
+/// `[f_x, f_y, f_z, m_x, m_y, m_z]`); validated by [`Robot::new`].
+pub type SpatialRobotDef = RobotDef<3>;
 
 /// A validated spatial robot: fixed-size arrays, cheap to copy.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SpatialRobot {
-    kind: SpatialKind,
-    n_def: usize,
-    n: usize,
-    orig: [usize; MAX_CABLES],
-    anchor: [[f64; 3]; MAX_CABLES],
-    attach: [[f64; 3]; MAX_CABLES],
-    cable: [Cable; MAX_CABLES],
-    tol: [[f64; 2]; MAX_CABLES],
-    /// `F = [f_x, f_y, f_z − m g, m_x, m_y, m_z]` (3T: moments 0).
-    load: [f64; 6],
-    mass: f64,
-    g: f64,
-    wrench: [f64; 6],
-    failure: Failure,
-    jam: Option<(usize, f64)>,
-}
+pub type SpatialRobot = Robot<3>;
 
-impl SpatialRobot {
-    /// Validates a definition: finite numbers, EA > 0, τ_min ≤ τ_max, M + 1 ≤ n ≤
-    /// [`MAX_CABLES`], no attachment on a 3T robot, no zero-length cable at the reference
-    /// pose (origin, identity orientation), no two identical cables.
-    pub fn new(def: &SpatialRobotDef) -> Result<SpatialRobot, ModelError> {
-        SpatialRobot::build(def, def.kind.dof() + 1)
-    }
-
-    /// As [`SpatialRobot::new`] but with as few as one cable: such a robot is `singular`
+impl Robot<3> {
+    /// As [`Robot::new`] but with as few as one cable: such a robot is `singular`
     /// at every pose (J has rank < M) yet reports the tensions and K of a consistent
     /// load, e.g. the planar reduction of MODEL-SPATIAL §2.
     pub fn new_allow_singular(def: &SpatialRobotDef) -> Result<SpatialRobot, ModelError> {
-        SpatialRobot::build(def, 1)
-    }
-
-    fn build(def: &SpatialRobotDef, min_cables: usize) -> Result<SpatialRobot, ModelError> {
-        let n = def.cables.len();
-        let (mass, g) = (def.mass, def.g);
-        check_robot(&RobotShape {
-            kind: def.kind.as_str(),
-            dof: def.kind.dof(),
-            n,
-            min_cables,
-            mass,
-            g,
-            wrench: &def.wrench,
-            names: &["fx", "fy", "fz", "mx", "my", "mz"],
-        })?;
-        let mut robot = SpatialRobot {
-            kind: def.kind,
-            n_def: n,
-            n,
-            orig: [0; MAX_CABLES],
-            anchor: [[0.0; 3]; MAX_CABLES],
-            attach: [[0.0; 3]; MAX_CABLES],
-            cable: [Cable::thesis(); MAX_CABLES],
-            tol: [[0.0; 2]; MAX_CABLES],
-            load: [0.0; 6],
-            mass,
-            g,
-            wrench: def.wrench,
-            failure: Failure::None,
-            jam: None,
-        };
-        robot.set_load();
-        for (i, c) in def.cables.iter().enumerate() {
-            let no = i + 1;
-            for k in 0..3 {
-                finite(|| format!("cable {no}: anchor[{k}]"), c.anchor[k])?;
-                finite(|| format!("cable {no}: attach[{k}]"), c.attach[k])?;
-            }
-            if def.kind == SpatialKind::T3 && c.attach != [0.0; 3] {
-                return Err(ModelError::AttachOn3T { cable: no });
-            }
-            let tol = check_cable(no, &c.cable)?;
-            let d = [
-                c.attach[0] - c.anchor[0],
-                c.attach[1] - c.anchor[1],
-                c.attach[2] - c.anchor[2],
-            ];
-            if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] == 0.0 {
-                return Err(ModelError::CoincidentAnchor { cable: no });
-            }
-            for j in 0..i {
-                if def.cables[j].anchor == c.anchor && def.cables[j].attach == c.attach {
-                    return Err(ModelError::DuplicateAnchor {
-                        cable: no,
-                        other: j + 1,
-                    });
-                }
-            }
-            robot.orig[i] = i;
-            robot.anchor[i] = c.anchor;
-            robot.attach[i] = c.attach;
-            robot.cable[i] = c.cable;
-            robot.tol[i] = tol;
-        }
-        Ok(robot)
-    }
-
-    fn set_load(&mut self) {
-        let w = self.wrench;
-        self.load = [w[0], w[1], w[2] - self.mass * self.g, w[3], w[4], w[5]];
-        if self.kind == SpatialKind::T3 {
-            self.load[3..].fill(0.0);
-        }
-    }
-
-    with_failure_method!(SpatialRobot);
-
-    /// The same robot with a different external wrench (gravity kept).
-    pub fn with_wrench(&self, wrench: [f64; 6]) -> SpatialRobot {
-        let mut r = *self;
-        r.wrench = wrench;
-        r.set_load();
-        r
-    }
-
-    pub fn kind(&self) -> SpatialKind {
-        self.kind
-    }
-    /// Cables of the intact robot (the length of every per-cable output).
-    pub fn n_cables(&self) -> usize {
-        self.n_def
-    }
-    /// Cables the kernel models (one fewer after a cable failure).
-    pub fn n_active(&self) -> usize {
-        self.n
-    }
-    pub fn failure(&self) -> Failure {
-        self.failure
-    }
-    pub fn mass(&self) -> f64 {
-        self.mass
-    }
-    pub fn g(&self) -> f64 {
-        self.g
-    }
-    pub fn wrench(&self) -> [f64; 6] {
-        self.wrench
-    }
-    /// The wrench the cables balance, `[f_x, f_y, f_z − m g, m_x, m_y, m_z]` (§3).
-    pub fn load(&self) -> [f64; 6] {
-        self.load
-    }
-    /// Anchor of modelled cable `i`.
-    pub fn anchor(&self, i: usize) -> [f64; 3] {
-        self.anchor[i]
-    }
-    /// Platform-frame attachment of modelled cable `i`.
-    pub fn attach(&self, i: usize) -> [f64; 3] {
-        self.attach[i]
-    }
-    /// Properties of modelled cable `i`.
-    pub fn cable(&self, i: usize) -> Cable {
-        self.cable[i]
-    }
-    /// Index in the intact robot of modelled cable `i`.
-    pub fn original_index(&self, i: usize) -> usize {
-        self.orig[i]
+        Robot::from_def(def, 1)
     }
 
     /// Fixes the orientation, `R = Rz(yaw) Ry(pitch) Rx(roll)` (radians; ignored for 3T).
