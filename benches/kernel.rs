@@ -297,7 +297,7 @@ fn spatial_lanes_vs_scalar(
                         lk.evaluate(black_box(xs), y, z, &mut lo_out);
                         for l in 0..used {
                             if lo_out.status[l] == Status::Feasible {
-                                acc += lo_out.k_dir[0][l];
+                                acc += lo_out.idx.k_dir[0][l];
                             }
                         }
                     }

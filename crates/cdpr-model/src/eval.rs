@@ -1,6 +1,7 @@
 //! The pose kernel: geometry, tensions, stiffness and indices for one pose (MODEL §2–§6).
 use super::indices;
 use super::robot::{JamState, Kind, MAX_CABLES, Robot, jam_state};
+use super::space::{Dim, OrientationOf, Space};
 use super::tension::{self, TensionPolicy, Tensions};
 use nalgebra::Matrix3;
 
@@ -115,13 +116,26 @@ pub struct PoseResult {
     pub idx: Indices,
 }
 
-/// A robot at a fixed orientation φ: rotated attachments precomputed once per job.
+/// A robot at a fixed orientation: rotated attachments precomputed once per job
+/// ([`SpatialOriented`](crate::SpatialOriented) is D = 3).
 #[derive(Clone, Copy, Debug)]
-pub struct Oriented {
-    pub(crate) robot: Robot,
-    pub(crate) phi: f64,
-    /// `b_i = R(φ) b'_i` for each modelled cable.
-    pub(crate) b: [[f64; 2]; MAX_CABLES],
+pub struct Oriented<const D: usize = 2>
+where
+    Dim<D>: Space,
+{
+    pub(crate) robot: Robot<D>,
+    pub(crate) orientation: OrientationOf<D>,
+    /// `b_i = R b'_i` for each modelled cable.
+    pub(crate) b: [[f64; D]; MAX_CABLES],
+}
+
+impl<const D: usize> Oriented<D>
+where
+    Dim<D>: Space,
+{
+    pub fn robot(&self) -> &Robot<D> {
+        &self.robot
+    }
 }
 
 impl Robot {
@@ -139,7 +153,7 @@ impl Robot {
         }
         Oriented {
             robot: *self,
-            phi,
+            orientation: phi,
             b,
         }
     }
@@ -191,12 +205,10 @@ impl Geometry {
     }
 }
 
-impl Oriented {
-    pub fn robot(&self) -> &Robot {
-        &self.robot
-    }
+impl Oriented<2> {
+    /// The platform orientation φ in radians.
     pub fn phi(&self) -> f64 {
-        self.phi
+        self.orientation
     }
 
     /// Evaluates the pose `(x, y)` into `out`. Allocation-free.

@@ -31,10 +31,10 @@ pub use error::ModelError;
 pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
 pub use lanes::{LANES, LaneIndices, LaneKernel, LaneOut};
 pub use robot::{Cable, CableDef, Failure, Kind, MAX_CABLES, Robot, RobotDef};
-pub use space::{Dim, KindOf, RobotKind, Space, WrenchOf};
+pub use space::{Dim, KindOf, LaneIndicesOf, OrientationOf, RobotKind, Space, WrenchOf};
 pub use spatial::{
-    SpatialCableDef, SpatialIndices, SpatialKind, SpatialLaneKernel, SpatialLaneOut,
-    SpatialOriented, SpatialPoseResult, SpatialRobot, SpatialRobotDef,
+    SpatialCableDef, SpatialIndices, SpatialKind, SpatialLaneIndices, SpatialLaneKernel,
+    SpatialLaneOut, SpatialOriented, SpatialPoseResult, SpatialRobot, SpatialRobotDef,
 };
 pub use tension::TensionPolicy;
 

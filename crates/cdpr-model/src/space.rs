@@ -3,8 +3,9 @@
 //! definition and the lane kernel are written once against [`Space`] and
 //! monomorphised for each D.
 use super::error::ModelError;
+use super::lanes::{LaneIndexSet, LaneIndices};
 use super::robot::Kind;
-use super::spatial::SpatialKind;
+use super::spatial::{SpatialKind, SpatialLaneIndices, SpatialOrientation};
 use std::fmt::{Debug, Display};
 use std::hash::Hash;
 
@@ -32,6 +33,12 @@ pub trait Space {
     /// The external wrench: `[F_x, F_y, M_z]` or `[f_x, f_y, f_z, m_x, m_y, m_z]`,
     /// forces first; gravity acts along −(axis D − 1).
     type Wrench: Copy + Debug + PartialEq + AsRef<[f64]> + AsMut<[f64]>;
+    /// The platform orientation an [`Oriented`](crate::Oriented) robot is fixed at: φ
+    /// (planar), roll, pitch, yaw and R ([`SpatialOrientation`]).
+    type Orientation: Copy + Debug;
+    /// The indices of [`LANES`](crate::LANES) poses in the lane output:
+    /// [`LaneIndices`](crate::LaneIndices), [`SpatialLaneIndices`](crate::SpatialLaneIndices).
+    type LaneIndices: LaneIndexSet;
     /// The wrench's field names in spec order (`fx`, `fy`, ...).
     const WRENCH_NAMES: &'static [&'static str];
     /// Whether `d = b' − a` (finite) is a cable of length zero at the reference pose.
@@ -42,10 +49,16 @@ pub trait Space {
 pub type KindOf<const D: usize> = <Dim<D> as Space>::Kind;
 /// The wrench type of D-space.
 pub type WrenchOf<const D: usize> = <Dim<D> as Space>::Wrench;
+/// The lane-indices type of D-space.
+pub type LaneIndicesOf<const D: usize> = <Dim<D> as Space>::LaneIndices;
+/// The orientation type of D-space.
+pub type OrientationOf<const D: usize> = <Dim<D> as Space>::Orientation;
 
 impl Space for Dim<2> {
     type Kind = Kind;
     type Wrench = [f64; 3];
+    type Orientation = f64;
+    type LaneIndices = LaneIndices;
     const WRENCH_NAMES: &'static [&'static str] = &["fx", "fy", "mz"];
     /// `hypot(d) == 0`: both components zero.
     fn zero_length(d: &[f64]) -> bool {
@@ -56,6 +69,8 @@ impl Space for Dim<2> {
 impl Space for Dim<3> {
     type Kind = SpatialKind;
     type Wrench = [f64; 6];
+    type Orientation = SpatialOrientation;
+    type LaneIndices = SpatialLaneIndices;
     const WRENCH_NAMES: &'static [&'static str] = &["fx", "fy", "fz", "mx", "my", "mz"];
     /// `|d|² == 0`.
     fn zero_length(d: &[f64]) -> bool {

@@ -23,7 +23,7 @@ mod lanes;
 pub(crate) mod stiffness;
 
 use super::ModelError;
-use super::eval::{Options, Status};
+use super::eval::{Options, Oriented, Status};
 use super::linalg::Col;
 use super::robot::{CableDef, JamState, MAX_CABLES, Robot, RobotDef, jam_state};
 use super::tension::{self, Affine, CableGeometry, Objective, Polygon, Tensions};
@@ -31,7 +31,7 @@ use nalgebra::{Matrix3, Matrix6};
 use std::fmt;
 
 pub use indices::SpatialIndices;
-pub use lanes::{SpatialLaneKernel, SpatialLaneOut};
+pub use lanes::{SpatialLaneIndices, SpatialLaneKernel, SpatialLaneOut};
 
 /// Spatial robot kind.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -86,7 +86,7 @@ impl Robot<3> {
     /// Fixes the orientation, `R = Rz(yaw) Ry(pitch) Rx(roll)` (radians; ignored for 3T).
     pub fn at_rpy(&self, roll: f64, pitch: f64, yaw: f64) -> SpatialOriented {
         let mut o = self.at_rotation(&rotation(roll, pitch, yaw));
-        o.rpy = [roll, pitch, yaw];
+        o.orientation.rpy = [roll, pitch, yaw];
         o
     }
 
@@ -104,10 +104,12 @@ impl Robot<3> {
                 bi[p] = rot[(p, 0)] * a[0] + rot[(p, 1)] * a[1] + rot[(p, 2)] * a[2];
             }
         }
-        SpatialOriented {
+        Oriented {
             robot: *self,
-            rpy: rpy_of(&rot),
-            rot,
+            orientation: SpatialOrientation {
+                rpy: rpy_of(&rot),
+                rot,
+            },
             b,
         }
     }
@@ -180,13 +182,13 @@ impl Default for SpatialPoseResult {
 }
 
 /// A spatial robot at a fixed orientation: rotated attachments precomputed once per job.
-#[derive(Clone, Copy, Debug)]
-pub struct SpatialOriented {
-    robot: SpatialRobot,
+pub type SpatialOriented = Oriented<3>;
+
+/// The orientation of a [`SpatialOriented`]: roll, pitch, yaw and `R`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialOrientation {
     rpy: [f64; 3],
     rot: Matrix3<f64>,
-    /// `b_i = R b'_i` for each modelled cable.
-    b: [[f64; 3]; MAX_CABLES],
 }
 
 /// Per-pose geometry of the modelled cables (§2), for M = 3 or 6.
@@ -235,17 +237,14 @@ pub(crate) enum GeometryOutcome {
     Unreachable,
 }
 
-impl SpatialOriented {
-    pub fn robot(&self) -> &SpatialRobot {
-        &self.robot
-    }
+impl Oriented<3> {
     /// Roll, pitch, yaw in radians.
     pub fn rpy(&self) -> [f64; 3] {
-        self.rpy
+        self.orientation.rpy
     }
     /// The platform orientation R.
     pub fn rotation(&self) -> Matrix3<f64> {
-        self.rot
+        self.orientation.rot
     }
 
     /// Evaluates the pose `p = (x, y, z)` into `out`. Allocation-free.
