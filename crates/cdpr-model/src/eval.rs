@@ -138,7 +138,7 @@ where
     }
 }
 
-impl Robot {
+impl Robot<2> {
     /// Fixes the platform orientation φ (radians; ignored for 2T).
     pub fn at_phi(&self, phi: f64) -> Oriented {
         let (s, c) = if self.kind == Kind::R1T2 {

@@ -9,6 +9,12 @@
 //! [`SpatialRobotDef`], [`SpatialRobot::at_rpy`] and [`SpatialOriented::evaluate`].
 //! Both share the tension distribution (generic over the degrees of freedom M).
 //!
+//! One source serves both dimensions, as nalgebra's const generics do: [`Robot`],
+//! [`RobotDef`], [`CableDef`], [`Oriented`], [`LaneKernel`] and [`LaneOut`] are generic
+//! over the space dimension D (2 by default; the `Spatial*` names are the D = 3 aliases),
+//! and [`Space`] names the types that differ per dimension (kind, wrench, orientation,
+//! lane indices).
+//!
 //! [`LaneKernel`] evaluates [`LANES`] poses of a grid row at once for the planar
 //! r = 1 robots (n = M + 1 cables, no jammed motor), bit-identical to
 //! [`Oriented::evaluate`]; [`SpatialLaneKernel`] does the same for the 3T point mass on

@@ -41,7 +41,9 @@ pub trait Space {
     type LaneIndices: LaneIndexSet;
     /// The wrench's field names in spec order (`fx`, `fy`, ...).
     const WRENCH_NAMES: &'static [&'static str];
-    /// Whether `d = b' − a` (finite) is a cable of length zero at the reference pose.
+    /// Whether `d = b' − a` (finite) is a cable of length zero at the reference pose:
+    /// planar every component zero, spatial `|d|² == 0` (the constructors' tests kept
+    /// as they were; they differ only for |d| below about 1e-154 m).
     fn zero_length(d: &[f64]) -> bool;
 }
 
