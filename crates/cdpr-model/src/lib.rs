@@ -9,6 +9,12 @@
 //! [`SpatialRobotDef`], [`SpatialRobot::at_rpy`] and [`SpatialOriented::evaluate`].
 //! Both share the tension distribution (generic over the degrees of freedom M).
 //!
+//! One source serves both dimensions, as nalgebra's const generics do: [`Robot`],
+//! [`RobotDef`], [`CableDef`], [`Oriented`], [`LaneKernel`] and [`LaneOut`] are generic
+//! over the space dimension D (2 by default; the `Spatial*` names are the D = 3 aliases),
+//! and [`Space`] names the types that differ per dimension (kind, wrench, orientation,
+//! lane indices).
+//!
 //! [`LaneKernel`] evaluates [`LANES`] poses of a grid row at once for the planar
 //! r = 1 robots (n = M + 1 cables, no jammed motor), bit-identical to
 //! [`Oriented::evaluate`]; [`SpatialLaneKernel`] does the same for the 3T point mass on
@@ -23,6 +29,7 @@ mod indices;
 mod lanes;
 mod linalg;
 mod robot;
+mod space;
 pub mod spatial;
 mod tension;
 
@@ -30,9 +37,10 @@ pub use error::ModelError;
 pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
 pub use lanes::{LANES, LaneIndices, LaneKernel, LaneOut};
 pub use robot::{Cable, CableDef, Failure, Kind, MAX_CABLES, Robot, RobotDef};
+pub use space::{Dim, KindOf, LaneIndicesOf, OrientationOf, RobotKind, Space, WrenchOf};
 pub use spatial::{
-    SpatialCableDef, SpatialIndices, SpatialKind, SpatialLaneKernel, SpatialLaneOut,
-    SpatialOriented, SpatialPoseResult, SpatialRobot, SpatialRobotDef,
+    SpatialCableDef, SpatialIndices, SpatialKind, SpatialLaneIndices, SpatialLaneKernel,
+    SpatialLaneOut, SpatialOriented, SpatialPoseResult, SpatialRobot, SpatialRobotDef,
 };
 pub use tension::TensionPolicy;
 
