@@ -343,7 +343,7 @@ pub fn spatial_map(spec: &Spec, p: &JobParams) -> Option<JobStats> {
 /// The jobs.v1 statistics of one job of a planar spec, exactly as `cdpr sweep` computes
 /// them (None for a layout the model rejects).
 pub fn planar_map(spec: &Spec, p: &JobParams) -> Option<JobStats> {
-    let robot = Oriented::of_job(spec, p)?;
+    let robot = <Oriented>::of_job(spec, p)?;
     Some(map_stats(&robot, &MapGrid::planar(spec.grid), spec))
 }
 

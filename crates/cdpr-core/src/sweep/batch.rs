@@ -233,7 +233,7 @@ y = { start = -0.6, stop = 0.59, step = 0.01 }
                 let map = map.as_any().downcast_ref::<UInt64Array>().unwrap();
                 for i in 0..rb.num_rows() {
                     let id = ids[row];
-                    let want = match Oriented::of_job(&spec, &plan.params(id)) {
+                    let want = match <Oriented>::of_job(&spec, &plan.params(id)) {
                         Some(robot) => {
                             let map = MapJob {
                                 robot: &robot,

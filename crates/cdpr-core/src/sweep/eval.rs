@@ -416,7 +416,7 @@ mod tests {
         let or = robot.at_phi(phi);
         let grid = MapGrid::planar(*grid);
         let rot = or.rotational();
-        let dirs = Oriented::dirs(rot);
+        let dirs = <Oriented>::dirs(rot);
         let mut acc = Acc::default();
         let mut r = PoseResult::default();
         for c in 0..grid.n_chunks() {
@@ -427,7 +427,7 @@ mod tests {
                     let (x, y) = (grid.xy.x(ix), grid.xy.y(iy));
                     or.evaluate(x, y, &analysis.options, &mut r);
                     part.add_pose(analysis, &dirs, r.status, || planar_stat(&r.idx));
-                    Oriented::push_pose(poses, ([ix, iy, 0], [x, y, 0.0]), rot, &r);
+                    <Oriented>::push_pose(poses, ([ix, iy, 0], [x, y, 0.0]), rot, &r);
                 }
             }
             acc.merge(&part);
@@ -577,11 +577,11 @@ mod tests {
         r.idx.ky = 2.0;
         r.tau = [10.0; crate::model::MAX_CABLES];
         let at = |i: u32| ([i, 0, 0], [i as f64, 0.0, 0.0]);
-        Oriented::push_pose(&mut rows, at(0), false, &r);
+        <Oriented>::push_pose(&mut rows, at(0), false, &r);
         r.idx.kx = f64::NAN;
-        Oriented::push_pose(&mut rows, at(1), false, &r);
+        <Oriented>::push_pose(&mut rows, at(1), false, &r);
         r.status = Status::Infeasible;
-        Oriented::push_pose(&mut rows, at(2), false, &r);
+        <Oriented>::push_pose(&mut rows, at(2), false, &r);
         assert_eq!(rows.vals[0].len(), 3);
         let paths = check_nulls(rows, "hand-made rows");
         assert_eq!(paths[0], "scan", "kx: {paths:?}");
@@ -610,7 +610,7 @@ mod tests {
             };
             r.idx.kx = i as f64;
             let at = ([i as u32, 0, 0], [i as f64, 0.0, 0.0]);
-            Oriented::push_pose(&mut rows, at, false, &r);
+            <Oriented>::push_pose(&mut rows, at, false, &r);
         }
         let batch = super::super::tables::poses_batch(rows).unwrap();
         let table = crate::lake::TableSchema::poses();
