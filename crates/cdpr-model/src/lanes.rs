@@ -2,7 +2,7 @@
 //!
 //! It evaluates the common case of the planar kinds, n = M + 1 modelled cables (r = 1)
 //! and no jammed motor, as straight-line arithmetic on lanes of `[f64; LANES]`: geometry
-//! (MODEL §2), the r = 1 tension solve of `tension::fast_r1` and `solve_r1` (§3), K (§4)
+//! (MODEL §2), the r = 1 tension solve of `tension::r1::fast_r1` and `solve_r1` (§3), K (§4)
 //! and every index (§5), with masks instead of early returns. It performs the scalar
 //! kernel's floating-point operations in the scalar kernel's order (no fused multiply-add,
 //! no reassociation), so every lane is bit-identical to [`Oriented::evaluate`]. A lane the
@@ -452,7 +452,7 @@ impl<'a> LaneKernel<'a> {
             il[s] = inv;
             kq[s] = F::splat(c.ea) / (l + F::splat(c.lc));
         }
-        // τ_p from the normal equations, v from cofactors (tension.rs `fast_r1`).
+        // τ_p from the normal equations, v from cofactors (tension/r1.rs `fast_r1`).
         let f = [
             F::splat(self.load[0]),
             F::splat(self.load[1]),
@@ -493,7 +493,7 @@ impl<'a> LaneKernel<'a> {
         } else {
             v = null_vector4(&[j[0], j[1], j[2], j[3]]);
         }
-        // The feasible interval of h and the policy's point of it (tension.rs `solve_r1`).
+        // The feasible interval of h and the policy's point of it (tension/r1.rs `solve_r1`).
         let bounds: [[f64; 4]; N] = std::array::from_fn(|s| {
             [
                 self.cab[s].lo_w,
@@ -632,7 +632,7 @@ pub(crate) fn clamp(v: F, lo: F, hi: F) -> F {
     v.gt(hi).select(hi, v)
 }
 
-/// tension.rs `solve_normal` for m = 3 on lanes: `w = a⁻¹ f` for the upper triangle `a` of
+/// tension/r1.rs `solve_normal` for m = 3 on lanes: `w = a⁻¹ f` for the upper triangle `a` of
 /// the normal equations by the adjugate; lanes whose determinant is not above 1e-20 of its
 /// Hadamard bound (J lost rank, or NaN) are marked in `redo`.
 #[inline(always)]
@@ -654,7 +654,7 @@ pub(crate) fn solve_normal3(a: &[[F; 3]; 3], f: &[F; 3], redo: &mut Mask) -> [F;
     ]
 }
 
-/// tension.rs `fast_r1`'s null vector of the 3 × 4 Jᵀ on lanes: the signed 3 × 3 minors of
+/// tension/r1.rs `fast_r1`'s null vector of the 3 × 4 Jᵀ on lanes: the signed 3 × 3 minors of
 /// the four rows `j` of J.
 #[inline(always)]
 pub(crate) fn null_vector4(j: &[[F; 3]; 4]) -> [F; 4] {
@@ -670,7 +670,7 @@ pub(crate) fn null_vector4(j: &[[F; 3]; 4]) -> [F; 4] {
     ]
 }
 
-/// tension.rs `solve_r1` and the clamp onto the bounds on lanes, for `τ = τ_p + h v` over
+/// tension/r1.rs `solve_r1` and the clamp onto the bounds on lanes, for `τ = τ_p + h v` over
 /// the first `n` cables: returns the feasible mask and τ. `bounds[s]` is
 /// `[τ_min − tol_lo, τ_max + tol_hi, τ_min, τ_max]`; `trace_weight(s)` is the r = 1
 /// max-stiffness rule's `d tr K / d τ_s` (called only under that policy). A near-zero
@@ -723,7 +723,7 @@ pub(crate) fn solve_r1<const N: usize>(
     };
     let mut tau = [zero; N];
     for s in 0..n {
-        // f64::clamp onto the bounds (tension.rs `distribute`).
+        // f64::clamp onto the bounds (tension/mod.rs `distribute`).
         let [_, _, lo, hi] = bounds[s];
         tau[s] = clamp(tau_p[s] + h * v[s], F::splat(lo), F::splat(hi));
     }

@@ -1,7 +1,7 @@
 //! Spatial model tests: golden values, finite differences of the cable wrench, planar
 //! reduction, properties (symmetry, rotation, statics, optimality), constructor errors.
 use super::spatial::{self, SpatialGeometry};
-use super::tension::{self, Objective, Polygon};
+use super::tension::{self, Objective, Polygon, Route};
 use super::*;
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 use rand::rngs::StdRng;
@@ -1456,21 +1456,13 @@ fn polytope_vertices_by_bases_match_active_set_enumeration() {
         let before = compared;
         let o = robot.at_rpy(rpy[0], rpy[1], rpy[2]);
         for policy in [TensionPolicy::MaxStiffness, TensionPolicy::Centroid] {
-            let opts = Options {
-                policy,
-                stiffness: StiffnessForm::Complete,
-            };
             for i in 0..k {
                 for j in 0..k {
                     for l in 0..3 {
                         let f = |i: usize| (i as f64 + 0.37) / k as f64;
                         let p = [-1.2 + 2.4 * f(i), -1.0 + 2.0 * f(j), 0.7 + 0.6 * l as f64];
-                        let mut new = SpatialPoseResult::default();
-                        let mut old = SpatialPoseResult::default();
-                        o.evaluate(p[0], p[1], p[2], &opts, &mut new);
-                        tension::LEGACY_POLYTOPE.with(|c| c.set(true));
-                        o.evaluate(p[0], p[1], p[2], &opts, &mut old);
-                        tension::LEGACY_POLYTOPE.with(|c| c.set(false));
+                        let on = |route| tension::tests::spatial_tensions_on(&o, p, policy, route);
+                        let (new, old) = (on(Route::Fast), on(Route::Polytope));
                         assert_eq!(new.status, old.status, "{name} {policy:?} at {p:?}");
                         if old.status.has_tensions() {
                             let n = robot.n_cables();

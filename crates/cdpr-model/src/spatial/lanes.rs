@@ -5,7 +5,7 @@
 //! It reuses the planar lane kernel's [`F`] lanes, [`Mask`]s and AVX2 dispatch
 //! (`model/lanes.rs`) and performs the scalar kernel's floating-point operations in the
 //! scalar kernel's order — geometry (`SpatialOriented::geometry`), the r = 1 solve
-//! (`tension::fast_r1`, `solve_r1`, `clamp_feasible`), K (`stiffness::stiffness`) and the
+//! (`tension::r1::fast_r1`, `solve_r1`, `clamp_feasible`), K (`stiffness::stiffness`) and the
 //! indices (`indices::compute::<3>`, with the closed-form eigenvalues of
 //! `sym3_eigenvalues`; `acos`, `sin` and `cos` are the same `f64` calls per lane) — so
 //! every lane is bit-identical to [`SpatialOriented::evaluate`]. A lane the lane code
@@ -268,7 +268,7 @@ impl<'a> SpatialLaneKernel<'a> {
             il[s] = inv;
             kq[s] = F::splat(c.ea) / (l + F::splat(c.lc));
         }
-        // τ_p from the normal equations, v from cofactors (tension.rs `fast_r1`,
+        // τ_p from the normal equations, v from cofactors (tension/r1.rs `fast_r1`,
         // `solve_normal`).
         let f = self.load.map(F::splat);
         let mut a = [[zero; 3]; 3];
@@ -286,7 +286,7 @@ impl<'a> SpatialLaneKernel<'a> {
             tau_p[s] = j[0] * w[0] + j[1] * w[1] + j[2] * w[2];
         }
         let v = null_vector4(&u);
-        // The feasible interval of h and the policy's point of it (tension.rs `solve_r1`,
+        // The feasible interval of h and the policy's point of it (tension/r1.rs `solve_r1`,
         // then `clamp_feasible`); the trace weight of 3T is 2/l.
         let bounds: [[f64; 4]; N] = std::array::from_fn(|s| {
             let c = &self.cab[s];

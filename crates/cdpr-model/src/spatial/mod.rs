@@ -16,7 +16,7 @@
 //!   exactly as computed (3T: the top-left 3 × 3), its compliance `C = K⁻¹`, the indices
 //!   of §5 ([`SpatialIndices`]) and the [`Status`].
 //!
-//! The tension distribution is the planar one (`tension.rs`, generic over M); this module
+//! The tension distribution is the planar one (`tension/`, generic over M); this module
 //! adds the spatial geometry, K and indices.
 mod indices;
 mod lanes;
