@@ -325,7 +325,18 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
             .as_ref()
             .is_some_and(|r| r.tasks == tasks && r.spec_hash == hash && r.job_name == name);
     if !reuse {
-        write_script(&args, &spec, &text, tasks, &cdpr, &out, &lake, &name)?;
+        write_script(
+            &args,
+            &ArrayFiles {
+                spec: &spec,
+                text: &text,
+                tasks,
+                cdpr: &cdpr,
+                out: &out,
+                lake: &lake,
+                job_name: &name,
+            },
+        )?;
     }
     let array = resubmit_array(&args, &lake, tasks, &name)?;
     if args.resubmit_missing && array.is_none() {
@@ -339,18 +350,30 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
     submit_or_explain(&args, &plan, &lake, &script_path, tasks, array)
 }
 
-/// Writes the frozen spec, the sbatch script and the record of a lake's array.
-#[allow(clippy::too_many_arguments)]
-fn write_script(
-    args: &SlurmArgs,
-    spec: &Spec,
-    text: &str,
+/// What [`write_script`] writes a lake's array from: the spec and its text (frozen into
+/// `slurm/spec.toml`), the shard count, the binary the tasks run, `--out`, the lake and
+/// the Slurm job name.
+struct ArrayFiles<'a> {
+    spec: &'a Spec,
+    text: &'a str,
     tasks: u64,
-    cdpr: &Path,
-    out: &Path,
-    lake: &LakeDir,
-    name: &str,
-) -> Result<()> {
+    cdpr: &'a Path,
+    out: &'a Path,
+    lake: &'a LakeDir,
+    job_name: &'a str,
+}
+
+/// Writes the frozen spec, the sbatch script and the record of a lake's array.
+fn write_script(args: &SlurmArgs, a: &ArrayFiles) -> Result<()> {
+    let ArrayFiles {
+        spec,
+        text,
+        tasks,
+        cdpr,
+        out,
+        lake,
+        job_name: name,
+    } = *a;
     let slurm_dir = lake.root.join("slurm");
     let logs = slurm_dir.join("logs");
     let frozen = slurm_dir.join("spec.toml");

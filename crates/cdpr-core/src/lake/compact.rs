@@ -194,29 +194,30 @@ pub fn compact(lake: &LakeDir, opts: &CompactOptions) -> Result<CompactReport, L
     let stop_after: Option<usize> = std::env::var(ENV_STOP_AFTER_RENAMES)
         .ok()
         .and_then(|v| v.parse().ok());
-    let mut renames = 0usize;
-    // Batches committed in the jobs table (jobs files are the commit markers).
-    let jobs = compact_table(
-        &lake.jobs_dir(),
-        opts.jobs_rows_per_file,
-        opts.jobs_row_group_rows,
-        None,
+    let mut renames = Renames {
+        done: 0,
         stop_after,
-        &mut renames,
-    )?;
+    };
+    let jobs = TableCompaction {
+        dir: lake.jobs_dir(),
+        rows_per_file: opts.jobs_rows_per_file,
+        row_group_rows: opts.jobs_row_group_rows,
+        committed: None,
+    };
+    let jobs = compact_table(&jobs, &mut renames)?;
+    // Batches committed in the jobs table (jobs files are the commit markers).
     let committed: Vec<(u64, u64)> = lake
         .jobs_parts()?
         .iter()
         .filter_map(|p| batch_span(p))
         .collect();
-    let poses = compact_table(
-        &lake.poses_dir(),
-        opts.poses_rows_per_file,
-        opts.poses_row_group_rows,
-        Some(&committed),
-        stop_after,
-        &mut renames,
-    )?;
+    let poses = TableCompaction {
+        dir: lake.poses_dir(),
+        rows_per_file: opts.poses_rows_per_file,
+        row_group_rows: opts.poses_row_group_rows,
+        committed: Some(&committed),
+    };
+    let poses = compact_table(&poses, &mut renames)?;
     drop(lock);
     Ok(CompactReport { jobs, poses })
 }
@@ -409,14 +410,29 @@ fn sync_dir(dir: &Path) -> Result<(), LakeError> {
         .map_err(|e| io(dir, e))
 }
 
-fn compact_table(
-    dir: &Path,
+/// One table's compaction: its folder, the sizes to merge to and, for the poses table,
+/// the batch spans committed in the jobs table (poses of other batches wait).
+struct TableCompaction<'a> {
+    dir: PathBuf,
     rows_per_file: u64,
     row_group_rows: usize,
-    committed: Option<&[(u64, u64)]>,
+    committed: Option<&'a [(u64, u64)]>,
+}
+
+/// Renames-in done so far over both tables, and the [`ENV_STOP_AFTER_RENAMES`] limit.
+struct Renames {
+    done: usize,
     stop_after: Option<usize>,
-    renames: &mut usize,
-) -> Result<TableReport, LakeError> {
+}
+
+impl Renames {
+    fn limit_reached(&self) -> bool {
+        self.stop_after.is_some_and(|n| self.done >= n)
+    }
+}
+
+fn compact_table(t: &TableCompaction, renames: &mut Renames) -> Result<TableReport, LakeError> {
+    let (dir, committed) = (t.dir.as_path(), t.committed);
     let mut rep = TableReport::default();
     if !dir.exists() {
         return Ok(rep);
@@ -446,20 +462,23 @@ fn compact_table(
         inputs.push(i);
     }
     inputs.sort_by_key(|i| i.span);
-    let groups = plan_groups(inputs, rows_per_file);
+    let groups = plan_groups(inputs, t.rows_per_file);
     let mut merged = 0usize;
     let mut made = 0usize;
     for g in groups {
-        if stop_after.is_some_and(|n| *renames >= n) {
+        if renames.limit_reached() {
             break;
         }
-        merge_group(dir, &g, row_group_rows)?;
-        *renames += 1;
-        if stop_after.is_some_and(|n| *renames >= n) {
+        merge_group(dir, &g, t.row_group_rows)?;
+        renames.done += 1;
+        if renames.limit_reached() {
             // Simulated kill after the rename: the inputs stay, superseded.
             return Err(format(
                 dir,
-                format!("stopped after {renames} rename(s) ({ENV_STOP_AFTER_RENAMES})"),
+                format!(
+                    "stopped after {} rename(s) ({ENV_STOP_AFTER_RENAMES})",
+                    renames.done
+                ),
             ));
         }
         for i in &g {
