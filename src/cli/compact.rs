@@ -68,12 +68,10 @@ pub fn compact(args: CompactArgs) -> Result<()> {
         bail!(
             "not compacting: unreadable part files (or jobs files of unreadable poses files): {}; rerun the sweep first (`cdpr sweep SPEC --out OUT` moves them into {} and recomputes their batches)",
             files.join(", "),
-            args.lake.join(crate::lake::QUARANTINE_DIR).display()
+            LakeDir::at(&args.lake).quarantine_dir().display()
         );
     }
-    let lake = LakeDir {
-        root: args.lake.clone(),
-    };
+    let lake = LakeDir::at(&args.lake);
     let opts = CompactOptions {
         jobs_rows_per_file: args.jobs_rows_per_file,
         poses_rows_per_file: args.poses_rows_per_file,

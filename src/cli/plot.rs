@@ -370,7 +370,7 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
                 anyhow::bail!("{}/spec.toml has no [[plots]] entries", lake.display());
             }
             // Every entry against the lake's sweep before any figure is drawn.
-            let sweep = crate::sweep::Spec::from_file(&lake.join("spec.toml"))?;
+            let sweep = crate::sweep::Spec::from_file(&l.lake_dir().spec_path())?;
             crate::plot::check_plots(&sweep, crate::sweep::Plan::new(&sweep)?.n_jobs())?;
             for p in draw_spec_plots(&lake, &plots)? {
                 eprintln!("wrote {}", p.display());

@@ -144,7 +144,7 @@ pub fn print_status(st: &LakeStatus, queue: Option<&BTreeMap<u64, Vec<String>>>)
     if !st.unreadable.is_empty() || !st.orphaned.is_empty() {
         println!(
             "repair      rerun the sweep (`cdpr sweep SPEC --out OUT`, or `cdpr slurm --resubmit-missing`): it moves these files into {} and recomputes their batches",
-            st.lake.join(crate::lake::QUARANTINE_DIR).display()
+            LakeDir::at(&st.lake).quarantine_dir().display()
         );
     }
     if st.temp_files > 0 {
@@ -189,9 +189,7 @@ pub fn print_status(st: &LakeStatus, queue: Option<&BTreeMap<u64, Vec<String>>>)
 /// Handler of `cdpr status`.
 pub fn status(args: StatusArgs) -> Result<()> {
     let st = read_lake_status(&args.lake, args.tasks)?;
-    let lake = LakeDir {
-        root: args.lake.clone(),
-    };
+    let lake = LakeDir::at(&args.lake);
     let queue: Option<BTreeMap<u64, Vec<String>>> = SlurmRecord::read(&lake)
         .ok()
         .flatten()

@@ -15,6 +15,7 @@ use std::str::FromStr;
 
 use polars::prelude::*;
 
+use crate::lake::LakeDir;
 pub use format::{OutputFormat, write_frame};
 
 /// A table of the lake.
@@ -125,25 +126,26 @@ pub enum QueryError {
 /// Shorthand for query results.
 pub type Result<T, E = QueryError> = std::result::Result<T, E>;
 
-/// An opened lake folder `<out>/<name>/`.
+/// An opened lake folder `<out>/<name>/`: a [`LakeDir`] (every path and part-file listing
+/// comes from it) that holds `jobs/*.parquet`, with polars scans of its tables.
 #[derive(Debug, Clone)]
 pub struct Lake {
-    dir: PathBuf,
+    dir: LakeDir,
 }
 
 impl Lake {
     /// Opens `dir` and checks that it holds `jobs/*.parquet`.
     pub fn open(dir: impl AsRef<Path>) -> Result<Lake> {
         let lake = Lake {
-            dir: dir.as_ref().to_path_buf(),
+            dir: LakeDir::at(dir.as_ref()),
         };
         if lake.files(Table::Jobs)?.is_empty() {
             // Pointed at <out>? Name the lakes inside.
-            let mut inside: Vec<String> = std::fs::read_dir(&lake.dir)
+            let mut inside: Vec<String> = std::fs::read_dir(lake.dir())
                 .into_iter()
                 .flatten()
                 .flatten()
-                .filter(|e| e.path().join("jobs").is_dir())
+                .filter(|e| LakeDir::at(&e.path()).jobs_dir().is_dir())
                 .map(|e| e.path().display().to_string())
                 .collect();
             inside.sort();
@@ -153,7 +155,7 @@ impl Lake {
                 format!("; lakes in this folder: {}", inside.join(", "))
             };
             return Err(QueryError::NotALake {
-                path: lake.dir.display().to_string(),
+                path: lake.dir().display().to_string(),
                 hint,
             });
         }
@@ -162,22 +164,30 @@ impl Lake {
 
     /// The lake folder.
     pub fn dir(&self) -> &Path {
+        &self.dir.root
+    }
+
+    /// The lake's paths and part-file listings.
+    pub fn lake_dir(&self) -> &LakeDir {
         &self.dir
     }
 
     /// The lake's name: the last component of its folder.
     pub fn name(&self) -> String {
-        self.dir
+        self.dir()
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| self.dir.display().to_string())
+            .unwrap_or_else(|| self.dir().display().to_string())
     }
 
     /// The table's part files in name order, as every lake reader lists them
-    /// ([`crate::lake::list_parts`]): no temp files, no files superseded by a compacted
-    /// one. Empty when the table's folder does not exist.
+    /// ([`LakeDir::parts`]): no temp files, no files superseded by a compacted one. Empty
+    /// when the table's folder does not exist.
     pub fn files(&self, table: Table) -> Result<Vec<PathBuf>> {
-        Ok(crate::lake::list_parts(&self.dir.join(table.name()))?.effective)
+        Ok(match table {
+            Table::Jobs => self.dir.jobs_parts()?,
+            Table::Poses => self.dir.poses_parts()?,
+        })
     }
 
     /// Whether the lake has the table.
@@ -223,11 +233,7 @@ impl Lake {
         }
         Err(QueryError::Unreadable {
             files: bad.join(", "),
-            quarantine: self
-                .dir
-                .join(crate::lake::QUARANTINE_DIR)
-                .display()
-                .to_string(),
+            quarantine: self.dir.quarantine_dir().display().to_string(),
         })
     }
 
@@ -238,10 +244,10 @@ impl Lake {
         if files.is_empty() {
             return Err(match table {
                 Table::Poses => QueryError::NoPoses {
-                    path: self.dir.display().to_string(),
+                    path: self.dir().display().to_string(),
                 },
                 Table::Jobs => QueryError::NotALake {
-                    path: self.dir.display().to_string(),
+                    path: self.dir().display().to_string(),
                     hint: String::new(),
                 },
             });
@@ -256,7 +262,7 @@ impl Lake {
 
     /// The spec the lake was written from (`spec.toml`), if present.
     pub fn spec(&self) -> Result<Option<toml::Table>> {
-        let p = self.dir.join("spec.toml");
+        let p = self.dir.spec_path();
         let text = match std::fs::read_to_string(&p) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
@@ -432,14 +438,19 @@ fn run_polars(lake: &Lake, q: &Query) -> Result<Answer> {
     } else {
         exprs.clone()
     };
-    let mut lf = filtered.select(sel_exprs);
-    if let Some(by) = &q.by {
-        let opts = SortMultipleOptions::default()
-            .with_order_descending(!q.ascending)
-            .with_nulls_last(true)
-            .with_maintain_order(true);
-        lf = lf.sort([by.as_str()], opts);
-    }
+    let sorted = match &q.by {
+        Some(by) => {
+            let e = names.iter().position(|m| m == by).map(|i| exprs[i].clone());
+            rank_sort(
+                filtered,
+                e.unwrap_or_else(|| col(by.as_str())),
+                &schema,
+                q.ascending,
+            )?
+        }
+        None => filtered,
+    };
+    let mut lf = sorted.select(sel_exprs);
     if q.group_by.is_empty() {
         if let Some(n) = q.top {
             lf = lf.limit(n as IdxSize);
@@ -461,6 +472,36 @@ fn run_polars(lake: &Lake, q: &Query) -> Result<Answer> {
     let ids: Vec<u64> = kept.column("job_id")?.u64()?.into_no_null_iter().collect();
     let frame = rows_of_jobs(lake.scan(q.table)?, &exprs, &ids)?;
     Ok(Answer { frame, matched })
+}
+
+/// `lf` sorted by `by` under the lake's one top-jobs rule ([`crate::lake::rank`]):
+/// descending unless `ascending`, NaN and null after every number, ties by ascending
+/// job_id (then in scan order), the rule of the [`top`] fast path too.
+fn rank_sort(lf: LazyFrame, by: Expr, schema: &Schema, ascending: bool) -> Result<LazyFrame> {
+    let float = lf
+        .clone()
+        .select([by.clone()])
+        .collect_schema()?
+        .iter_values()
+        .next()
+        .is_some_and(|t| t.is_float());
+    // NaN ranks with null: after every number.
+    let key = if float {
+        by.fill_nan(Null {}.lit())
+    } else {
+        by
+    };
+    let mut keys = vec![key];
+    let mut descending = vec![!ascending];
+    if schema.contains("job_id") {
+        keys.push(col("job_id"));
+        descending.push(false);
+    }
+    let opts = SortMultipleOptions::default()
+        .with_order_descending_multi(descending)
+        .with_nulls_last(true)
+        .with_maintain_order(true);
+    Ok(lf.sort_by_exprs(keys, opts))
 }
 
 /// The output columns of a query over a table of `schema`: names and expressions (group
@@ -626,7 +667,7 @@ fn map_sql_error(lake: &Lake, tables: &[Table], e: PolarsError) -> QueryError {
         let no_poses = !lake.has(Table::Poses).unwrap_or(false);
         return QueryError::SqlTable {
             message: msg,
-            lake: lake.dir.display().to_string(),
+            lake: lake.dir().display().to_string(),
             available: lake.available_tables(),
             hint: if no_poses {
                 " (no poses table: the sweep ran without `[output] poses = true`)".into()
@@ -740,7 +781,8 @@ mod tests {
 
     /// The top-N fast path gives polars' answer row for row (values, order, columns,
     /// matched count) for every sort column type, both directions, N from 0 to past the
-    /// table's end, with NaN (largest), nulls (last) and ties (scan order).
+    /// table's end, with NaN and nulls (last) and ties (by job_id, which the files do not
+    /// hold in row order).
     #[test]
     fn top_fast_path_equals_polars() {
         let (_t, lake) = tie_lake();
@@ -834,6 +876,63 @@ mod tests {
         assert!(run_top(&lake, &q).unwrap().is_none());
         let a = run(&lake, &q).unwrap();
         assert_eq!(ids(&a.frame)[0], 500);
+    }
+
+    /// `--by --top` (fast path and polars path) and the sweep summary's
+    /// [`LakeDir::top_by`] rank alike: descending, ties by ascending job_id whatever the
+    /// scan order, NaN and null after every number (in both directions), k past the rows.
+    #[test]
+    fn top_follows_the_lake_rule() {
+        let t = tempfile::tempdir().unwrap();
+        let dir = t.path().join("rule");
+        let a = df!(
+            "job_id" => [6u64, 2, 5],
+            "area" => [Some(2.0f64), Some(f64::NAN), Some(1.0)],
+        )
+        .unwrap();
+        let b = df!(
+            "job_id" => [4u64, 0, 3, 1],
+            "area" => [Some(2.0f64), None, Some(-0.0), Some(0.0)],
+        )
+        .unwrap();
+        write(&dir, "jobs", "part-b00000000.parquet", a);
+        write(&dir, "jobs", "part-b00000001.parquet", b);
+        let lake = Lake::open(&dir).unwrap();
+        for (ascending, want) in [
+            (false, vec![4, 6, 5, 1, 3, 0, 2]),
+            (true, vec![1, 3, 5, 4, 6, 0, 2]),
+        ] {
+            for top in [3, 7, 50] {
+                let q = Query {
+                    by: Some("area".into()),
+                    ascending,
+                    top: Some(top),
+                    columns: Some(vec!["job_id".into()]),
+                    ..Default::default()
+                };
+                let n = top.min(7);
+                let fast = run_top(&lake, &q).unwrap().expect("fast path taken");
+                assert_eq!(
+                    ids(&fast.frame),
+                    want[..n],
+                    "fast, asc {ascending} top {top}"
+                );
+                let slow = run_polars(&lake, &q).unwrap();
+                assert_eq!(
+                    ids(&slow.frame),
+                    want[..n],
+                    "polars, asc {ascending} top {top}"
+                );
+            }
+        }
+        let summary: Vec<u64> = lake
+            .lake_dir()
+            .top_by("area", 50)
+            .unwrap()
+            .iter()
+            .map(|r| r.0)
+            .collect();
+        assert_eq!(summary, vec![4, 6, 5, 1, 3, 0, 2]);
     }
 
     #[test]

@@ -1,10 +1,9 @@
 //! The top-N fast path of `cdpr query`: the best rows of the jobs table by one scalar
 //! column, read with the arrow-rs Parquet reader (built optimised in every profile): only
 //! the sort column and `job_id`, every part file on its own rayon task, the N best of each
-//! file kept as it streams. The order is polars' (the path it replaces, see
-//! [`super::run`]): descending or ascending by the column's total order (NaN above every
-//! number), nulls last, ties in scan order (files by name, rows in file order).
-use std::cmp::Ordering;
+//! file kept as it streams. The order is the lake's one top-jobs rule
+//! ([`crate::lake::rank`], which the polars path of [`super::run`] follows too): descending
+//! or ascending by value, NaN and null after every number, ties by ascending job_id.
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -18,113 +17,7 @@ use parquet::arrow::arrow_reader::{
 use polars::prelude::{DataFrame, DataType as PlType, IntoColumn, ListChunked, NamedFrom, Series};
 use rayon::prelude::*;
 
-/// A sort value as an unsigned code whose order is the column's total order (floats: NaN
-/// above +inf, -0.0 = 0.0; integers: numeric), `None` for null.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Key(Option<u64>);
-
-impl Key {
-    fn f64(v: f64) -> Key {
-        // Canonical NaN and zero, then the IEEE bits flipped into unsigned order.
-        let v = if v.is_nan() {
-            f64::NAN
-        } else if v == 0.0 {
-            0.0
-        } else {
-            v
-        };
-        let b = v.to_bits();
-        Key(Some(if b >> 63 == 1 { !b } else { b | 1 << 63 }))
-    }
-    fn i64(v: i64) -> Key {
-        Key(Some((v as u64) ^ 1 << 63))
-    }
-    fn u64(v: u64) -> Key {
-        Key(Some(v))
-    }
-}
-
-/// One candidate row: its sort value and where it is (for ties).
-#[derive(Clone, Copy, Debug)]
-struct Cand {
-    key: Key,
-    file: usize,
-    row: u64,
-}
-
-/// Order of sort values: by code (reversed when descending), nulls last either way.
-#[inline]
-fn cmp_key(a: Key, b: Key, descending: bool) -> Ordering {
-    match (a.0, b.0) {
-        (Some(x), Some(y)) if descending => y.cmp(&x),
-        (Some(x), Some(y)) => x.cmp(&y),
-        (None, None) => Ordering::Equal,
-        (None, _) => Ordering::Greater,
-        (_, None) => Ordering::Less,
-    }
-}
-
-#[inline]
-fn cmp_cand(a: &Cand, b: &Cand, descending: bool) -> Ordering {
-    cmp_key(a.key, b.key, descending).then((a.file, a.row).cmp(&(b.file, b.row)))
-}
-
-/// The best `n` candidates of a growing list, kept in amortised O(1) per row: the list is
-/// cut back to `n` (by a selection, not a sort) whenever it reaches `cap`, and after a cut
-/// a candidate worse than the `n`-th kept one is dropped at once.
-struct Best {
-    n: usize,
-    cap: usize,
-    descending: bool,
-    v: Vec<Cand>,
-    /// The worst kept candidate after the last cut: `n` kept ones are at least as good, so
-    /// nothing worse can make the top `n`.
-    worst: Option<Cand>,
-}
-
-impl Best {
-    fn new(n: usize, descending: bool) -> Best {
-        let cap = (2 * n).max(1024);
-        Best {
-            n,
-            cap,
-            descending,
-            v: Vec::with_capacity(cap.min(1 << 16)),
-            worst: None,
-        }
-    }
-    #[inline]
-    fn push(&mut self, c: Cand) {
-        if let Some(w) = &self.worst
-            && cmp_cand(&c, w, self.descending) != Ordering::Less
-        {
-            return;
-        }
-        self.v.push(c);
-        if self.v.len() >= self.cap {
-            self.cut();
-        }
-    }
-    fn cut(&mut self) {
-        let d = self.descending;
-        if self.v.len() > self.n {
-            if self.n == 0 {
-                self.v.clear();
-                return;
-            }
-            self.v
-                .select_nth_unstable_by(self.n - 1, |a, b| cmp_cand(a, b, d));
-            self.v.truncate(self.n);
-            self.worst = Some(self.v[self.n - 1]);
-        }
-    }
-    fn finish(mut self) -> Vec<Cand> {
-        self.cut();
-        let d = self.descending;
-        self.v.sort_by(|a, b| cmp_cand(a, b, d));
-        self.v
-    }
-}
+use crate::lake::rank::{RankKey, Ranked, TopK};
 
 /// What the fast path found: the kept rows in display order and the table's row count.
 #[derive(Clone, Debug, PartialEq)]
@@ -153,21 +46,25 @@ fn read_err(path: &Path) -> impl Fn(&dyn std::fmt::Display) -> TopError + '_ {
 
 /// The `n` best rows of the part files `files` (in scan order) by the scalar column `by`.
 pub fn top_n(files: &[PathBuf], by: &str, descending: bool, n: usize) -> Result<Top, TopError> {
-    let per_file: Vec<(Vec<Cand>, u64)> = files
+    let per_file: Vec<(Vec<(Ranked, ())>, u64)> = files
         .par_iter()
         .enumerate()
         .map(|(i, p)| file_top(i, p, by, descending, n))
         .collect::<Result<_, _>>()?;
-    let mut best = Best::new(n, descending);
+    let mut best = TopK::new(n, descending);
     let mut total = 0;
     for (cands, rows) in per_file {
         total += rows;
-        for c in cands {
-            best.push(c);
+        for (c, ()) in cands {
+            best.push(c, ());
         }
     }
     Ok(Top {
-        rows: best.finish().into_iter().map(|c| (c.file, c.row)).collect(),
+        rows: best
+            .finish()
+            .into_iter()
+            .map(|(c, ())| (c.file, c.row))
+            .collect(),
         total,
     })
 }
@@ -179,7 +76,7 @@ fn file_top(
     by: &str,
     descending: bool,
     n: usize,
-) -> Result<(Vec<Cand>, u64), TopError> {
+) -> Result<(Vec<(Ranked, ())>, u64), TopError> {
     let f = fs::File::open(path).map_err(|e| read_err(path)(&e))?;
     // The Parquet types are enough here: the footer's Arrow schema is not decoded.
     let opts = ArrowReaderOptions::new().with_skip_arrow_metadata(true);
@@ -202,40 +99,55 @@ fn file_top(
     ) {
         return Err(TopError::Unsupported);
     }
-    // Only the sort column: the kept rows' job ids and shown columns come later.
-    let mask = ProjectionMask::roots(b.parquet_schema(), [ki]);
+    // The job ids: the tie-break of the rule.
+    let Ok(ji) = schema.index_of("job_id") else {
+        return Err(TopError::Unsupported);
+    };
+    if schema.field(ji).data_type() != &DataType::UInt64 {
+        return Err(TopError::Unsupported);
+    }
+    // Only these two columns (in file order); the kept rows' shown columns come later.
+    let mask = ProjectionMask::roots(b.parquet_schema(), [ki, ji]);
+    let (kc, jc) = match ki.cmp(&ji) {
+        std::cmp::Ordering::Less => (0, 1),
+        std::cmp::Ordering::Equal => (0, 0),
+        std::cmp::Ordering::Greater => (1, 0),
+    };
     let reader = b
         .with_projection(mask)
         .with_batch_size(1 << 16)
         .build()
         .map_err(|e| read_err(path)(&e))?;
-    let mut best = Best::new(n, descending);
+    let mut best = TopK::new(n, descending);
     let mut row0 = 0u64;
     for batch in reader {
         let batch = batch.map_err(|e| read_err(path)(&e))?;
-        let col = batch.column(0);
-        let mut push = |i: usize, key: Key| {
-            best.push(Cand {
+        let col = batch.column(kc);
+        let ids = batch.column(jc).as_primitive::<UInt64Type>();
+        let mut push = |i: usize, key: RankKey| {
+            let r = Ranked {
                 key,
+                job_id: ids.value(i),
                 file,
                 row: row0 + i as u64,
-            })
+            };
+            best.push(r, ())
         };
         macro_rules! each {
             ($t:ty, $k:expr) => {{
                 let a = col.as_primitive::<$t>();
                 for (i, v) in a.iter().enumerate() {
-                    push(i, v.map_or(Key(None), $k));
+                    push(i, v.map_or(RankKey::NULL, $k));
                 }
             }};
         }
         match kt {
-            DataType::Float64 => each!(Float64Type, Key::f64),
-            DataType::Float32 => each!(Float32Type, |v: f32| Key::f64(v as f64)),
-            DataType::Int64 => each!(Int64Type, Key::i64),
-            DataType::Int32 => each!(Int32Type, |v: i32| Key::i64(v as i64)),
-            DataType::UInt64 => each!(UInt64Type, Key::u64),
-            DataType::UInt32 => each!(UInt32Type, |v: u32| Key::u64(v as u64)),
+            DataType::Float64 => each!(Float64Type, RankKey::f64),
+            DataType::Float32 => each!(Float32Type, |v: f32| RankKey::f64(v as f64)),
+            DataType::Int64 => each!(Int64Type, RankKey::i64),
+            DataType::Int32 => each!(Int32Type, |v: i32| RankKey::i64(v as i64)),
+            DataType::UInt64 => each!(UInt64Type, RankKey::u64),
+            DataType::UInt32 => each!(UInt32Type, |v: u32| RankKey::u64(v as u64)),
             _ => return Err(TopError::Unsupported),
         }
         row0 += batch.num_rows() as u64;
@@ -470,71 +382,4 @@ pub fn fetch_rows(
         path: files.first().cloned().unwrap_or_default(),
         msg: e.to_string(),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn c(key: Key, file: usize, row: u64) -> Cand {
-        Cand { key, file, row }
-    }
-
-    /// The codes keep the numbers' order across signs, infinities and integer widths.
-    #[test]
-    fn codes_are_ordered() {
-        let f = [
-            f64::NEG_INFINITY,
-            -1e300,
-            -1.5,
-            -1e-300,
-            0.0,
-            1e-300,
-            2.0,
-            f64::INFINITY,
-            f64::NAN,
-        ];
-        for w in f.windows(2) {
-            assert!(Key::f64(w[0]).0 < Key::f64(w[1]).0, "{} < {}", w[0], w[1]);
-        }
-        assert_eq!(Key::f64(-0.0), Key::f64(0.0));
-        assert_eq!(Key::f64(-f64::NAN), Key::f64(f64::NAN));
-        let i = [i64::MIN, -3, -1, 0, 1, i64::MAX];
-        for w in i.windows(2) {
-            assert!(Key::i64(w[0]).0 < Key::i64(w[1]).0, "{} < {}", w[0], w[1]);
-        }
-        assert!(Key::u64(u64::MAX - 1).0 < Key::u64(u64::MAX).0);
-    }
-
-    #[test]
-    fn order_is_total_nan_largest_nulls_last_ties_in_scan_order() {
-        let v = vec![
-            c(Key::f64(1.0), 1, 0),
-            c(Key(None), 0, 0),
-            c(Key::f64(f64::NAN), 2, 0),
-            c(Key::f64(2.0), 1, 1),
-            c(Key::f64(1.0), 0, 5),
-            c(Key::f64(-0.0), 0, 6),
-            c(Key::f64(0.0), 0, 1),
-        ];
-        let run = |desc: bool, n: usize| -> Vec<u64> {
-            let mut b = Best::new(n, desc);
-            for x in &v {
-                b.push(*x);
-            }
-            b.finish()
-                .iter()
-                .map(|c| 100 * c.file as u64 + c.row)
-                .collect()
-        };
-        // Descending: NaN, 2, then the two 1.0 in scan order, then the zeros in scan order.
-        assert_eq!(run(true, 7), vec![200, 101, 5, 100, 1, 6, 0]);
-        // Ascending: zeros (equal, scan order), the 1.0s, 2, NaN, null last.
-        assert_eq!(run(false, 7), vec![1, 6, 5, 100, 101, 200, 0]);
-        // Cutting to n keeps the same prefix, whatever the cut points.
-        for n in 0..7 {
-            assert_eq!(run(true, n), run(true, 7)[..n].to_vec(), "n = {n}");
-            assert_eq!(run(false, n), run(false, 7)[..n].to_vec(), "n = {n}");
-        }
-    }
 }

@@ -7,6 +7,7 @@
 //! files keep working.
 pub mod compact;
 pub mod encode;
+pub mod rank;
 pub mod schema;
 pub mod status;
 
@@ -311,6 +312,12 @@ impl LakeDir {
             root: out.join(name),
         }
     }
+    /// The lake folder `root` itself (`<out>/<name>`, e.g. a path the user gave).
+    pub fn at(root: &Path) -> LakeDir {
+        LakeDir {
+            root: root.to_path_buf(),
+        }
+    }
     pub fn spec_path(&self) -> PathBuf {
         self.root.join("spec.toml")
     }
@@ -469,37 +476,43 @@ impl LakeDir {
         }
         Ok(set)
     }
-    /// The `k` jobs with the largest `area` (ties: smaller job_id first), streaming all files.
+    /// [`LakeDir::top_by`] of `area`.
     pub fn top_by_area(&self, k: usize) -> Result<Vec<(u64, f64)>, LakeError> {
         self.top_by("area", k)
     }
 
-    /// The `k` jobs with the largest value of the Float64 jobs column `column` (e.g.
-    /// `volume` of a spatial lake), ties by lower id; null values are skipped.
+    /// The first `k` jobs by the Float64 jobs column `column` (e.g. `volume` of a spatial
+    /// lake) under the lake's one top-jobs rule ([`rank`]: descending, NaN and null last,
+    /// ties by ascending job_id), streaming all files; a null value reads as NaN.
     pub fn top_by(&self, column: &str, k: usize) -> Result<Vec<(u64, f64)>, LakeError> {
-        let mut top: Vec<(u64, f64)> = Vec::with_capacity(k + 1);
-        for path in self.jobs_parts()? {
-            for_each_batch(&path, &["job_id", column], |b| {
+        let mut top = rank::TopK::new(k, true);
+        for (file, path) in self.jobs_parts()?.iter().enumerate() {
+            let mut row = 0u64;
+            for_each_batch(path, &["job_id", column], |b| {
                 let ids = b.column(0).as_primitive::<UInt64Type>();
-                let area = b.column(1).as_primitive::<Float64Type>();
-                for i in 0..b.num_rows() {
-                    if arrow::array::Array::is_null(area, i) {
-                        continue;
-                    }
-                    let cand = (ids.value(i), area.value(i));
-                    let pos = top
-                        .iter()
-                        .position(|&(id, a)| cand.1 > a || (cand.1 == a && cand.0 < id))
-                        .unwrap_or(top.len());
-                    if pos < k {
-                        top.insert(pos, cand);
-                        top.truncate(k);
-                    }
+                let values = b.column(1).as_primitive::<Float64Type>();
+                for (id, v) in ids.values().iter().zip(values.iter()) {
+                    let key = v.map_or(rank::RankKey::NULL, rank::RankKey::f64);
+                    let job_id = *id;
+                    top.push(
+                        rank::Ranked {
+                            key,
+                            job_id,
+                            file,
+                            row,
+                        },
+                        v.unwrap_or(f64::NAN),
+                    );
+                    row += 1;
                 }
                 Ok(())
             })?;
         }
-        Ok(top)
+        Ok(top
+            .finish()
+            .into_iter()
+            .map(|(r, v)| (r.job_id, v))
+            .collect())
     }
 }
 
