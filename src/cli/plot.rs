@@ -362,7 +362,7 @@ fn spec(lake: &Path) -> anyhow::Result<()> {
     if plots.is_empty() {
         anyhow::bail!("{}/spec.toml has no [[plots]] entries", lake.display());
     }
-    let sweep = crate::sweep::Spec::from_file(&lake.join("spec.toml"))?;
+    let sweep = crate::sweep::Spec::from_file(&l.lake_dir().spec_path())?;
     crate::plot::check_plots(&sweep, crate::sweep::Plan::new(&sweep)?.n_jobs())?;
     for p in draw_spec_plots(lake, &plots)? {
         eprintln!("wrote {}", p.display());

@@ -623,7 +623,7 @@ impl LaneKernel<'_, 2> {
         rows
     }
 
-    /// The r = 1 tensions (tension.rs `fast_r1`, `solve_r1`): τ_p from the normal
+    /// The r = 1 tensions (tension/r1.rs `fast_r1`, `solve_r1`): τ_p from the normal
     /// equations, v from cofactors, the policy's point of the feasible interval of h.
     /// Returns the feasible mask and τ.
     #[inline(always)]
@@ -851,7 +851,7 @@ pub(crate) fn clamp(v: F, lo: F, hi: F) -> F {
     v.gt(hi).select(hi, v)
 }
 
-/// tension.rs `solve_normal` for m = 3 on lanes: `w = a⁻¹ f` for the upper triangle `a` of
+/// tension/r1.rs `solve_normal` for m = 3 on lanes: `w = a⁻¹ f` for the upper triangle `a` of
 /// the normal equations by the adjugate; lanes whose determinant is not above 1e-20 of its
 /// Hadamard bound (J lost rank, or NaN) are marked in `redo`.
 #[inline(always)]
@@ -873,7 +873,7 @@ pub(crate) fn solve_normal3(a: &[[F; 3]; 3], f: &[F; 3], redo: &mut Mask) -> [F;
     ]
 }
 
-/// tension.rs `fast_r1`'s null vector of the 3 × 4 Jᵀ on lanes: the signed 3 × 3 minors of
+/// tension/r1.rs `fast_r1`'s null vector of the 3 × 4 Jᵀ on lanes: the signed 3 × 3 minors of
 /// the four rows `j` of J.
 #[inline(always)]
 pub(crate) fn null_vector4(j: &[[F; 3]; 4]) -> [F; 4] {
@@ -898,7 +898,7 @@ pub(crate) struct R1Line<'a, const N: usize> {
     pub bounds: &'a [[f64; 4]; N],
 }
 
-/// tension.rs `solve_r1` and the clamp onto the bounds on lanes: returns the feasible
+/// tension/r1.rs `solve_r1` and the clamp onto the bounds on lanes: returns the feasible
 /// mask and τ on `line`. `trace_weight(s)` is the r = 1 max-stiffness rule's
 /// `d tr K / d τ_s` (called only under that policy). A near-zero entry of v (the scalar
 /// kernel's other branch) is marked in `redo`.
@@ -953,7 +953,7 @@ pub(crate) fn solve_r1<const N: usize>(
     };
     let mut tau = [zero; N];
     for s in 0..n {
-        // f64::clamp onto the bounds (tension.rs `distribute`).
+        // f64::clamp onto the bounds (tension/mod.rs `distribute`).
         let [_, _, lo, hi] = bounds[s];
         tau[s] = clamp(tau_p[s] + h * v[s], F::splat(lo), F::splat(hi));
     }

@@ -147,7 +147,7 @@ impl LaneKernel<'_, 3> {
         rows
     }
 
-    /// The r = 1 tensions (tension.rs `fast_r1`, `solve_normal`, `solve_r1`, then
+    /// The r = 1 tensions (tension/r1.rs `fast_r1`, `solve_normal`, `solve_r1`, then
     /// `clamp_feasible`): τ_p from the normal equations, v from cofactors, the policy's
     /// point of the feasible interval of h (the trace weight of 3T is 2/l). Returns the
     /// feasible mask and τ.
