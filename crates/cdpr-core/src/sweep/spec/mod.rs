@@ -1,0 +1,730 @@
+//! The sweep spec's job model: the validated [`Spec`], its grid and analysis, and the
+//! concrete job ([`JobParams`]) and robot of each point of the sweep. Reading and
+//! validating the TOML is [`parse`]'s.
+//!
+//! Every swept field is a [`Swept`]: a scalar, a list, or `{start, stop, step}` whose
+//! value `i` is `start + i*step` (stop inclusive within step/1000). The blocks shared with
+//! the other spec kinds (robot, `[cable]`, rails, grid axes, failure modes, policy names)
+//! and the error type come from [`crate::spec`].
+mod parse;
+
+pub use crate::lake::hash_text;
+pub use crate::spec::blocks::{Axis, Rail, RobotKind};
+pub use crate::spec::{SpecError, Swept, range_len};
+
+use crate::model::{
+    Cable, CableDef, Failure, Kind, MAX_CABLES, ModelError, Options, Robot, RobotDef,
+    SpatialCableDef, SpatialKind, SpatialRobot, SpatialRobotDef,
+};
+use std::path::PathBuf;
+
+/// Where a cable's anchor is: fixed, or on a rail with swept positions `at`. Points are
+/// `[x, y, z]`; planar robots have z = 0.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Mount {
+    Fixed([f64; 3]),
+    Rail { rail: Rail, at: Vec<f64> },
+}
+
+/// One validated cable of the spec.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CableSpec {
+    pub mount: Mount,
+    /// Platform-frame attachment `[x, y, z]` (zero for 2T and 3T; z = 0 when planar).
+    pub attach: [f64; 3],
+    pub cable: Cable,
+}
+
+/// The pose grid: `x = x0 + ix*dx` for `ix < nx`, likewise y.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    pub x0: f64,
+    pub dx: f64,
+    pub nx: u32,
+    pub y0: f64,
+    pub dy: f64,
+    pub ny: u32,
+}
+
+impl Grid {
+    pub fn x(&self, ix: u32) -> f64 {
+        self.x0 + ix as f64 * self.dx
+    }
+    pub fn y(&self, iy: u32) -> f64 {
+        self.y0 + iy as f64 * self.dy
+    }
+    /// Poses in the grid.
+    pub fn points(&self) -> u64 {
+        self.nx as u64 * self.ny as u64
+    }
+    /// Area of one cell, `dx*dy`.
+    pub fn cell_area(&self) -> f64 {
+        self.dx * self.dy
+    }
+}
+
+/// How a map is evaluated: kernel options and the optional minimum stiffness.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Analysis {
+    pub options: Options,
+    /// Minimum directional stiffness along X, Y (N/m), about Z (N·m/rad) for `area_req`.
+    pub min_kx: Option<f64>,
+    pub min_ky: Option<f64>,
+    pub min_krz: Option<f64>,
+    /// Spatial robots also: along Z (N/m), about X and Y (N·m/rad), for `volume_req`.
+    pub min_kz: Option<f64>,
+    pub min_krx: Option<f64>,
+    pub min_kry: Option<f64>,
+}
+
+/// A validated sweep spec.
+#[derive(Clone, Debug)]
+pub struct Spec {
+    /// The lake folder name.
+    pub name: String,
+    pub kind: RobotKind,
+    pub mass: f64,
+    pub g: f64,
+    pub cables: Vec<CableSpec>,
+    /// Planar orientation (`[0]` for spatial kinds).
+    pub phi_deg: Vec<f64>,
+    /// Spatial orientation, `R = Rz(yaw) Ry(pitch) Rx(roll)` (`[0]` for planar kinds).
+    pub roll_deg: Vec<f64>,
+    pub pitch_deg: Vec<f64>,
+    pub yaw_deg: Vec<f64>,
+    pub fx: Vec<f64>,
+    pub fy: Vec<f64>,
+    /// Spatial wrench components (`[0]` for planar kinds).
+    pub fz: Vec<f64>,
+    pub mx: Vec<f64>,
+    pub my: Vec<f64>,
+    pub mz: Vec<f64>,
+    pub failures: Vec<Failure>,
+    /// The x-y grid (of every z slice for spatial kinds).
+    pub grid: Grid,
+    /// The z axis of a spatial grid (None for planar kinds).
+    pub grid_z: Option<Axis>,
+    pub analysis: Analysis,
+    /// Also write the per-pose table.
+    pub poses: bool,
+    /// Jobs per batch given by `output.batch_jobs` (else chosen from the grid size).
+    pub batch_jobs: Option<u64>,
+    /// The `[[plots]]` tables, uninterpreted (the plot command reads them).
+    pub plots: Vec<toml::Table>,
+    /// The `[optimize]` table, uninterpreted (the optimize command reads it).
+    pub optimize: Option<toml::Table>,
+    /// The spec file.
+    pub file: PathBuf,
+    /// The TOML text as run (the file's text; regenerated after [`Spec::coarsen`]).
+    pub text: String,
+    table: toml::Table,
+}
+
+/// Total number of jobs × poses above which `cdpr sweep` needs `--force`.
+pub const FORCE_LIMIT: f64 = 1e11;
+
+/// The values of one job besides its rail positions (see [`Spec::params_from_values`]).
+/// Fields of the other dimension stay 0 (`..JobValues::default()`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JobValues {
+    pub phi_deg: f64,
+    pub fx: f64,
+    pub fy: f64,
+    pub mz: f64,
+    pub failure: Failure,
+    pub roll_deg: f64,
+    pub pitch_deg: f64,
+    pub yaw_deg: f64,
+    pub fz: f64,
+    pub mx: f64,
+    pub my: f64,
+}
+
+impl Default for JobValues {
+    fn default() -> Self {
+        JobValues {
+            phi_deg: 0.0,
+            fx: 0.0,
+            fy: 0.0,
+            mz: 0.0,
+            failure: Failure::None,
+            roll_deg: 0.0,
+            pitch_deg: 0.0,
+            yaw_deg: 0.0,
+            fz: 0.0,
+            mx: 0.0,
+            my: 0.0,
+        }
+    }
+}
+
+impl Spec {
+    /// Indices (0-based) of the cables on rails, in cable order.
+    pub fn rail_cables(&self) -> Vec<usize> {
+        (0..self.cables.len())
+            .filter(|i| matches!(self.cables[*i].mount, Mount::Rail { .. }))
+            .collect()
+    }
+
+    /// A job from concrete values: `rail_at` holds one value per rail cable (see
+    /// [`Spec::rail_cables`]), continuous (degrees on a circle, fraction in [0, 1] on a
+    /// segment). Fails on a wrong count, a non-finite value or a fraction off the segment.
+    pub fn params_from_values(
+        &self,
+        rail_at: &[f64],
+        values: JobValues,
+    ) -> Result<JobParams, SpecError> {
+        self.params_with_points(rail_at, values, |_, rail, v| rail.point(v))
+    }
+
+    /// [`Spec::params_from_values`] with rail cable `k`'s anchor at `v` given by
+    /// `point(k, rail, v)`, which must equal `rail.point(v)` (the plan passes points it
+    /// computed once per rail value).
+    pub(crate) fn params_with_points(
+        &self,
+        rail_at: &[f64],
+        values: JobValues,
+        point: impl Fn(usize, &Rail, f64) -> [f64; 3],
+    ) -> Result<JobParams, SpecError> {
+        let JobValues {
+            phi_deg,
+            fx,
+            fy,
+            mz,
+            failure,
+            roll_deg,
+            pitch_deg,
+            yaw_deg,
+            fz,
+            mx,
+            my,
+        } = values;
+        let bad = |field: String, message: String| SpecError::Invalid {
+            file: self.file.display().to_string(),
+            field,
+            line: None,
+            message,
+        };
+        let n_rails = self
+            .cables
+            .iter()
+            .filter(|c| matches!(c.mount, Mount::Rail { .. }))
+            .count();
+        if rail_at.len() != n_rails {
+            return Err(bad(
+                "rail_at".into(),
+                format!(
+                    "{} values given, the spec has {} cables on rails ({:?}, 0-based)",
+                    rail_at.len(),
+                    n_rails,
+                    self.rail_cables()
+                ),
+            ));
+        }
+        let all = [
+            (phi_deg, "phi_deg"),
+            (fx, "fx"),
+            (fy, "fy"),
+            (mz, "mz"),
+            (roll_deg, "roll_deg"),
+            (pitch_deg, "pitch_deg"),
+            (yaw_deg, "yaw_deg"),
+            (fz, "fz"),
+            (mx, "mx"),
+            (my, "my"),
+        ];
+        for (v, name) in all {
+            if !v.is_finite() {
+                return Err(bad(name.into(), format!("{v} is not a finite number")));
+            }
+        }
+        let mut it = rail_at.iter();
+        let mut at = PerCable::default();
+        let mut anchors = PerCable::default();
+        for (i, c) in self.cables.iter().enumerate() {
+            match &c.mount {
+                Mount::Fixed(p) => {
+                    at.push(None);
+                    anchors.push(*p);
+                }
+                Mount::Rail { rail, .. } => {
+                    let k = rail_at.len() - it.len();
+                    let v = *it.next().unwrap();
+                    if let Some(m) = rail.check(v) {
+                        return Err(bad(format!("cables[{i}].at"), m));
+                    }
+                    at.push(Some(v));
+                    anchors.push(point(k, rail, v));
+                }
+            }
+        }
+        Ok(JobParams {
+            rail_at: at,
+            anchors,
+            phi_deg,
+            fx,
+            fy,
+            mz,
+            failure,
+            roll_deg,
+            pitch_deg,
+            yaw_deg,
+            fz,
+            mx,
+            my,
+            spatial: self.kind.is_spatial(),
+        })
+    }
+
+    /// The spatial kind, None for a planar spec.
+    pub fn spatial_kind(&self) -> Option<SpatialKind> {
+        match self.kind {
+            RobotKind::Spatial(k) => Some(k),
+            RobotKind::Planar(_) => None,
+        }
+    }
+
+    /// Grid poses of one job: `nx·ny` (planar), `nx·ny·nz` (spatial).
+    pub fn poses_per_job(&self) -> u64 {
+        self.grid.points() * self.grid_z.map_or(1, |z| z.n as u64)
+    }
+
+    /// The planar kind; panics for a spatial spec.
+    pub fn planar_kind(&self) -> Kind {
+        match self.kind {
+            RobotKind::Planar(k) => k,
+            RobotKind::Spatial(k) => panic!("a planar robot of a {k} spec was asked for"),
+        }
+    }
+
+    fn robot_def(&self, p: &JobParams) -> Result<RobotDef, (ModelError, bool)> {
+        Ok(RobotDef {
+            kind: self.planar_kind(),
+            cables: self
+                .cables
+                .iter()
+                .zip(&p.anchors)
+                .map(|(c, a)| cable_def(c, a))
+                .collect(),
+            mass: self.mass,
+            g: self.g,
+            wrench: [p.fx, p.fy, p.mz],
+        })
+    }
+
+    fn spatial_def(&self, p: &JobParams) -> SpatialRobotDef {
+        SpatialRobotDef {
+            kind: self
+                .spatial_kind()
+                .expect("a spatial robot of a planar spec was asked for"),
+            cables: self
+                .cables
+                .iter()
+                .zip(&p.anchors)
+                .map(|(c, a)| SpatialCableDef {
+                    anchor: *a,
+                    attach: c.attach,
+                    cable: c.cable,
+                })
+                .collect(),
+            mass: self.mass,
+            g: self.g,
+            wrench: [p.fx, p.fy, p.fz, p.mx, p.my, p.mz],
+        }
+    }
+
+    fn job_error(&self, p: &JobParams, e: ModelError) -> SpecError {
+        SpecError::Invalid {
+            file: self.file.display().to_string(),
+            field: "cables".into(),
+            line: None,
+            message: format!("{} ({})", e, p.describe()),
+        }
+    }
+
+    /// The robot of a job of a planar spec (failure applied). Fails for a degenerate
+    /// layout, e.g. two anchors that coincide at these rail positions. Panics for a
+    /// spatial spec (see [`Spec::spatial_robot`]).
+    pub fn robot(&self, p: &JobParams) -> Result<Robot, SpecError> {
+        let wrap = |e: ModelError| self.job_error(p, e);
+        // The cables on the stack: no allocation per job.
+        let mut cables = [CableDef {
+            anchor: [0.0; 2],
+            attach: [0.0; 2],
+            cable: Cable::thesis(),
+        }; MAX_CABLES];
+        let n = self.cables.len().min(p.anchors.len());
+        for ((d, c), a) in cables.iter_mut().zip(&self.cables).zip(&p.anchors) {
+            *d = cable_def(c, a);
+        }
+        let w = [p.fx, p.fy, p.mz];
+        let r = Robot::from_parts(self.planar_kind(), &cables[..n], self.mass, self.g, w);
+        match p.failure {
+            Failure::None => r,
+            f => r.and_then(|r| r.with_failure(f)),
+        }
+        .map_err(wrap)
+    }
+
+    /// The robot of a job of a spatial spec (wrench and failure applied); errors as
+    /// [`Spec::robot`]. Panics for a planar spec.
+    pub fn spatial_robot(&self, p: &JobParams) -> Result<SpatialRobot, SpecError> {
+        SpatialRobot::new(&self.spatial_def(p))
+            .and_then(|r| r.with_failure(p.failure))
+            .map_err(|e| self.job_error(p, e))
+    }
+
+    /// Multiplies the grid steps by `k` (fast runs of big specs); the spec text as run and
+    /// its hash change accordingly.
+    pub fn coarsen(&mut self, k: u32) -> Result<(), SpecError> {
+        if k == 0 {
+            return Err(SpecError::Invalid {
+                file: self.file.display().to_string(),
+                field: "--coarsen".into(),
+                line: None,
+                message: "must be >= 1".into(),
+            });
+        }
+        if k == 1 {
+            return Ok(());
+        }
+        let f = k as f64;
+        let re = |x0: f64, dx: f64, n: u32| -> u32 {
+            let stop = x0 + (n - 1) as f64 * dx;
+            range_len(x0, stop, dx * f) as u32
+        };
+        self.grid.nx = re(self.grid.x0, self.grid.dx, self.grid.nx);
+        self.grid.ny = re(self.grid.y0, self.grid.dy, self.grid.ny);
+        self.grid.dx *= f;
+        self.grid.dy *= f;
+        let mut steps = vec![("x", self.grid.dx), ("y", self.grid.dy)];
+        if let Some(z) = &mut self.grid_z
+            && z.n > 1
+        {
+            z.n = re(z.start, z.step, z.n);
+            z.step *= f;
+            steps.push(("z", z.step));
+        }
+        if let Some(toml::Value::Table(g)) = self.table.get_mut("grid") {
+            for (key, step) in steps {
+                if let Some(toml::Value::Table(t)) = g.get_mut(key) {
+                    t.insert("step".into(), toml::Value::Float(step));
+                }
+            }
+        }
+        self.text = format!(
+            "# {} run with --coarsen {k} (grid steps multiplied by {k})\n{}",
+            self.file.display(),
+            toml::to_string(&self.table).unwrap_or_default()
+        );
+        Ok(())
+    }
+
+    /// SHA-256 (hex, 16 chars) of the canonical spec without `[[plots]]` and `[optimize]`,
+    /// which do not change results. Comments and formatting do not matter.
+    pub fn hash(&self) -> String {
+        crate::lake::spec_hash(&self.table)
+    }
+
+    /// The error for a sweep over [`FORCE_LIMIT`] job-poses without `--force`.
+    pub fn too_large(&self, jobs: u64) -> Option<SpecError> {
+        let total = jobs as f64 * self.poses_per_job() as f64;
+        (total > FORCE_LIMIT).then(|| SpecError::Invalid {
+            file: self.file.display().to_string(),
+            field: "grid".into(),
+            line: None,
+            message: format!(
+                "{jobs} jobs x {} poses = {total:.3e} job-poses, more than {FORCE_LIMIT:.0e} (hours of work); pass --force to run it anyway, or use --coarsen K or fewer values",
+                self.poses_per_job()
+            ),
+        })
+    }
+}
+
+/// The planar cable definition of spec cable `c` with its anchor at `a` (z dropped).
+fn cable_def(c: &CableSpec, a: &[f64; 3]) -> CableDef {
+    CableDef {
+        anchor: [a[0], a[1]],
+        attach: [c.attach[0], c.attach[1]],
+        cable: c.cable,
+    }
+}
+
+/// One value per cable, up to [`MAX_CABLES`], stored inline (no allocation per job); reads
+/// as a slice.
+#[derive(Clone, Copy)]
+pub struct PerCable<T: Copy + Default> {
+    n: usize,
+    v: [T; MAX_CABLES],
+}
+
+impl<T: Copy + Default> Default for PerCable<T> {
+    fn default() -> Self {
+        PerCable {
+            n: 0,
+            v: [T::default(); MAX_CABLES],
+        }
+    }
+}
+
+impl<T: Copy + Default> PerCable<T> {
+    /// Appends a value; panics past [`MAX_CABLES`] (a spec never has more cables).
+    pub fn push(&mut self, x: T) {
+        assert!(self.n < MAX_CABLES, "more than {MAX_CABLES} cables");
+        self.v[self.n] = x;
+        self.n += 1;
+    }
+}
+
+impl<T: Copy + Default> std::ops::Deref for PerCable<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        &self.v[..self.n]
+    }
+}
+
+impl<'a, T: Copy + Default> IntoIterator for &'a PerCable<T> {
+    type Item = &'a T;
+    type IntoIter = std::slice::Iter<'a, T>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+impl<T: Copy + Default + std::fmt::Debug> std::fmt::Debug for PerCable<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+impl<T: Copy + Default + PartialEq> PartialEq for PerCable<T> {
+    fn eq(&self, o: &Self) -> bool {
+        **self == **o
+    }
+}
+
+impl<T: Copy + Default + PartialEq> PartialEq<Vec<T>> for PerCable<T> {
+    fn eq(&self, o: &Vec<T>) -> bool {
+        **self == **o
+    }
+}
+
+/// One concrete job: anchor positions, orientation, wrench and failure. Independent of
+/// grid indices, so an optimiser can build one from continuous values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JobParams {
+    /// Rail coordinate of each cable (None for a fixed anchor).
+    pub rail_at: PerCable<Option<f64>>,
+    /// Anchor of each cable, `[x, y, z]` (z = 0 for planar robots).
+    pub anchors: PerCable<[f64; 3]>,
+    pub phi_deg: f64,
+    pub fx: f64,
+    pub fy: f64,
+    pub mz: f64,
+    pub failure: Failure,
+    /// Spatial orientation and wrench components (0 for planar robots).
+    pub roll_deg: f64,
+    pub pitch_deg: f64,
+    pub yaw_deg: f64,
+    pub fz: f64,
+    pub mx: f64,
+    pub my: f64,
+    /// A job of a spatial spec (selects the fields [`JobParams::describe`] shows).
+    pub spatial: bool,
+}
+
+impl JobParams {
+    /// A short text like `at=[45,-,0.5] phi=5 fx=0 fy=0 mz=0 failure=none`.
+    pub fn describe(&self) -> String {
+        let at: Vec<String> = self
+            .rail_at
+            .iter()
+            .map(|a| a.map(|v| format!("{v}")).unwrap_or_else(|| "-".into()))
+            .collect();
+        if self.spatial {
+            return format!(
+                "at=[{}] rpy=[{},{},{}] f=[{},{},{}] m=[{},{},{}] failure={}",
+                at.join(","),
+                self.roll_deg,
+                self.pitch_deg,
+                self.yaw_deg,
+                self.fx,
+                self.fy,
+                self.fz,
+                self.mx,
+                self.my,
+                self.mz,
+                self.failure
+            );
+        }
+        format!(
+            "at=[{}] phi={} fx={} fy={} mz={} failure={}",
+            at.join(","),
+            self.phi_deg,
+            self.fx,
+            self.fy,
+            self.mz,
+            self.failure
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    pub(crate) const BASE: &str = r#"
+name = "t"
+[robot]
+kind = "2t"
+mass = 0
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+anchor = [0.7071, 0.7071]
+[[cables]]
+rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
+at = { start = 0, stop = 355, step = 5 }
+[[cables]]
+rail = { segment = { from = [-1.0, -0.75], to = [-1.0, 0.75] } }
+at = [0.0, 0.5, 1.0]
+[grid]
+x = { start = -1.0, stop = 1.0, step = 0.1 }
+y = { start = -1.0, stop = 1.0, step = 0.1 }
+"#;
+
+    pub(super) fn parse(t: &str) -> Result<Spec, SpecError> {
+        Spec::from_str_at(t, Path::new("s.toml"))
+    }
+
+    #[test]
+    fn hash_ignores_comments_and_plots() {
+        let a = parse(BASE).unwrap().hash();
+        let b = parse(&format!(
+            "# comment\n{BASE}\n[[plots]]\nkind = \"map\"\n[optimize]\npopulation = 20\n"
+        ))
+        .unwrap()
+        .hash();
+        assert_eq!(a, b);
+        let c = parse(&BASE.replace("mass = 0", "mass = 1")).unwrap().hash();
+        assert_ne!(a, c);
+    }
+
+    #[test]
+    fn coarsen_changes_grid_and_hash() {
+        let mut s = parse(BASE).unwrap();
+        let h = s.hash();
+        s.coarsen(4).unwrap();
+        assert_eq!(s.grid.nx, 6);
+        assert!((s.grid.dx - 0.4).abs() < 1e-15);
+        assert_ne!(s.hash(), h);
+        // The text as run re-parses to the same hash.
+        let again = parse(&s.text).unwrap();
+        assert_eq!(again.hash(), s.hash());
+        assert_eq!(again.grid, s.grid);
+    }
+
+    /// A 3t robot under four top anchors, one of them on a vertical post (segment) and
+    /// one on a horizontal ring (circle with a normal).
+    pub(crate) const SPATIAL: &str = r#"
+name = "s"
+[robot]
+kind = "3t"
+mass = 10
+[cable]
+E = 57.3e9
+diameter = 0.0015
+lc = 0.3
+tau_min = 5.0
+tau_max = 500.0
+[[cables]]
+anchor = [-2.0, -1.5, 3.0]
+[[cables]]
+rail = { segment = { from = [2.0, -1.5, 2.0], to = [2.0, -1.5, 3.0] } }
+at = [0.0, 1.0]
+[[cables]]
+rail = { circle = { center = [0.0, 0.0, 3.0], radius = 2.5, normal = [0, 0, 2] } }
+at = [36.87]
+[[cables]]
+anchor = [-2.0, 1.5, 3.0]
+[wrench]
+fz = [0, -10]
+[grid]
+x = { start = -1.0, stop = 1.0, step = 0.5 }
+y = { start = -1.0, stop = 1.0, step = 0.5 }
+z = { start = 1.0, stop = 2.0, step = 0.5 }
+"#;
+
+    #[test]
+    fn parses_spatial() {
+        let s = parse(SPATIAL).unwrap();
+        assert_eq!(s.kind, RobotKind::Spatial(SpatialKind::T3));
+        assert_eq!(
+            s.grid_z,
+            Some(Axis {
+                start: 1.0,
+                step: 0.5,
+                n: 3
+            })
+        );
+        assert_eq!(s.poses_per_job(), 75);
+        assert_eq!(s.fz, vec![0.0, -10.0]);
+        let p = s
+            .params_from_values(
+                &[1.0, 90.0],
+                JobValues {
+                    fz: -10.0,
+                    ..JobValues::default()
+                },
+            )
+            .unwrap();
+        assert_eq!(p.anchors[1], [2.0, -1.5, 3.0]);
+        // Tolerance: one rounding of cos/sin at 90°.
+        let a = p.anchors[2];
+        assert!(
+            a[0].abs() < 1e-15 && (a[1] - 2.5).abs() < 1e-15 && a[2] == 3.0,
+            "{a:?}"
+        );
+        let r = s.spatial_robot(&p).unwrap();
+        assert_eq!(r.wrench(), [0.0, 0.0, -10.0, 0.0, 0.0, 0.0]);
+        assert_eq!(r.anchor(2), a);
+        assert!(p.describe().contains("f=[0,0,-10]"), "{}", p.describe());
+        // One z value: a horizontal slice.
+        let one = parse(&SPATIAL.replace("z = { start = 1.0, stop = 2.0, step = 0.5 }", "z = 1.5"))
+            .unwrap();
+        assert_eq!(
+            one.grid_z,
+            Some(Axis {
+                start: 1.5,
+                step: 0.0,
+                n: 1
+            })
+        );
+    }
+
+    /// `--coarsen` multiplies the z step too; the text as run re-parses to that grid.
+    #[test]
+    fn coarsen_spatial_grid() {
+        let mut s =
+            parse(&SPATIAL.replace("stop = 2.0, step = 0.5", "stop = 2.0, step = 0.25")).unwrap();
+        assert_eq!(s.grid_z.unwrap().n, 5);
+        s.coarsen(2).unwrap();
+        assert_eq!(
+            s.grid_z,
+            Some(Axis {
+                start: 1.0,
+                step: 0.5,
+                n: 3
+            })
+        );
+        assert_eq!(s.grid.nx, 3);
+        let again = parse(&s.text).unwrap();
+        assert_eq!((again.grid, again.grid_z), (s.grid, s.grid_z));
+        assert_eq!(again.hash(), s.hash());
+    }
+}
