@@ -72,7 +72,7 @@ fn kernel_only(spec: &Spec, plan: &Plan) -> f64 {
         .map_init(Scratch::default, |scratch, id| {
             let p = plan.params(id);
             let robot = spec.robot(&p).unwrap();
-            let phi = p.phi_deg.to_radians();
+            let phi = p.values.phi_deg.to_radians();
             evaluate_map(&robot, phi, &spec.grid, &spec.analysis, scratch, None).area
         })
         .sum()
@@ -202,7 +202,7 @@ fn w1_batch(poses: bool) -> Vec<arrow::array::RecordBatch> {
     for id in plan.batch_range(0) {
         let p = plan.params(id);
         let robot = spec.robot(&p).unwrap();
-        let or = robot.at_phi(p.phi_deg.to_radians());
+        let or = robot.at_phi(p.values.phi_deg.to_radians());
         for c in 0..n_chunks(&grid) {
             let rows = chunk_range(&grid, c);
             let n = (rows.end - rows.start) as usize * grid.nx as usize;

@@ -5,7 +5,10 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
+use crate::model::SpatialKind;
 use crate::query::{self, Lake, OutputFormat, Query, Table, write_frame};
+use crate::sweep::RobotKind;
+use crate::sweep::values::swept_by;
 
 /// Arguments of `cdpr query`.
 #[derive(Debug, Args)]
@@ -77,7 +80,7 @@ pub fn run(a: QueryArgs) -> anyhow::Result<()> {
         ),
         // A spatial (v2) lake: its parameters and volumes by default.
         None if matches!(table, Table::Jobs) && lake.schema(table)?.contains("anchor_z") => {
-            Some(SPATIAL_JOB_COLUMNS.iter().map(|c| c.to_string()).collect())
+            Some(spatial_job_columns())
         }
         None if lake.schema(table)?.contains("iz") => {
             Some(SPATIAL_POSE_COLUMNS.iter().map(|c| c.to_string()).collect())
@@ -139,24 +142,18 @@ pub fn run(a: QueryArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The columns a jobs query of a spatial lake shows by default.
-const SPATIAL_JOB_COLUMNS: &[&str] = &[
-    "job_id",
-    "rail_at",
-    "roll_deg",
-    "pitch_deg",
-    "yaw_deg",
-    "fx",
-    "fy",
-    "fz",
-    "mx",
-    "my",
-    "mz",
-    "failure",
-    "volume",
-    "volume_req",
-    "area",
-];
+/// The columns a jobs query of a spatial lake shows by default: its parameters (the
+/// spatial swept values in odometer order) and volumes.
+fn spatial_job_columns() -> Vec<String> {
+    let spatial = RobotKind::Spatial(SpatialKind::T3);
+    let swept = swept_by(spatial).map(|(_, v)| v.name);
+    ["job_id", "rail_at"]
+        .into_iter()
+        .chain(swept)
+        .chain(["failure", "volume", "volume_req", "area"])
+        .map(String::from)
+        .collect()
+}
 
 /// The columns a poses query of a spatial lake shows by default.
 const SPATIAL_POSE_COLUMNS: &[&str] = &[

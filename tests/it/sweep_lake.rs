@@ -328,7 +328,7 @@ fn rigid_body_sweep_matches_the_library_and_min_stiffness() {
         let robot = spec.robot(&p).unwrap();
         let s = cdpr::sweep::evaluate_map(
             &robot,
-            p.phi_deg.to_radians(),
+            p.values.phi_deg.to_radians(),
             &spec.grid,
             &spec.analysis,
             &mut scratch,
@@ -358,7 +358,7 @@ fn rigid_body_sweep_matches_the_library_and_min_stiffness() {
         for iy in 0..g.ny {
             for ix in 0..g.nx {
                 let r = robot.evaluate(
-                    [g.x(ix), g.y(iy), p.phi_deg.to_radians()],
+                    [g.x(ix), g.y(iy), p.values.phi_deg.to_radians()],
                     &spec.analysis.options,
                 );
                 if r.status == Status::Feasible && r.idx.kx >= 150e3 {

@@ -14,9 +14,10 @@ use crate::model::Failure;
 use crate::model::SpatialPoseResult;
 use crate::numeric::angular_distance;
 use crate::spec::Source;
+use crate::sweep::values::Robots;
 use crate::sweep::{
-    JobParams, JobStats, JobValues, Mount, Rail, RobotKind, Scratch, SpatialGrid, SpatialJobStats,
-    Spec, evaluate_map, evaluate_map_spatial,
+    JobParams, JobStats, JobValues, Mount, Rail, RobotKind, SWEPT, Scratch, SpatialGrid,
+    SpatialJobStats, Spec, SweptValue, evaluate_map, evaluate_map_spatial,
 };
 use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
@@ -53,24 +54,18 @@ pub enum OptimizeError {
 pub enum Target {
     /// `at` of the k-th rail cable (k indexes [`Spec::rail_cables`]).
     RailAt(usize),
-    /// Entry of [`Problem::params`]'s value array, in [`VALUES`] order.
+    /// A swept value (its index in [`SWEPT`]).
     Value(usize),
 }
 
-/// The swept job values besides rail positions, in the order of [`JobValues`]'s fields:
-/// (name, spec field). Planar specs sweep the first four, spatial ones all but `phi_deg`.
-pub const VALUES: [(&str, &str); 10] = [
-    ("phi_deg", "platform.phi_deg"),
-    ("fx", "wrench.fx"),
-    ("fy", "wrench.fy"),
-    ("mz", "wrench.mz"),
-    ("roll_deg", "platform.roll_deg"),
-    ("pitch_deg", "platform.pitch_deg"),
-    ("yaw_deg", "platform.yaw_deg"),
-    ("fz", "wrench.fz"),
-    ("mx", "wrench.mx"),
-    ("my", "wrench.my"),
-];
+/// The swept values in the order they become search dimensions (after the rails): the
+/// planar kinds' values, then the spatial-only ones, each in [`SWEPT`] order. Seeded runs
+/// depend on it, so it stays the order of the first spatial optimisations.
+pub fn search_order() -> impl Iterator<Item = (usize, &'static SweptValue)> {
+    let indexed = || SWEPT.iter().enumerate();
+    let planar = indexed().filter(|(_, v)| v.robots != Robots::Spatial);
+    planar.chain(indexed().filter(|(_, v)| v.robots == Robots::Spatial))
+}
 
 /// One continuous search interval.
 #[derive(Clone, Debug, PartialEq)]
@@ -90,9 +85,9 @@ pub struct Problem {
     pub spec: Spec,
     pub opt: OptimizeSpec,
     pub dims: Vec<Dim>,
-    /// The values a point starts from: rail `at` (one per rail cable), then [`VALUES`].
+    /// The values a point starts from: rail `at` (one per rail cable), then the swept values.
     base_at: Vec<f64>,
-    base: [f64; 10],
+    base: JobValues,
     failure: Failure,
 }
 
@@ -145,26 +140,13 @@ impl Problem {
                 });
             }
         }
-        let mut base = [0.0; 10];
-        let swept = [
-            &spec.phi_deg,
-            &spec.fx,
-            &spec.fy,
-            &spec.mz,
-            &spec.roll_deg,
-            &spec.pitch_deg,
-            &spec.yaw_deg,
-            &spec.fz,
-            &spec.mx,
-            &spec.my,
-        ];
-        for (j, (vals, (name, field))) in swept.into_iter().zip(VALUES).enumerate() {
-            base[j] = vals[0];
-            let (lo, hi) = lo_hi(vals);
+        let lists = spec.values.each();
+        for (j, v) in search_order() {
+            let (lo, hi) = lo_hi(lists[j]);
             if hi > lo {
                 dims.push(Dim {
-                    name: name.into(),
-                    field: field.into(),
+                    name: v.name.into(),
+                    field: v.key.into(),
                     target: Target::Value(j),
                     lo,
                     hi,
@@ -230,6 +212,7 @@ impl Problem {
                 }
             }
         }
+        let base = spec.first_values();
         Ok(Problem {
             failure: spec.failures[0],
             spec,
@@ -249,40 +232,14 @@ impl Problem {
     pub fn params(&self, x: &[f64]) -> Result<JobParams, crate::sweep::SpecError> {
         let mut at = self.base_at.clone();
         let mut v = self.base;
+        let slots = v.each_mut();
         for (d, &xi) in self.dims.iter().zip(x) {
             match d.target {
                 Target::RailAt(k) => at[k] = xi,
-                Target::Value(j) => v[j] = xi,
+                Target::Value(j) => *slots[j] = xi,
             }
         }
-        let [
-            phi_deg,
-            fx,
-            fy,
-            mz,
-            roll_deg,
-            pitch_deg,
-            yaw_deg,
-            fz,
-            mx,
-            my,
-        ] = v;
-        self.spec.params_from_values(
-            &at,
-            JobValues {
-                phi_deg,
-                fx,
-                fy,
-                mz,
-                failure: self.failure,
-                roll_deg,
-                pitch_deg,
-                yaw_deg,
-                fz,
-                mx,
-                my,
-            },
-        )
+        self.spec.params_from_values(&at, v, self.failure)
     }
 
     /// Constraint violation of a point (0 when every constraint holds).
@@ -323,7 +280,7 @@ impl Problem {
         let column = &self.opt.objective;
         match self.spec.kind {
             RobotKind::Planar(_) => match self.spec.robot(&p) {
-                Ok(robot) => map_objective(&self.spec, &robot, p.phi_deg, column),
+                Ok(robot) => map_objective(&self.spec, &robot, p.values.phi_deg, column),
                 Err(_) => f64::NAN,
             },
             RobotKind::Spatial(_) => match spatial_map(&self.spec, &p) {
@@ -339,9 +296,9 @@ impl Problem {
 pub fn spatial_map(spec: &Spec, p: &JobParams) -> Option<SpatialJobStats> {
     let robot = spec.spatial_robot(p).ok()?;
     let oriented = robot.at_rpy(
-        p.roll_deg.to_radians(),
-        p.pitch_deg.to_radians(),
-        p.yaw_deg.to_radians(),
+        p.values.roll_deg.to_radians(),
+        p.values.pitch_deg.to_radians(),
+        p.values.yaw_deg.to_radians(),
     );
     let grid = SpatialGrid {
         xy: spec.grid,
@@ -633,8 +590,8 @@ pub fn best_toml(problem: &Problem, x: &[f64], value: f64) -> Result<String, Opt
                 }
             }
             Target::Value(j) => {
-                let (table, key) = VALUES[j].1.split_once('.').expect("table.field");
-                set(sub(&mut t, table), key, v)
+                let value = &SWEPT[j];
+                set(sub(&mut t, value.table()), value.name, v)
             }
         }
     }
@@ -755,7 +712,8 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
         );
         let j = p.params(&[200.0, 300.0, 1.5]).unwrap();
         assert_eq!(j.rail_at, vec![None, Some(200.0), Some(300.0)]);
-        assert_eq!((j.fx, j.fy, j.mz, j.phi_deg), (1.5, 0.0, 0.0, 0.0));
+        let v = j.values;
+        assert_eq!((v.fx, v.fy, v.mz, v.phi_deg), (1.5, 0.0, 0.0, 0.0));
         let a = j.anchors[1];
         // Tolerance: one rounding of sin/cos.
         assert!((a[0] - 200f64.to_radians().cos()).abs() < 1e-15);
@@ -797,7 +755,7 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
         let s = Spec::from_str_at(&text, Path::new("best.toml")).unwrap();
         assert_eq!(s.name, "small-best");
         assert!(s.poses && s.optimize.is_none());
-        assert_eq!(s.fx, vec![0.75]);
+        assert_eq!(s.values.fx, vec![0.75]);
         let rails = s.rail_cables();
         let at: Vec<Vec<f64>> = rails
             .iter()
@@ -815,9 +773,9 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
                     fx: 0.75,
                     fy: 0.0,
                     mz: 0.0,
-                    failure: Failure::None,
                     ..JobValues::default()
                 },
+                Failure::None,
             )
             .unwrap();
         let robot = s.robot(&job).unwrap();
@@ -949,7 +907,10 @@ min_separation = [{ cables = [3, 4], deg = 60 }, { cables = [2, 5], distance = 3
             j.rail_at,
             vec![None, None, Some(90.0), Some(270.0), Some(0.5)]
         );
-        assert_eq!((j.fz, j.fx, j.yaw_deg), (-7.5, 0.0, 0.0));
+        assert_eq!(
+            (j.values.fz, j.values.fx, j.values.yaw_deg),
+            (-7.5, 0.0, 0.0)
+        );
         // Tolerance: one rounding of cos/sin and of the segment interpolation.
         let near = |a: [f64; 3], b: [f64; 3]| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-15);
         assert!(near(j.anchors[2], [0.0, 2.5, 3.0]), "{:?}", j.anchors[2]);
@@ -1138,7 +1099,11 @@ min_separation = [{ cables = [3, 4], deg = 60 }, { cables = [2, 5], distance = 3
         assert_eq!(s.name, "crane-best");
         assert!(s.poses && s.optimize.is_none());
         assert_eq!(
-            (s.yaw_deg.clone(), s.fz.clone(), s.mx.clone()),
+            (
+                s.values.yaw_deg.clone(),
+                s.values.fz.clone(),
+                s.values.mx.clone()
+            ),
             (vec![7.5], vec![-3.25], vec![0.5])
         );
         let at: Vec<Vec<f64>> = s

@@ -20,6 +20,7 @@ use super::polish::PolishConfig;
 use crate::model::SpatialKind;
 use crate::spec::blocks::RobotKind;
 use crate::spec::{FieldError, Source, SpecError};
+use crate::sweep::SWEPT;
 
 /// What a separation constraint measures.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,26 +58,15 @@ pub fn objective_columns() -> Vec<String> {
 }
 
 /// The numeric columns of a jobs schema that are map statistics: those after `failure`
-/// that are not job parameters (jobs.v2 appends its parameters, `anchor_z` .. `my`,
-/// before its statistics).
+/// that are not job parameters (jobs.v2 appends its parameters, `anchor_z` and the
+/// spatial swept values, before its statistics).
 fn stat_columns(schema: &crate::lake::TableSchema) -> Vec<String> {
-    const V2_PARAMS: [&str; 7] = [
-        "anchor_z",
-        "roll_deg",
-        "pitch_deg",
-        "yaw_deg",
-        "fz",
-        "mx",
-        "my",
-    ];
+    let param = |name: &str| name == "anchor_z" || SWEPT.iter().any(|v| v.name == name);
     let mut after_params = false;
     let mut out = Vec::new();
     for c in &schema.columns {
         let (name, ty) = (c.name.as_str(), c.ty.as_str());
-        if after_params
-            && (ty.starts_with("float") || ty.starts_with("uint"))
-            && !V2_PARAMS.contains(&name)
-        {
+        if after_params && (ty.starts_with("float") || ty.starts_with("uint")) && !param(name) {
             out.push(name.to_string());
         }
         if name == "failure" {

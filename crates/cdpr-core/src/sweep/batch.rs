@@ -192,7 +192,7 @@ impl JobEval for PlanarJobs<'_> {
         self.spec
             .robot(params)
             .ok()
-            .map(|r| r.at_phi(params.phi_deg.to_radians()))
+            .map(|r| r.at_phi(params.values.phi_deg.to_radians()))
     }
     fn scratch(&self) -> Scratch {
         Scratch::default()

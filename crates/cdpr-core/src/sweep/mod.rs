@@ -13,6 +13,7 @@ pub mod shard;
 pub mod spec;
 pub mod tables;
 pub mod tables_spatial;
+pub mod values;
 
 pub use eval::{Acc, JobStats, PoseRows, Scratch, evaluate_map};
 pub use eval_spatial::{
@@ -21,6 +22,7 @@ pub use eval_spatial::{
 pub use plan::{Dim, Plan};
 pub use run::{Mode, Outcome, RunConfig, Shard, SweepError};
 pub use spec::{
-    Analysis, Axis, CableSpec, Grid, JobParams, JobValues, Mount, PerCable, Rail, RobotKind, Spec,
-    SpecError, Swept,
+    Analysis, Axis, CableSpec, Grid, JobParams, Mount, PerCable, Rail, RobotKind, Spec, SpecError,
+    Swept,
 };
+pub use values::{JobValues, SWEPT, SweptValue, Values};

@@ -1,11 +1,12 @@
 //! The job plan: the Cartesian product of the swept fields as an odometer.
 //!
-//! Digits, most significant first: each rail cable's `at` (cables in order), then for a
-//! planar spec `phi_deg`, `fx`, `fy`, `mz`, `failure.modes`; for a spatial spec
-//! `roll_deg`, `pitch_deg`, `yaw_deg`, `fx`, `fy`, `fz`, `mx`, `my`, `mz`,
+//! Digits, most significant first: each rail cable's `at` (cables in order), then the
+//! swept values of the spec's kind in [`SWEPT`] order (planar `phi_deg`, `fx`, `fy`, `mz`;
+//! spatial `roll_deg`, `pitch_deg`, `yaw_deg`, `fx`, `fy`, `fz`, `mx`, `my`, `mz`), then
 //! `failure.modes`. The last varies fastest. `job_id` is the odometer reading, so it is
 //! stable for a given spec.
-use super::spec::{JobParams, JobValues, Mount, Spec, SpecError};
+use super::spec::{JobParams, Mount, Spec, SpecError};
+use super::values::{JobValues, SWEPT, swept_by};
 
 /// Poses per batch aimed at when only the jobs table is written.
 pub const BATCH_POSES_JOBS_ONLY: u64 = 1 << 24;
@@ -48,10 +49,11 @@ impl Plan {
                 rail_points.push(at.iter().map(|&v| rail.point(v)).collect());
             }
         }
-        for v in value_dims(spec) {
+        let lists = spec.values.each();
+        for (i, v) in swept_by(spec.kind) {
             dims.push(Dim {
-                field: v.field.into(),
-                len: (v.values)(spec).len() as u64,
+                field: v.key.into(),
+                len: lists[i].len() as u64,
             });
         }
         dims.push(Dim {
@@ -126,9 +128,9 @@ impl Plan {
     /// The concrete job `job_id` (< n_jobs), decoded in O(digits).
     pub fn params(&self, job_id: u64) -> JobParams {
         assert!(job_id < self.n_jobs, "job_id {job_id} >= {}", self.n_jobs);
-        // The digits on the stack (one per rail cable, then up to nine swept values of a
-        // spatial spec and the failure mode): no allocation per job.
-        let mut digits = [0u64; crate::model::MAX_CABLES + 10];
+        // The digits on the stack (one per rail cable, then at most every swept value and
+        // the failure mode): no allocation per job.
+        let mut digits = [0u64; crate::model::MAX_CABLES + SWEPT.len() + 1];
         let d = &mut digits[..self.dims.len()];
         self.digits_into(job_id, d);
         let s = &self.spec;
@@ -142,63 +144,16 @@ impl Plan {
         }
         let n_rails = k;
         let mut v = JobValues::default();
-        for dim in value_dims(s) {
-            *(dim.slot)(&mut v) = (dim.values)(s)[d[k] as usize];
+        let (lists, slots) = (s.values.each(), v.each_mut());
+        for (i, _) in swept_by(s.kind) {
+            *slots[i] = lists[i][d[k] as usize];
             k += 1;
         }
-        v.failure = s.failures[d[k] as usize];
-        s.params_with_points(&at[..n_rails], v, |r, _, _| {
+        let failure = s.failures[d[k] as usize];
+        s.params_with_points(&at[..n_rails], v, failure, |r, _, _| {
             self.rail_points[r][d[r] as usize]
         })
         .expect("values from a validated spec")
-    }
-}
-
-/// A swept value digit after the rails: its field, its values in the spec and its slot
-/// in [`JobValues`].
-struct ValueDim {
-    field: &'static str,
-    values: fn(&Spec) -> &[f64],
-    slot: fn(&mut JobValues) -> &mut f64,
-}
-
-macro_rules! value_dim {
-    ($field:literal, $name:ident) => {
-        ValueDim {
-            field: $field,
-            values: |s| &s.$name,
-            slot: |v| &mut v.$name,
-        }
-    };
-}
-
-/// The planar value digits in odometer order (failure modes follow).
-const PLANAR_DIMS: [ValueDim; 4] = [
-    value_dim!("platform.phi_deg", phi_deg),
-    value_dim!("wrench.fx", fx),
-    value_dim!("wrench.fy", fy),
-    value_dim!("wrench.mz", mz),
-];
-
-/// The spatial value digits in odometer order (failure modes follow).
-const SPATIAL_DIMS: [ValueDim; 9] = [
-    value_dim!("platform.roll_deg", roll_deg),
-    value_dim!("platform.pitch_deg", pitch_deg),
-    value_dim!("platform.yaw_deg", yaw_deg),
-    value_dim!("wrench.fx", fx),
-    value_dim!("wrench.fy", fy),
-    value_dim!("wrench.fz", fz),
-    value_dim!("wrench.mx", mx),
-    value_dim!("wrench.my", my),
-    value_dim!("wrench.mz", mz),
-];
-
-/// The swept value digits of `s` after the rails, in odometer order.
-fn value_dims(s: &Spec) -> &'static [ValueDim] {
-    if s.kind.is_spatial() {
-        &SPATIAL_DIMS
-    } else {
-        &PLANAR_DIMS
     }
 }
 
@@ -261,14 +216,17 @@ y = { start = 0, stop = 0.1, step = 0.1 }
             let j = p.params(id);
             let at: Vec<f64> = j.rail_at.iter().flatten().copied().collect();
             let v = JobValues {
-                phi_deg: j.phi_deg,
-                fx: j.fx,
-                fy: j.fy,
-                mz: j.mz,
-                failure: j.failure,
+                phi_deg: j.values.phi_deg,
+                fx: j.values.fx,
+                fy: j.values.fy,
+                mz: j.values.mz,
                 ..JobValues::default()
             };
-            assert_eq!(s.params_from_values(&at, v).unwrap(), j, "job {id}");
+            assert_eq!(
+                s.params_from_values(&at, v, j.failure).unwrap(),
+                j,
+                "job {id}"
+            );
         }
         // The circle rail's anchor moves with its digit (the slowest).
         assert_ne!(p.params(0).anchors[1], p.params(p.n_jobs() - 1).anchors[1]);
@@ -283,11 +241,11 @@ y = { start = 0, stop = 0.1, step = 0.1 }
         // Last digit (failure) fastest, then mz, then phi, rail slowest.
         let j1 = p.params(1);
         assert_eq!(j1.failure, Failure::Cable(1));
-        assert_eq!(j1.mz, 0.0);
+        assert_eq!(j1.values.mz, 0.0);
         let j2 = p.params(2);
-        assert_eq!((j2.mz, j2.failure), (1.0, Failure::None));
+        assert_eq!((j2.values.mz, j2.failure), (1.0, Failure::None));
         let j4 = p.params(4);
-        assert_eq!(j4.phi_deg, 5.0);
+        assert_eq!(j4.values.phi_deg, 5.0);
         let j12 = p.params(12);
         assert_eq!(j12.rail_at, vec![None, None, Some(0.5), None]);
         assert_eq!(j12.anchors[2], [0.5, 1.0, 0.0]);

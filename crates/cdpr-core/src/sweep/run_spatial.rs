@@ -32,9 +32,9 @@ pub fn oriented(plan: &Plan, params: &JobParams) -> Option<SpatialOriented> {
 fn orient(spec: &Spec, params: &JobParams) -> Option<SpatialOriented> {
     spec.spatial_robot(params).ok().map(|r| {
         r.at_rpy(
-            params.roll_deg.to_radians(),
-            params.pitch_deg.to_radians(),
-            params.yaw_deg.to_radians(),
+            params.values.roll_deg.to_radians(),
+            params.values.pitch_deg.to_radians(),
+            params.values.yaw_deg.to_radians(),
         )
     })
 }

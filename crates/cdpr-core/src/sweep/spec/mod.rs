@@ -16,6 +16,7 @@ use crate::model::{
     Cable, CableDef, Failure, Kind, MAX_CABLES, ModelError, Options, Robot, RobotDef,
     SpatialCableDef, SpatialKind, SpatialRobot, SpatialRobotDef,
 };
+use crate::sweep::values::{JobValues, Quantity, SWEPT, Values, swept_by};
 use std::path::PathBuf;
 
 /// Where a cable's anchor is: fixed, or on a rail with swept positions `at`. Points are
@@ -86,19 +87,9 @@ pub struct Spec {
     pub mass: f64,
     pub g: f64,
     pub cables: Vec<CableSpec>,
-    /// Planar orientation (`[0]` for spatial kinds).
-    pub phi_deg: Vec<f64>,
-    /// Spatial orientation, `R = Rz(yaw) Ry(pitch) Rx(roll)` (`[0]` for planar kinds).
-    pub roll_deg: Vec<f64>,
-    pub pitch_deg: Vec<f64>,
-    pub yaw_deg: Vec<f64>,
-    pub fx: Vec<f64>,
-    pub fy: Vec<f64>,
-    /// Spatial wrench components (`[0]` for planar kinds).
-    pub fz: Vec<f64>,
-    pub mx: Vec<f64>,
-    pub my: Vec<f64>,
-    pub mz: Vec<f64>,
+    /// The values of each swept orientation and wrench component ([`SWEPT`]); `[0]` for
+    /// those the kind does not sweep. Spatial orientation is `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+    pub values: Values<Vec<f64>>,
     pub failures: Vec<Failure>,
     /// The x-y grid (of every z slice for spatial kinds).
     pub grid: Grid,
@@ -123,42 +114,12 @@ pub struct Spec {
 /// Total number of jobs × poses above which `cdpr sweep` needs `--force`.
 pub const FORCE_LIMIT: f64 = 1e11;
 
-/// The values of one job besides its rail positions (see [`Spec::params_from_values`]).
-/// Fields of the other dimension stay 0 (`..JobValues::default()`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct JobValues {
-    pub phi_deg: f64,
-    pub fx: f64,
-    pub fy: f64,
-    pub mz: f64,
-    pub failure: Failure,
-    pub roll_deg: f64,
-    pub pitch_deg: f64,
-    pub yaw_deg: f64,
-    pub fz: f64,
-    pub mx: f64,
-    pub my: f64,
-}
-
-impl Default for JobValues {
-    fn default() -> Self {
-        JobValues {
-            phi_deg: 0.0,
-            fx: 0.0,
-            fy: 0.0,
-            mz: 0.0,
-            failure: Failure::None,
-            roll_deg: 0.0,
-            pitch_deg: 0.0,
-            yaw_deg: 0.0,
-            fz: 0.0,
-            mx: 0.0,
-            my: 0.0,
-        }
-    }
-}
-
 impl Spec {
+    /// The first value of each swept orientation and wrench component.
+    pub fn first_values(&self) -> JobValues {
+        Values::from_array(self.values.each().map(|v| v[0]))
+    }
+
     /// Indices (0-based) of the cables on rails, in cable order.
     pub fn rail_cables(&self) -> Vec<usize> {
         (0..self.cables.len())
@@ -173,8 +134,9 @@ impl Spec {
         &self,
         rail_at: &[f64],
         values: JobValues,
+        failure: Failure,
     ) -> Result<JobParams, SpecError> {
-        self.params_with_points(rail_at, values, |_, rail, v| rail.point(v))
+        self.params_with_points(rail_at, values, failure, |_, rail, v| rail.point(v))
     }
 
     /// [`Spec::params_from_values`] with rail cable `k`'s anchor at `v` given by
@@ -184,21 +146,9 @@ impl Spec {
         &self,
         rail_at: &[f64],
         values: JobValues,
+        failure: Failure,
         point: impl Fn(usize, &Rail, f64) -> [f64; 3],
     ) -> Result<JobParams, SpecError> {
-        let JobValues {
-            phi_deg,
-            fx,
-            fy,
-            mz,
-            failure,
-            roll_deg,
-            pitch_deg,
-            yaw_deg,
-            fz,
-            mx,
-            my,
-        } = values;
         let bad = |field: String, message: String| SpecError::Invalid {
             file: self.file.display().to_string(),
             field,
@@ -221,21 +171,9 @@ impl Spec {
                 ),
             ));
         }
-        let all = [
-            (phi_deg, "phi_deg"),
-            (fx, "fx"),
-            (fy, "fy"),
-            (mz, "mz"),
-            (roll_deg, "roll_deg"),
-            (pitch_deg, "pitch_deg"),
-            (yaw_deg, "yaw_deg"),
-            (fz, "fz"),
-            (mx, "mx"),
-            (my, "my"),
-        ];
-        for (v, name) in all {
-            if !v.is_finite() {
-                return Err(bad(name.into(), format!("{v} is not a finite number")));
+        for (v, x) in SWEPT.iter().zip(values.each()) {
+            if !x.is_finite() {
+                return Err(bad(v.name.into(), format!("{x} is not a finite number")));
             }
         }
         let mut it = rail_at.iter();
@@ -261,18 +199,9 @@ impl Spec {
         Ok(JobParams {
             rail_at: at,
             anchors,
-            phi_deg,
-            fx,
-            fy,
-            mz,
+            values,
             failure,
-            roll_deg,
-            pitch_deg,
-            yaw_deg,
-            fz,
-            mx,
-            my,
-            spatial: self.kind.is_spatial(),
+            kind: self.kind,
         })
     }
 
@@ -308,7 +237,7 @@ impl Spec {
                 .collect(),
             mass: self.mass,
             g: self.g,
-            wrench: [p.fx, p.fy, p.mz],
+            wrench: [p.values.fx, p.values.fy, p.values.mz],
         })
     }
 
@@ -329,7 +258,10 @@ impl Spec {
                 .collect(),
             mass: self.mass,
             g: self.g,
-            wrench: [p.fx, p.fy, p.fz, p.mx, p.my, p.mz],
+            wrench: {
+                let v = &p.values;
+                [v.fx, v.fy, v.fz, v.mx, v.my, v.mz]
+            },
         }
     }
 
@@ -357,7 +289,7 @@ impl Spec {
         for ((d, c), a) in cables.iter_mut().zip(&self.cables).zip(&p.anchors) {
             *d = cable_def(c, a);
         }
-        let w = [p.fx, p.fy, p.mz];
+        let w = [p.values.fx, p.values.fy, p.values.mz];
         let r = Robot::from_parts(self.planar_kind(), &cables[..n], self.mass, self.g, w);
         match p.failure {
             Failure::None => r,
@@ -517,55 +449,45 @@ pub struct JobParams {
     pub rail_at: PerCable<Option<f64>>,
     /// Anchor of each cable, `[x, y, z]` (z = 0 for planar robots).
     pub anchors: PerCable<[f64; 3]>,
-    pub phi_deg: f64,
-    pub fx: f64,
-    pub fy: f64,
-    pub mz: f64,
+    /// Orientation and wrench, e.g. `p.values.phi_deg` (0 for those the kind does not sweep).
+    pub values: JobValues,
     pub failure: Failure,
-    /// Spatial orientation and wrench components (0 for planar robots).
-    pub roll_deg: f64,
-    pub pitch_deg: f64,
-    pub yaw_deg: f64,
-    pub fz: f64,
-    pub mx: f64,
-    pub my: f64,
-    /// A job of a spatial spec (selects the fields [`JobParams::describe`] shows).
-    pub spatial: bool,
+    /// The spec's robot kind (selects the values [`JobParams::describe`] shows).
+    pub kind: RobotKind,
 }
 
 impl JobParams {
-    /// A short text like `at=[45,-,0.5] phi=5 fx=0 fy=0 mz=0 failure=none`.
+    /// A short text like `at=[45,-,0.5] phi=5 fx=0 fy=0 mz=0 failure=none` (planar) or
+    /// `at=[..] rpy=[0,0,5] f=[0,0,-10] m=[0,0,0] failure=none` (spatial).
     pub fn describe(&self) -> String {
         let at: Vec<String> = self
             .rail_at
             .iter()
             .map(|a| a.map(|v| format!("{v}")).unwrap_or_else(|| "-".into()))
             .collect();
-        if self.spatial {
-            return format!(
-                "at=[{}] rpy=[{},{},{}] f=[{},{},{}] m=[{},{},{}] failure={}",
-                at.join(","),
-                self.roll_deg,
-                self.pitch_deg,
-                self.yaw_deg,
-                self.fx,
-                self.fy,
-                self.fz,
-                self.mx,
-                self.my,
-                self.mz,
-                self.failure
-            );
-        }
-        format!(
-            "at=[{}] phi={} fx={} fy={} mz={} failure={}",
-            at.join(","),
-            self.phi_deg,
-            self.fx,
-            self.fy,
-            self.mz,
-            self.failure
-        )
+        let swept = || swept_by(self.kind).map(|(i, v)| (v, *self.values.each()[i]));
+        let values = if self.kind.is_spatial() {
+            let group = |q: Quantity| {
+                let g: Vec<String> = swept()
+                    .filter(|(v, _)| v.quantity == q)
+                    .map(|(_, x)| format!("{x}"))
+                    .collect();
+                g.join(",")
+            };
+            format!(
+                "rpy=[{}] f=[{}] m=[{}]",
+                group(Quantity::Angle),
+                group(Quantity::Force),
+                group(Quantity::Moment)
+            )
+        } else {
+            // Planar labels drop the unit: phi=5.
+            let v: Vec<String> = swept()
+                .map(|(v, x)| format!("{}={x}", v.name.trim_end_matches("_deg")))
+                .collect();
+            v.join(" ")
+        };
+        format!("at=[{}] {values} failure={}", at.join(","), self.failure)
     }
 }
 
@@ -673,7 +595,7 @@ z = { start = 1.0, stop = 2.0, step = 0.5 }
             })
         );
         assert_eq!(s.poses_per_job(), 75);
-        assert_eq!(s.fz, vec![0.0, -10.0]);
+        assert_eq!(s.values.fz, vec![0.0, -10.0]);
         let p = s
             .params_from_values(
                 &[1.0, 90.0],
@@ -681,6 +603,7 @@ z = { start = 1.0, stop = 2.0, step = 0.5 }
                     fz: -10.0,
                     ..JobValues::default()
                 },
+                Failure::None,
             )
             .unwrap();
         assert_eq!(p.anchors[1], [2.0, -1.5, 3.0]);

@@ -1,6 +1,6 @@
 //! Reading a sweep spec: the serde shapes of the TOML (`Raw*`) and the readers that
 //! validate them into a [`Spec`], every error at `file:line: field`.
-use super::{Analysis, CableSpec, Grid, JobValues, Mount, Spec};
+use super::{Analysis, CableSpec, Grid, Mount, Spec};
 use crate::model::{
     Failure, Kind, ModelError, Robot, SpatialKind, SpatialRobot, StiffnessForm, TensionPolicy,
 };
@@ -9,6 +9,7 @@ use crate::spec::blocks::{
     RobotKind, STIFFNESS_FORMS,
 };
 use crate::spec::{FieldError, Source, SpecError, Swept, one_of};
+use crate::sweep::values::{N_SWEPT, Quantity, RawValues, SWEPT, Values, raw_table};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
@@ -22,10 +23,10 @@ struct RawSpec {
     #[serde(default)]
     cable: CableProps,
     cables: Spanned<Vec<Spanned<RawCable>>>,
-    #[serde(default)]
-    platform: RawPlatform,
-    #[serde(default)]
-    wrench: RawWrench,
+    #[serde(default, deserialize_with = "platform")]
+    platform: RawValues,
+    #[serde(default, deserialize_with = "wrench")]
+    wrench: RawValues,
     #[serde(default)]
     failure: RawFailure,
     grid: RawGrid,
@@ -69,24 +70,14 @@ impl RawCable {
     }
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawPlatform {
-    phi_deg: Option<Spanned<Swept<f64>>>,
-    roll_deg: Option<Spanned<Swept<f64>>>,
-    pitch_deg: Option<Spanned<Swept<f64>>>,
-    yaw_deg: Option<Spanned<Swept<f64>>>,
+/// `[platform]`: the orientation entries of [`SWEPT`].
+fn platform<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RawValues, D::Error> {
+    raw_table(d, "platform")
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawWrench {
-    fx: Option<Spanned<Swept<f64>>>,
-    fy: Option<Spanned<Swept<f64>>>,
-    fz: Option<Spanned<Swept<f64>>>,
-    mx: Option<Spanned<Swept<f64>>>,
-    my: Option<Spanned<Swept<f64>>>,
-    mz: Option<Spanned<Swept<f64>>>,
+/// `[wrench]`: the wrench entries of [`SWEPT`].
+fn wrench<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RawValues, D::Error> {
+    raw_table(d, "wrench")
 }
 
 #[derive(Deserialize, Default)]
@@ -287,135 +278,46 @@ fn read_attach(
     }
 }
 
-type RawSwept = Option<Spanned<Swept<f64>>>;
-
-/// The swept orientation and wrench values (default 0). Each kind takes only its own
-/// fields (planar: phi_deg, fx, fy, mz; spatial: roll/pitch/yaw_deg and all six wrench
-/// components); a point mass takes no orientation and no moment.
-struct Load {
-    phi_deg: Vec<f64>,
-    roll_deg: Vec<f64>,
-    pitch_deg: Vec<f64>,
-    yaw_deg: Vec<f64>,
-    fx: Vec<f64>,
-    fy: Vec<f64>,
-    fz: Vec<f64>,
-    mx: Vec<f64>,
-    my: Vec<f64>,
-    mz: Vec<f64>,
-}
-
-fn read_load(
+/// The values of every entry of [`SWEPT`] (default 0) from `[platform]` and `[wrench]`.
+/// Each kind takes only the values it sweeps ([`crate::sweep::SweptValue::swept_by`]); a
+/// point mass takes orientation angles and moments only at 0.
+fn read_values(
     src: &Source,
     kind: RobotKind,
-    p: &RawPlatform,
-    w: &RawWrench,
-) -> Result<Load, SpecError> {
-    let sweep_or = |v: &Option<Spanned<Swept<f64>>>, field: &str| match v {
-        Some(s) => src.swept(field, s),
-        None => Ok(vec![0.0]),
-    };
-    let load = Load {
-        phi_deg: sweep_or(&p.phi_deg, "platform.phi_deg")?,
-        roll_deg: sweep_or(&p.roll_deg, "platform.roll_deg")?,
-        pitch_deg: sweep_or(&p.pitch_deg, "platform.pitch_deg")?,
-        yaw_deg: sweep_or(&p.yaw_deg, "platform.yaw_deg")?,
-        fx: sweep_or(&w.fx, "wrench.fx")?,
-        fy: sweep_or(&w.fy, "wrench.fy")?,
-        fz: sweep_or(&w.fz, "wrench.fz")?,
-        mx: sweep_or(&w.mx, "wrench.mx")?,
-        my: sweep_or(&w.my, "wrench.my")?,
-        mz: sweep_or(&w.mz, "wrench.mz")?,
-    };
-    // Fields of the other dimension: refused when given at all.
-    let other: &[(&RawSwept, &str, &str)] = if kind.is_spatial() {
-        &[(
-            &p.phi_deg,
-            "platform.phi_deg",
-            "a spatial robot's orientation is roll_deg, pitch_deg, yaw_deg: use yaw_deg for the rotation about Z",
-        )]
-    } else {
-        &[
-            (
-                &p.roll_deg,
-                "platform.roll_deg",
-                "a planar robot turns about Z only: remove roll_deg (use phi_deg), or use kind = \"3r3t\"",
-            ),
-            (
-                &p.pitch_deg,
-                "platform.pitch_deg",
-                "a planar robot turns about Z only: remove pitch_deg (use phi_deg), or use kind = \"3r3t\"",
-            ),
-            (
-                &p.yaw_deg,
-                "platform.yaw_deg",
-                "a planar robot's orientation is phi_deg: rename yaw_deg to phi_deg, or use kind = \"3r3t\"",
-            ),
-            (
-                &w.fz,
-                "wrench.fz",
-                "a planar robot has no Z axis: remove fz, or use kind = \"3t\" / \"3r3t\"",
-            ),
-            (
-                &w.mx,
-                "wrench.mx",
-                "a planar robot takes moments about Z only: remove mx, or use kind = \"3r3t\"",
-            ),
-            (
-                &w.my,
-                "wrench.my",
-                "a planar robot takes moments about Z only: remove my, or use kind = \"3r3t\"",
-            ),
-        ]
-    };
-    for (raw, field, msg) in other {
-        if let Some(s) = raw {
-            return Err(src.err(*field, Some(s.span()), *msg));
+    platform: &RawValues,
+    wrench: &RawValues,
+) -> Result<Values<Vec<f64>>, SpecError> {
+    // Each table fills only its own entries' slots.
+    let (p, w) = (platform.each(), wrench.each());
+    let given: [_; N_SWEPT] = std::array::from_fn(|i| p[i].as_ref().or(w[i].as_ref()));
+    let mut values = Values::<Vec<f64>>::default();
+    for ((v, raw), out) in SWEPT.iter().zip(&given).zip(values.each_mut()) {
+        *out = match raw {
+            Some(s) => src.swept(v.key, s)?,
+            None => vec![0.0],
+        };
+    }
+    // Values of the other dimension: refused when given at all.
+    for (v, raw) in SWEPT.iter().zip(&given) {
+        if let Some(s) = raw
+            && !v.swept_by(kind)
+        {
+            return Err(src.err(v.key, Some(s.span()), v.refused));
         }
     }
     if kind.is_point_mass() {
         let body = kind.body_kind();
-        let orientation = format!("a {kind} (point-mass) robot has no orientation");
-        let moment = format!("a {kind} (point-mass) robot takes no moment");
-        let point_only = [
-            (
-                &p.phi_deg,
-                &load.phi_deg,
-                "platform.phi_deg",
-                &orientation,
-                "phi_deg",
-            ),
-            (
-                &p.roll_deg,
-                &load.roll_deg,
-                "platform.roll_deg",
-                &orientation,
-                "roll_deg",
-            ),
-            (
-                &p.pitch_deg,
-                &load.pitch_deg,
-                "platform.pitch_deg",
-                &orientation,
-                "pitch_deg",
-            ),
-            (
-                &p.yaw_deg,
-                &load.yaw_deg,
-                "platform.yaw_deg",
-                &orientation,
-                "yaw_deg",
-            ),
-            (&w.mx, &load.mx, "wrench.mx", &moment, "mx"),
-            (&w.my, &load.my, "wrench.my", &moment, "my"),
-            (&w.mz, &load.mz, "wrench.mz", &moment, "mz"),
-        ];
-        for (raw, vals, field, what, key) in point_only {
+        for ((v, raw), vals) in SWEPT.iter().zip(&given).zip(values.each()) {
+            let what = match v.quantity {
+                Quantity::Force => continue,
+                Quantity::Angle => "has no orientation",
+                Quantity::Moment => "takes no moment",
+            };
             if let Some(s) = raw
                 && vals.iter().any(|x| *x != 0.0)
             {
                 // The planar 2t messages as before this change.
-                let msg = match (kind, key) {
+                let msg = match (kind, v.name) {
                     (RobotKind::Planar(_), "phi_deg") => {
                         "a 2t robot has no orientation; remove phi_deg or use kind = \"1r2t\""
                             .to_string()
@@ -424,13 +326,16 @@ fn read_load(
                         "a 2t (point-mass) robot takes no moment; remove mz or use kind = \"1r2t\""
                             .to_string()
                     }
-                    _ => format!("{what}; remove {key} or use kind = \"{body}\""),
+                    _ => format!(
+                        "a {kind} (point-mass) robot {what}; remove {} or use kind = \"{body}\"",
+                        v.name
+                    ),
                 };
-                return Err(src.err(field, Some(s.span()), msg));
+                return Err(src.err(v.key, Some(s.span()), msg));
             }
         }
     }
-    Ok(load)
+    Ok(values)
 }
 
 /// `failure.modes` (default `["none"]`).
@@ -610,7 +515,7 @@ impl Spec {
             blocks::name("name", raw.name.get_ref()).map_err(at_span(&src, raw.name.span()))?;
         let robot = raw.robot.validate(&src)?;
         let cables = read_cables(&src, robot.kind, &raw.cable, &raw.cables)?;
-        let load = read_load(&src, robot.kind, &raw.platform, &raw.wrench)?;
+        let values = read_values(&src, robot.kind, &raw.platform, &raw.wrench)?;
         let failures = read_failures(&src, &raw.failure, cables.len())?;
         let (grid, grid_z) = read_grid(&src, robot.kind, &raw.grid)?;
         let analysis = read_analysis(&src, robot.kind, &raw.analysis)?;
@@ -621,16 +526,7 @@ impl Spec {
             mass: robot.mass,
             g: robot.g,
             cables,
-            phi_deg: load.phi_deg,
-            roll_deg: load.roll_deg,
-            pitch_deg: load.pitch_deg,
-            yaw_deg: load.yaw_deg,
-            fx: load.fx,
-            fy: load.fy,
-            fz: load.fz,
-            mx: load.mx,
-            my: load.my,
-            mz: load.mz,
+            values,
             failures,
             grid,
             grid_z,
@@ -657,22 +553,7 @@ impl Spec {
                 Mount::Fixed(_) => None,
             })
             .collect();
-        let p = self.params_from_values(
-            &at,
-            JobValues {
-                phi_deg: self.phi_deg[0],
-                fx: self.fx[0],
-                fy: self.fy[0],
-                mz: self.mz[0],
-                failure: Failure::None,
-                roll_deg: self.roll_deg[0],
-                pitch_deg: self.pitch_deg[0],
-                yaw_deg: self.yaw_deg[0],
-                fz: self.fz[0],
-                mx: self.mx[0],
-                my: self.my[0],
-            },
-        )?;
+        let p = self.params_from_values(&at, self.first_values(), Failure::None)?;
         let has_rails = !at.is_empty();
         let built = match self.kind {
             RobotKind::Planar(_) => self
