@@ -19,8 +19,10 @@ use super::ga::{GaConfig, GaError, Sense};
 use super::polish::PolishConfig;
 use crate::model::SpatialKind;
 use crate::spec::blocks::RobotKind;
+use crate::spec::table::{Given, Table, describe};
 use crate::spec::{FieldError, Source, SpecError};
 use crate::sweep::SWEPT;
+use serde::Deserialize;
 
 /// What a separation constraint measures.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -140,18 +142,60 @@ impl ObjectiveKind {
     }
 }
 
-const FIELDS: &str = "objective, sense, method, population, generations, crossover, elite, islands, migration, migration_interval, mutation, tournament, seed, polish, constraints";
+/// The `[optimize]` table as written. Every field is a [`Given`], so a value of the wrong
+/// type becomes our error, not serde's.
+#[derive(Deserialize)]
+struct RawOptimize {
+    objective: Option<Given<String>>,
+    sense: Option<Given<String>>,
+    method: Option<Given<String>>,
+    population: Option<Given<usize>>,
+    generations: Option<Given<usize>>,
+    crossover: Option<Given<f64>>,
+    elite: Option<Given<usize>>,
+    islands: Option<Given<usize>>,
+    migration: Option<Given<f64>>,
+    migration_interval: Option<Given<usize>>,
+    mutation: Option<Given<f64>>,
+    tournament: Option<Given<usize>>,
+    seed: Option<Given<u64>>,
+    polish: Option<Given<RawPolish>>,
+    constraints: Option<Given<Table<RawConstraints>>>,
+}
 
-fn type_name(v: &toml::Value) -> String {
-    match v {
-        toml::Value::String(s) => format!("the string {s:?}"),
-        toml::Value::Integer(i) => format!("the integer {i}"),
-        toml::Value::Float(f) => format!("the number {f}"),
-        toml::Value::Boolean(b) => format!("{b}"),
-        toml::Value::Datetime(_) => "a date".into(),
-        toml::Value::Array(_) => "an array".into(),
-        toml::Value::Table(_) => "a table".into(),
-    }
+/// `polish = true | false | { max_evaluations, initial_step, tol }`.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawPolish {
+    On(bool),
+    Settings(Table<RawPolishSettings>),
+}
+
+#[derive(Deserialize)]
+struct RawPolishSettings {
+    max_evaluations: Option<Given<usize>>,
+    initial_step: Option<Given<f64>>,
+    tol: Option<Given<f64>>,
+}
+
+#[derive(Deserialize)]
+struct RawConstraints {
+    min_separation: Option<OneOrMany>,
+}
+
+/// One `min_separation` table or a list of them.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum OneOrMany {
+    Many(Vec<Given<Table<RawSeparation>>>),
+    One(Given<Table<RawSeparation>>),
+}
+
+#[derive(Deserialize)]
+struct RawSeparation {
+    cables: Option<Given<Vec<Given<i64>>>>,
+    deg: Option<Given<f64>>,
+    distance: Option<Given<f64>>,
 }
 
 type Check<T> = Result<T, FieldError>;
@@ -161,27 +205,29 @@ fn bad(field: &str, message: impl Into<String>) -> FieldError {
     FieldError::new(format!("optimize.{field}"), message)
 }
 
-fn type_error(field: &str, expected: &str, v: &toml::Value) -> FieldError {
-    bad(field, format!("must be {expected}, got {}", type_name(v)))
+/// An optional setting of type `expected` (e.g. "a number") at `optimize.{field}`.
+fn setting<T>(g: Option<Given<T>>, field: &str, expected: &str) -> Check<Option<T>> {
+    g.map(|g| g.expect(&format!("optimize.{field}"), expected))
+        .transpose()
 }
 
-fn as_f64(field: &str, v: &toml::Value) -> Check<f64> {
-    match v {
-        toml::Value::Float(f) => Ok(*f),
-        toml::Value::Integer(i) => Ok(*i as f64),
-        _ => Err(type_error(field, "a number", v)),
-    }
-}
-
-fn as_count(field: &str, v: &toml::Value) -> Check<usize> {
-    match v {
-        toml::Value::Integer(i) if *i >= 0 => Ok(*i as usize),
-        _ => Err(type_error(field, "a whole number >= 0", v)),
-    }
-}
-
-fn as_str<'a>(field: &str, v: &'a toml::Value) -> Check<&'a str> {
-    v.as_str().ok_or_else(|| type_error(field, "a string", v))
+/// An unknown key of `optimize.{table}` (the top level when empty), if any.
+fn no_unknown<T: serde::de::DeserializeOwned>(t: &Table<T>, table: &str) -> Check<()> {
+    let Some(k) = t.unknown.first() else {
+        return Ok(());
+    };
+    let field = if table.is_empty() {
+        k.clone()
+    } else {
+        format!("{table}.{k}")
+    };
+    Err(bad(
+        &field,
+        format!(
+            "unknown field; valid fields are {}",
+            Table::<T>::fields().join(", ")
+        ),
+    ))
 }
 
 /// A GA setting the GA refused, as an error about its `[optimize]` field.
@@ -218,19 +264,21 @@ impl OptimizeSpec {
                 "the spec has no [optimize] table; add one with at least objective = \"area\"",
             )
         })?;
-        Self::read(t, robot).map_err(|e| src.locate(e))
+        // Every field is optional and a Given, so a table always reads.
+        let raw = Table::<RawOptimize>::deserialize(toml::Value::Table(t.clone()))
+            .map_err(|_| src.at("optimize", "must be a table of settings"))?;
+        Self::read(raw, robot).map_err(|e| src.locate(e))
     }
 
-    fn read(t: &toml::Table, robot: ObjectiveKind) -> Check<OptimizeSpec> {
-        for k in t.keys() {
-            if !FIELDS.split(", ").any(|f| f == k) {
-                return Err(bad(k, format!("unknown field; valid fields are {FIELDS}")));
-            }
-        }
-        let objective = read_objective(t, robot)?;
-        let ga = read_ga(t)?;
-        let polish = read_polish(t, ga.sense)?;
-        let min_separation = read_constraints(t)?;
+    fn read(t: Table<RawOptimize>, robot: ObjectiveKind) -> Check<OptimizeSpec> {
+        no_unknown(&t, "")?;
+        let mut raw = t.known;
+        let objective = read_objective(raw.objective.take(), robot)?;
+        let polish = raw.polish.take();
+        let constraints = raw.constraints.take();
+        let ga = read_ga(raw)?;
+        let polish = read_polish(polish, ga.sense)?;
+        let min_separation = read_constraints(constraints)?;
         Ok(OptimizeSpec {
             objective,
             ga,
@@ -241,25 +289,24 @@ impl OptimizeSpec {
 }
 
 /// `objective`: a map statistic of the jobs table that this robot fills.
-fn read_objective(t: &toml::Table, robot: ObjectiveKind) -> Check<String> {
-    let v = t.get("objective").ok_or_else(|| {
+fn read_objective(given: Option<Given<String>>, robot: ObjectiveKind) -> Check<String> {
+    let objective = setting(given, "objective", "a string")?.ok_or_else(|| {
         bad(
             "objective",
             "is missing; set it to a jobs column such as \"area\"",
         )
     })?;
-    let objective = as_str("objective", v)?;
     let valid = robot.columns();
-    if valid.iter().any(|c| c == objective) {
-        return Ok(objective.to_string());
+    if valid.contains(&objective) {
+        return Ok(objective);
     }
     let kind = robot.kind.as_str();
-    let why = robot.null_reason(objective).unwrap_or_else(|| {
+    let why = robot.null_reason(&objective).unwrap_or_else(|| {
         let other = match robot.kind {
             RobotKind::Planar(_) => stat_columns(crate::lake::TableSchema::jobs_v2()),
             RobotKind::Spatial(_) => Vec::new(),
         };
-        if other.iter().any(|c| c == objective) {
+        if other.contains(&objective) {
             format!("{objective:?} is a statistic of spatial robots, not of a {kind} robot")
         } else {
             format!("{objective:?} is not a map statistic of the jobs table")
@@ -272,10 +319,11 @@ fn read_objective(t: &toml::Table, robot: ObjectiveKind) -> Check<String> {
 }
 
 /// The GA settings: sense, method, sizes, rates and seed.
-fn read_ga(t: &toml::Table) -> Check<GaConfig> {
+fn read_ga(raw: RawOptimize) -> Check<GaConfig> {
+    const COUNT: &str = "a whole number >= 0";
     let mut ga = GaConfig::default();
-    if let Some(v) = t.get("sense") {
-        ga.sense = match as_str("sense", v)? {
+    if let Some(s) = setting(raw.sense, "sense", "a string")? {
+        ga.sense = match s.as_str() {
             "maximize" | "maximise" | "max" => Sense::Maximize,
             "minimize" | "minimise" | "min" => Sense::Minimize,
             s => {
@@ -286,69 +334,76 @@ fn read_ga(t: &toml::Table) -> Check<GaConfig> {
             }
         };
     }
-    if let Some(v) = t.get("method") {
-        let m = as_str("method", v)?;
-        if m != "ga" {
-            return Err(bad("method", format!("{m:?}: the only method is \"ga\"")));
-        }
+    if let Some(m) = setting(raw.method, "method", "a string")?
+        && m != "ga"
+    {
+        return Err(bad("method", format!("{m:?}: the only method is \"ga\"")));
     }
-    let counts: [(&str, &mut usize); 6] = [
-        ("population", &mut ga.population),
-        ("generations", &mut ga.generations),
-        ("elite", &mut ga.elite),
-        ("islands", &mut ga.islands),
-        ("migration_interval", &mut ga.migration_interval),
-        ("tournament", &mut ga.tournament),
+    let population_given = raw.population.is_some();
+    let elite_given = raw.elite.is_some();
+    let counts = [
+        (raw.population, "population", &mut ga.population),
+        (raw.generations, "generations", &mut ga.generations),
+        (raw.elite, "elite", &mut ga.elite),
+        (raw.islands, "islands", &mut ga.islands),
+        (
+            raw.migration_interval,
+            "migration_interval",
+            &mut ga.migration_interval,
+        ),
+        (raw.tournament, "tournament", &mut ga.tournament),
     ];
-    for (k, slot) in counts {
-        if let Some(v) = t.get(k) {
-            *slot = as_count(k, v)?;
+    for (given, k, slot) in counts {
+        if let Some(v) = setting(given, k, COUNT)? {
+            *slot = v;
         }
     }
-    if t.get("population").is_some() && t.get("elite").is_none() {
+    if population_given && !elite_given {
         // MATLAB's default elite count: 5 % of the population, at least 1.
         ga.elite = (ga.population as f64 * 0.05).ceil().max(1.0) as usize;
     }
-    for (k, slot) in [
-        ("crossover", &mut ga.crossover),
-        ("migration", &mut ga.migration),
-        ("mutation", &mut ga.mutation),
-    ] {
-        if let Some(v) = t.get(k) {
-            *slot = as_f64(k, v)?;
+    let rates = [
+        (raw.crossover, "crossover", &mut ga.crossover),
+        (raw.migration, "migration", &mut ga.migration),
+        (raw.mutation, "mutation", &mut ga.mutation),
+    ];
+    for (given, k, slot) in rates {
+        if let Some(v) = setting(given, k, "a number")? {
+            *slot = v;
         }
     }
-    if let Some(v) = t.get("seed") {
-        ga.seed = as_count("seed", v)? as u64;
+    if let Some(s) = setting(raw.seed, "seed", COUNT)? {
+        ga.seed = s;
     }
     ga.validate().map_err(ga_error)?;
     Ok(ga)
 }
 
 /// `polish`: off, on with the defaults, or a table of settings.
-fn read_polish(t: &toml::Table, sense: Sense) -> Check<Option<PolishConfig>> {
+fn read_polish(given: Option<Given<RawPolish>>, sense: Sense) -> Check<Option<PolishConfig>> {
     let mut cfg = PolishConfig {
         sense,
         ..PolishConfig::default()
     };
-    let p = match t.get("polish") {
-        None | Some(toml::Value::Boolean(false)) => return Ok(None),
-        Some(toml::Value::Boolean(true)) => return Ok(Some(cfg)),
-        Some(toml::Value::Table(p)) => p,
-        Some(v) => return Err(type_error("polish", "true, false or a table", v)),
+    let p = match setting(given, "polish", "true, false or a table")? {
+        None | Some(RawPolish::On(false)) => return Ok(None),
+        Some(RawPolish::On(true)) => return Ok(Some(cfg)),
+        Some(RawPolish::Settings(p)) => p,
     };
-    for (k, v) in p {
-        match k.as_str() {
-            "max_evaluations" => cfg.max_evaluations = as_count("polish.max_evaluations", v)?,
-            "initial_step" => cfg.initial_step = as_f64("polish.initial_step", v)?,
-            "tol" => cfg.tol = as_f64("polish.tol", v)?,
-            _ => {
-                return Err(bad(
-                    &format!("polish.{k}"),
-                    "unknown field; valid fields are max_evaluations, initial_step, tol",
-                ));
-            }
-        }
+    no_unknown(&p, "polish")?;
+    let p = p.known;
+    if let Some(n) = setting(
+        p.max_evaluations,
+        "polish.max_evaluations",
+        "a whole number >= 0",
+    )? {
+        cfg.max_evaluations = n;
+    }
+    if let Some(s) = setting(p.initial_step, "polish.initial_step", "a number")? {
+        cfg.initial_step = s;
+    }
+    if let Some(t) = setting(p.tol, "polish.tol", "a number")? {
+        cfg.tol = t;
     }
     let s = cfg.initial_step;
     if !(s > 0.0 && s <= 1.0) {
@@ -368,71 +423,67 @@ fn read_polish(t: &toml::Table, sense: Sense) -> Check<Option<PolishConfig>> {
 }
 
 /// `constraints.min_separation`: one constraint or a list of them.
-fn read_constraints(t: &toml::Table) -> Check<Vec<MinSeparation>> {
-    let mut out = Vec::new();
-    let Some(v) = t.get("constraints") else {
-        return Ok(out);
+fn read_constraints(given: Option<Given<Table<RawConstraints>>>) -> Check<Vec<MinSeparation>> {
+    let Some(c) = setting(given, "constraints", "a table")? else {
+        return Ok(Vec::new());
     };
-    let c = v
-        .as_table()
-        .ok_or_else(|| type_error("constraints", "a table", v))?;
-    for (k, v) in c {
-        if k != "min_separation" {
-            return Err(bad(
-                &format!("constraints.{k}"),
-                "unknown field; valid fields are min_separation",
-            ));
-        }
-        let items: Vec<&toml::Value> = match v {
-            toml::Value::Array(a) => a.iter().collect(),
-            other => vec![other],
-        };
-        for (index, item) in items.into_iter().enumerate() {
-            out.push(parse_separation(index, item)?);
-        }
-    }
-    Ok(out)
+    no_unknown(&c, "constraints")?;
+    let items = match c.known.min_separation {
+        None => Vec::new(),
+        Some(OneOrMany::Many(items)) => items,
+        Some(OneOrMany::One(item)) => vec![item],
+    };
+    items
+        .into_iter()
+        .enumerate()
+        .map(|(index, item)| read_separation(index, item))
+        .collect()
 }
 
-fn parse_separation(index: usize, v: &toml::Value) -> Check<MinSeparation> {
+fn read_separation(index: usize, given: Given<Table<RawSeparation>>) -> Check<MinSeparation> {
     let err = |reason: String| bad(&format!("constraints.min_separation[{index}]"), reason);
-    let t = v.as_table().ok_or_else(|| {
-        err(format!(
-            "expected a table like {{ cables = [2, 3], deg = 30 }}, got {}",
-            type_name(v)
-        ))
-    })?;
-    for k in t.keys() {
-        if !["cables", "deg", "distance"].contains(&k.as_str()) {
+    let t = match given {
+        Given::Value(t) => t,
+        Given::Other(v) => {
             return Err(err(format!(
-                "unknown field {k}; use cables with deg or distance"
+                "expected a table like {{ cables = [2, 3], deg = 30 }}, got {}",
+                describe(&v)
             )));
         }
+    };
+    if let Some(k) = t.unknown.first() {
+        return Err(err(format!(
+            "unknown field {k}; use cables with deg or distance"
+        )));
     }
-    let cables = t
-        .get("cables")
-        .and_then(|c| c.as_array())
-        .filter(|a| a.len() == 2)
-        .ok_or_else(|| {
-            err("cables must be a pair of cable numbers, e.g. cables = [2, 3]".into())
-        })?;
+    let t = t.known;
+    let pair = match t.cables {
+        Some(Given::Value(c)) if c.len() == 2 => c,
+        _ => {
+            return Err(err(
+                "cables must be a pair of cable numbers, e.g. cables = [2, 3]".into(),
+            ));
+        }
+    };
     let mut idx = [0usize; 2];
-    for (slot, c) in idx.iter_mut().zip(cables) {
-        match c.as_integer() {
-            Some(i) if i >= 1 => *slot = (i - 1) as usize,
-            _ => return Err(err(format!("cables: {c} is not a cable number (from 1)"))),
+    for (slot, c) in idx.iter_mut().zip(pair) {
+        match c {
+            Given::Value(i) if i >= 1 => *slot = (i - 1) as usize,
+            Given::Value(i) => {
+                return Err(err(format!("cables: {i} is not a cable number (from 1)")));
+            }
+            Given::Other(v) => {
+                return Err(err(format!("cables: {v} is not a cable number (from 1)")));
+            }
         }
     }
     if idx[0] == idx[1] {
         return Err(err("cables names the same cable twice".into()));
     }
-    let min = match (t.get("deg"), t.get("distance")) {
-        (Some(d), None) => Separation::Degrees(
-            as_f64("constraints.min_separation.deg", d).map_err(|e| err(e.message))?,
-        ),
-        (None, Some(d)) => Separation::Distance(
-            as_f64("constraints.min_separation.distance", d).map_err(|e| err(e.message))?,
-        ),
+    let number = |g: Given<f64>, k: &str| g.expect(k, "a number").map_err(|e| err(e.message));
+    let min = match (t.deg, t.distance) {
+        (Some(d), None) => Separation::Degrees(number(d, "deg")?),
+        (None, Some(d)) => Separation::Distance(number(d, "distance")?),
         _ => {
             return Err(err(
                 "give exactly one of deg (circle rails) or distance (m)".into(),
@@ -599,6 +650,27 @@ min_separation = [{ cables = [2, 3], deg = 30 }, { cables = [1, 2], distance = 0
             (
                 "population = 20",
                 "o.toml:1: optimize.objective: is missing",
+            ),
+            // Wrong types in our words, at their nested field.
+            (
+                "objective = \"area\"\nseed = 1.5",
+                "o.toml:3: optimize.seed: must be a whole number >= 0, got the number 1.5",
+            ),
+            (
+                "objective = \"area\"\npolish = [1, 2]",
+                "o.toml:3: optimize.polish: must be true, false or a table, got an array",
+            ),
+            (
+                "objective = \"area\"\npolish = { initial_step = \"x\" }",
+                "o.toml:3: optimize.polish.initial_step: must be a number, got the string \"x\"",
+            ),
+            (
+                "objective = \"area\"\nconstraints = { min_separation = [[1, 2]] }",
+                "o.toml:3: optimize.constraints.min_separation[0]: expected a table like { cables = [2, 3], deg = 30 }, got an array",
+            ),
+            (
+                "objective = \"area\"\nconstraints = { min_separation = { cables = [\"a\", 2], deg = 3 } }",
+                "o.toml:3: optimize.constraints.min_separation[0]: cables: \"a\" is not a cable number (from 1)",
             ),
         ];
         for (body, want) in cases {

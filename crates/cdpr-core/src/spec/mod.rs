@@ -4,12 +4,13 @@
 //! points, rails, grid axes, failure modes, tension policies).
 //!
 //! Two ways to locate an error: a serde-derived raw spec keeps [`toml::Spanned`] values and
-//! reports with [`Source::err`] (span → line); a reader of an uninterpreted table returns a
-//! [`FieldError`] (field path + message) that [`Source::locate`] turns into a [`SpecError`]
-//! by looking the path up in the text.
+//! reports with [`Source::err`] (span → line); a reader of an uninterpreted table (read
+//! through serde by [`table`]'s blocks) returns a [`FieldError`] (field path + message)
+//! that [`Source::locate`] turns into a [`SpecError`] by looking the path up in the text.
 pub mod blocks;
 mod locate;
 mod swept;
+pub mod table;
 
 pub use locate::{key_path_at, line_of, line_of_path};
 pub use swept::{Swept, range_len};
