@@ -285,7 +285,7 @@ pub fn run<F, C, P>(
     cfg: &GaConfig,
     objective: F,
     constraint: C,
-    mut on_generation: P,
+    on_generation: P,
 ) -> Result<GaResult, GaError>
 where
     F: Fn(&[f64]) -> f64 + Sync,
@@ -294,25 +294,16 @@ where
 {
     cfg.validate()?;
     validate_bounds(bounds)?;
-    let dim = bounds.len();
-    let fold: Vec<fn(f64, f64, f64) -> f64> = (0..dim)
-        .map(|j| {
+    let fold: Vec<Fold> = (0..bounds.len())
+        .map(|j| -> Fold {
             if cfg.periodic.contains(&j) {
-                wrap as fn(f64, f64, f64) -> f64
+                wrap
             } else {
                 reflect
             }
         })
         .collect();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(cfg.seed);
-    let sense = cfg.sense;
-
-    // Island sizes: the remainder goes to the first islands.
-    let base = cfg.population / cfg.islands;
-    let extra = cfg.population % cfg.islands;
-    let sizes: Vec<usize> = (0..cfg.islands)
-        .map(|k| base + usize::from(k < extra))
-        .collect();
 
     let init: Vec<Vec<f64>> = (0..cfg.population)
         .map(|_| {
@@ -323,25 +314,171 @@ where
         })
         .collect();
     let (pop, mut evaluations) = evaluate(init, &objective, &constraint);
-    let mut islands: Vec<Vec<Individual>> = Vec::with_capacity(cfg.islands);
-    let mut it = pop.into_iter();
-    for &s in &sizes {
-        islands.push(it.by_ref().take(s).collect());
+    let mut islands = split_islands(pop, cfg);
+    let mut recorder = Recorder {
+        sense: cfg.sense,
+        best: None,
+        on_generation,
+    };
+    let mut history = Vec::with_capacity(cfg.generations + 1);
+    history.push(recorder.record(0, &islands, evaluations));
+
+    for g in 1..=cfg.generations {
+        let breed = Breed {
+            bounds,
+            fold: &fold,
+            cfg,
+            sigma: mutation_scale(cfg, g),
+        };
+        // Breed every island (serial draws), then evaluate all new children at once.
+        let mut children: Vec<Vec<f64>> = Vec::new();
+        let kept: Vec<(Vec<Individual>, usize)> = islands
+            .iter_mut()
+            .map(|island| breed.island(island, &mut rng, &mut children))
+            .collect();
+        let (new, evals) = evaluate(children, &objective, &constraint);
+        evaluations += evals;
+        let mut it = new.into_iter();
+        for (island, (mut next, n_children)) in islands.iter_mut().zip(kept) {
+            next.extend(it.by_ref().take(n_children));
+            *island = next;
+        }
+        if cfg.islands > 1 && g % cfg.migration_interval == 0 {
+            migrate(&mut islands, cfg);
+        }
+        history.push(recorder.record(g, &islands, evaluations));
     }
 
-    let mut best: Option<Individual> = None;
-    let mut history = Vec::with_capacity(cfg.generations + 1);
-    let mut record = |g: usize,
-                      islands: &[Vec<Individual>],
-                      evaluations: usize,
-                      best: &mut Option<Individual>|
-     -> Generation {
+    Ok(GaResult {
+        best: recorder.best.expect("population is not empty"),
+        history,
+        evaluations,
+    })
+}
+
+/// Folds a moved coordinate back into its interval: [`reflect`] or, for a periodic
+/// dimension, [`wrap`].
+type Fold = fn(f64, f64, f64) -> f64;
+
+/// The mutation scale of generation `g` (from 1): linear shrink to a tenth of its start.
+fn mutation_scale(cfg: &GaConfig, g: usize) -> f64 {
+    let frac = if cfg.generations > 1 {
+        (g - 1) as f64 / (cfg.generations - 1) as f64
+    } else {
+        0.0
+    };
+    cfg.mutation * (1.0 - 0.9 * frac)
+}
+
+/// The population split into islands; the remainder goes to the first islands.
+fn split_islands(pop: Vec<Individual>, cfg: &GaConfig) -> Vec<Vec<Individual>> {
+    let base = cfg.population / cfg.islands;
+    let extra = cfg.population % cfg.islands;
+    let mut it = pop.into_iter();
+    (0..cfg.islands)
+        .map(|k| it.by_ref().take(base + usize::from(k < extra)).collect())
+        .collect()
+}
+
+/// What breeding one generation needs.
+struct Breed<'a> {
+    bounds: &'a [(f64, f64)],
+    fold: &'a [Fold],
+    cfg: &'a GaConfig,
+    /// Mutation standard deviation, as a fraction of each interval's width.
+    sigma: f64,
+}
+
+impl Breed<'_> {
+    /// Sorts `island` best-first and appends its children (crossover, then mutation) to
+    /// `children`; returns its elite, kept unchanged, and its number of children.
+    fn island(
+        &self,
+        island: &mut [Individual],
+        rng: &mut Xoshiro256PlusPlus,
+        children: &mut Vec<Vec<f64>>,
+    ) -> (Vec<Individual>, usize) {
+        let (cfg, bounds, fold) = (self.cfg, self.bounds, self.fold);
+        island.sort_by(|a, b| better(cfg.sense, a, b));
+        let n = island.len();
+        let elite = cfg.elite.min(n);
+        let rest = n - elite;
+        let n_cross = (cfg.crossover * rest as f64).round() as usize;
+        let pick = |rng: &mut Xoshiro256PlusPlus| -> usize {
+            // The population is sorted best-first, so the lowest index wins.
+            (0..cfg.tournament)
+                .map(|_| rng.random_range(0..n))
+                .min()
+                .unwrap_or(0)
+        };
+        for _ in 0..n_cross {
+            let a = pick(rng);
+            let b = pick(rng);
+            let (pa, pb) = (&island[a].x, &island[b].x);
+            let child: Vec<f64> = (0..bounds.len())
+                .map(|j| {
+                    let u = -0.5 + 2.0 * rng.random::<f64>(); // BLX-0.5
+                    let (lo, hi) = bounds[j];
+                    fold[j](pa[j] + u * (pb[j] - pa[j]), lo, hi)
+                })
+                .collect();
+            children.push(child);
+        }
+        for _ in n_cross..rest {
+            let a = pick(rng);
+            let pa = &island[a].x;
+            let child: Vec<f64> = (0..bounds.len())
+                .map(|j| {
+                    let (lo, hi) = bounds[j];
+                    fold[j](pa[j] + self.sigma * (hi - lo) * normal(rng), lo, hi)
+                })
+                .collect();
+            children.push(child);
+        }
+        (island[..elite].to_vec(), rest)
+    }
+}
+
+/// The best `migration` fraction of each island replaces the worst of the next (a ring).
+fn migrate(islands: &mut [Vec<Individual>], cfg: &GaConfig) {
+    for island in islands.iter_mut() {
+        island.sort_by(|a, b| better(cfg.sense, a, b));
+    }
+    let movers: Vec<Vec<Individual>> = islands
+        .iter()
+        .map(|isl| {
+            let m = (cfg.migration * isl.len() as f64).round() as usize;
+            isl[..m.min(isl.len() - 1)].to_vec()
+        })
+        .collect();
+    let k = islands.len();
+    for (src, m) in movers.into_iter().enumerate() {
+        let dst = &mut islands[(src + 1) % k];
+        let len = dst.len();
+        for (i, ind) in m.into_iter().enumerate() {
+            dst[len - 1 - i] = ind;
+        }
+    }
+}
+
+/// Keeps the best individual so far and turns each generation into a [`Generation`]
+/// for the history and the callback.
+struct Recorder<P> {
+    sense: Sense,
+    best: Option<Individual>,
+    on_generation: P,
+}
+
+impl<P: FnMut(&Generation)> Recorder<P> {
+    fn record(&mut self, g: usize, islands: &[Vec<Individual>], evaluations: usize) -> Generation {
+        let sense = self.sense;
         for ind in islands.iter().flatten() {
-            if best
+            if self
+                .best
                 .as_ref()
                 .is_none_or(|b| better(sense, ind, b) == Ordering::Less)
             {
-                *best = Some(ind.clone());
+                self.best = Some(ind.clone());
             }
         }
         let vals: Vec<f64> = islands
@@ -367,8 +504,8 @@ where
                 .unwrap_or(f64::NAN);
             (mean, worst)
         };
-        let b = best.as_ref().expect("population is not empty");
-        let gen_ = Generation {
+        let b = self.best.as_ref().expect("population is not empty");
+        let generation = Generation {
             generation: g,
             best: if b.violation == 0.0 {
                 b.value
@@ -381,101 +518,9 @@ where
             best_violation: b.violation,
             evaluations,
         };
-        on_generation(&gen_);
-        gen_
-    };
-    history.push(record(0, &islands, evaluations, &mut best));
-
-    for g in 1..=cfg.generations {
-        // Linear shrink of the mutation scale to a tenth of its start.
-        let frac = if cfg.generations > 1 {
-            (g - 1) as f64 / (cfg.generations - 1) as f64
-        } else {
-            0.0
-        };
-        let sigma = cfg.mutation * (1.0 - 0.9 * frac);
-
-        // Breed every island (serial draws), then evaluate all new children at once.
-        let mut kept: Vec<Vec<Individual>> = Vec::with_capacity(islands.len());
-        let mut children: Vec<Vec<f64>> = Vec::new();
-        let mut n_children: Vec<usize> = Vec::with_capacity(islands.len());
-        for island in islands.iter_mut() {
-            island.sort_by(|a, b| better(sense, a, b));
-            let n = island.len();
-            let elite = cfg.elite.min(n);
-            let rest = n - elite;
-            let n_cross = (cfg.crossover * rest as f64).round() as usize;
-            let pick = |rng: &mut Xoshiro256PlusPlus| -> usize {
-                // The population is sorted best-first, so the lowest index wins.
-                (0..cfg.tournament)
-                    .map(|_| rng.random_range(0..n))
-                    .min()
-                    .unwrap_or(0)
-            };
-            for _ in 0..n_cross {
-                let a = pick(&mut rng);
-                let b = pick(&mut rng);
-                let (pa, pb) = (&island[a].x, &island[b].x);
-                let child: Vec<f64> = (0..dim)
-                    .map(|j| {
-                        let u = -0.5 + 2.0 * rng.random::<f64>(); // BLX-0.5
-                        let (lo, hi) = bounds[j];
-                        fold[j](pa[j] + u * (pb[j] - pa[j]), lo, hi)
-                    })
-                    .collect();
-                children.push(child);
-            }
-            for _ in n_cross..rest {
-                let a = pick(&mut rng);
-                let pa = &island[a].x;
-                let child: Vec<f64> = (0..dim)
-                    .map(|j| {
-                        let (lo, hi) = bounds[j];
-                        fold[j](pa[j] + sigma * (hi - lo) * normal(&mut rng), lo, hi)
-                    })
-                    .collect();
-                children.push(child);
-            }
-            n_children.push(rest);
-            kept.push(island[..elite].to_vec());
-        }
-        let (new, evals) = evaluate(children, &objective, &constraint);
-        evaluations += evals;
-        let mut it = new.into_iter();
-        for (k, island) in islands.iter_mut().enumerate() {
-            let mut next = std::mem::take(&mut kept[k]);
-            next.extend(it.by_ref().take(n_children[k]));
-            *island = next;
-        }
-
-        if cfg.islands > 1 && g % cfg.migration_interval == 0 {
-            for island in islands.iter_mut() {
-                island.sort_by(|a, b| better(sense, a, b));
-            }
-            let movers: Vec<Vec<Individual>> = islands
-                .iter()
-                .map(|isl| {
-                    let m = (cfg.migration * isl.len() as f64).round() as usize;
-                    isl[..m.min(isl.len() - 1)].to_vec()
-                })
-                .collect();
-            let k = islands.len();
-            for (src, m) in movers.into_iter().enumerate() {
-                let dst = &mut islands[(src + 1) % k];
-                let len = dst.len();
-                for (i, ind) in m.into_iter().enumerate() {
-                    dst[len - 1 - i] = ind;
-                }
-            }
-        }
-        history.push(record(g, &islands, evaluations, &mut best));
+        (self.on_generation)(&generation);
+        generation
     }
-
-    Ok(GaResult {
-        best: best.expect("population is not empty"),
-        history,
-        evaluations,
-    })
 }
 
 #[cfg(test)]

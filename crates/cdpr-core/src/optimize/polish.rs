@@ -6,7 +6,7 @@
 //! `tol × width` or the evaluation budget is spent. The search needs no derivative and is
 //! robust on the piecewise-constant objectives of map areas (a plateau simply ends it).
 //! Draw-free and collected in order, so it is deterministic for any thread count.
-use super::ga::Sense;
+use super::ga::{Individual, Sense};
 use crate::numeric::{Accept, Outcome, PatternSearch, Poll, Probe, pattern_search};
 use rayon::prelude::*;
 
@@ -59,14 +59,14 @@ where
     }
 }
 
-/// Polishes `x0` (with known objective `f0`) by [`pattern_search`] with
-/// [`Accept::Best`] and [`Poll::Axes`]: steps `initial_step × width`, down to
-/// `tol × width`. Points with `constraint > 0` are skipped without evaluating the objective.
+/// Polishes the feasible `start` (its objective value known, e.g. the GA's best) by
+/// [`pattern_search`] with [`Accept::Best`] and [`Poll::Axes`]: steps
+/// `initial_step × width`, down to `tol × width`. Points with `constraint > 0` are
+/// skipped without evaluating the objective.
 pub fn polish<F, C>(
     bounds: &[(f64, f64)],
     cfg: &PolishConfig,
-    x0: &[f64],
-    f0: f64,
+    start: &Individual,
     objective: F,
     constraint: C,
 ) -> Outcome
@@ -93,12 +93,21 @@ where
         objective: &objective,
         constraint: &constraint,
     };
-    pattern_search(&search, &mut probe, x0, f0)
+    pattern_search(&search, &mut probe, &start.x, start.value)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A feasible start point with its objective value.
+    fn start(x: &[f64], value: f64) -> Individual {
+        Individual {
+            x: x.to_vec(),
+            value,
+            violation: 0.0,
+        }
+    }
 
     #[test]
     fn converges_on_a_shifted_quadratic() {
@@ -110,7 +119,7 @@ mod tests {
             max_evaluations: 2000,
             sense: Sense::Minimize,
         };
-        let r = polish(&b, &cfg, &[1.0, 1.0], f(&[1.0, 1.0]), f, |_| 0.0);
+        let r = polish(&b, &cfg, &start(&[1.0, 1.0], f(&[1.0, 1.0])), f, |_| 0.0);
         // Tolerance: the final step is < 4e-7 wide, so the point is within ~1e-6.
         assert!((r.x[0] - 0.37).abs() < 1e-6, "{:?}", r.x);
         assert!((r.x[1] + 1.11).abs() < 1e-6, "{:?}", r.x);
@@ -127,16 +136,16 @@ mod tests {
             max_evaluations: 500,
             sense: Sense::Maximize,
         };
-        let r = polish(&b, &cfg, &[0.1], 0.1, |x| x[0], |x| x[0] - 0.6);
+        let r = polish(&b, &cfg, &start(&[0.1], 0.1), |x| x[0], |x| x[0] - 0.6);
         assert!(r.x[0] <= 0.6 && r.x[0] > 0.6 - 2e-6, "{:?}", r.x);
         let tight = PolishConfig {
             max_evaluations: 3,
             ..cfg
         };
-        let r = polish(&b, &tight, &[0.1], 0.1, |x| x[0], |_| 0.0);
+        let r = polish(&b, &tight, &start(&[0.1], 0.1), |x| x[0], |_| 0.0);
         assert!(r.evaluations <= 3);
         // Unconstrained, it reaches the upper bound and stays in the box.
-        let r = polish(&b, &cfg, &[0.1], 0.1, |x| x[0], |_| 0.0);
+        let r = polish(&b, &cfg, &start(&[0.1], 0.1), |x| x[0], |_| 0.0);
         assert_eq!(r.x[0], 1.0);
     }
 
@@ -156,8 +165,7 @@ mod tests {
                             sense: Sense::Minimize,
                             ..PolishConfig::default()
                         },
-                        &[1.0, -1.0, 2.0],
-                        f(&[1.0, -1.0, 2.0]),
+                        &start(&[1.0, -1.0, 2.0], f(&[1.0, -1.0, 2.0])),
                         f,
                         |_| 0.0,
                     )

@@ -435,8 +435,7 @@ pub fn optimize(
         let p = polish::polish(
             &bounds,
             pc,
-            &res.best.x,
-            res.best.value,
+            &res.best,
             |x| problem.objective(x),
             |x| problem.violation(x),
         );
