@@ -71,7 +71,10 @@ fn kernel_only(spec: &Spec, plan: &Plan) -> f64 {
         .into_par_iter()
         .map_init(Scratch::default, |scratch, id| {
             let p = plan.params(id);
-            let robot = spec.robot(&p).unwrap().at_phi(p.phi_deg.to_radians());
+            let robot = spec
+                .robot(&p)
+                .unwrap()
+                .at_phi(p.values.phi_deg.to_radians());
             let job = MapJob {
                 robot: &robot,
                 grid: &grid,
@@ -206,7 +209,7 @@ fn w1_batch(poses: bool) -> Vec<arrow::array::RecordBatch> {
     for id in plan.batch_range(0) {
         let p = plan.params(id);
         let robot = spec.robot(&p).unwrap();
-        let or = robot.at_phi(p.phi_deg.to_radians());
+        let or = robot.at_phi(p.values.phi_deg.to_radians());
         let job = MapJob {
             robot: &or,
             grid: &grid,

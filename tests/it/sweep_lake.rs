@@ -327,7 +327,7 @@ fn rigid_body_sweep_matches_the_library_and_min_stiffness() {
     for j in 0..90u64 {
         let p = plan.params(j);
         let robot = spec.robot(&p).unwrap();
-        let oriented = robot.at_phi(p.phi_deg.to_radians());
+        let oriented = robot.at_phi(p.values.phi_deg.to_radians());
         let job = cdpr::sweep::MapJob {
             robot: &oriented,
             grid: &grid,
@@ -358,7 +358,7 @@ fn rigid_body_sweep_matches_the_library_and_min_stiffness() {
         for iy in 0..g.ny {
             for ix in 0..g.nx {
                 let r = robot.evaluate(
-                    [g.x(ix), g.y(iy), p.phi_deg.to_radians()],
+                    [g.x(ix), g.y(iy), p.values.phi_deg.to_radians()],
                     &spec.analysis.options,
                 );
                 if r.status == Status::Feasible && r.idx.kx >= 150e3 {

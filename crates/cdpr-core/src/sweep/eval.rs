@@ -181,7 +181,7 @@ impl MapRobot for Oriented {
 
     fn of_job(spec: &Spec, params: &JobParams) -> Option<Oriented> {
         let robot = spec.robot(params).ok()?;
-        Some(robot.at_phi(params.phi_deg.to_radians()))
+        Some(robot.at_phi(params.values.phi_deg.to_radians()))
     }
     fn grid(spec: &Spec) -> MapGrid {
         MapGrid::planar(spec.grid)

@@ -30,9 +30,9 @@ impl MapRobot for SpatialOriented {
     fn of_job(spec: &Spec, params: &JobParams) -> Option<SpatialOriented> {
         let robot = spec.spatial_robot(params).ok()?;
         Some(robot.at_rpy(
-            params.roll_deg.to_radians(),
-            params.pitch_deg.to_radians(),
-            params.yaw_deg.to_radians(),
+            params.values.roll_deg.to_radians(),
+            params.values.pitch_deg.to_radians(),
+            params.values.yaw_deg.to_radians(),
         ))
     }
     /// Panics for a planar spec.

@@ -16,6 +16,7 @@ pub mod shard;
 pub mod spec;
 pub mod stats;
 pub mod tables;
+pub mod values;
 
 pub use eval::{MapJob, MapRobot, Scratch};
 pub use grid::MapGrid;
@@ -24,7 +25,8 @@ pub use pose_rows::PoseRows;
 pub use progress::{NoProgress, Progress};
 pub use run::{Mode, Outcome, RunConfig, Shard, SweepError};
 pub use spec::{
-    Analysis, Axis, CableSpec, Grid, JobParams, JobValues, Mount, PerCable, Rail, RobotKind, Spec,
-    SpecError, Swept,
+    Analysis, Axis, CableSpec, Grid, JobParams, Mount, PerCable, Rail, RobotKind, Spec, SpecError,
+    Swept,
 };
 pub use stats::{Acc, JobStats, STATS, StatDef, StatValue};
+pub use values::{JobValues, SWEPT, SweptValue, Values};

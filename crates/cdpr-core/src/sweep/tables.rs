@@ -4,6 +4,7 @@
 use super::pose_rows::{PoseRows, VALUE_COLUMNS};
 use super::spec::JobParams;
 use super::stats::{self, JobStats, StatValue};
+use super::values::{Robots, SWEPT};
 use crate::lake::{ColumnDef, TableSchema};
 use crate::model::{Failure, Status};
 use arrow::array::BooleanBufferBuilder;
@@ -75,68 +76,6 @@ pub fn job_rows<'a>(
         .collect()
 }
 
-/// A job-parameter column of one value per job: its name, whether spatial jobs have it
-/// (planar jobs have every one their schema lists) and its getter.
-struct ParamDef {
-    name: &'static str,
-    spatial: bool,
-    get: fn(&JobParams) -> f64,
-}
-
-/// The numeric job parameters of the jobs tables.
-const PARAMS: &[ParamDef] = &[
-    ParamDef {
-        name: "phi_deg",
-        spatial: false,
-        get: |p| p.phi_deg,
-    },
-    ParamDef {
-        name: "fx",
-        spatial: true,
-        get: |p| p.fx,
-    },
-    ParamDef {
-        name: "fy",
-        spatial: true,
-        get: |p| p.fy,
-    },
-    ParamDef {
-        name: "mz",
-        spatial: true,
-        get: |p| p.mz,
-    },
-    ParamDef {
-        name: "roll_deg",
-        spatial: true,
-        get: |p| p.roll_deg,
-    },
-    ParamDef {
-        name: "pitch_deg",
-        spatial: true,
-        get: |p| p.pitch_deg,
-    },
-    ParamDef {
-        name: "yaw_deg",
-        spatial: true,
-        get: |p| p.yaw_deg,
-    },
-    ParamDef {
-        name: "fz",
-        spatial: true,
-        get: |p| p.fz,
-    },
-    ParamDef {
-        name: "mx",
-        spatial: true,
-        get: |p| p.mx,
-    },
-    ParamDef {
-        name: "my",
-        spatial: true,
-        get: |p| p.my,
-    },
-];
-
 /// A Float64 column of `table`'s column `c`: NaN is null where the schema allows nulls.
 fn float_column(c: &ColumnDef, v: Vec<f64>) -> ArrayRef {
     if c.nullable {
@@ -188,11 +127,16 @@ pub fn jobs_batch(kind: &str, spatial: bool, rows: &[JobRow]) -> Result<RecordBa
             ),
             "failure" => failures(rows.iter().map(|r| r.params)),
             name => {
-                if let Some(p) = PARAMS.iter().find(|p| p.name == name) {
-                    let has = p.spatial || !spatial;
-                    let v = rows
-                        .iter()
-                        .map(|r| if has { (p.get)(r.params) } else { f64::NAN });
+                if let Some(i) = SWEPT.iter().position(|v| v.name == name) {
+                    // A planar-only value (phi_deg) is null in a spatial job's row.
+                    let has = !(spatial && SWEPT[i].robots == Robots::Planar);
+                    let v = rows.iter().map(|r| {
+                        if has {
+                            *r.params.values.each()[i]
+                        } else {
+                            f64::NAN
+                        }
+                    });
                     float_column(c, v.collect())
                 } else if let Some(s) = stats::stat(name) {
                     let v = rows.iter().map(|r| (s.get)(r.stats));
@@ -203,7 +147,7 @@ pub fn jobs_batch(kind: &str, spatial: bool, rows: &[JobRow]) -> Result<RecordBa
                     }
                 } else {
                     return Err(ArrowError::SchemaError(format!(
-                        "{}: no values for column {name}; list it in sweep::stats::STATS (a statistic) or in PARAMS of sweep/tables.rs (a job parameter)",
+                        "{}: no values for column {name}; list it in sweep::stats::STATS (a statistic) or in sweep::values::SWEPT (a swept job value)",
                         table.id()
                     )));
                 }
