@@ -4,6 +4,7 @@ use crate::lake::LakeDir;
 use crate::lake::compact::{CompactOptions, TableReport, compact as run_compact};
 use anyhow::{Result, bail};
 use clap::Args;
+use std::io::Write;
 use std::path::PathBuf;
 
 /// Arguments of `cdpr compact`.
@@ -25,8 +26,9 @@ pub struct CompactArgs {
     pub poses_row_group: usize,
 }
 
-fn line(table: &str, r: &TableReport) {
-    println!(
+fn line(out: &mut impl Write, table: &str, r: &TableReport) -> std::io::Result<()> {
+    writeln!(
+        out,
         "  {table:<5} {} files -> {} files ({} rows){}{}",
         r.files_before,
         r.files_after,
@@ -44,7 +46,7 @@ fn line(table: &str, r: &TableReport) {
         } else {
             String::new()
         }
-    );
+    )
 }
 
 /// Handler of `cdpr compact`.
@@ -89,14 +91,16 @@ pub fn compact(args: CompactArgs) -> Result<()> {
             after.jobs_done
         );
     }
-    println!("compacted {}", lake.root.display());
-    line("jobs", &rep.jobs);
-    line("poses", &rep.poses);
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "compacted {}", lake.root.display())?;
+    line(&mut out, "jobs", &rep.jobs)?;
+    line(&mut out, "poses", &rep.poses)?;
     if !after.complete() {
-        println!(
+        writeln!(
+            out,
             "  note: the sweep is incomplete ({} of {} jobs); only contiguous finished batches were merged — compact again when it is done",
             after.jobs_done, after.jobs_total
-        );
+        )?;
     }
     Ok(())
 }

@@ -58,3 +58,68 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Optimize(a) => optimize::run(a),
     }
 }
+
+/// Whether any error in `e`'s chain is a closed pipe (the reader of stdout went away).
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// `e`'s chain as one line, `outer: inner: …`, each text once: a cause whose text its
+/// wrapper already ends with (`"{path}: {source}"`) is not repeated.
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut s = String::new();
+    for c in e.chain() {
+        let t = c.to_string();
+        if s.ends_with(&t) {
+            continue;
+        }
+        if !s.is_empty() {
+            s.push_str(": ");
+        }
+        s.push_str(&t);
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use anyhow::Context;
+
+    #[test]
+    fn a_chain_prints_each_text_once() {
+        let io = std::io::Error::other("disk full");
+        let e = anyhow::Error::new(crate::plot::PlotError::Io {
+            path: "a.png".into(),
+            source: io,
+        })
+        .context("drawing the plots");
+        assert_eq!(error_text(&e), "drawing the plots: a.png: disk full");
+        let field = crate::spec::FieldError::new("plots[0]", "no finite (fz, volume) pair");
+        let plot = crate::plot::PlotError::from(field);
+        // The wrapper shows its field error's text and is not also its source.
+        assert!(std::error::Error::source(&plot).is_none());
+        let e = anyhow::Error::new(plot).context("drawing");
+        assert_eq!(
+            error_text(&e),
+            "drawing: plots[0]: no finite (fz, volume) pair"
+        );
+        assert!(!is_broken_pipe(&e));
+    }
+
+    #[test]
+    fn a_closed_pipe_is_found_under_wrappers() {
+        let pipe = std::io::Error::from(std::io::ErrorKind::BrokenPipe);
+        let e = anyhow::Error::new(crate::query::QueryError::Io {
+            path: "<stdout>".into(),
+            source: pipe,
+        })
+        .context("exporting");
+        assert!(is_broken_pipe(&e));
+        let e: anyhow::Error = std::io::Error::from(std::io::ErrorKind::BrokenPipe).into();
+        assert!(is_broken_pipe(&e));
+    }
+}

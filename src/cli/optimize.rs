@@ -5,7 +5,7 @@ use crate::sweep::Spec;
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
 /// Arguments of `cdpr optimize`.
@@ -85,29 +85,37 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
     if args.quiet {
         return Ok(());
     }
+    let mut out = std::io::stdout().lock();
     let sense = match ga.sense {
         Sense::Maximize => "maximize",
         Sense::Minimize => "minimize",
     };
-    println!(
+    writeln!(
+        out,
         "cdpr optimize {}: {sense} {objective}, GA {} x {} (seed {})",
         args.spec.display(),
         ga.population,
         ga.generations,
         ga.seed
-    );
-    println!("  best {objective} = {}", outcome.best_value);
+    )?;
+    writeln!(out, "  best {objective} = {}", outcome.best_value)?;
     if problem.opt.polish.is_some() {
-        println!("  (GA best {}, then the polish)", outcome.ga_best.value);
+        writeln!(
+            out,
+            "  (GA best {}, then the polish)",
+            outcome.ga_best.value
+        )?;
     }
     for (d, v) in problem.dims.iter().zip(&outcome.best_x) {
-        println!(
+        writeln!(
+            out,
             "  {:<10} = {v:<22} in [{}, {}]  ({})",
             d.name, d.lo, d.hi, d.field
-        );
+        )?;
     }
     let evals = outcome.ga_evaluations + outcome.polish_evaluations;
-    println!(
+    writeln!(
+        out,
         "  evaluations {evals} maps (GA {} + polish {}) of {} poses in {:.2} s: {:.1} maps/s, {:.3e} poses/s",
         outcome.ga_evaluations,
         outcome.polish_evaluations,
@@ -115,13 +123,14 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
         outcome.wall.as_secs_f64(),
         outcome.maps_per_second(),
         outcome.maps_per_second() * problem.spec.poses_per_job() as f64
-    );
-    println!("  history: {}", outcome.history_path.display());
-    println!(
+    )?;
+    writeln!(out, "  history: {}", outcome.history_path.display())?;
+    writeln!(
+        out,
         "  best:    {}   (map it: cdpr sweep {} --out {})",
         outcome.best_path.display(),
         outcome.best_path.display(),
         args.out.display()
-    );
+    )?;
     Ok(())
 }

@@ -8,6 +8,7 @@ use crate::sweep::{Plan, Spec};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use sha2::{Digest, Sha256};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -328,14 +329,16 @@ pub fn slurm(args: SlurmArgs) -> Result<()> {
         write_script(&args, &spec, &text, tasks, &cdpr, &out, &lake, &name)?;
     }
     let array = resubmit_array(&args, &lake, tasks, &name)?;
+    let mut stdout = std::io::stdout().lock();
     if args.resubmit_missing && array.is_none() {
         return Ok(());
     }
-    println!(
+    writeln!(
+        stdout,
         "{} {}",
         if reuse { "using" } else { "wrote" },
         script_path.display()
-    );
+    )?;
     submit_or_explain(&args, &plan, &lake, &script_path, tasks, array)
 }
 
@@ -395,12 +398,14 @@ fn resubmit_array(
     Ok(if args.resubmit_missing {
         let st = read_lake_status(&lake.root, Some(tasks))?;
         let todo = st.unfinished();
+        let mut stdout = std::io::stdout().lock();
         if todo.is_empty() {
-            println!(
+            writeln!(
+                stdout,
                 "all {tasks} shards of {} are complete ({} jobs); nothing to resubmit",
                 lake.root.display(),
                 st.jobs_done
-            );
+            )?;
             return Ok(None);
         }
         if !args.ignore_queue
@@ -434,15 +439,17 @@ fn submit_or_explain(
     array: Option<String>,
 ) -> Result<()> {
     let slurm_dir = lake.root.join("slurm");
-    println!(
+    let mut stdout = std::io::stdout().lock();
+    writeln!(
+        stdout,
         "  {tasks} tasks, {} jobs in {} batches; lake {}",
         plan.n_jobs(),
         plan.n_batches(),
         lake.root.display()
-    );
+    )?;
     if !(args.submit || args.resubmit_missing) {
-        println!("submit with:  sbatch {}", script_path.display());
-        println!("watch with:   cdpr status {}", lake.root.display());
+        writeln!(stdout, "submit with:  sbatch {}", script_path.display())?;
+        writeln!(stdout, "watch with:   cdpr status {}", lake.root.display())?;
         return Ok(());
     }
     let id = sbatch(script_path, array.as_deref())?;
@@ -455,7 +462,6 @@ fn submit_or_explain(
             .map_or(0, |d| d.as_secs())
     );
     {
-        use std::io::Write;
         let mut f = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
@@ -463,8 +469,8 @@ fn submit_or_explain(
             .with_context(|| format!("writing {}", log.display()))?;
         f.write_all(line.as_bytes())?;
     }
-    println!("submitted job {id}: shards {shards} of {tasks}");
-    println!("{id}");
+    writeln!(stdout, "submitted job {id}: shards {shards} of {tasks}")?;
+    writeln!(stdout, "{id}")?;
     Ok(())
 }
 

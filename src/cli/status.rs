@@ -6,6 +6,7 @@ use crate::sweep::{Plan, Spec};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::collections::BTreeMap;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cdpr status`.
@@ -64,7 +65,11 @@ fn list(v: &[u64]) -> String {
 }
 
 /// Prints `st` as text; `queue` maps shard → Slurm states of its queued or running tasks.
-pub fn print_status(st: &LakeStatus, queue: Option<&BTreeMap<u64, Vec<String>>>) {
+pub fn print_status(
+    out: &mut impl Write,
+    st: &LakeStatus,
+    queue: Option<&BTreeMap<u64, Vec<String>>>,
+) -> std::io::Result<()> {
     let t = super::sweep::thousands;
     let pct = |d: u64, n: u64| {
         if n == 0 {
@@ -73,87 +78,99 @@ pub fn print_status(st: &LakeStatus, queue: Option<&BTreeMap<u64, Vec<String>>>)
             100.0 * d as f64 / n as f64
         }
     };
-    println!(
+    writeln!(
+        out,
         "lake        {} (sweep {}, spec hash {})",
         st.lake.display(),
         st.name,
         st.spec_hash
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "jobs        {} / {} done ({:.1} %){}",
         t(st.jobs_done),
         t(st.jobs_total),
         pct(st.jobs_done, st.jobs_total),
         if st.complete() { ", complete" } else { "" }
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "batches     {} / {} complete, {} jobs each; {} poses per job",
         t(st.batches_done),
         t(st.batches_total),
         t(st.batch_jobs),
         t(st.poses_per_job)
-    );
+    )?;
     let from = match st.shards_from {
         ShardsFrom::Argument => "--tasks",
         ShardsFrom::SlurmRecord => "slurm/array.toml",
         ShardsFrom::Metadata => "file metadata",
         ShardsFrom::Default => "unsharded",
     };
-    println!("shards      {} (from {from})", st.shards);
-    println!("missing     {}", list(&st.missing));
-    println!("incomplete  {}", list(&st.incomplete));
+    writeln!(out, "shards      {} (from {from})", st.shards)?;
+    writeln!(out, "missing     {}", list(&st.missing))?;
+    writeln!(out, "incomplete  {}", list(&st.incomplete))?;
     match (st.poses_per_compute_s(), st.poses_per_wall_s()) {
-        (Some(c), Some(w)) => println!(
+        (Some(c), Some(w)) => writeln!(
+            out,
             "throughput  {c:.3e} poses/s per task (compute {}); {w:.3e} poses/s overall over {} wall",
             secs(st.compute_s),
             secs(st.wall_s().unwrap_or(0.0))
-        ),
-        (Some(c), None) => println!(
+        )?,
+        (Some(c), None) => writeln!(
+            out,
             "throughput  {c:.3e} poses/s per task (compute {})",
             secs(st.compute_s)
-        ),
-        _ => println!("throughput  no batch written yet"),
+        )?,
+        _ => writeln!(out, "throughput  no batch written yet")?,
     }
     if let Some(eta) = st.eta_s() {
-        println!("eta         {} at the overall rate so far", secs(eta));
+        writeln!(out, "eta         {} at the overall rate so far", secs(eta))?;
     }
-    println!(
+    writeln!(
+        out,
         "files       jobs {}, poses {}",
         st.jobs_files, st.poses_files
-    );
+    )?;
     if st.superseded_files > 0 {
-        println!(
+        writeln!(
+            out,
             "note        {} part files are superseded by compacted files (an interrupted compaction) and are ignored; `cdpr compact {}` removes them",
             st.superseded_files,
             st.lake.display()
-        );
+        )?;
     }
     for u in &st.unreadable {
-        println!(
+        writeln!(
+            out,
             "unreadable  {} ({}); its jobs count as missing",
             u.path.display(),
             u.reason
-        );
+        )?;
     }
     for o in &st.orphaned {
-        println!(
+        writeln!(
+            out,
             "unreadable  {}: its poses file is unreadable; its jobs count as missing",
             o.display()
-        );
+        )?;
     }
     if !st.unreadable.is_empty() || !st.orphaned.is_empty() {
-        println!(
+        writeln!(
+            out,
             "repair      rerun the sweep (`cdpr sweep SPEC --out OUT`, or `cdpr slurm --resubmit-missing`): it moves these files into {} and recomputes their batches",
             st.lake.join(crate::lake::QUARANTINE_DIR).display()
-        );
+        )?;
     }
     if st.temp_files > 0 {
-        println!(
+        writeln!(
+            out,
             "note        {} temp files of killed writers are ignored (a resumed task or `cdpr compact` removes them)",
             st.temp_files
-        );
+        )?;
     }
-    println!(
+    writeln!(
+        out,
         "{:>7}  {:>12}  {:>12}  {:>7}  {:>10}  {:<10}{}",
         "shard",
         "jobs done",
@@ -162,14 +179,15 @@ pub fn print_status(st: &LakeStatus, queue: Option<&BTreeMap<u64, Vec<String>>>)
         "compute",
         "state",
         if queue.is_some() { "  slurm" } else { "" }
-    );
+    )?;
     for s in &st.per_shard {
         let q = queue.map(|q| {
             q.get(&s.shard)
                 .map(|v| v.join(","))
                 .unwrap_or_else(|| "-".into())
         });
-        println!(
+        writeln!(
+            out,
             "{:>7}  {:>12}  {:>12}  {:>7.1}  {:>10}  {:<10}{}",
             s.shard,
             t(s.jobs_done),
@@ -182,13 +200,15 @@ pub fn print_status(st: &LakeStatus, queue: Option<&BTreeMap<u64, Vec<String>>>)
             },
             s.state(),
             q.map(|q| format!("  {q}")).unwrap_or_default()
-        );
+        )?;
     }
+    Ok(())
 }
 
 /// Handler of `cdpr status`.
 pub fn status(args: StatusArgs) -> Result<()> {
     let st = read_lake_status(&args.lake, args.tasks)?;
+    let mut out = std::io::stdout().lock();
     let lake = LakeDir {
         root: args.lake.clone(),
     };
@@ -215,9 +235,9 @@ pub fn status(args: StatusArgs) -> Result<()> {
         if let Some(q) = &queue {
             v["slurm_queue"] = serde_json::to_value(q)?;
         }
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        print_status(&st, queue.as_ref());
+        print_status(&mut out, &st, queue.as_ref())?;
     }
     Ok(())
 }

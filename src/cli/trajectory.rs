@@ -1,6 +1,7 @@
 //! `cdpr trajectory SPEC [--out DIR] [--quiet] [--no-plots]`.
 use crate::trajectory::{StepStatus, TrajectorySpec, plan, write_trajectory};
 use anyhow::Context;
+use std::io::Write;
 use std::path::PathBuf;
 
 /// Plans a trajectory and writes `<out>/<name>/trajectory.parquet` and `<out>/<name>/plots/`.
@@ -32,26 +33,31 @@ pub fn run(args: TrajectoryArgs) -> anyhow::Result<()> {
     }
     let s = summarize(&planned.rows);
     if !args.quiet {
-        println!(
+        let mut out = std::io::stdout().lock();
+        writeln!(
+            out,
             "{}: {} rows -> {}",
             spec.name,
             planned.rows.len(),
             file.display()
-        );
-        println!(
+        )?;
+        writeln!(
+            out,
             "  tracking {}, emergency_stop {}, infeasible {}",
             s.tracking, s.estop, s.infeasible
-        );
-        println!(
+        )?;
+        writeln!(
+            out,
             "  kappa: mean {:.6} over all rows, min {:.6} over tracking rows; mean ellipse area {:.4e} N^2/m^2 over tracking rows",
             s.mean_kappa, s.min_kappa_tracking, s.mean_area_tracking
-        );
-        println!(
+        )?;
+        writeln!(
+            out,
             "  largest anchor move in one row {:.4} deg ({:.4} deg/s; limit {} deg/s)",
             s.max_step_deg, s.max_rate, spec.rate_limit_deg_s
-        );
+        )?;
         for p in &pngs {
-            println!("  plot {}", p.display());
+            writeln!(out, "  plot {}", p.display())?;
         }
     }
     if let Some(why) = &planned.stopped {

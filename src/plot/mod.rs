@@ -54,7 +54,7 @@ pub enum PlotError {
     #[error("{0}")]
     Empty(String),
     /// A bad `[[plots]]` entry; the field path is `plots[i].field` (i from 0).
-    #[error("{0}")]
+    #[error(transparent)]
     Spec(#[from] crate::spec::FieldError),
     /// A bad argument.
     #[error("{0}")]

@@ -386,3 +386,59 @@ fn jobs_queries_never_open_the_poses_table() {
     let e = fails(&["query", l, "--sql", "SELECT COUNT(*) FROM poses"]);
     assert!(!e.is_empty());
 }
+
+/// Spawns `cdpr ARGS`, reads the first 4 KiB of its stdout and closes the pipe (as
+/// `| head` does); returns its exit status and stderr once it ends.
+fn with_closed_pipe(args: &[&str]) -> (std::process::ExitStatus, String) {
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut tries = 0;
+    let mut child = loop {
+        match crate::common::cmd()
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+        {
+            Ok(c) => break c,
+            // ETXTBSY: another test thread forked while the binary's copy was open.
+            Err(e) if e.raw_os_error() == Some(26) && tries < 100 => {
+                tries += 1;
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            Err(e) => panic!("run cdpr {args:?}: {e}"),
+        }
+    };
+    let mut stdout = child.stdout.take().unwrap();
+    let mut head = [0u8; 4096];
+    stdout.read_exact(&mut head).unwrap();
+    drop(stdout);
+    let o = child.wait_with_output().unwrap();
+    (o.status, String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+/// `cdpr export … --csv - | head` and `cdpr query … | head` end with exit 0 and nothing
+/// on stderr: a closed pipe is a normal end.
+#[test]
+fn a_closed_stdout_is_a_normal_end() {
+    let t = tempfile::tempdir().unwrap();
+    let lake = sweep(t.path(), &circle_spec());
+    let l = lake.to_str().unwrap();
+    let export = ["export", l, "--table", "poses", "--csv", "-"];
+    let query = [
+        "query", l, "--table", "poses", "--top", "0", "--format", "csv",
+    ];
+    for args in [&export[..], &query[..]] {
+        // The whole output is far larger than a pipe holds (64 KiB, at most 1 MiB), so the
+        // binary was still writing when the pipe closed.
+        let full = ok(args);
+        assert!(
+            full.len() > (1 << 20) + 4096,
+            "{args:?}: {} bytes",
+            full.len()
+        );
+        let (status, stderr) = with_closed_pipe(args);
+        assert!(status.success(), "{args:?}: {status:?}, stderr: {stderr}");
+        assert_eq!(stderr, "", "{args:?}");
+    }
+}
