@@ -363,7 +363,7 @@ pub(super) struct SliceInfo {
     pub pos: usize,
     pub of: usize,
     pub slice: Slice,
-    /// `slice z = 1 m (5 of 9 z values, 0.2..=1.8 m)`.
+    /// `slice z = 1 m (5 of 9 z values, 0.2 to 1.8 m)`.
     pub title: String,
 }
 

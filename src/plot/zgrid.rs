@@ -36,14 +36,14 @@ impl ZGrid {
         (lo, hi)
     }
 
-    /// `0.2..=1.8 m (9 values, step 0.2 m)`.
+    /// `0.2 to 1.8 m (9 values, step 0.2 m)`.
     pub fn describe(&self) -> String {
         let (lo, hi) = self.bounds();
         if self.len() < 2 {
             return format!("the single value {} m", h(lo));
         }
         format!(
-            "{}..={} m ({} values, step {} m)",
+            "{} to {} m ({} values, step {} m)",
             h(lo),
             h(hi),
             self.len(),
@@ -51,13 +51,13 @@ impl ZGrid {
         )
     }
 
-    /// `0.2..=1.8 m` (or `1 m` for one value).
+    /// `0.2 to 1.8 m` (or `1 m` for one value).
     pub fn span(&self) -> String {
         let (lo, hi) = self.bounds();
         if self.len() < 2 {
             return format!("{} m", h(lo));
         }
-        format!("{}..={} m", h(lo), h(hi))
+        format!("{} to {} m", h(lo), h(hi))
     }
 
     /// The position of the value nearest `want` (ties: the lower one), or why `want` is
@@ -138,7 +138,7 @@ mod tests {
         assert_eq!(g.pick(0.2).unwrap(), 0);
         assert_eq!(g.pick(1.8).unwrap(), 8);
         let e = g.pick(1.9).unwrap_err();
-        assert!(e.contains("0.2..=1.8 m (9 values, step 0.2 m)"), "{e}");
+        assert!(e.contains("0.2 to 1.8 m (9 values, step 0.2 m)"), "{e}");
         assert!(g.pick(0.1).is_err());
         assert!(g.pick(f64::NAN).is_err());
         assert_eq!(g.evenly(3), vec![0, 4, 8]);

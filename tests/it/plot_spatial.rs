@@ -240,7 +240,7 @@ fn z_picks_the_nearest_slice_and_bad_z_is_refused() {
             // A value below the grid is refused (negative numbers parse as values).
             let e = fails(&["plot", "map", l, "--job", "0", "--z", "-0.5", "-o", o]);
             assert!(
-                e.contains("--z -0.5") && e.contains("0.5..=2.5 m (5 values, step 0.5 m)"),
+                e.contains("--z -0.5") && e.contains("0.5 to 2.5 m (5 values, step 0.5 m)"),
                 "{e}"
             );
             assert!(!out.exists(), "no file on error");
@@ -263,7 +263,7 @@ fn z_picks_the_nearest_slice_and_bad_z_is_refused() {
         let _ = std::fs::remove_file(&out);
         let e = fails(&["plot", "map", l, "--job", "0", "--z", bad, "-o", o]);
         assert!(
-            e.contains(&format!("--z {bad}")) && e.contains("0.5..=2.5 m"),
+            e.contains(&format!("--z {bad}")) && e.contains("0.5 to 2.5 m"),
             "--z {bad}: {e}"
         );
         assert!(!out.exists(), "--z {bad}: no file");
@@ -482,7 +482,7 @@ fn slices_share_one_scale_and_count_each_slice() {
     for (args, want) in [
         (
             vec!["--z", "0.2,5"],
-            "--z: 5 m is outside the grid's z range 0.2..=1.8 m",
+            "--z: 5 m is outside the grid's z range 0.2 to 1.8 m",
         ),
         (vec!["--z", "1.0,1.1"], "both pick the slice z = 1 m"),
         (vec!["--count", "0"], "--count 0: 0 slices: give 1..=25"),
@@ -618,7 +618,7 @@ height = 500
             &crane,
             "job = 0",
             "job = 0\nz = 3.0",
-            "plots[0].z: 3 m is outside the grid's z range 0.5..=2.5 m",
+            "plots[0].z: 3 m is outside the grid's z range 0.5 to 2.5 m",
         ),
         (&crane, "kind = \"map\"", "kind = \"slices\"", ""),
         (
