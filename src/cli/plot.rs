@@ -317,12 +317,16 @@ fn curve(a: CurveArgs) -> anyhow::Result<()> {
         size: a.common.size(960, 620),
         title: a.common.title.clone(),
     };
-    let lines = draw_curve(&l, &o, &a.common.out)?;
+    let c = draw_curve(&l, &o, &a.common.out)?;
     eprintln!(
-        "wrote {}: {} line(s), {} points",
+        "wrote {}: {} line(s), {} points{}",
         a.common.out.display(),
-        lines.len(),
-        lines.iter().map(|l| l.points.len()).sum::<usize>()
+        c.lines.len(),
+        c.lines.iter().map(|l| l.points.len()).sum::<usize>(),
+        match &c.categories {
+            Some(v) => format!("; x: {} = {}", o.x, v.join(", ")),
+            None => String::new(),
+        }
     );
     Ok(())
 }

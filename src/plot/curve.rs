@@ -79,29 +79,64 @@ pub(crate) fn read_xyz(
     Ok(lf.select(exprs).collect()?)
 }
 
-fn f64s(df: &DataFrame, c: &str) -> Result<Vec<f64>> {
+/// The numbers of frame column `c`, which is the user's column `name` given to `flag`.
+fn f64s(df: &DataFrame, c: &str, (flag, name): (&str, &str)) -> Result<Vec<f64>> {
     let col = df.column(c)?;
     if let Ok(ca) = col.f64() {
         return Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect());
     }
     Err(PlotError::Invalid(format!(
-        "column `{c}` is text; curves and surfaces need numeric x, y and z"
+        "{flag} {name}: `{name}` is text; give a numeric column (text works as a curve's x \
+         or series)"
     )))
 }
 
-fn labels(df: &DataFrame, c: &str) -> Result<Vec<String>> {
+fn labels(df: &DataFrame, c: &str, name: (&str, &str)) -> Result<Vec<String>> {
     let col = df.column(c)?;
     if let Ok(s) = col.str() {
         return Ok(s.iter().map(|v| v.unwrap_or("null").to_string()).collect());
     }
-    let v = f64s(df, c)?;
+    let v = f64s(df, c, name)?;
     Ok(v.iter()
         .map(|x| crate::query::format::human_f64(*x))
         .collect())
 }
 
-/// The lines of a curve plot, and whether several rows shared an x somewhere.
-pub fn curve_lines(lake: &Lake, o: &CurveOptions) -> Result<(Vec<Line>, bool)> {
+/// The lines of a curve plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// One line per series value.
+    pub lines: Vec<Line>,
+    /// Whether several rows shared an x somewhere (and were combined).
+    pub shared: bool,
+    /// A text x column: its distinct values in the lake's order; x = 0, 1, … is their
+    /// position.
+    pub categories: Option<Vec<String>>,
+}
+
+/// The values of frame column `c` as positions in the list of its distinct values (in
+/// order of appearance), and that list; `None` if the column is not text.
+fn categorical(df: &DataFrame, c: &str) -> Result<Option<(Vec<f64>, Vec<String>)>> {
+    let Ok(s) = df.column(c)?.str() else {
+        return Ok(None);
+    };
+    let mut cats: Vec<String> = Vec::new();
+    let xs = s
+        .iter()
+        .map(|v| {
+            let v = v.unwrap_or("null");
+            let i = cats.iter().position(|c| c == v).unwrap_or_else(|| {
+                cats.push(v.to_string());
+                cats.len() - 1
+            });
+            i as f64
+        })
+        .collect();
+    Ok(Some((xs, cats)))
+}
+
+/// The lines of a curve plot; a text x column (failure modes) is a categorical axis.
+pub fn curve_lines(lake: &Lake, o: &CurveOptions) -> Result<Curve> {
     let mut names = vec![(o.x.as_str(), "--x"), (o.y.as_str(), "--y")];
     if let Some(s) = &o.series {
         names.push((s.as_str(), "--series"));
@@ -113,10 +148,13 @@ pub fn curve_lines(lake: &Lake, o: &CurveOptions) -> Result<(Vec<Line>, bool)> {
             None => format!("the {} table is empty", o.table),
         }));
     }
-    let xs = f64s(&df, "c0")?;
-    let ys = f64s(&df, "c1")?;
+    let (xs, categories) = match categorical(&df, "c0")? {
+        Some((xs, cats)) => (xs, Some(cats)),
+        None => (f64s(&df, "c0", ("--x", &o.x))?, None),
+    };
+    let ys = f64s(&df, "c1", ("--y", &o.y))?;
     let series: Vec<String> = match &o.series {
-        Some(_) => labels(&df, "c2")?,
+        Some(s) => labels(&df, "c2", ("--series", s))?,
         None => vec![String::new(); xs.len()],
     };
     // Groups in order of first appearance (the lake's job order), numeric series sorted.
@@ -169,7 +207,11 @@ pub fn curve_lines(lake: &Lake, o: &CurveOptions) -> Result<(Vec<Line>, bool)> {
             o.x, o.y
         )));
     }
-    Ok((lines, shared))
+    Ok(Curve {
+        lines,
+        shared,
+        categories,
+    })
 }
 
 /// Maps an f64 to a u64 whose order is the numeric order.
@@ -250,13 +292,36 @@ fn axis_ranges(lines: &[Line]) -> (f64, f64, f64, f64) {
     )
 }
 
-/// Draws the curve plot into the PNG `out`; returns the lines drawn.
-pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>> {
-    let (lines, shared) = curve_lines(lake, o)?;
+/// Draws the curve plot into the PNG `out`; returns what was drawn.
+pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
+    let curve = curve_lines(lake, o)?;
+    let Curve {
+        lines,
+        shared,
+        categories,
+    } = &curve;
+    let shared = *shared;
     let spec = lake.spec()?;
     let xl = column_label(spec.as_ref(), o.table, &o.x);
     let yl = column_label(spec.as_ref(), o.table, &o.y);
-    let (x0, x1, y0, y1) = axis_ranges(&lines);
+    let (mut x0, mut x1, y0, y1) = axis_ranges(lines);
+    if let Some(c) = categories {
+        (x0, x1) = (-0.5, c.len() as f64 - 0.5);
+    }
+    // A categorical axis: one tick per value (plotters' steps reach 1 with n labels).
+    let (n_x_labels, x_tick): (usize, Box<dyn Fn(&f64) -> String>) = match categories {
+        Some(c) => (c.len(), {
+            let c = c.clone();
+            Box::new(move |v: &f64| {
+                let i = v.round();
+                match c.get(i as usize) {
+                    Some(name) if (v - i).abs() < 1e-6 && i >= 0.0 => name.clone(),
+                    _ => String::new(),
+                }
+            })
+        }),
+        None => (10, Box::new(move |v: &f64| tick(*v, x1 - x0))),
+    };
     let title = o.title.clone().unwrap_or_else(|| format!("{yl} vs {xl}"));
     let mut sub = lake.name();
     if let Some(f) = &o.filter {
@@ -280,16 +345,16 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>
             .y_label_area_size(84)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(draw_err(out))?;
-        let (xr, yr) = (x1 - x0, y1 - y0);
+        let yr = y1 - y0;
         chart
             .configure_mesh()
             .x_desc(xl.as_str())
             .y_desc(yl.as_str())
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 16))
-            .x_labels(10)
+            .x_labels(n_x_labels)
             .y_labels(8)
-            .x_label_formatter(&|v| tick(*v, xr))
+            .x_label_formatter(&x_tick)
             .y_label_formatter(&|v| tick(*v, yr))
             .bold_line_style(RGBColor(225, 225, 225))
             .light_line_style(RGBColor(245, 245, 245))
@@ -319,7 +384,7 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>
         if n_lines > 1 {
             chart
                 .configure_series_labels()
-                .position(legend_corner(&lines, (x0, x1), (y0, y1)))
+                .position(legend_corner(lines, (x0, x1), (y0, y1)))
                 .label_font((FONT, 14))
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(150, 150, 150))
@@ -328,7 +393,7 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Vec<Line>
         }
         Ok(())
     })?;
-    Ok(lines)
+    Ok(curve)
 }
 
 #[cfg(test)]

@@ -62,13 +62,18 @@ pub fn surface_grid(lake: &Lake, o: &SurfaceOptions) -> Result<Grid> {
         (o.z.as_str(), "--z"),
     ];
     let df = read_xyz(lake, o.table, &names, o.filter.as_deref())?;
-    let get = |c: &str| -> Result<Vec<f64>> {
-        df.column(c)?
+    let get = |i: usize| -> Result<Vec<f64>> {
+        let (name, flag) = names[i];
+        df.column(&format!("c{i}"))?
             .f64()
             .map(|ca| ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
-            .map_err(|_| PlotError::Invalid(format!("`{}` must be numeric", c)))
+            .map_err(|_| {
+                PlotError::Invalid(format!(
+                    "{flag} {name}: `{name}` is text; a surface needs numeric x, y and z"
+                ))
+            })
     };
-    let (x, y, z) = (get("c0")?, get("c1")?, get("c2")?);
+    let (x, y, z) = (get(0)?, get(1)?, get(2)?);
     let mut cells: BTreeMap<(u64, u64), Vec<f64>> = BTreeMap::new();
     let mut xk: BTreeMap<u64, f64> = BTreeMap::new();
     let mut yk: BTreeMap<u64, f64> = BTreeMap::new();

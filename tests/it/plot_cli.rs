@@ -297,3 +297,34 @@ fn bad_plots_fail_plan_before_any_work() {
     assert!(e.contains("unknown index `kq`"), "{e}");
     assert!(!out.join("circle").exists(), "nothing written");
 }
+
+/// A text column (the failure modes) is a categorical x axis: one tick per value, in the
+/// lake's order.
+#[test]
+fn failure_modes_are_a_categorical_x() {
+    let t = tempfile::tempdir().unwrap();
+    let lake = sweep(t.path(), &rect_spec());
+    let l = lake.to_str().unwrap();
+    let out = t.path().join("f.png");
+    let o = out.to_str().unwrap();
+    let msg = String::from_utf8(
+        crate::common::run(&[
+            "plot", "curve", l, "--x", "failure", "--y", "area", "--series", "phi_deg", "-o", o,
+        ])
+        .stderr,
+    )
+    .unwrap();
+    assert!(
+        msg.contains("2 line(s), 4 points; x: failure = none, cable:1"),
+        "{msg}"
+    );
+    assert_eq!(png_size(&out), (960, 620));
+    // A text y is still refused, in the user's words.
+    let e = fails(&[
+        "plot", "curve", l, "--x", "phi_deg", "--y", "failure", "-o", o,
+    ]);
+    assert!(
+        e.contains("--y failure: `failure` is text") && !e.contains("c1"),
+        "{e}"
+    );
+}
