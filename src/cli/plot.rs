@@ -368,9 +368,11 @@ fn spec(lake: &Path) -> anyhow::Result<()> {
     }
     let sweep = crate::sweep::Spec::from_file(&lake.join("spec.toml"))?;
     crate::plot::check_plots(&sweep, crate::sweep::Plan::new(&sweep)?.n_jobs())?;
-    for p in draw_spec_plots(lake, &plots)? {
+    let drawn = draw_spec_plots(lake, &plots)?;
+    for p in &drawn.files {
         eprintln!("wrote {}", p.display());
     }
+    super::sweep::warn_empty(&drawn);
     Ok(())
 }
 

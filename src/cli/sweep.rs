@@ -268,7 +268,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             eprintln!("  {} -> {}", from.display(), to.display());
         }
     }
-    let figures = draw_plots(&plan, &cfg, &outcome)?;
+    let figures = draw_plots(&plan, &cfg, &outcome, &pool)?;
     if args.quiet {
         return Ok(());
     }
@@ -324,12 +324,16 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             pp.len()
         )?;
     }
-    if let Some(f) = &figures {
+    if let Some((d, secs)) = &figures {
         writeln!(
             o,
-            "  plots   {} in {}/",
-            f.len(),
-            crate::plot::plots_dir(&oc.lake.root).display()
+            "  plots   {} drawn in {secs:.2} s in {}/{}",
+            d.files.len(),
+            crate::plot::plots_dir(&oc.lake.root).display(),
+            match d.empty.len() {
+                0 => String::new(),
+                k => format!(" ({k} with nothing to draw)"),
+            }
         )?;
     }
     // Spatial maps are ranked by volume, horizontal slices and planar maps by area.
@@ -358,8 +362,14 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
 }
 
 /// Draws the spec's `[[plots]]` into `<lake>/plots/` once the lake is complete (an
-/// unsharded run; after a sharded run, `cdpr plot spec LAKE` draws them).
-fn draw_plots(plan: &Plan, cfg: &RunConfig, o: &run::Outcome) -> Result<Option<Vec<PathBuf>>> {
+/// unsharded run; after a sharded run, `cdpr plot spec LAKE` draws them), on `pool`;
+/// returns what was drawn and the seconds it took. Empty figures are warned about.
+fn draw_plots(
+    plan: &Plan,
+    cfg: &RunConfig,
+    o: &run::Outcome,
+    pool: &rayon::ThreadPool,
+) -> Result<Option<(crate::plot::Drawn, f64)>> {
     let plots = &plan.spec().plots;
     if plots.is_empty() {
         return Ok(None);
@@ -371,7 +381,17 @@ fn draw_plots(plan: &Plan, cfg: &RunConfig, o: &run::Outcome) -> Result<Option<V
         );
         return Ok(None);
     }
-    let files = crate::plot::draw_spec_plots(&o.lake.root, plots)
+    let t0 = std::time::Instant::now();
+    let drawn = pool
+        .install(|| crate::plot::draw_spec_plots(&o.lake.root, plots))
         .with_context(|| format!("drawing the [[plots]] of {}", o.lake.root.display()))?;
-    Ok(Some(files))
+    warn_empty(&drawn);
+    Ok(Some((drawn, t0.elapsed().as_secs_f64())))
+}
+
+/// Warns on stderr about each figure drawn with nothing in it.
+pub(super) fn warn_empty(d: &crate::plot::Drawn) {
+    for e in &d.empty {
+        eprintln!("warning: {e}; the figure says so");
+    }
 }

@@ -23,7 +23,7 @@ pub mod zgrid;
 
 use std::path::Path;
 
-pub use spec::{best_job, check_plots, draw_spec_plots};
+pub use spec::{Drawn, best_job, check_plots, draw_spec_plots};
 
 use crate::query::QueryError;
 

@@ -85,6 +85,24 @@ pub fn write_png(
     }
 }
 
+/// Draws a figure that has nothing to show: the heading `lines` (as [`heading`]) and
+/// `note` centred below in grey, so the empty figure is visibly empty.
+pub fn draw_note(out: &Path, size: Size, lines: &[&str], note: &str) -> Result<()> {
+    write_png(out, size, |root| {
+        let (head, body) = root.split_vertically(62);
+        heading(&head, lines, size.width as i32, out)?;
+        let (w, h) = body.dim_in_pixel();
+        let t = Centred {
+            text: note,
+            at: (w as i32 / 2, h as i32 / 2),
+            size: 18,
+            max_w: w.saturating_sub(40),
+            color: RGBColor(110, 110, 110),
+        };
+        centred_text(&body, &t, out)
+    })
+}
+
 /// Viridis, sampled at 9 points (matplotlib's values) and interpolated linearly.
 pub fn viridis(t: f64) -> RGBColor {
     const C: [(u8, u8, u8); 9] = [

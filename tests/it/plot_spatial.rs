@@ -679,3 +679,141 @@ height = 500
         assert!(!out.exists(), "{to}: nothing written");
     }
 }
+
+/// A `[[plots]]` figure with nothing to draw (volume of a one-slice grid, a `where` that
+/// matches no job) is drawn with a note and warned about; the sweep exits 0 and its
+/// summary says how long drawing took.
+#[test]
+fn empty_figures_get_a_note_and_the_sweep_succeeds() {
+    let t = tempfile::tempdir().unwrap();
+    let one_slice = crane_spec().replace("z = { start = 0.5, stop = 2.5, step = 0.5 }", "z = 1.5");
+    let spec = format!(
+        "{one_slice}{}",
+        r#"
+[[plots]]
+kind = "curve"
+x = "fz"
+y = "volume"
+file = "volume.png"
+[[plots]]
+kind = "surface"
+x = "fz"
+y = "rail2_at"
+z = "area"
+where = "fz < -1000"
+[[plots]]
+kind = "map"
+index = "kx"
+job = 0
+"#
+    );
+    let path = write_spec(t.path(), "crane1.toml", &spec);
+    let out = t.path().join("lake");
+    let o = run(&[
+        "sweep",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("warning: plots[0] (volume.png): no finite (fz, volume) pair to plot"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("warning: plots[1] (surface_area_fz_rail2_at.png): no row of the jobs table matches `fz < -1000`"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.matches("warning:").count(), 2, "{stderr}");
+    let drawn = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("plots"))
+        .unwrap_or_else(|| panic!("a plots line: {stdout}"));
+    assert!(
+        drawn.contains("3 drawn in ")
+            && drawn.contains(" s in ")
+            && drawn.ends_with("(2 with nothing to draw)"),
+        "{drawn}"
+    );
+    let plots = out.join("crane3t/plots");
+    assert_eq!(png_size(&plots.join("volume.png")), (960, 620));
+    assert_eq!(
+        png_size(&plots.join("surface_area_fz_rail2_at.png")),
+        (960, 700)
+    );
+    assert_eq!(png_size(&plots.join("map_kx_job0.png")), (900, 780));
+    // `cdpr plot spec` redraws them the same way.
+    let err = ok_err(&["plot", "spec", out.join("crane3t").to_str().unwrap()]);
+    assert!(err.contains("warning: plots[0] (volume.png)"), "{err}");
+    no_stray_files(&plots);
+}
+
+/// `[[plots]]` figures are drawn in parallel, with the same bytes as one at a time.
+#[test]
+fn spec_plots_drawn_in_parallel_match_serial_bytes() {
+    let t = tempfile::tempdir().unwrap();
+    let spec = format!(
+        "{}{}",
+        crane_spec(),
+        r#"
+[[plots]]
+kind = "map"
+index = ["kx", "kappa"]
+jobs = [0, 3]
+[[plots]]
+kind = "slices"
+index = "kz"
+job = 1
+count = 2
+[[plots]]
+kind = "curve"
+x = "rail2_at"
+y = "volume"
+series = "fz"
+[[plots]]
+kind = "surface"
+x = "rail2_at"
+y = "fz"
+z = "volume"
+"#
+    );
+    let lake = sweep(t.path(), &spec);
+    let l = lake.to_str().unwrap();
+    let plots = lake.join("plots");
+    let read_all = || -> Vec<(String, Vec<u8>)> {
+        let mut v: Vec<_> = std::fs::read_dir(&plots)
+            .unwrap()
+            .map(|e| {
+                let p = e.unwrap().path();
+                let name = p.file_name().unwrap().to_string_lossy().into_owned();
+                (name, std::fs::read(&p).unwrap())
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let mut drawn = Vec::new();
+    for threads in ["1", "2"] {
+        std::fs::remove_dir_all(&plots).unwrap();
+        let o = crate::common::run_env(&["plot", "spec", l], &[("RAYON_NUM_THREADS", threads)]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        drawn.push(read_all());
+    }
+    assert_eq!(
+        drawn[0].len(),
+        7,
+        "{:?}",
+        drawn[0].iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    for ((a, x), (b, y)) in drawn[0].iter().zip(&drawn[1]) {
+        assert_eq!(a, b);
+        assert!(
+            x == y,
+            "{a}: the PNG drawn on 2 threads differs from the one on 1"
+        );
+    }
+}

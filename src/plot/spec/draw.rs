@@ -2,11 +2,13 @@
 use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
+use rayon::prelude::*;
 
 use super::super::curve::{CurveOptions, draw_curve};
 use super::super::map::{MapOptions, draw_map};
 use super::super::slices::{self, Pick, SlicesOptions, draw_slices};
 use super::super::surface::{SurfaceOptions, draw_surface};
+use super::super::util::draw_note;
 use super::super::{PlotError, Result, Size, plots_dir};
 use super::{Entry, JobSel, Kind, Maps, err, table_entries};
 use crate::query::{Lake, Table, parse_where};
@@ -136,12 +138,26 @@ pub fn best_job(lake: &Lake, column: &str) -> Result<u64> {
         .ok_or_else(|| PlotError::Empty("the jobs table is empty".into()))
 }
 
+/// The figures [`draw_spec_plots`] wrote.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Drawn {
+    /// Every PNG written, in the entries' order.
+    pub files: Vec<PathBuf>,
+    /// One line per figure that had nothing to draw (drawn with a note saying why):
+    /// `plots[0] (crane_volume.png): no finite (fz, volume) pair to plot`.
+    pub empty: Vec<String>,
+}
+
+/// One figure of an entry: its file, and why it is empty (if it is).
+type Figure = (PathBuf, Option<String>);
+
 /// Draws every `[[plots]]` entry for the lake at `lake_dir` (`<out>/<name>`) into
-/// `<lake_dir>/plots/`, returning the files written in order.
-pub fn draw_spec_plots(lake_dir: &Path, plots: &[toml::Table]) -> Result<Vec<PathBuf>> {
+/// `<lake_dir>/plots/`, figures in parallel (on the current rayon pool). A figure with
+/// no data is drawn with a note and listed in [`Drawn::empty`], not an error.
+pub fn draw_spec_plots(lake_dir: &Path, plots: &[toml::Table]) -> Result<Drawn> {
     let entries = table_entries(plots)?;
     if entries.is_empty() {
-        return Ok(Vec::new());
+        return Ok(Drawn::default());
     }
     let lake = Lake::open(lake_dir)?;
     let dir = plots_dir(lake_dir);
@@ -149,11 +165,50 @@ pub fn draw_spec_plots(lake_dir: &Path, plots: &[toml::Table]) -> Result<Vec<Pat
         path: dir.display().to_string(),
         source,
     })?;
-    let mut written = Vec::new();
-    for e in &entries {
-        written.extend(draw_entry(&lake, &dir, e)?);
+    let per_entry: Vec<Result<Vec<Figure>>> = entries
+        .par_iter()
+        .map(|e| draw_entry(&lake, &dir, e))
+        .collect();
+    let mut drawn = Drawn::default();
+    // The first failing entry's error, whatever thread finished first.
+    for (e, figures) in entries.iter().zip(per_entry) {
+        for (path, empty) in figures? {
+            if let Some(why) = empty {
+                let file = path.file_name().unwrap_or_default().to_string_lossy();
+                drawn.empty.push(format!("plots[{}] ({file}): {why}", e.n));
+            }
+            drawn.files.push(path);
+        }
     }
-    Ok(written)
+    Ok(drawn)
+}
+
+/// Runs `draw` for the figure `path` of entry `e`; when it finds nothing to draw, draws
+/// the figure with a note instead and returns why.
+fn figure(
+    lake: &Lake,
+    e: &Entry,
+    path: PathBuf,
+    size: Size,
+    draw: impl FnOnce(&Path) -> Result<()>,
+) -> Result<Figure> {
+    match draw(&path) {
+        Ok(()) => Ok((path, None)),
+        Err(PlotError::Empty(why)) => {
+            let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+            let title = e.title.clone().unwrap_or_else(|| stem.into_owned());
+            let sub = lake.name();
+            draw_note(
+                &path,
+                size,
+                &[&title, &sub],
+                &format!("nothing to draw: {why}"),
+            )
+            .map_err(in_entry(e.n))?;
+            Ok((path, Some(why)))
+        }
+        Err(other) => Err(in_entry(e.n)(other)),
+    }
 }
 
 /// An error of drawing entry `n`, named `plots[n]` unless it names a field already.
@@ -164,8 +219,8 @@ fn in_entry(n: usize) -> impl Fn(PlotError) -> PlotError {
     }
 }
 
-/// Draws one entry into `dir`, returning its files.
-fn draw_entry(lake: &Lake, dir: &Path, e: &Entry) -> Result<Vec<PathBuf>> {
+/// Draws one entry into `dir`, returning its figures.
+fn draw_entry(lake: &Lake, dir: &Path, e: &Entry) -> Result<Vec<Figure>> {
     let size = e.size.unwrap_or_else(|| default_size(&e.kind));
     match &e.kind {
         Kind::Map(m) => draw_maps(lake, dir, e, m, size),
@@ -191,8 +246,8 @@ fn draw_entry(lake: &Lake, dir: &Path, e: &Entry) -> Result<Vec<PathBuf>> {
                 size,
                 title: e.title.clone(),
             };
-            draw_curve(lake, &o, &path).map_err(in_entry(e.n))?;
-            Ok(vec![path])
+            let f = figure(lake, e, path, size, |p| draw_curve(lake, &o, p).map(drop))?;
+            Ok(vec![f])
         }
         Kind::Surface {
             x,
@@ -222,20 +277,25 @@ fn draw_entry(lake: &Lake, dir: &Path, e: &Entry) -> Result<Vec<PathBuf>> {
                 size,
                 title: e.title.clone(),
             };
-            draw_surface(lake, &o, &path).map_err(in_entry(e.n))?;
-            Ok(vec![path])
+            let f = figure(lake, e, path, size, |p| draw_surface(lake, &o, p).map(drop))?;
+            Ok(vec![f])
         }
     }
 }
 
-/// A map or slices entry: one PNG per index and selected job. A map is `size`; slices
-/// are the entry's size, else sized by their panel count.
-fn draw_maps(lake: &Lake, dir: &Path, e: &Entry, m: &Maps, size: Size) -> Result<Vec<PathBuf>> {
+/// A map or slices entry: one PNG per index and selected job, in parallel. A map is
+/// `size`; slices are the entry's size, else sized by their panel count.
+fn draw_maps(lake: &Lake, dir: &Path, e: &Entry, m: &Maps, size: Size) -> Result<Vec<Figure>> {
     let ids = job_ids(lake, e.n, &m.jobs)?;
     let prefix = if m.slices.is_some() { "slices" } else { "map" };
-    let mut written = Vec::new();
-    for index in &m.indices {
-        for &job in &ids {
+    let pairs: Vec<(&String, u64)> = m
+        .indices
+        .iter()
+        .flat_map(|index| ids.iter().map(move |&job| (index, job)))
+        .collect();
+    let figures: Vec<Result<Figure>> = pairs
+        .par_iter()
+        .map(|&(index, job)| {
             let name = match &e.file {
                 Some(t) => map_file(t, index, job, m.indices.len() > 1, ids.len() > 1),
                 None => format!("{prefix}_{index}_job{job}.png"),
@@ -252,7 +312,7 @@ fn draw_maps(lake: &Lake, dir: &Path, e: &Entry, m: &Maps, size: Size) -> Result
                         title: e.title.clone(),
                         min: m.min,
                     };
-                    draw_slices(lake, &o, &path).map_err(in_entry(e.n))?;
+                    figure(lake, e, path, size, |p| draw_slices(lake, &o, p).map(drop))
                 }
                 None => {
                     let o = MapOptions {
@@ -264,13 +324,12 @@ fn draw_maps(lake: &Lake, dir: &Path, e: &Entry, m: &Maps, size: Size) -> Result
                         min: m.min,
                         z: m.z,
                     };
-                    draw_map(lake, &o, &path).map_err(in_entry(e.n))?;
+                    figure(lake, e, path, size, |p| draw_map(lake, &o, p).map(drop))
                 }
             }
-            written.push(path);
-        }
-    }
-    Ok(written)
+        })
+        .collect();
+    figures.into_iter().collect()
 }
 
 #[cfg(test)]

@@ -46,7 +46,7 @@ mod check;
 mod draw;
 
 pub use check::check_plots;
-pub use draw::{best_job, draw_spec_plots};
+pub use draw::{Drawn, best_job, draw_spec_plots};
 
 use std::fmt;
 
