@@ -12,7 +12,7 @@ use plotters::prelude::*;
 use polars::prelude::*;
 
 use super::map::column_label;
-use super::util::{FONT, draw_err, heading, palette, tick, write_png};
+use super::util::{FONT, axis_ticks, draw_err, heading, palette, write_png};
 use super::{Agg, PlotError, Result, Size};
 use crate::query::{Lake, Table, parse_where, resolve};
 
@@ -320,7 +320,7 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
                 }
             })
         }),
-        None => (10, Box::new(move |v: &f64| tick(*v, x1 - x0))),
+        None => (10, Box::new(axis_ticks(x0, x1, 10))),
     };
     let title = o.title.clone().unwrap_or_else(|| format!("{yl} vs {xl}"));
     let mut sub = lake.name();
@@ -345,7 +345,7 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
             .y_label_area_size(84)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(draw_err(out))?;
-        let yr = y1 - y0;
+        let yt = axis_ticks(y0, y1, 8);
         chart
             .configure_mesh()
             .x_desc(xl.as_str())
@@ -355,7 +355,7 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
             .x_labels(n_x_labels)
             .y_labels(8)
             .x_label_formatter(&x_tick)
-            .y_label_formatter(&|v| tick(*v, yr))
+            .y_label_formatter(&yt)
             .bold_line_style(RGBColor(225, 225, 225))
             .light_line_style(RGBColor(245, 245, 245))
             .draw()

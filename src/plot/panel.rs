@@ -11,7 +11,7 @@ use plotters::prelude::*;
 use polars::prelude::*;
 
 use super::map::{JobInfo, failed_cable};
-use super::util::{Centred, FONT, Scale, centred_text, draw_err, tick, viridis};
+use super::util::{Centred, FONT, Scale, axis_ticks, centred_text, draw_err, viridis};
 use super::zgrid::ZGrid;
 use super::{PlotError, Result, index};
 use crate::query::{Lake, Table};
@@ -300,6 +300,9 @@ impl Slice {
     }
 }
 
+/// Pixels between the centres of anchor markers that share a projected point.
+const ANCHOR_GAP: i32 = 18;
+
 /// Everything one panel is drawn from.
 pub(super) struct Panel<'a> {
     /// Coloured cells: (x, y, value).
@@ -331,7 +334,7 @@ impl Panel<'_> {
             .y_label_area_size(m.ylab)
             .build_cartesian_2d(v.x0..v.x1, v.y0..v.y1)
             .map_err(draw_err(out))?;
-        let (xr, yr) = (v.x1 - v.x0, v.y1 - v.y0);
+        let (xt, yt) = (axis_ticks(v.x0, v.x1, 8), axis_ticks(v.y0, v.y1, 8));
         chart
             .configure_mesh()
             .x_desc("x [m]")
@@ -340,8 +343,8 @@ impl Panel<'_> {
             .axis_desc_style((FONT, m.font + 1))
             .x_labels(8)
             .y_labels(8)
-            .x_label_formatter(&|v| tick(*v, xr))
-            .y_label_formatter(&|v| tick(*v, yr))
+            .x_label_formatter(&xt)
+            .y_label_formatter(&yt)
             .bold_line_style(RGBColor(228, 228, 228))
             .light_line_style(RGBColor(246, 246, 246))
             .draw()
@@ -419,8 +422,9 @@ impl Panel<'_> {
 
     /// Anchors, projected: circles numbered by cable, labels pushed away from the view's
     /// centre; on a slice of a spatial job, ▲ (filled) for an anchor above the slice, ▽
-    /// below, ○ in it, and the label says ↑ or ↓. Anchors that project onto one point share
-    /// one label. A failed (or jammed) cable's anchor is red and crossed.
+    /// below, ○ in it, and the label says ↑ or ↓. Anchors that project onto one point (a
+    /// post) share one label, their markers side by side. A failed (or jammed) cable's
+    /// anchor is red and crossed.
     fn draw_anchors(&self, chart: &mut Chart, area: &Area) -> Result<()> {
         let out = self.out;
         let v = self.view;
@@ -462,7 +466,8 @@ impl Panel<'_> {
             } else {
                 RGBColor(0, 0, 0)
             };
-            for &(n, level) in &members {
+            for (k, &(n, level)) in members.iter().enumerate() {
+                let d = marker_dx(k, members.len());
                 let color = if Some(n) == failed {
                     RGBColor(200, 0, 0)
                 } else {
@@ -471,27 +476,26 @@ impl Panel<'_> {
                 let at = EmptyElement::at((ax, ay));
                 let drawn = match level {
                     1 => chart.draw_series(std::iter::once(
-                        at + Polygon::new(vec![(0, -8), (7, 5), (-7, 5)], color.filled()),
+                        at + Polygon::new(vec![(d, -8), (d + 7, 5), (d - 7, 5)], color.filled()),
                     )),
                     -1 => chart.draw_series(std::iter::once(
                         at + PathElement::new(
-                            vec![(-8, -5), (8, -5), (0, 9), (-8, -5)],
+                            vec![(d - 8, -5), (d + 8, -5), (d, 9), (d - 8, -5)],
                             color.stroke_width(2),
                         ),
                     )),
                     _ => chart.draw_series(std::iter::once(
-                        at + Circle::new((0, 0), 7, color.stroke_width(2))
-                            + Circle::new((0, 0), 2, color.filled()),
+                        at + Circle::new((d, 0), 7, color.stroke_width(2))
+                            + Circle::new((d, 0), 2, color.filled()),
                     )),
                 };
                 drawn.map_err(draw_err(out))?;
                 if Some(n) == failed {
                     chart
-                        .draw_series(std::iter::once(Cross::new(
-                            (ax, ay),
-                            11,
-                            color.stroke_width(2),
-                        )))
+                        .draw_series(std::iter::once(
+                            EmptyElement::at((ax, ay))
+                                + Cross::new((d, 0), 11, color.stroke_width(2)),
+                        ))
                         .map_err(draw_err(out))?;
                 }
             }
@@ -499,7 +503,14 @@ impl Panel<'_> {
                 .estimate_text_size(&text, &TextStyle::from((FONT, fsize).into_font()))
                 .map_err(draw_err(out))?;
             let (tw, th) = (tw as i32, th as i32);
-            let off = label_offset((ax - gx, ay - gy), (tw, th));
+            let mut off = label_offset((ax - gx, ay - gy), (tw, th));
+            // A label beside a row of markers clears the outermost one.
+            let spread = marker_dx(members.len() - 1, members.len());
+            if off.0 > 0 {
+                off.0 += spread;
+            } else if off.0 < -tw / 2 {
+                off.0 -= spread;
+            }
             let style = TextStyle::from((FONT, fsize).into_font()).color(&label_color);
             // On a translucent white box, readable over coloured cells.
             let bg = Rectangle::new(
@@ -532,6 +543,12 @@ impl Panel<'_> {
 
 /// Pixel offset of an anchor's label of size `(tw, th)`: away from the centre along the
 /// direction `(vx, vy)` from the view's centre to the anchor.
+/// The pixel offset of marker `k` of `m` anchors sharing a projected point: side by
+/// side, [`ANCHOR_GAP`] apart, centred on the point.
+fn marker_dx(k: usize, m: usize) -> i32 {
+    (2 * k as i32 - (m as i32 - 1)) * ANCHOR_GAP / 2
+}
+
 fn label_offset((vx, vy): (f64, f64), (tw, th): (i32, i32)) -> (i32, i32) {
     let l = (vx * vx + vy * vy).sqrt();
     let (ux, uy) = if l > 0.0 {
@@ -568,6 +585,19 @@ mod tests {
         assert_eq!(s.level(1.05), 0);
         assert_eq!(s.level(0.95), 0);
         assert_eq!(s.level(0.0), -1);
+    }
+
+    /// Anchors on one post (▲ above the slice, ▽ below) sit side by side, not on top
+    /// of each other: markers are at most 16 px wide.
+    #[test]
+    fn anchors_sharing_a_post_sit_side_by_side() {
+        assert_eq!(marker_dx(0, 1), 0);
+        assert_eq!((marker_dx(0, 2), marker_dx(1, 2)), (-9, 9));
+        assert_eq!(
+            (0..3).map(|k| marker_dx(k, 3)).collect::<Vec<_>>(),
+            [-18, 0, 18]
+        );
+        assert!(marker_dx(1, 2) - marker_dx(0, 2) >= 16);
     }
 
     #[test]

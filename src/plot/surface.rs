@@ -13,7 +13,7 @@ use plotters::prelude::*;
 use super::curve::{ordered_bits, read_xyz};
 use super::map::column_label;
 use super::util::{
-    ColourBar, FONT, Scale, colour_bar, draw_err, heading, tick, viridis, write_png,
+    ColourBar, FONT, Scale, axis_ticks, colour_bar, draw_err, heading, viridis, write_png,
 };
 use super::{Agg, PlotError, Result, Size};
 use crate::query::{Lake, Table, columns};
@@ -252,7 +252,7 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
             .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(draw_err(out))?;
-        let (xr, yr) = (x1 - x0, y1 - y0);
+        let (xt, yt) = (axis_ticks(x0, x1, 10), axis_ticks(y0, y1, 8));
         chart
             .configure_mesh()
             .disable_mesh()
@@ -263,8 +263,8 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
             // Few distinct values: label the cells themselves (drawn below), not the edges.
             .x_labels(if few_x { 0 } else { 10 })
             .y_labels(if few_y { 0 } else { 8 })
-            .x_label_formatter(&|v| tick(*v, xr))
-            .y_label_formatter(&|v| tick(*v, yr))
+            .x_label_formatter(&xt)
+            .y_label_formatter(&yt)
             .draw()
             .map_err(draw_err(out))?;
         let axes = CellAxes {

@@ -159,7 +159,13 @@ pub struct Scale {
     pub max: f64,
     /// Logarithmic colour scale.
     pub log: bool,
+    /// A log scale cut at [`LOG_FLOOR`] × max: smaller values take the floor's colour.
+    pub clipped: bool,
 }
+
+/// A log colour scale spans at most this fraction of its largest value (9 decades), so
+/// one near-zero value (a deflection of 2e-22) does not turn the whole map one colour.
+pub const LOG_FLOOR: f64 = 1e-9;
 
 impl Scale {
     /// The scale spanning `values` (finite ones; positive ones for a log scale).
@@ -171,6 +177,10 @@ impl Scale {
         }
         if lo > hi {
             return None;
+        }
+        let clipped = log && lo < hi * LOG_FLOOR;
+        if clipped {
+            lo = hi * LOG_FLOOR;
         }
         if hi - lo <= 1e-12 * hi.abs().max(lo.abs()).max(1e-300) {
             // A constant field: widen so the colour bar still has a range.
@@ -187,6 +197,7 @@ impl Scale {
             min: lo,
             max: hi,
             log,
+            clipped,
         })
     }
 
@@ -289,6 +300,48 @@ pub fn tick(v: f64, range: f64) -> String {
         "0".into()
     } else {
         s
+    }
+}
+
+/// The step between the tick marks plotters draws on `[lo, hi]` when asked for at most
+/// `n` labels: 1, 2 or 5 times a power of ten, the finest giving at most `n` marks.
+pub fn tick_step(lo: f64, hi: f64, n: usize) -> f64 {
+    let range = hi - lo;
+    if !(range.is_finite() && range > 0.0) || n == 0 {
+        return f64::NAN;
+    }
+    let marks = |s: f64| ((hi / s).floor() - (lo / s).ceil() + 1.0).max(0.0) as usize;
+    let mut s = 10f64.powf(range.log10().floor());
+    if marks(s) > n {
+        s *= 10.0;
+    }
+    loop {
+        let coarse = s;
+        for f in [2.0, 5.0, 10.0] {
+            if marks(coarse / f) > n {
+                return s;
+            }
+            s = coarse / f;
+        }
+    }
+}
+
+/// An axis formatter: the tick labels of `[lo, hi]` with at most `n` labels, all with
+/// the decimals their step needs (`-1.0, -0.5, 0.0` or `-2, -1, 0`), the same in a map
+/// and a slice panel. Very large or small values fall back to [`tick`].
+pub fn axis_ticks(lo: f64, hi: f64, n: usize) -> impl Fn(&f64) -> String {
+    let step = tick_step(lo, hi, n);
+    let mag = lo.abs().max(hi.abs());
+    let dec = (-step.log10() - 1e-9).ceil().clamp(0.0, 6.0) as usize;
+    move |v: &f64| {
+        if !(step.is_finite() && (1e-3..1e6).contains(&mag)) {
+            return tick(*v, hi - lo);
+        }
+        let s = format!("{v:.dec$}");
+        match s.strip_prefix('-') {
+            Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+            _ => s,
+        }
     }
 }
 
@@ -444,11 +497,15 @@ pub fn colour_bar(
             .map_err(draw_err(out))?;
     }
     // The label, rotated, along the right edge.
-    let full = if unit_text.is_empty() {
+    let mut full = if unit_text.is_empty() {
         label.to_string()
     } else {
         format!("{label} [{unit_text}]")
     };
+    if scale.clipped {
+        let e = superscript(LOG_FLOOR.log10().round() as i32);
+        full.push_str(&format!(", log from 10{e} × max (below: its colour)"));
+    }
     let mut size = 16;
     let text_w = loop {
         let f = (FONT, size).into_font();
@@ -539,6 +596,22 @@ mod tests {
         assert_eq!(log_ticks(1.0, 1000.0), vec![1.0, 10.0, 100.0, 1000.0]);
     }
 
+    /// A map (x from -2.25 to 2.25 m) and a slice panel (a wider view) label x = 2 m the
+    /// same way; the step sets the decimals, so 0 reads like its neighbours.
+    #[test]
+    fn axis_ticks_take_their_decimals_from_the_step() {
+        assert_eq!(tick_step(-2.25, 2.25, 8), 1.0);
+        assert_eq!(tick_step(-2.6, 2.6, 8), 1.0);
+        assert_eq!(tick_step(-1.0, 1.0, 8), 0.5);
+        assert_eq!(tick_step(0.0, 30.0, 10), 5.0);
+        let (map, panel) = (axis_ticks(-2.25, 2.25, 8), axis_ticks(-2.6, 2.6, 8));
+        assert_eq!((map(&2.0), panel(&2.0)), ("2".to_string(), "2".to_string()));
+        let f = axis_ticks(-1.0, 1.0, 8);
+        let labels: Vec<String> = [-1.0, -0.5, -0.0, 0.5].iter().map(|v| f(v)).collect();
+        assert_eq!(labels, ["-1.0", "-0.5", "0.0", "0.5"]);
+        assert_eq!(axis_ticks(0.0, 3e7, 8)(&2e7), "2e7");
+    }
+
     #[test]
     fn viridis_ends() {
         assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
@@ -559,5 +632,22 @@ mod tests {
             "linear midpoint within 1e-12"
         );
         assert!(Scale::spanning([f64::NAN].into_iter(), false).is_none());
+    }
+
+    #[test]
+    fn a_log_scale_stops_nine_decades_below_its_max() {
+        let v = [2e-22, 0.5, 2.0];
+        let s = Scale::spanning(v.into_iter(), true).unwrap();
+        assert!(s.clipped);
+        assert_eq!((s.min, s.max), (2.0 * LOG_FLOOR, 2.0));
+        assert_eq!(
+            s.norm(2e-22).max(0.0),
+            0.0,
+            "below the floor: the floor's colour"
+        );
+        let s = Scale::spanning(v.into_iter(), false).unwrap();
+        assert!(!s.clipped && s.min == 2e-22);
+        let s = Scale::spanning([1e-3, 1.0].into_iter(), true).unwrap();
+        assert!(!s.clipped && s.min == 1e-3);
     }
 }
