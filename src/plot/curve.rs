@@ -292,6 +292,9 @@ fn axis_ranges(lines: &[Line]) -> (f64, f64, f64, f64) {
     )
 }
 
+/// An axis's tick label of a value.
+type TickLabel = Box<dyn Fn(&f64) -> String>;
+
 /// Draws the curve plot into the PNG `out`; returns what was drawn.
 pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
     let curve = curve_lines(lake, o)?;
@@ -309,7 +312,7 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
         (x0, x1) = (-0.5, c.len() as f64 - 0.5);
     }
     // A categorical axis: one tick per value (plotters' steps reach 1 with n labels).
-    let (n_x_labels, x_tick): (usize, Box<dyn Fn(&f64) -> String>) = match categories {
+    let (n_x_labels, x_tick): (usize, TickLabel) = match categories {
         Some(c) => (c.len(), {
             let c = c.clone();
             Box::new(move |v: &f64| {

@@ -607,7 +607,7 @@ mod tests {
         let (map, panel) = (axis_ticks(-2.25, 2.25, 8), axis_ticks(-2.6, 2.6, 8));
         assert_eq!((map(&2.0), panel(&2.0)), ("2".to_string(), "2".to_string()));
         let f = axis_ticks(-1.0, 1.0, 8);
-        let labels: Vec<String> = [-1.0, -0.5, -0.0, 0.5].iter().map(|v| f(v)).collect();
+        let labels: Vec<String> = [-1.0, -0.5, -0.0, 0.5].iter().map(&f).collect();
         assert_eq!(labels, ["-1.0", "-0.5", "0.0", "0.5"]);
         assert_eq!(axis_ticks(0.0, 3e7, 8)(&2e7), "2e7");
     }
