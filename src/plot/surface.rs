@@ -13,7 +13,7 @@ use plotters::prelude::*;
 use super::curve::{ordered_bits, read_xyz};
 use super::map::column_label;
 use super::util::{
-    ColourBar, FONT, Scale, colour_bar, draw_err, heading, tick, viridis, write_png,
+    ColourBar, FONT, Scale, axis_ticks, colour_bar, draw_err, heading, viridis, write_png,
 };
 use super::{Agg, PlotError, Result, Size};
 use crate::query::{Lake, Table, columns};
@@ -62,13 +62,18 @@ pub fn surface_grid(lake: &Lake, o: &SurfaceOptions) -> Result<Grid> {
         (o.z.as_str(), "--z"),
     ];
     let df = read_xyz(lake, o.table, &names, o.filter.as_deref())?;
-    let get = |c: &str| -> Result<Vec<f64>> {
-        df.column(c)?
+    let get = |i: usize| -> Result<Vec<f64>> {
+        let (name, flag) = names[i];
+        df.column(&format!("c{i}"))?
             .f64()
             .map(|ca| ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
-            .map_err(|_| PlotError::Invalid(format!("`{}` must be numeric", c)))
+            .map_err(|_| {
+                PlotError::Invalid(format!(
+                    "{flag} {name}: `{name}` is text; a surface needs numeric x, y and z"
+                ))
+            })
     };
-    let (x, y, z) = (get("c0")?, get("c1")?, get("c2")?);
+    let (x, y, z) = (get(0)?, get(1)?, get(2)?);
     let mut cells: BTreeMap<(u64, u64), Vec<f64>> = BTreeMap::new();
     let mut xk: BTreeMap<u64, f64> = BTreeMap::new();
     let mut yk: BTreeMap<u64, f64> = BTreeMap::new();
@@ -247,7 +252,7 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
             .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(draw_err(out))?;
-        let (xr, yr) = (x1 - x0, y1 - y0);
+        let (xt, yt) = (axis_ticks(x0, x1, 10), axis_ticks(y0, y1, 8));
         chart
             .configure_mesh()
             .disable_mesh()
@@ -258,8 +263,8 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
             // Few distinct values: label the cells themselves (drawn below), not the edges.
             .x_labels(if few_x { 0 } else { 10 })
             .y_labels(if few_y { 0 } else { 8 })
-            .x_label_formatter(&|v| tick(*v, xr))
-            .y_label_formatter(&|v| tick(*v, yr))
+            .x_label_formatter(&xt)
+            .y_label_formatter(&yt)
             .draw()
             .map_err(draw_err(out))?;
         let axes = CellAxes {
