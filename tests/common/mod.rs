@@ -5,6 +5,7 @@
 #![allow(dead_code)]
 pub mod cluster;
 pub mod python;
+#[macro_use]
 pub mod robots;
 
 use polars::prelude::*;

@@ -1,7 +1,7 @@
 //! The thesis robots (MODEL.md §8), defined once: plain numbers, and the TOML a spec
 //! writes for them. Used by the integration tests (`tests/common`) and, through
 //! `#[path]`, by the unit tests of every crate (`cdpr-model`, `cdpr-core`, `cdpr`), so it depends on nothing.
-#![allow(dead_code)]
+#![allow(dead_code, unused_macros)]
 
 /// The thesis cable: 7×7 stainless rope, E = 57.3 GPa, d = 1.5 mm, l_c = 0.3 m.
 pub const E: f64 = 57.3e9;
@@ -41,11 +41,17 @@ pub fn on_unit_circle(deg: &[f64]) -> Vec<[f64; 2]> {
     deg.iter().map(|d| polar(1.0, *d)).collect()
 }
 
+/// The `[cable]` table of the thesis cable ([`E`], [`DIAMETER`], [`LC`], [`TAU_MIN`],
+/// [`TAU_MAX`]) as a literal, so that const specs can `concat!` it.
+macro_rules! thesis_cable_toml {
+    () => {
+        "[cable]\nE = 57.3e9\ndiameter = 0.0015\nlc = 0.3\ntau_min = 5.0\ntau_max = 500.0\n"
+    };
+}
+
 /// The `[cable]` table of the thesis cable.
 pub fn cable_toml() -> String {
-    format!(
-        "[cable]\nE = {E:e}\ndiameter = {DIAMETER}\nlc = {LC}\ntau_min = {TAU_MIN:.1}\ntau_max = {TAU_MAX:.1}\n"
-    )
+    thesis_cable_toml!().to_string()
 }
 
 /// `[[cables]]` entries of the rectangle anchors `which` (0-based), each with the

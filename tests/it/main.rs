@@ -1,6 +1,7 @@
 //! The integration tests, one binary (linked once): each module runs the real `cdpr`
 //! binary in temp directories. [`common`] holds the shared helpers and test robots.
 #[path = "../common/mod.rs"]
+#[macro_use]
 mod common;
 
 mod cluster_cli;

@@ -7,18 +7,15 @@ use polars::prelude::*;
 /// A 2T robot, 2 kg under gravity: anchor 1 fixed at the top of the unit circle, anchors 2
 /// and 3 on the circle's left and right halves. 17 × 17 poses keep a map cheap; the 2°
 /// steps are the exhaustive reference (91² jobs).
-const GA_CHECK: &str = r#"
+const GA_CHECK: &str = concat!(
+    r#"
 name = "ga-check"
 [robot]
 kind = "2t"
 mass = 2.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+    thesis_cable_toml!(),
+    r#"[[cables]]
 anchor = [0.0, 1.0]
 [[cables]]
 rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
@@ -34,7 +31,8 @@ objective = "area"
 population = 20
 generations = 100
 crossover = 0.8
-"#;
+"#
+);
 
 #[test]
 fn ga_at_thesis_budget_reaches_the_exhaustive_best() {
@@ -69,18 +67,15 @@ fn ga_at_thesis_budget_reaches_the_exhaustive_best() {
 }
 
 /// A cheap problem with three search dimensions, two islands and the polish on.
-const SMALL: &str = r#"
+const SMALL: &str = concat!(
+    r#"
 name = "small"
 [robot]
 kind = "2t"
 mass = 2.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+    thesis_cable_toml!(),
+    r#"[[cables]]
 anchor = [0.0, 1.0]
 [[cables]]
 rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
@@ -105,7 +100,8 @@ seed = 5
 polish = { max_evaluations = 40 }
 [optimize.constraints]
 min_separation = { cables = [2, 3], deg = 100 }
-"#;
+"#
+);
 
 #[test]
 fn same_seed_same_history_for_one_and_two_threads() {

@@ -11,18 +11,15 @@ use std::path::{Path, PathBuf};
 /// A 10 kg 3T crane: cables 1, 2 fixed at top corners, 3 and 4 on a ring in space (normal
 /// tilted off Z), 5 on a vertical post; fz swept. Two islands, the polish on, both kinds of
 /// separation constraint.
-const CRANE: &str = r#"
+const CRANE: &str = concat!(
+    r#"
 name = "crane"
 [robot]
 kind = "3t"
 mass = 10.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+    thesis_cable_toml!(),
+    r#"[[cables]]
 anchor = [-2.0, -1.5, 3.0]
 [[cables]]
 anchor = [2.0, -1.5, 3.0]
@@ -52,7 +49,8 @@ seed = 4
 polish = { max_evaluations = 24 }
 [optimize.constraints]
 min_separation = [{ cables = [3, 4], deg = 60 }, { cables = [2, 5], distance = 3.2 }]
-"#;
+"#
+);
 
 /// Float columns as bits (nulls as NaN bits).
 fn bits(df: &DataFrame, c: &str) -> Vec<u64> {

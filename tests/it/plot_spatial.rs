@@ -12,17 +12,14 @@ use polars::prelude::*;
 /// vertical post (a segment rail, three heights) and cable 3's on a horizontal ring (a
 /// circle rail); fz = 0 and -10 N: 6 jobs of 7 × 5 × 5 poses.
 fn crane_spec() -> String {
-    r#"name = "crane3t"
+    concat!(
+        r#"name = "crane3t"
 [robot]
 kind = "3t"
 mass = 10
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+        thesis_cable_toml!(),
+        r#"[[cables]]
 anchor = [-2.0, -1.5, 3.0]
 [[cables]]
 rail = { segment = { from = [2.0, -1.5, 2.0], to = [2.0, -1.5, 3.0] } }
@@ -41,6 +38,7 @@ z = { start = 0.5, stop = 2.5, step = 0.5 }
 [output]
 poses = true
 "#
+    )
     .to_string()
 }
 

@@ -3,6 +3,7 @@
 //! reads the lake; bad specs are refused with the field named and nothing written; an
 //! interrupted sweep resumes to the same lake.
 
+use crate::common::robots;
 use crate::common::*;
 use cdpr::model::{
     Cable, Failure, Options, SpatialCableDef, SpatialKind, SpatialPoseResult, SpatialRobot,
@@ -24,17 +25,14 @@ fn close(a: f64, b: f64) -> bool {
 /// cable 2's anchor slides on the vertical post x = 2, y = −1.5 (segment z 2 → 3), cable
 /// 3's on a vertical ring about +Y (centre (2, 1.5, 2.5), radius 0.5); fx, fz and a cable
 /// failure swept: 2·2·2·2·2 = 32 jobs of 5·5·5 poses.
-const CRANE: &str = r#"name = "crane"
+const CRANE: &str = concat!(
+    r#"name = "crane"
 [robot]
 kind = "3t"
 mass = 10.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+    thesis_cable_toml!(),
+    r#"[[cables]]
 anchor = [-2.0, -1.5, 3.0]
 [[cables]]
 rail = { segment = { from = [2.0, -1.5, 2.0], to = [2.0, -1.5, 3.0] } }
@@ -57,7 +55,8 @@ z = { start = 0.5, stop = 2.5, step = 0.5 }
 min_stiffness = { kz = 2.0e4 }
 [output]
 poses = true
-"#;
+"#
+);
 
 /// IPAnema 1 (golden geometry, WireX rope) with cable 1's anchor on a vertical post
 /// (z 1.5 → 2.5), roll, pitch and mx swept: 2·2·2·2 = 16 jobs of 7·5·4 poses.
@@ -96,7 +95,13 @@ struct Job {
 
 /// The jobs of CRANE in odometer order (rails, then fx, fz, failure; last fastest).
 fn crane_jobs() -> Vec<Job> {
-    let cable = Cable::from_diameter(57.3e9, 0.0015, 0.3, 5.0, 500.0);
+    let cable = Cable::from_diameter(
+        robots::E,
+        robots::DIAMETER,
+        robots::LC,
+        robots::TAU_MIN,
+        robots::TAU_MAX,
+    );
     let mut v = Vec::new();
     for seg in [0.5, 1.0] {
         for ring in [90.0f64, 270.0] {

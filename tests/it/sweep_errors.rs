@@ -3,17 +3,14 @@
 use crate::common::*;
 
 /// Line numbers below refer to this text (line 1 is `name = ...`).
-const BASE: &str = r#"name = "bad"
+const BASE: &str = concat!(
+    r#"name = "bad"
 [robot]
 kind = "2t"
 mass = 2.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+    thesis_cable_toml!(),
+    r#"[[cables]]
 anchor = [0.7071, 0.7071]
 [[cables]]
 rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
@@ -27,7 +24,8 @@ modes = ["none", "cable:1"]
 [grid]
 x = { start = -1.0, stop = 1.0, step = 0.5 }
 y = { start = -1.0, stop = 1.0, step = 0.5 }
-"#;
+"#
+);
 
 /// Runs `cdpr sweep` on `BASE` with `from` replaced by `to`; asserts failure, that stderr
 /// contains every `expect` string, and that nothing was written.

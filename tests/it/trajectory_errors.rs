@@ -1,7 +1,8 @@
 //! Bad trajectory specs fail before any work, with a message naming the field, a
 //! non-zero exit status and no output folder.
 
-const GOOD: &str = r#"
+const GOOD: &str = concat!(
+    r#"
 name = "bad"
 dt = 1.0
 rate_limit_deg_s = 3.0
@@ -9,19 +10,16 @@ rate_limit_deg_s = 3.0
 kind = "2t"
 mass = 2.0
 g = 0.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[rail]
+"#,
+    thesis_cable_toml!(),
+    r#"[rail]
 circle = { center = [0.0, 0.0], radius = 1.0 }
 [anchors]
 start_deg = [45.0, 165.0, 285.0]
 [path]
 line = { from = [-0.2, 0.0], to = [0.2, 0.0], duration = 3.0 }
-"#;
+"#
+);
 
 /// Runs `cdpr trajectory` on `text`; returns (success, stderr, whether <out>/bad exists).
 fn run(text: &str) -> (bool, String, bool) {

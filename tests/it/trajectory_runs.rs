@@ -127,7 +127,9 @@ fn assert_rate_limited(tr: &Traj, name: &str) {
 /// in [5, 500] N (1e-9 slack), and κ recomputed from K = Σ k_i u uᵀ + τ_i/l_i g gᵀ (to 1e-9).
 fn check_statics(tr: &Traj, k: usize, name: &str) {
     let tau = tr.tau[k].as_ref().expect("tracking rows have tensions");
-    let ea = 57.3e9 * std::f64::consts::PI * 0.0015f64.powi(2) / 4.0;
+    let ea =
+        crate::common::robots::E * std::f64::consts::PI * crate::common::robots::DIAMETER.powi(2)
+            / 4.0;
     let (mut sx, mut sy) = (0.0, 0.0);
     let (mut kxx, mut kxy, mut kyy) = (0.0, 0.0, 0.0);
     for i in 0..tau.len() {
