@@ -187,6 +187,30 @@ struct Bar {
     jobs_done: std::sync::atomic::AtomicU64,
 }
 
+impl Bar {
+    /// A bar on stderr: poses done, percent, rate, ETA and jobs done.
+    fn new() -> Self {
+        let pb = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
+        pb.set_style(
+            ProgressStyle::with_template(
+                "{bar:30} {percent:>3}% {human_pos}/{human_len} poses  {rate}  ETA {eta}  {msg}",
+            )
+            .expect("valid template")
+            .with_key(
+                "rate",
+                |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(w, "{:.2e} poses/s", st.per_sec());
+                },
+            ),
+        );
+        Bar {
+            pb,
+            jobs_total: 0.into(),
+            jobs_done: 0.into(),
+        }
+    }
+}
+
 impl Progress for Bar {
     fn start(&self, jobs: u64, poses: u64) {
         self.jobs_total
@@ -211,12 +235,41 @@ impl Progress for Bar {
 /// Handler of `cdpr sweep`.
 pub fn sweep(args: SweepArgs) -> Result<()> {
     let plan = load(&args.spec, args.coarsen)?;
-    let threads = match args.threads {
+    let threads = thread_count(args.threads)?;
+    let cfg = run_config(&args);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("starting the worker threads")?;
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    let outcome = run_on(&plan, &cfg, &pool, show)?;
+    warn_quarantined(&outcome);
+    let figures = draw_plots(&plan, &cfg, &outcome, &pool)?;
+    if args.quiet {
+        return Ok(());
+    }
+    Summary {
+        plan: &plan,
+        cfg: &cfg,
+        outcome: &outcome,
+        threads,
+        figures: figures.as_ref(),
+    }
+    .print(&mut std::io::stdout().lock())
+}
+
+/// `--threads`, else the Slurm or machine default; refuses 0.
+fn thread_count(threads: Option<usize>) -> Result<usize> {
+    Ok(match threads {
         Some(0) => bail!("--threads 0: give at least 1 thread (or leave it out for all cores)"),
         Some(t) => t,
         None => crate::sweep::shard::default_threads(),
-    };
-    let cfg = RunConfig {
+    })
+}
+
+/// The lake root, shard, resume mode and force flag of a run.
+fn run_config(args: &SweepArgs) -> RunConfig {
+    RunConfig {
         out: args.out.clone(),
         shard: args.shard.unwrap_or_default(),
         mode: if args.overwrite {
@@ -227,122 +280,148 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             Mode::Auto
         },
         force: args.force,
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("starting the worker threads")?;
-    let show = !args.quiet && std::io::stderr().is_terminal();
-    let outcome = if show {
-        let pb = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
-        pb.set_style(
-            ProgressStyle::with_template(
-                "{bar:30} {percent:>3}% {human_pos}/{human_len} poses  {rate}  ETA {eta}  {msg}",
-            )
-            .expect("valid template")
-            .with_key(
-                "rate",
-                |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                    let _ = write!(w, "{:.2e} poses/s", st.per_sec());
-                },
-            ),
-        );
-        let bar = Bar {
-            pb,
-            jobs_total: 0.into(),
-            jobs_done: 0.into(),
-        };
-        let r = pool.install(|| run::run(&plan, &cfg, &bar));
-        bar.pb.finish_and_clear();
-        r?
-    } else {
-        pool.install(|| run::run(&plan, &cfg, &NoProgress))?
-    };
-    if !outcome.quarantined.is_empty() {
-        eprintln!(
-            "warning: {} unreadable part file(s) moved into {} and their batches recomputed (a shard's batches are recomputed when that shard reruns):",
-            outcome.quarantined.len(),
-            outcome.lake.quarantine_dir().display()
-        );
-        for (from, to) in &outcome.quarantined {
-            eprintln!("  {} -> {}", from.display(), to.display());
-        }
     }
-    let figures = draw_plots(&plan, &cfg, &outcome, &pool)?;
-    if args.quiet {
-        return Ok(());
+}
+
+/// Runs the sweep on `pool`, with a progress bar on stderr when `show`.
+fn run_on(
+    plan: &Plan,
+    cfg: &RunConfig,
+    pool: &rayon::ThreadPool,
+    show: bool,
+) -> Result<run::Outcome> {
+    if !show {
+        return Ok(pool.install(|| run::run(plan, cfg, &NoProgress))?);
     }
-    let mut o = std::io::stdout().lock();
-    let s = plan.spec();
-    let oc = &outcome;
-    writeln!(
-        o,
-        "sweep {} (spec hash {}, shard {}){}",
-        s.name,
-        oc.spec_hash,
-        cfg.shard,
-        if oc.resumed { ", resumed" } else { "" }
-    )?;
-    writeln!(
-        o,
-        "  jobs    {} computed, {} already in the lake; {} in this shard, {} in the sweep",
-        thousands(oc.jobs_computed),
-        thousands(oc.jobs_before),
-        thousands(oc.jobs_shard),
-        thousands(oc.jobs_total)
-    )?;
-    let rate = oc.poses_computed as f64 / oc.elapsed_s.max(1e-9);
-    writeln!(
-        o,
-        "  poses   {} in {:.2} s = {:.3e} poses/s on {threads} threads",
-        thousands(oc.poses_computed),
-        oc.elapsed_s,
-        rate
-    )?;
-    if oc.degenerate > 0 {
+    let bar = Bar::new();
+    let r = pool.install(|| run::run(plan, cfg, &bar));
+    bar.pb.finish_and_clear();
+    Ok(r?)
+}
+
+/// Warns on stderr about the part files the run moved into quarantine.
+fn warn_quarantined(outcome: &run::Outcome) {
+    if outcome.quarantined.is_empty() {
+        return;
+    }
+    eprintln!(
+        "warning: {} unreadable part file(s) moved into {} and their batches recomputed (a shard's batches are recomputed when that shard reruns):",
+        outcome.quarantined.len(),
+        outcome.lake.quarantine_dir().display()
+    );
+    for (from, to) in &outcome.quarantined {
+        eprintln!("  {} -> {}", from.display(), to.display());
+    }
+}
+
+/// What `cdpr sweep` prints after a run (unless `--quiet`).
+struct Summary<'a> {
+    plan: &'a Plan,
+    cfg: &'a RunConfig,
+    outcome: &'a run::Outcome,
+    threads: usize,
+    figures: Option<&'a (crate::plot::Drawn, f64)>,
+}
+
+impl Summary<'_> {
+    fn print(&self, o: &mut impl Write) -> Result<()> {
+        self.counts(o)?;
+        self.files(o)?;
+        self.plots(o)?;
+        self.top(o)
+    }
+
+    /// The sweep line, the jobs and the poses with their rate.
+    fn counts(&self, o: &mut impl Write) -> Result<()> {
+        let s = self.plan.spec();
+        let oc = self.outcome;
         writeln!(
             o,
-            "  warning {} jobs had a degenerate layout (coincident anchors) and were written with an empty map",
-            thousands(oc.degenerate)
+            "sweep {} (spec hash {}, shard {}){}",
+            s.name,
+            oc.spec_hash,
+            self.cfg.shard,
+            if oc.resumed { ", resumed" } else { "" }
         )?;
+        writeln!(
+            o,
+            "  jobs    {} computed, {} already in the lake; {} in this shard, {} in the sweep",
+            thousands(oc.jobs_computed),
+            thousands(oc.jobs_before),
+            thousands(oc.jobs_shard),
+            thousands(oc.jobs_total)
+        )?;
+        let rate = oc.poses_computed as f64 / oc.elapsed_s.max(1e-9);
+        writeln!(
+            o,
+            "  poses   {} in {:.2} s = {:.3e} poses/s on {} threads",
+            thousands(oc.poses_computed),
+            oc.elapsed_s,
+            rate,
+            self.threads
+        )?;
+        if oc.degenerate > 0 {
+            writeln!(
+                o,
+                "  warning {} jobs had a degenerate layout (coincident anchors) and were written with an empty map",
+                thousands(oc.degenerate)
+            )?;
+        }
+        Ok(())
     }
-    let jp = oc.lake.jobs_parts()?;
-    let pp = oc.lake.poses_parts()?;
-    writeln!(o, "  lake    {}", oc.lake.root.display())?;
-    writeln!(o, "          {}", oc.lake.spec_path().display())?;
-    writeln!(
-        o,
-        "          {}/ ({} files)",
-        oc.lake.jobs_dir().display(),
-        jp.len()
-    )?;
-    if s.poses {
+
+    /// The lake's folders and part-file counts.
+    fn files(&self, o: &mut impl Write) -> Result<()> {
+        let lake = &self.outcome.lake;
+        let jp = lake.jobs_parts()?;
+        let pp = lake.poses_parts()?;
+        writeln!(o, "  lake    {}", lake.root.display())?;
+        writeln!(o, "          {}", lake.spec_path().display())?;
         writeln!(
             o,
             "          {}/ ({} files)",
-            oc.lake.poses_dir().display(),
-            pp.len()
+            lake.jobs_dir().display(),
+            jp.len()
         )?;
+        if self.plan.spec().poses {
+            writeln!(
+                o,
+                "          {}/ ({} files)",
+                lake.poses_dir().display(),
+                pp.len()
+            )?;
+        }
+        Ok(())
     }
-    if let Some((d, secs)) = &figures {
-        writeln!(
-            o,
-            "  plots   {} drawn in {secs:.2} s in {}/{}",
-            d.files.len(),
-            crate::plot::plots_dir(&oc.lake.root).display(),
-            match d.empty.len() {
-                0 => String::new(),
-                k => format!(" ({k} with nothing to draw)"),
-            }
-        )?;
+
+    /// The figures drawn, when the spec has `[[plots]]` and this run drew them.
+    fn plots(&self, o: &mut impl Write) -> Result<()> {
+        if let Some((d, secs)) = self.figures {
+            writeln!(
+                o,
+                "  plots   {} drawn in {secs:.2} s in {}/{}",
+                d.files.len(),
+                crate::plot::plots_dir(&self.outcome.lake.root).display(),
+                match d.empty.len() {
+                    0 => String::new(),
+                    k => format!(" ({k} with nothing to draw)"),
+                }
+            )?;
+        }
+        Ok(())
     }
-    // Spatial maps are ranked by volume, horizontal slices and planar maps by area.
-    let (col, unit) = match plan.spec().grid_z {
-        Some(z) if z.n > 1 => ("volume", "m^3"),
-        _ => ("area", "m^2"),
-    };
-    let top = oc.lake.top_by(col, 5)?;
-    if !top.is_empty() {
+
+    /// The lake's best five jobs.
+    fn top(&self, o: &mut impl Write) -> Result<()> {
+        // Spatial maps are ranked by volume, horizontal slices and planar maps by area.
+        let (col, unit) = match self.plan.spec().grid_z {
+            Some(z) if z.n > 1 => ("volume", "m^3"),
+            _ => ("area", "m^2"),
+        };
+        let top = self.outcome.lake.top_by(col, 5)?;
+        if top.is_empty() {
+            return Ok(());
+        }
         writeln!(o, "  top {} jobs by {col} (whole lake):", top.len())?;
         writeln!(
             o,
@@ -354,11 +433,11 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             writeln!(
                 o,
                 "    {id:>10}  {area:>12.6}  {}",
-                plan.params(id).describe()
+                self.plan.params(id).describe()
             )?;
         }
+        Ok(())
     }
-    Ok(())
 }
 
 /// Draws the spec's `[[plots]]` into `<lake>/plots/` once the lake is complete (an
