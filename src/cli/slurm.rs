@@ -240,117 +240,182 @@ fn sbatch(script: &Path, array: Option<&str>) -> Result<String> {
 
 /// Handler of `cdpr slurm`.
 pub fn slurm(args: SlurmArgs) -> Result<()> {
-    let spec_path = abs(&args.spec)?;
-    let spec = Spec::from_file(&spec_path)?;
-    let plan = Plan::new(&spec)?;
-    if !args.force
-        && let Some(e) = spec.too_large(plan.n_jobs())
-    {
-        return Err(e.into());
-    }
-    let text = std::fs::read_to_string(&spec_path)
-        .with_context(|| format!("reading {}", spec_path.display()))?;
-    std::fs::create_dir_all(&args.out).with_context(|| {
-        format!(
-            "--out {}: cannot create it; choose a writable folder on a filesystem every node sees",
-            args.out.display()
-        )
-    })?;
-    let out = abs(&args.out)?;
-    let lake = LakeDir::new(&out, &spec.name);
-    let hash = spec.hash();
-    if let Ok(old) = std::fs::read_to_string(lake.spec_path()) {
-        let old =
-            hash_text(&old).map_err(|m| anyhow::anyhow!("{}: {m}", lake.spec_path().display()))?;
-        if old != hash {
-            bail!(
-                "{} holds a sweep of a different spec (hash {old}; {} has {hash}); choose another --out or name, or remove the old lake",
-                lake.root.display(),
-                args.spec.display()
-            );
-        }
-    }
-    let record = SlurmRecord::read(&lake)?;
-    let tasks = match (args.tasks, &record) {
-        (Some(n), Some(r)) if args.resubmit_missing && r.spec_hash == hash && n != r.tasks => {
-            bail!(
-                "--tasks {n}: this lake's array has {} shards; a resubmission must keep the shard count (--tasks {})",
-                r.tasks,
-                r.tasks
-            )
-        }
-        (Some(n), _) => n,
-        (None, Some(r)) if args.resubmit_missing => r.tasks,
-        (None, _) => bail!(
-            "--tasks N is required: the number of array tasks (shards) to split the sweep into"
-        ),
-    };
-    if tasks == 0 {
-        bail!("--tasks 0: give at least 1 task");
-    }
-    if tasks > plan.n_batches() {
-        bail!(
-            "--tasks {tasks}: the sweep has only {} batches of {} jobs, so tasks beyond {} would have nothing to do; use --tasks {} or fewer (or a smaller output.batch_jobs)",
-            plan.n_batches(),
-            plan.batch_jobs(),
-            plan.n_batches(),
-            plan.n_batches()
-        );
-    }
+    let t = Target::open(&args)?;
+    let record = SlurmRecord::read(&t.lake)?;
+    let tasks = t.shard_count(&args, record.as_ref())?;
     let cdpr = match &args.cdpr {
         Some(p) => abs(p)?,
         None => std::env::current_exe().context("finding this cdpr binary; give --cdpr PATH")?,
     };
-    let slurm_dir = lake.root.join("slurm");
-    let logs = slurm_dir.join("logs");
-    std::fs::create_dir_all(&logs)
-        .with_context(|| format!("--out {}: cannot create {}", out.display(), logs.display()))?;
-    // The tasks run a frozen copy of the spec, so editing SPEC later cannot mix sweeps.
-    let frozen = slurm_dir.join("spec.toml");
-    let name = job_name(&spec.name, &lake.root);
-    let script_path = slurm_dir.join(format!("{}.sbatch", spec.name));
-    // A resubmission without new sbatch options reuses the script as written (partition,
-    // time, memory ... of the first submission).
-    let shaping = args.partition.is_some()
-        || args.time.is_some()
-        || args.cpus_per_task.is_some()
-        || args.mem.is_some()
-        || !args.sbatch_opt.is_empty()
-        || args.cdpr.is_some()
-        || args.force;
-    let reuse = args.resubmit_missing
-        && !shaping
-        && script_path.exists()
-        && frozen.exists()
-        && record
-            .as_ref()
-            .is_some_and(|r| r.tasks == tasks && r.spec_hash == hash && r.job_name == name);
+    let logs = t.slurm_dir().join("logs");
+    std::fs::create_dir_all(&logs).with_context(|| {
+        format!(
+            "--out {}: cannot create {}",
+            t.out.display(),
+            logs.display()
+        )
+    })?;
+    let name = job_name(&t.spec.name, &t.lake.root);
+    let script_path = t.script_path();
+    let reuse = t.reuses_script(&args, record.as_ref(), tasks, &name);
     if !reuse {
         write_script(
             &args,
             &ArrayFiles {
-                spec: &spec,
-                text: &text,
+                spec: &t.spec,
+                text: &t.text,
                 tasks,
                 cdpr: &cdpr,
-                out: &out,
-                lake: &lake,
+                out: &t.out,
+                lake: &t.lake,
                 job_name: &name,
             },
         )?;
     }
-    let array = resubmit_array(&args, &lake, tasks, &name)?;
-    let mut stdout = std::io::stdout().lock();
+    let array = resubmit_array(&args, &t.lake, tasks, &name)?;
     if args.resubmit_missing && array.is_none() {
         return Ok(());
     }
     writeln!(
-        stdout,
+        std::io::stdout().lock(),
         "{} {}",
         if reuse { "using" } else { "wrote" },
         script_path.display()
     )?;
-    submit_or_explain(&args, &plan, &lake, &script_path, tasks, array)
+    Submission {
+        args: &args,
+        plan: &t.plan,
+        lake: &t.lake,
+        script_path: &script_path,
+        tasks,
+    }
+    .submit_or_explain(array)
+}
+
+/// The sweep `cdpr slurm` writes an array for: its spec (absolute path, parsed, text and
+/// hash), plan, `--out` made absolute, and lake.
+struct Target {
+    spec: Spec,
+    plan: Plan,
+    text: String,
+    out: PathBuf,
+    lake: LakeDir,
+    hash: String,
+}
+
+impl Target {
+    /// Reads the spec and creates `--out`; refuses a sweep above 1e11 job-poses without
+    /// --force and a lake that holds another spec.
+    fn open(args: &SlurmArgs) -> Result<Self> {
+        let spec_path = abs(&args.spec)?;
+        let spec = Spec::from_file(&spec_path)?;
+        let plan = Plan::new(&spec)?;
+        if !args.force
+            && let Some(e) = spec.too_large(plan.n_jobs())
+        {
+            return Err(e.into());
+        }
+        let text = std::fs::read_to_string(&spec_path)
+            .with_context(|| format!("reading {}", spec_path.display()))?;
+        std::fs::create_dir_all(&args.out).with_context(|| {
+            format!(
+                "--out {}: cannot create it; choose a writable folder on a filesystem every node sees",
+                args.out.display()
+            )
+        })?;
+        let out = abs(&args.out)?;
+        let lake = LakeDir::new(&out, &spec.name);
+        let hash = spec.hash();
+        if let Ok(old) = std::fs::read_to_string(lake.spec_path()) {
+            let old = hash_text(&old)
+                .map_err(|m| anyhow::anyhow!("{}: {m}", lake.spec_path().display()))?;
+            if old != hash {
+                bail!(
+                    "{} holds a sweep of a different spec (hash {old}; {} has {hash}); choose another --out or name, or remove the old lake",
+                    lake.root.display(),
+                    args.spec.display()
+                );
+            }
+        }
+        Ok(Self {
+            spec,
+            plan,
+            text,
+            out,
+            lake,
+            hash,
+        })
+    }
+
+    fn slurm_dir(&self) -> PathBuf {
+        self.lake.root.join("slurm")
+    }
+
+    fn script_path(&self) -> PathBuf {
+        self.slurm_dir().join(format!("{}.sbatch", self.spec.name))
+    }
+
+    /// The array's task count: `--tasks`, or on --resubmit-missing the recorded one,
+    /// which a resubmission must keep; between 1 and the sweep's batch count.
+    fn shard_count(&self, args: &SlurmArgs, record: Option<&SlurmRecord>) -> Result<u64> {
+        let tasks = match (args.tasks, record) {
+            (Some(n), Some(r))
+                if args.resubmit_missing && r.spec_hash == self.hash && n != r.tasks =>
+            {
+                bail!(
+                    "--tasks {n}: this lake's array has {} shards; a resubmission must keep the shard count (--tasks {})",
+                    r.tasks,
+                    r.tasks
+                )
+            }
+            (Some(n), _) => n,
+            (None, Some(r)) if args.resubmit_missing => r.tasks,
+            (None, _) => bail!(
+                "--tasks N is required: the number of array tasks (shards) to split the sweep into"
+            ),
+        };
+        if tasks == 0 {
+            bail!("--tasks 0: give at least 1 task");
+        }
+        let plan = &self.plan;
+        if tasks > plan.n_batches() {
+            bail!(
+                "--tasks {tasks}: the sweep has only {} batches of {} jobs, so tasks beyond {} would have nothing to do; use --tasks {} or fewer (or a smaller output.batch_jobs)",
+                plan.n_batches(),
+                plan.batch_jobs(),
+                plan.n_batches(),
+                plan.n_batches()
+            );
+        }
+        Ok(tasks)
+    }
+
+    /// Whether a resubmission reuses the script as written (partition, time, memory ... of
+    /// the first submission): no new sbatch options, and the script, the frozen spec and
+    /// the record are there for this array.
+    fn reuses_script(
+        &self,
+        args: &SlurmArgs,
+        record: Option<&SlurmRecord>,
+        tasks: u64,
+        name: &str,
+    ) -> bool {
+        let shaping = args.partition.is_some()
+            || args.time.is_some()
+            || args.cpus_per_task.is_some()
+            || args.mem.is_some()
+            || !args.sbatch_opt.is_empty()
+            || args.cdpr.is_some()
+            || args.force;
+        // The tasks run a frozen copy of the spec, so editing SPEC later cannot mix sweeps.
+        let frozen = self.slurm_dir().join("spec.toml");
+        args.resubmit_missing
+            && !shaping
+            && self.script_path().exists()
+            && frozen.exists()
+            && record
+                .is_some_and(|r| r.tasks == tasks && r.spec_hash == self.hash && r.job_name == name)
+    }
 }
 
 /// What [`write_script`] writes a lake's array from: the spec and its text (frozen into
@@ -452,49 +517,62 @@ fn resubmit_array(
     })
 }
 
-/// Prints what was written and, with --submit / --resubmit-missing, submits it.
-fn submit_or_explain(
-    args: &SlurmArgs,
-    plan: &Plan,
-    lake: &LakeDir,
-    script_path: &Path,
+/// What [`Submission::submit_or_explain`] reports and submits: the array's script and
+/// shard count, with the plan and lake it runs.
+struct Submission<'a> {
+    args: &'a SlurmArgs,
+    plan: &'a Plan,
+    lake: &'a LakeDir,
+    script_path: &'a Path,
     tasks: u64,
-    array: Option<String>,
-) -> Result<()> {
-    let slurm_dir = lake.root.join("slurm");
-    let mut stdout = std::io::stdout().lock();
-    writeln!(
-        stdout,
-        "  {tasks} tasks, {} jobs in {} batches; lake {}",
-        plan.n_jobs(),
-        plan.n_batches(),
-        lake.root.display()
-    )?;
-    if !(args.submit || args.resubmit_missing) {
-        writeln!(stdout, "submit with:  sbatch {}", script_path.display())?;
-        writeln!(stdout, "watch with:   cdpr status {}", lake.root.display())?;
-        return Ok(());
+}
+
+impl Submission<'_> {
+    /// Prints what was written and, with --submit / --resubmit-missing, submits it
+    /// (`array`: the shards to resubmit, None for all).
+    fn submit_or_explain(&self, array: Option<String>) -> Result<()> {
+        let Submission {
+            args,
+            plan,
+            lake,
+            script_path,
+            tasks,
+        } = *self;
+        let slurm_dir = lake.root.join("slurm");
+        let mut stdout = std::io::stdout().lock();
+        writeln!(
+            stdout,
+            "  {tasks} tasks, {} jobs in {} batches; lake {}",
+            plan.n_jobs(),
+            plan.n_batches(),
+            lake.root.display()
+        )?;
+        if !(args.submit || args.resubmit_missing) {
+            writeln!(stdout, "submit with:  sbatch {}", script_path.display())?;
+            writeln!(stdout, "watch with:   cdpr status {}", lake.root.display())?;
+            return Ok(());
+        }
+        let id = sbatch(script_path, array.as_deref())?;
+        let shards = array.clone().unwrap_or_else(|| format!("0-{}", tasks - 1));
+        let log = slurm_dir.join("submissions.log");
+        let line = format!(
+            "{} job {id} array {shards} of {tasks}\n",
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs())
+        );
+        {
+            let mut f = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&log)
+                .with_context(|| format!("writing {}", log.display()))?;
+            f.write_all(line.as_bytes())?;
+        }
+        writeln!(stdout, "submitted job {id}: shards {shards} of {tasks}")?;
+        writeln!(stdout, "{id}")?;
+        Ok(())
     }
-    let id = sbatch(script_path, array.as_deref())?;
-    let shards = array.clone().unwrap_or_else(|| format!("0-{}", tasks - 1));
-    let log = slurm_dir.join("submissions.log");
-    let line = format!(
-        "{} job {id} array {shards} of {tasks}\n",
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs())
-    );
-    {
-        let mut f = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&log)
-            .with_context(|| format!("writing {}", log.display()))?;
-        f.write_all(line.as_bytes())?;
-    }
-    writeln!(stdout, "submitted job {id}: shards {shards} of {tasks}")?;
-    writeln!(stdout, "{id}")?;
-    Ok(())
 }
 
 #[cfg(test)]
