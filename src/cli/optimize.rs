@@ -1,6 +1,6 @@
 //! `cdpr optimize`: search the swept fields of a spec for the best map.
 use crate::optimize::ga::Sense;
-use crate::optimize::run::{Problem, optimize, out_dir};
+use crate::optimize::run::{Outcome, Problem, optimize, out_dir};
 use crate::sweep::Spec;
 use anyhow::Context;
 use clap::Args;
@@ -32,6 +32,18 @@ pub struct OptimizeArgs {
 
 /// Runs `cdpr optimize`.
 pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
+    let problem = load(&args)?;
+    let bar = progress_bar(args.quiet, problem.opt.ga.generations as u64);
+    let outcome = search(&args, &problem, &bar)?;
+    bar.finish_and_clear();
+    if args.quiet {
+        return Ok(());
+    }
+    print_summary(&mut std::io::stdout().lock(), &args, &problem, &outcome)
+}
+
+/// The problem of the (coarsened) spec, with its output folder created.
+fn load(args: &OptimizeArgs) -> anyhow::Result<Problem> {
     let mut spec = Spec::from_file(&args.spec)?;
     spec.coarsen(args.coarsen)?;
     let problem = Problem::new(spec, args.seed)?;
@@ -46,25 +58,29 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
             dir.display()
         )
     })?;
+    Ok(problem)
+}
 
-    let ga = &problem.opt.ga;
-    let bar = if args.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::with_draw_target(
-            Some(ga.generations as u64),
-            ProgressDrawTarget::stderr(),
-        );
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} gen {pos}/{len} [{bar:30}] {msg} ({elapsed}, ETA {eta})",
-            )
-            .expect("static template")
-            .progress_chars("=> "),
-        );
-        b
-    };
-    let objective = problem.opt.objective.clone();
+/// A bar of `generations` on stderr; hidden when `quiet` or stderr is not a terminal.
+fn progress_bar(quiet: bool, generations: u64) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::with_draw_target(Some(generations), ProgressDrawTarget::stderr());
+    b.set_style(
+        ProgressStyle::with_template(
+            "{spinner} gen {pos}/{len} [{bar:30}] {msg} ({elapsed}, ETA {eta})",
+        )
+        .expect("static template")
+        .progress_chars("=> "),
+    );
+    b
+}
+
+/// Runs the search on `--threads` threads (default: the global pool), showing each
+/// generation on `bar`.
+fn search(args: &OptimizeArgs, problem: &Problem, bar: &ProgressBar) -> anyhow::Result<Outcome> {
+    let objective = &problem.opt.objective;
     let progress = |g: &crate::optimize::ga::Generation| {
         bar.set_position(g.generation as u64);
         bar.set_message(format!(
@@ -72,20 +88,26 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
             g.best, g.evaluations
         ));
     };
-    let work = || optimize(&problem, &args.out, progress);
-    let outcome = match args.threads {
+    let work = || optimize(problem, &args.out, progress);
+    Ok(match args.threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
             .context("cannot start the thread pool")?
             .install(work),
         None => work(),
-    }?;
-    bar.finish_and_clear();
-    if args.quiet {
-        return Ok(());
-    }
-    let mut out = std::io::stdout().lock();
+    }?)
+}
+
+/// The best point, the evaluations and where the results are.
+fn print_summary(
+    out: &mut impl Write,
+    args: &OptimizeArgs,
+    problem: &Problem,
+    outcome: &Outcome,
+) -> anyhow::Result<()> {
+    let ga = &problem.opt.ga;
+    let objective = &problem.opt.objective;
     let sense = match ga.sense {
         Sense::Maximize => "maximize",
         Sense::Minimize => "minimize",
