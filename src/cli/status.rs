@@ -64,20 +64,29 @@ fn list(v: &[u64]) -> String {
     }
 }
 
+fn pct(d: u64, n: u64) -> f64 {
+    if n == 0 {
+        100.0
+    } else {
+        100.0 * d as f64 / n as f64
+    }
+}
+
 /// Prints `st` as text; `queue` maps shard → Slurm states of its queued or running tasks.
 pub fn print_status(
     out: &mut impl Write,
     st: &LakeStatus,
     queue: Option<&BTreeMap<u64, Vec<String>>>,
 ) -> std::io::Result<()> {
+    print_totals(out, st)?;
+    print_throughput(out, st)?;
+    print_files(out, st)?;
+    print_shards(out, st, queue)
+}
+
+/// The lake, the jobs and batches done, and the shards missing or incomplete.
+fn print_totals(out: &mut impl Write, st: &LakeStatus) -> std::io::Result<()> {
     let t = super::sweep::thousands;
-    let pct = |d: u64, n: u64| {
-        if n == 0 {
-            100.0
-        } else {
-            100.0 * d as f64 / n as f64
-        }
-    };
     writeln!(
         out,
         "lake        {} (sweep {}, spec hash {})",
@@ -109,7 +118,11 @@ pub fn print_status(
     };
     writeln!(out, "shards      {} (from {from})", st.shards)?;
     writeln!(out, "missing     {}", list(&st.missing))?;
-    writeln!(out, "incomplete  {}", list(&st.incomplete))?;
+    writeln!(out, "incomplete  {}", list(&st.incomplete))
+}
+
+/// Poses per second per task and overall, and the ETA.
+fn print_throughput(out: &mut impl Write, st: &LakeStatus) -> std::io::Result<()> {
     match (st.poses_per_compute_s(), st.poses_per_wall_s()) {
         (Some(c), Some(w)) => writeln!(
             out,
@@ -127,6 +140,11 @@ pub fn print_status(
     if let Some(eta) = st.eta_s() {
         writeln!(out, "eta         {} at the overall rate so far", secs(eta))?;
     }
+    Ok(())
+}
+
+/// The part-file counts and the files that are ignored or unreadable, with their repair.
+fn print_files(out: &mut impl Write, st: &LakeStatus) -> std::io::Result<()> {
     writeln!(
         out,
         "files       jobs {}, poses {}",
@@ -169,6 +187,16 @@ pub fn print_status(
             st.temp_files
         )?;
     }
+    Ok(())
+}
+
+/// The table of shards, with a Slurm column when `queue` is known.
+fn print_shards(
+    out: &mut impl Write,
+    st: &LakeStatus,
+    queue: Option<&BTreeMap<u64, Vec<String>>>,
+) -> std::io::Result<()> {
+    let t = super::sweep::thousands;
     writeln!(
         out,
         "{:>7}  {:>12}  {:>12}  {:>7}  {:>10}  {:<10}{}",
