@@ -100,17 +100,26 @@ impl<F: FnMut(&[f64]) -> Option<f64>> Probe for Barrier<'_, F> {
     }
 }
 
-/// Polishes `x0` (objective `f0`) inside `[lo, hi]` by the shared pattern search: first
-/// improvement over the axes and coordinate pairs, steps from a quarter of the box down
-/// to `tol`, at most `max_evals` evaluations.
-fn polish<F: FnMut(&[f64]) -> Option<f64>>(
-    f: &mut Counted<F>,
-    lo: &[f64],
-    hi: &[f64],
-    x0: &[f64],
+/// One polish: the box `[lo, hi]`, the start `x0` (objective `f0`) and the final step `tol`.
+struct Polish<'a> {
+    lo: &'a [f64],
+    hi: &'a [f64],
+    x0: &'a [f64],
     f0: f64,
     tol: f64,
-) -> Best {
+}
+
+/// Polishes `p.x0` inside the box by the shared pattern search: first improvement over the
+/// axes and coordinate pairs, steps from a quarter of the box down to `p.tol`, at most
+/// 400 m evaluations.
+fn polish<F: FnMut(&[f64]) -> Option<f64>>(f: &mut Counted<F>, p: &Polish) -> Best {
+    let Polish {
+        lo,
+        hi,
+        x0,
+        f0,
+        tol,
+    } = *p;
     let m = lo.len();
     let search = PatternSearch {
         lo,
@@ -166,7 +175,14 @@ pub fn maximize<F: FnMut(&[f64]) -> Option<f64>>(
     let mut best: Option<Best> = None;
     for &i in &starts {
         let f0 = scored.iter().find(|s| s.1 == i).map(|s| s.0).unwrap();
-        let b = polish(f, lo, hi, &cands[i], f0, cfg.tol_deg);
+        let start = Polish {
+            lo,
+            hi,
+            x0: &cands[i],
+            f0,
+            tol: cfg.tol_deg,
+        };
+        let b = polish(f, &start);
         if best.as_ref().is_none_or(|bb| b.f > bb.f) {
             best = Some(b);
         }
