@@ -97,6 +97,98 @@ fn lo_hi(v: &[f64]) -> (f64, f64) {
         })
 }
 
+/// Whether cable `i` runs on a circle rail.
+fn on_circle(spec: &Spec, i: usize) -> bool {
+    matches!(
+        spec.cables[i].mount,
+        Mount::Rail {
+            rail: Rail::Circle { .. },
+            ..
+        }
+    )
+}
+
+/// The search dimensions of `spec` (the rails' `at`, then the swept values in
+/// [`search_order`]; only fields with a range) and every rail cable's starting `at`.
+fn search_dims(spec: &Spec) -> (Vec<Dim>, Vec<f64>) {
+    let mut dims = Vec::new();
+    let mut base_at = Vec::new();
+    for (k, &i) in spec.rail_cables().iter().enumerate() {
+        let Mount::Rail { at, .. } = &spec.cables[i].mount else {
+            unreachable!("rail_cables lists rail cables only")
+        };
+        let (lo, hi) = lo_hi(at);
+        base_at.push(at[0]);
+        if hi > lo {
+            dims.push(Dim {
+                name: format!("at_{}", i + 1),
+                field: format!("cables[{}].at (cable {})", i, i + 1),
+                target: Target::RailAt(k),
+                lo,
+                hi,
+            });
+        }
+    }
+    let lists = spec.values.each();
+    for (j, v) in search_order() {
+        let (lo, hi) = lo_hi(lists[j]);
+        if hi > lo {
+            dims.push(Dim {
+                name: v.name.into(),
+                field: v.key.into(),
+                target: Target::Value(j),
+                lo,
+                hi,
+            });
+        }
+    }
+    (dims, base_at)
+}
+
+/// The dimensions that wrap around: circle-rail intervals of a full turn or more.
+fn periodic_dims(spec: &Spec, dims: &[Dim]) -> Vec<usize> {
+    let rails = spec.rail_cables();
+    dims.iter()
+        .enumerate()
+        .filter(|(_, d)| match d.target {
+            Target::RailAt(k) => on_circle(spec, rails[k]) && d.hi - d.lo >= 360.0 - 1e-9,
+            _ => false,
+        })
+        .map(|(j, _)| j)
+        .collect()
+}
+
+/// Checks that every `min_separation` names existing cables, on circle rails for `deg`.
+fn check_separations(spec: &Spec, opt: &OptimizeSpec, src: &Source) -> Result<(), OptimizeError> {
+    let n = spec.cables.len();
+    for (index, c) in opt.min_separation.iter().enumerate() {
+        let field = format!("optimize.constraints.min_separation[{index}]");
+        for &ci in &c.cables {
+            if ci >= n {
+                return Err(OptimizeError::Spec(src.at(
+                    &field,
+                    format!(
+                        "cable {} does not exist; the robot has cables 1..={n}",
+                        ci + 1
+                    ),
+                )));
+            }
+            if let Separation::Degrees(_) = c.min
+                && !on_circle(spec, ci)
+            {
+                return Err(OptimizeError::Spec(src.at(
+                    &field,
+                    format!(
+                        "deg needs both cables on circle rails, but cable {} is not; use distance (m) instead",
+                        ci + 1
+                    ),
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Problem {
     /// Validates the spec's `[optimize]` table and maps every swept field to an interval.
     /// `seed` overrides `optimize.seed`.
@@ -121,37 +213,7 @@ impl Problem {
                 ),
             ));
         }
-        let mut dims = Vec::new();
-        let mut base_at = Vec::new();
-        for (k, &i) in spec.rail_cables().iter().enumerate() {
-            let Mount::Rail { at, .. } = &spec.cables[i].mount else {
-                unreachable!("rail_cables lists rail cables only")
-            };
-            let (lo, hi) = lo_hi(at);
-            base_at.push(at[0]);
-            if hi > lo {
-                dims.push(Dim {
-                    name: format!("at_{}", i + 1),
-                    field: format!("cables[{}].at (cable {})", i, i + 1),
-                    target: Target::RailAt(k),
-                    lo,
-                    hi,
-                });
-            }
-        }
-        let lists = spec.values.each();
-        for (j, v) in search_order() {
-            let (lo, hi) = lo_hi(lists[j]);
-            if hi > lo {
-                dims.push(Dim {
-                    name: v.name.into(),
-                    field: v.key.into(),
-                    target: Target::Value(j),
-                    lo,
-                    hi,
-                });
-            }
-        }
+        let (dims, base_at) = search_dims(&spec);
         if dims.is_empty() {
             return Err(problem(
                 "cables, platform, wrench",
@@ -159,58 +221,9 @@ impl Problem {
             ));
         }
         let bounds: Vec<(f64, f64)> = dims.iter().map(|d| (d.lo, d.hi)).collect();
-        // A circle-rail interval of a full turn or more wraps around.
-        let rails = spec.rail_cables();
-        opt.ga.periodic = dims
-            .iter()
-            .enumerate()
-            .filter(|(_, d)| match d.target {
-                Target::RailAt(k) => {
-                    matches!(
-                        spec.cables[rails[k]].mount,
-                        Mount::Rail {
-                            rail: Rail::Circle { .. },
-                            ..
-                        }
-                    ) && d.hi - d.lo >= 360.0 - 1e-9
-                }
-                _ => false,
-            })
-            .map(|(j, _)| j)
-            .collect();
+        opt.ga.periodic = periodic_dims(&spec, &dims);
         ga::validate_bounds(&bounds)?;
-        let n = spec.cables.len();
-        for (index, c) in opt.min_separation.iter().enumerate() {
-            let field = format!("optimize.constraints.min_separation[{index}]");
-            for &ci in &c.cables {
-                if ci >= n {
-                    return Err(problem(
-                        &field,
-                        format!(
-                            "cable {} does not exist; the robot has cables 1..={n}",
-                            ci + 1
-                        ),
-                    ));
-                }
-                if let Separation::Degrees(_) = c.min
-                    && !matches!(
-                        spec.cables[ci].mount,
-                        Mount::Rail {
-                            rail: Rail::Circle { .. },
-                            ..
-                        }
-                    )
-                {
-                    return Err(problem(
-                        &field,
-                        format!(
-                            "deg needs both cables on circle rails, but cable {} is not; use distance (m) instead",
-                            ci + 1
-                        ),
-                    ));
-                }
-            }
-        }
+        check_separations(&spec, &opt, &src)?;
         let base = spec.first_values();
         Ok(Problem {
             failure: spec.failures[0],
