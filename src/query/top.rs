@@ -274,93 +274,98 @@ fn to_series(
 /// One file's fetched rows: its index, the rows (in file order), one Series per column.
 type FileRows = (usize, Vec<u64>, Vec<Series>);
 
-/// The root columns `columns` of the rows `rows` (`(file index, row in file)`), in the
-/// order given, read with arrow-rs (only those rows' pages are decoded). None when a
-/// column's type is not one [`polars_type`] knows.
-pub fn fetch_rows(
+/// The selection of the sorted distinct rows `want` of a file.
+fn row_selection(want: &[u64]) -> RowSelection {
+    let mut sel = Vec::new();
+    let mut at = 0u64;
+    for &r in want {
+        if r > at {
+            sel.push(RowSelector::skip((r - at) as usize));
+        }
+        sel.push(RowSelector::select(1));
+        at = r + 1;
+    }
+    RowSelection::from(sel)
+}
+
+/// The root columns `columns` of the rows `rows` of file `fi` (its wanted rows in file
+/// order, read as one selection). None when a column is missing or of a type
+/// [`polars_type`] does not know.
+fn file_rows(
+    files: &[PathBuf],
+    fi: usize,
+    rows: &[(usize, u64)],
+    columns: &[String],
+    schema: &polars::prelude::Schema,
+) -> Result<Option<FileRows>, TopError> {
+    let path = &files[fi];
+    let mut want: Vec<u64> = rows.iter().filter(|r| r.0 == fi).map(|r| r.1).collect();
+    want.sort_unstable();
+    want.dedup();
+    let f = fs::File::open(path).map_err(|e| read_err(path)(&e))?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| read_err(path)(&e))?;
+    let fschema = b.schema().clone();
+    let mut idx = Vec::with_capacity(columns.len());
+    for c in columns {
+        match fschema.index_of(c) {
+            Ok(i) => idx.push(i),
+            Err(_) => return Ok(None),
+        }
+    }
+    let mut sorted = idx.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let mask = ProjectionMask::roots(b.parquet_schema(), sorted.iter().copied());
+    let reader = b
+        .with_projection(mask)
+        .with_row_selection(row_selection(&want))
+        .build()
+        .map_err(|e| read_err(path)(&e))?;
+    let mut batches = Vec::new();
+    for batch in reader {
+        batches.push(batch.map_err(|e| read_err(path)(&e))?);
+    }
+    let batch = arrow::compute::concat_batches(
+        &batches
+            .first()
+            .map(|b| b.schema())
+            .unwrap_or_else(|| std::sync::Arc::new(arrow::datatypes::Schema::empty())),
+        &batches,
+    )
+    .map_err(|e| read_err(path)(&e))?;
+    if batch.num_rows() != want.len() {
+        return Err(read_err(path)(
+            &"row selection returned the wrong row count",
+        ));
+    }
+    let all: Vec<usize> = (0..want.len()).collect();
+    let mut cols = Vec::with_capacity(columns.len());
+    for (c, i) in columns.iter().zip(&idx) {
+        let k = sorted.iter().position(|s| s == i).expect("projected");
+        let Some(t) = schema.get(c.as_str()) else {
+            return Ok(None);
+        };
+        match to_series(c, batch.column(k).as_ref(), &all, t) {
+            Some(s) => cols.push(s),
+            None => return Ok(None),
+        }
+    }
+    Ok(Some((fi, want, cols)))
+}
+
+/// The fetched rows of every file put back in the display order of `rows`, one Series
+/// per column.
+fn in_display_order(
     files: &[PathBuf],
     rows: &[(usize, u64)],
     columns: &[String],
     schema: &polars::prelude::Schema,
-) -> Result<Option<DataFrame>, TopError> {
-    let mut by_file: Vec<usize> = rows.iter().map(|r| r.0).collect();
-    by_file.sort_unstable();
-    by_file.dedup();
-    // Per file: its wanted rows in file order, read as one selection.
-    let parts: Vec<Option<FileRows>> = by_file
-        .par_iter()
-        .map(|&fi| -> Result<_, TopError> {
-            let path = &files[fi];
-            let mut want: Vec<u64> = rows.iter().filter(|r| r.0 == fi).map(|r| r.1).collect();
-            want.sort_unstable();
-            want.dedup();
-            let f = fs::File::open(path).map_err(|e| read_err(path)(&e))?;
-            let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| read_err(path)(&e))?;
-            let fschema = b.schema().clone();
-            let mut idx = Vec::with_capacity(columns.len());
-            for c in columns {
-                match fschema.index_of(c) {
-                    Ok(i) => idx.push(i),
-                    Err(_) => return Ok(None),
-                }
-            }
-            let mut sorted = idx.clone();
-            sorted.sort_unstable();
-            sorted.dedup();
-            let mut sel = Vec::new();
-            let mut at = 0u64;
-            for &r in &want {
-                if r > at {
-                    sel.push(RowSelector::skip((r - at) as usize));
-                }
-                sel.push(RowSelector::select(1));
-                at = r + 1;
-            }
-            let mask = ProjectionMask::roots(b.parquet_schema(), sorted.iter().copied());
-            let reader = b
-                .with_projection(mask)
-                .with_row_selection(RowSelection::from(sel))
-                .build()
-                .map_err(|e| read_err(path)(&e))?;
-            let mut batches = Vec::new();
-            for batch in reader {
-                batches.push(batch.map_err(|e| read_err(path)(&e))?);
-            }
-            let batch = arrow::compute::concat_batches(
-                &batches
-                    .first()
-                    .map(|b| b.schema())
-                    .unwrap_or_else(|| std::sync::Arc::new(arrow::datatypes::Schema::empty())),
-                &batches,
-            )
-            .map_err(|e| read_err(path)(&e))?;
-            if batch.num_rows() != want.len() {
-                return Err(read_err(path)(
-                    &"row selection returned the wrong row count",
-                ));
-            }
-            let all: Vec<usize> = (0..want.len()).collect();
-            let mut cols = Vec::with_capacity(columns.len());
-            for (c, i) in columns.iter().zip(&idx) {
-                let k = sorted.iter().position(|s| s == i).expect("projected");
-                let Some(t) = schema.get(c.as_str()) else {
-                    return Ok(None);
-                };
-                match to_series(c, batch.column(k).as_ref(), &all, t) {
-                    Some(s) => cols.push(s),
-                    None => return Ok(None),
-                }
-            }
-            Ok(Some((fi, want, cols)))
-        })
-        .collect::<Result<_, _>>()?;
-    let Some(parts) = parts.into_iter().collect::<Option<Vec<_>>>() else {
-        return Ok(None);
-    };
-    // Display order: (file, row) of each wanted row -> (part, position in it).
+    parts: &[FileRows],
+) -> Result<DataFrame, TopError> {
+    // (file, row) of each wanted row -> (part, position in it).
     let mut out: Vec<Series> = Vec::with_capacity(columns.len());
     for (k, c) in columns.iter().enumerate() {
-        let t = schema.get(c.as_str()).expect("checked above");
+        let t = schema.get(c.as_str()).expect("checked by file_rows");
         let mut s = Series::new_empty(c.as_str().into(), t);
         for &(fi, r) in rows {
             let (_, want, cols) = parts.iter().find(|p| p.0 == fi).expect("read above");
@@ -377,9 +382,30 @@ pub fn fetch_rows(
         rows.len(),
         out.into_iter().map(|s| s.into_column()).collect(),
     )
-    .map(Some)
     .map_err(|e| TopError::Read {
         path: files.first().cloned().unwrap_or_default(),
         msg: e.to_string(),
     })
+}
+
+/// The root columns `columns` of the rows `rows` (`(file index, row in file)`), in the
+/// order given, read with arrow-rs (only those rows' pages are decoded). None when a
+/// column's type is not one [`polars_type`] knows.
+pub fn fetch_rows(
+    files: &[PathBuf],
+    rows: &[(usize, u64)],
+    columns: &[String],
+    schema: &polars::prelude::Schema,
+) -> Result<Option<DataFrame>, TopError> {
+    let mut by_file: Vec<usize> = rows.iter().map(|r| r.0).collect();
+    by_file.sort_unstable();
+    by_file.dedup();
+    let parts: Vec<Option<FileRows>> = by_file
+        .par_iter()
+        .map(|&fi| file_rows(files, fi, rows, columns, schema))
+        .collect::<Result<_, _>>()?;
+    let Some(parts) = parts.into_iter().collect::<Option<Vec<_>>>() else {
+        return Ok(None);
+    };
+    in_display_order(files, rows, columns, schema, &parts).map(Some)
 }
