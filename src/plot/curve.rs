@@ -8,6 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use polars::prelude::*;
 
@@ -295,37 +296,45 @@ fn axis_ranges(lines: &[Line]) -> (f64, f64, f64, f64) {
 /// An axis's tick label of a value.
 type TickLabel = Box<dyn Fn(&f64) -> String>;
 
-/// Draws the curve plot into the PNG `out`; returns what was drawn.
-pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
-    let curve = curve_lines(lake, o)?;
-    let Curve {
-        lines,
-        shared,
-        categories,
-    } = &curve;
-    let shared = *shared;
-    let spec = lake.spec()?;
-    let xl = column_label(spec.as_ref(), o.table, &o.x);
-    let yl = column_label(spec.as_ref(), o.table, &o.y);
-    let (mut x0, mut x1, y0, y1) = axis_ranges(lines);
-    if let Some(c) = categories {
-        (x0, x1) = (-0.5, c.len() as f64 - 0.5);
+/// The chart of a curve plot.
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The x axis of a curve plot: its range, how many tick labels and their text.
+struct XAxis {
+    range: (f64, f64),
+    labels: usize,
+    tick: TickLabel,
+}
+
+/// The x axis over `range`; a categorical axis (text x) spans its values with one tick
+/// per value (plotters' steps reach 1 with n labels).
+fn x_axis(range: (f64, f64), categories: Option<&Vec<String>>) -> XAxis {
+    match categories {
+        Some(c) => XAxis {
+            range: (-0.5, c.len() as f64 - 0.5),
+            labels: c.len(),
+            tick: {
+                let c = c.clone();
+                Box::new(move |v: &f64| {
+                    let i = v.round();
+                    match c.get(i as usize) {
+                        Some(name) if (v - i).abs() < 1e-6 && i >= 0.0 => name.clone(),
+                        _ => String::new(),
+                    }
+                })
+            },
+        },
+        None => XAxis {
+            range,
+            labels: 10,
+            tick: Box::new(axis_ticks(range.0, range.1, 10)),
+        },
     }
-    // A categorical axis: one tick per value (plotters' steps reach 1 with n labels).
-    let (n_x_labels, x_tick): (usize, TickLabel) = match categories {
-        Some(c) => (c.len(), {
-            let c = c.clone();
-            Box::new(move |v: &f64| {
-                let i = v.round();
-                match c.get(i as usize) {
-                    Some(name) if (v - i).abs() < 1e-6 && i >= 0.0 => name.clone(),
-                    _ => String::new(),
-                }
-            })
-        }),
-        None => (10, Box::new(axis_ticks(x0, x1, 10))),
-    };
-    let title = o.title.clone().unwrap_or_else(|| format!("{yl} vs {xl}"));
+}
+
+/// The second title line: the lake, the filter and, when rows were combined, how.
+fn subtitle(lake: &Lake, o: &CurveOptions, shared: bool) -> String {
     let mut sub = lake.name();
     if let Some(f) = &o.filter {
         sub.push_str(&format!(", where {f}"));
@@ -336,8 +345,60 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
             o.agg.name()
         ));
     }
-    let size = o.size.check()?;
+    sub
+}
+
+/// Draws the lines (with their points when at most 80) and, for several lines, the
+/// legend in the emptiest corner.
+fn draw_lines<'a>(chart: &mut Chart<'a, 'a>, lines: &[Line], out: &Path) -> Result<()> {
     let n_lines = lines.len();
+    for (i, l) in lines.iter().enumerate() {
+        let c = palette(i);
+        let style = c.stroke_width(2);
+        let drawn = chart
+            .draw_series(LineSeries::new(l.points.iter().copied(), style))
+            .map_err(draw_err(out))?;
+        if n_lines > 1 {
+            drawn.label(l.label.clone()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(3))
+            });
+        }
+        if l.points.len() <= 80 {
+            chart
+                .draw_series(
+                    l.points
+                        .iter()
+                        .map(|&(x, y)| Circle::new((x, y), 3, c.filled())),
+                )
+                .map_err(draw_err(out))?;
+        }
+    }
+    if n_lines > 1 {
+        let (x, y) = (chart.x_range(), chart.y_range());
+        chart
+            .configure_series_labels()
+            .position(legend_corner(lines, (x.start, x.end), (y.start, y.end)))
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(150, 150, 150))
+            .draw()
+            .map_err(draw_err(out))?;
+    }
+    Ok(())
+}
+
+/// Draws the curve plot into the PNG `out`; returns what was drawn.
+pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
+    let curve = curve_lines(lake, o)?;
+    let spec = lake.spec()?;
+    let xl = column_label(spec.as_ref(), o.table, &o.x);
+    let yl = column_label(spec.as_ref(), o.table, &o.y);
+    let (x0, x1, y0, y1) = axis_ranges(&curve.lines);
+    let xa = x_axis((x0, x1), curve.categories.as_ref());
+    let (x0, x1) = xa.range;
+    let title = o.title.clone().unwrap_or_else(|| format!("{yl} vs {xl}"));
+    let sub = subtitle(lake, o, curve.shared);
+    let size = o.size.check()?;
     write_png(out, size, |root| {
         let w = size.width as i32;
         let (head, body) = root.split_vertically(62);
@@ -355,46 +416,15 @@ pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
             .y_desc(yl.as_str())
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 16))
-            .x_labels(n_x_labels)
+            .x_labels(xa.labels)
             .y_labels(8)
-            .x_label_formatter(&x_tick)
+            .x_label_formatter(&xa.tick)
             .y_label_formatter(&yt)
             .bold_line_style(RGBColor(225, 225, 225))
             .light_line_style(RGBColor(245, 245, 245))
             .draw()
             .map_err(draw_err(out))?;
-        for (i, l) in lines.iter().enumerate() {
-            let c = palette(i);
-            let style = c.stroke_width(2);
-            let drawn = chart
-                .draw_series(LineSeries::new(l.points.iter().copied(), style))
-                .map_err(draw_err(out))?;
-            if n_lines > 1 {
-                drawn.label(l.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(3))
-                });
-            }
-            if l.points.len() <= 80 {
-                chart
-                    .draw_series(
-                        l.points
-                            .iter()
-                            .map(|&(x, y)| Circle::new((x, y), 3, c.filled())),
-                    )
-                    .map_err(draw_err(out))?;
-            }
-        }
-        if n_lines > 1 {
-            chart
-                .configure_series_labels()
-                .position(legend_corner(lines, (x0, x1), (y0, y1)))
-                .label_font((FONT, 14))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(150, 150, 150))
-                .draw()
-                .map_err(draw_err(out))?;
-        }
-        Ok(())
+        draw_lines(&mut chart, &curve.lines, out)
     })?;
     Ok(curve)
 }
