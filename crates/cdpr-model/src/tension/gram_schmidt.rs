@@ -14,6 +14,7 @@ struct Qr<const M: usize> {
 }
 
 /// Any n, any rank: the rank-revealing route.
+#[inline(always)]
 pub(super) fn distribute_general<const M: usize, G: CableGeometry<M>>(
     geo: &G,
     req: Request,
@@ -68,7 +69,7 @@ fn factor<const M: usize, G: CableGeometry<M>>(geo: &G) -> Qr<M> {
 
 /// z with `Rᵀ z = F` from `(R Rᵀ) z = R F` (rho × rho), so that `τ₀ = Q z`; `None` when
 /// the system is singular or, with rho < M, z does not reproduce F (Jᵀτ = F unsolvable).
-#[inline]
+#[inline(always)]
 fn particular<const M: usize>(qr: &Qr<M>, load: &[f64]) -> Option<[f64; M]> {
     let (rr, rho) = (&qr.rr, qr.rho);
     let mut a = [[0.0f64; M]; M];
@@ -109,7 +110,7 @@ fn particular<const M: usize>(qr: &Qr<M>, load: &[f64]) -> Option<[f64; M]> {
 
 /// Orthonormal basis of null(Jᵀ) into `aff.nb[..aff.r]`: completes Q with pivoted
 /// Gram–Schmidt on the unit vectors e_k.
-#[inline]
+#[inline(always)]
 fn complete_null_basis<const M: usize>(qr: &Qr<M>, aff: &mut Affine) {
     let n = aff.n;
     for c in 0..aff.r {

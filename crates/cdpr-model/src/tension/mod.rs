@@ -234,6 +234,7 @@ fn clamp_feasible<const M: usize, G: CableGeometry<M>>(
 }
 
 /// The policy's point of the feasible set of `τ = τ₀ + N h` (interval, polygon, polytope).
+#[inline(always)]
 fn solve_affine<const M: usize, G: CableGeometry<M>>(
     geo: &G,
     aff: &Affine,
