@@ -436,3 +436,92 @@ fn plot_of_an_unknown_column() {
         ],
     );
 }
+
+/// A grid axis written as a list is never read as start, stop and step: each length is
+/// refused with the range form to write instead, and one lone value for x or y too.
+#[test]
+fn grid_lists_are_refused_with_the_range_form() {
+    let x = "x = { start = -1.0, stop = 1.0, step = 0.5 }";
+    fails(
+        x,
+        "x = [0.0, 0.5, 1.0, 1.5]",
+        &[
+            "bad.toml:23",
+            "grid.x",
+            "a list (4 values) is not read as a grid axis",
+            "{ start = 0, stop = 1.5, step = 0.5 }",
+        ],
+    );
+    fails(
+        x,
+        "x = [0.5, 1.0, 1.5]",
+        &["grid.x", "{ start = 0.5, stop = 1.5, step = 0.5 }"],
+    );
+    fails(
+        x,
+        "x = [0.5, 1.0]",
+        &[
+            "grid.x",
+            "a list (2 values)",
+            "{ start = 0.5, stop = 1, step = 0.5 }",
+        ],
+    );
+    fails(
+        x,
+        "x = [0.0, 0.1, 0.5]",
+        &["grid.x", "{ start = A, stop = B, step = S }"],
+    );
+    fails(
+        x,
+        "x = 1.0",
+        &["bad.toml:23", "grid.x", "one value (1) is not a grid axis"],
+    );
+    fails(
+        x,
+        "x = { start = -1.0, stop = 1.0, stp = 0.5 }",
+        &["grid.x", "unknown key `stp`"],
+    );
+    fails(
+        x,
+        "x = { start = -1.0, stop = 1.0 }",
+        &["grid.x", "missing `step`"],
+    );
+}
+
+/// `[grid] z` of a spatial spec: a list is refused with the range form, one value is one
+/// horizontal slice.
+#[test]
+fn grid_z_list_is_refused_and_one_value_is_one_slice() {
+    let spec = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/lakes/spatial_3t.toml"
+    ))
+    .unwrap();
+    let z = "z = { start = 0.3, stop = 2.7, step = 0.8 }";
+    assert!(spec.contains(z));
+    let dir = tempfile::tempdir().unwrap();
+    let bad = write_spec(
+        dir.path(),
+        "z.toml",
+        &spec.replace(z, "z = [0.5, 1.0, 1.5]"),
+    );
+    let out = dir.path().join("lake");
+    let err = crate::common::fails(&[
+        "sweep",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    for want in [
+        "grid.z",
+        "a list (3 values) is not read as a grid axis",
+        "{ start = 0.5, stop = 1.5, step = 0.5 }",
+        "or one value for one horizontal slice",
+    ] {
+        assert!(err.contains(want), "missing {want:?} in {err}");
+    }
+    assert!(!out.exists(), "nothing may be written");
+    let one = write_spec(dir.path(), "one.toml", &spec.replace(z, "z = 1.0"));
+    let plan = ok(&["plan", one.to_str().unwrap()]);
+    assert!(plan.contains("1 z value"), "{plan}");
+}

@@ -492,13 +492,144 @@ impl Rail {
     }
 }
 
-/// A grid axis `{ start, stop, step }` as written.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A grid axis `{ start, stop, step }` as written. Only that table is read as an axis: a
+/// list (`[0.5, 1.0, 1.5]`) or a lone number is refused with a message that shows the range
+/// form, so a list is never taken for start, stop and step.
 pub struct RawAxis {
     pub start: f64,
     pub stop: f64,
     pub step: f64,
+}
+
+/// A grid axis or, where one value is allowed (`[grid] z`), one value.
+pub enum RawAxisOrValue {
+    Axis(RawAxis),
+    Value(f64),
+}
+
+/// Reads a grid axis table; `one_value` says whether a lone number is allowed.
+struct AxisVisitor {
+    one_value: bool,
+}
+
+/// `{ start = a, stop = b, step = s }` for the values of an evenly spaced list, or a generic
+/// example.
+fn range_form(values: &[f64]) -> String {
+    match values {
+        [a, .., b] if values.len() >= 2 => {
+            let step = (b - a) / (values.len() - 1) as f64;
+            let even = values
+                .iter()
+                .enumerate()
+                .all(|(i, v)| (v - (a + i as f64 * step)).abs() <= 1e-9 * step.abs().max(1e-300));
+            if even && step > 0.0 {
+                format!("{{ start = {a}, stop = {b}, step = {step} }}")
+            } else {
+                "{ start = A, stop = B, step = S }".to_string()
+            }
+        }
+        _ => "{ start = A, stop = B, step = S }".to_string(),
+    }
+}
+
+impl<'de> Visitor<'de> for AxisVisitor {
+    type Value = RawAxisOrValue;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        if self.one_value {
+            f.write_str("a range { start, stop, step } or one value")
+        } else {
+            f.write_str("a range { start, stop, step }")
+        }
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<RawAxisOrValue, E> {
+        if self.one_value {
+            Ok(RawAxisOrValue::Value(v))
+        } else {
+            Err(E::custom(format!(
+                "one value ({v}) is not a grid axis: write a range, e.g. {{ start = {v}, stop = {v}, step = 1.0 }} for that value alone"
+            )))
+        }
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<RawAxisOrValue, E> {
+        self.visit_f64(v as f64)
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<RawAxisOrValue, E> {
+        self.visit_f64(v as f64)
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawAxisOrValue, A::Error> {
+        let mut values = Vec::new();
+        while let Some(v) = seq.next_element::<toml::Value>()? {
+            values.push(
+                v.as_float()
+                    .or(v.as_integer().map(|i| i as f64))
+                    .unwrap_or(f64::NAN),
+            );
+        }
+        let slice = if self.one_value {
+            " (or one value for one horizontal slice)"
+        } else {
+            ""
+        };
+        Err(de::Error::custom(format!(
+            "a list ({} values) is not read as a grid axis: write the range {}{slice}",
+            values.len(),
+            range_form(&values)
+        )))
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<RawAxisOrValue, A::Error> {
+        let (mut start, mut stop, mut step) = (None, None, None);
+        while let Some(key) = map.next_key::<String>()? {
+            let slot = match key.as_str() {
+                "start" => &mut start,
+                "stop" => &mut stop,
+                "step" => &mut step,
+                _ => {
+                    return Err(de::Error::custom(format!(
+                        "unknown key `{key}`: a grid axis is {{ start, stop, step }}"
+                    )));
+                }
+            };
+            let v: toml::Value = map.next_value()?;
+            let x = v
+                .as_float()
+                .or(v.as_integer().map(|i| i as f64))
+                .ok_or_else(|| de::Error::custom(format!("{key} = {v} is not a number")))?;
+            *slot = Some(x);
+        }
+        let need = |v: Option<f64>, k: &str| {
+            v.ok_or_else(|| {
+                de::Error::custom(format!(
+                    "missing `{k}`: a grid axis is {{ start, stop, step }}"
+                ))
+            })
+        };
+        Ok(RawAxisOrValue::Axis(RawAxis {
+            start: need(start, "start")?,
+            stop: need(stop, "stop")?,
+            step: need(step, "step")?,
+        }))
+    }
+}
+
+impl<'de> Deserialize<'de> for RawAxis {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<RawAxis, D::Error> {
+        match d.deserialize_any(AxisVisitor { one_value: false })? {
+            RawAxisOrValue::Axis(a) => Ok(a),
+            RawAxisOrValue::Value(_) => unreachable!("refused by the visitor"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for RawAxisOrValue {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<RawAxisOrValue, D::Error> {
+        d.deserialize_any(AxisVisitor { one_value: true })
+    }
 }
 
 /// A validated grid axis: value `i < n` is `start + i*step`.

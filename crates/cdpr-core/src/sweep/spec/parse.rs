@@ -5,8 +5,8 @@ use crate::model::{
     Failure, Kind, ModelError, Robot, SpatialKind, SpatialRobot, StiffnessForm, TensionPolicy,
 };
 use crate::spec::blocks::{
-    self, Axis, CableEntry, CableProps, Coords, POLICIES, RawAttach, RawAxis, RawRail, RawRobot,
-    RobotKind, STIFFNESS_FORMS,
+    self, Axis, CableEntry, CableProps, Coords, POLICIES, RawAttach, RawAxis, RawAxisOrValue,
+    RawRail, RawRobot, RobotKind, STIFFNESS_FORMS,
 };
 use crate::spec::{FieldError, Source, SpecError, Swept, one_of};
 use crate::sweep::values::{N_SWEPT, Quantity, RawValues, SWEPT, Values, raw_table};
@@ -95,12 +95,7 @@ struct RawGrid {
 }
 
 /// `[grid] z`: a range, or one height (a horizontal slice).
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum RawZ {
-    Value(f64),
-    Axis(RawAxis),
-}
+type RawZ = RawAxisOrValue;
 
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -386,7 +381,7 @@ fn read_grid(
         }
         (None, false) => None,
         (Some(z), true) => Some(match z.get_ref() {
-            RawZ::Value(v) => {
+            RawAxisOrValue::Value(v) => {
                 let v = crate::spec::finite("grid.z", *v).map_err(at_span(src, z.span()))?;
                 Axis {
                     start: v,
@@ -394,7 +389,7 @@ fn read_grid(
                     n: 1,
                 }
             }
-            RawZ::Axis(a) => a.validate("grid.z").map_err(at_span(src, z.span()))?,
+            RawAxisOrValue::Axis(a) => a.validate("grid.z").map_err(at_span(src, z.span()))?,
         }),
     };
     Ok((
