@@ -9,6 +9,11 @@
 //!   LIMIT 5`), i.e. polars as this build compiles it.
 //!
 //! DuckDB on the same files, for comparison: see README "Performance".
+/// The test robots and the thesis cable, defined once (`tests/common/robots.rs`).
+#[macro_use]
+#[path = "../tests/common/robots.rs"]
+mod robots;
+
 use cdpr::query::{self, Lake, Query};
 use cdpr::sweep::run::{self, Mode, NoProgress, RunConfig, Shard};
 use cdpr::sweep::{Plan, Spec};
@@ -16,18 +21,15 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
 
-const SPEC: &str = r#"
+const SPEC: &str = concat!(
+    r#"
 name = "qbench"
 [robot]
 kind = "2t"
 mass = 2.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+    thesis_cable_toml!(),
+    r#"[[cables]]
 anchor = [0.0, 1.0]
 [[cables]]
 rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
@@ -42,7 +44,8 @@ modes = ["none"]
 [grid]
 x = { start = -0.5, stop = 0.5, step = 0.25 }
 y = { start = -0.5, stop = 0.5, step = 0.25 }
-"#;
+"#
+);
 
 fn bench(c: &mut Criterion) {
     let spec = Spec::from_str_at(SPEC, Path::new("qbench.toml")).unwrap();

@@ -23,6 +23,11 @@
 //! The issue's target: end_to_end >= 80 % of kernel_only. For the full-size run
 //! (1.16e8 poses) use `target/release/cdpr sweep sweeps/bench-1e8.toml --out /tmp/cdpr-bench
 //! --overwrite`, whose summary prints poses/s.
+/// The test robots and the thesis cable, defined once (`tests/common/robots.rs`).
+#[macro_use]
+#[path = "../tests/common/robots.rs"]
+mod robots;
+
 use cdpr::lake::TableSchema;
 use cdpr::lake::encode::{PosesLayout, encode_parallel, poses_properties};
 use cdpr::sweep::run::{self, Mode, NoProgress, RunConfig, Shard};
@@ -36,18 +41,15 @@ use std::hint::black_box;
 use std::path::Path;
 
 /// bench-1e8.toml's robot, cut to 4 x 6 = 24 jobs of 201 x 151 poses (7.3e5 poses).
-const SPEC: &str = r#"
+const SPEC: &str = concat!(
+    r#"
 name = "bench"
 [robot]
 kind = "2t"
 mass = 2.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+    thesis_cable_toml!(),
+    r#"[[cables]]
 anchor = [-1.0, -0.75]
 [[cables]]
 anchor = [1.0, -0.75]
@@ -61,7 +63,8 @@ modes = ["none", "cable:1", "cable:2", "cable:3", "cable:4", "motor:1@1.5"]
 [grid]
 x = { start = -1.0, stop = 1.0, step = 0.01 }
 y = { start = -0.75, stop = 0.75, step = 0.01 }
-"#;
+"#
+);
 
 /// Every job of `plan` through `MapJob::evaluate` in parallel, nothing written: the sum
 /// of the map areas.
@@ -124,18 +127,15 @@ fn bench(c: &mut Criterion) {
 
 /// q1m's robot (../shared/bench/q1m.toml) cut to 180 x 91 = 16,380 jobs (one batch) of
 /// 5 x 5 poses: the per-job fixed cost.
-const Q1M_BATCH: &str = r#"
+const Q1M_BATCH: &str = concat!(
+    r#"
 name = "q1m_batch"
 [robot]
 kind = "2t"
 mass = 2.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+    thesis_cable_toml!(),
+    r#"[[cables]]
 anchor = [0.0, 1.0]
 [[cables]]
 rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
@@ -148,7 +148,8 @@ fx = [3.0]
 [grid]
 x = { start = -0.5, stop = 0.5, step = 0.25 }
 y = { start = -0.5, stop = 0.5, step = 0.25 }
-"#;
+"#
+);
 
 /// `per_job/*` (elements = jobs): `kernel_only` is the 25 poses of each job through
 /// `MapJob::evaluate` (params, robot, lane kernel; nothing written), `end_to_end` the whole
@@ -172,18 +173,15 @@ fn per_job(c: &mut Criterion) {
 }
 
 /// W1's spec (../shared/bench/w1.toml) with the poses table: 3 jobs per batch.
-const W1: &str = r#"
+const W1: &str = concat!(
+    r#"
 name = "w1"
 [robot]
 kind = "2t"
 mass = 2.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+    thesis_cable_toml!(),
+    r#"[[cables]]
 rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
 at = { start = 0, stop = 45, step = 5 }
 [[cables]]
@@ -196,7 +194,8 @@ x = { start = -2.0, stop = 2.0, step = 0.02 }
 y = { start = -2.0, stop = 2.0, step = 0.02 }
 [output]
 poses = true
-"#;
+"#
+);
 
 /// The poses rows of W1's first batch as sweeps build them: one record batch per chunk of
 /// grid rows (`MapJob::rows`, then `poses_batch`), or the statistics only (`poses: false`).

@@ -11,11 +11,13 @@
 //! name the same items as `cdpr_model` and `cdpr_core::sweep`.
 pub use cdpr_core::{lake, model, numeric, optimize, spec, sweep, trajectory};
 
+/// The test robots, defined once for every crate's tests (`tests/common/robots.rs`);
+/// declared first so that its macros (`thesis_cable_toml!`) reach every module.
+#[cfg(test)]
+#[macro_use]
+#[path = "../tests/common/robots.rs"]
+pub(crate) mod test_robots;
+
 pub mod cli;
 pub mod plot;
 pub mod query;
-
-/// The test robots, defined once for every crate's tests (`tests/common/robots.rs`).
-#[cfg(test)]
-#[path = "../tests/common/robots.rs"]
-pub(crate) mod test_robots;

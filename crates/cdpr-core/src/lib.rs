@@ -8,14 +8,16 @@
 //! share. Queries and plots (polars, plotters) live in the `cdpr` crate, above this one.
 pub use cdpr_model as model;
 
+/// The test robots, defined once for every crate's tests (`tests/common/robots.rs`);
+/// declared first so that its macros (`thesis_cable_toml!`) reach every module.
+#[cfg(test)]
+#[macro_use]
+#[path = "../../../tests/common/robots.rs"]
+pub(crate) mod test_robots;
+
 pub mod lake;
 pub mod numeric;
 pub mod optimize;
 pub mod spec;
 pub mod sweep;
 pub mod trajectory;
-
-/// The test robots, defined once for every crate's tests (`tests/common/robots.rs`).
-#[cfg(test)]
-#[path = "../../../tests/common/robots.rs"]
-pub(crate) mod test_robots;

@@ -578,18 +578,15 @@ mod tests {
     use crate::optimize::spec::objective_columns;
 
     /// A 2T robot with one fixed anchor and two on the unit circle, on a small grid.
-    pub(crate) const SMALL: &str = r#"
+    pub(crate) const SMALL: &str = concat!(
+        r#"
 name = "small"
 [robot]
 kind = "2t"
 mass = 2.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+        thesis_cable_toml!(),
+        r#"[[cables]]
 anchor = [0.0, 1.0]
 [[cables]]
 rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
@@ -609,7 +606,8 @@ generations = 5
 seed = 3
 [optimize.constraints]
 min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1.0 }]
-"#;
+"#
+    );
 
     fn problem(text: &str) -> Result<Problem, OptimizeError> {
         Problem::new(Spec::from_str_at(text, Path::new("t.toml"))?, None)
@@ -806,18 +804,15 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
 
     /// A 3T crane: cables 1, 2 fixed at top corners, 3 and 4 on a horizontal ring in
     /// space, 5 on a vertical post; 9 x 9 x 5 poses.
-    const SPATIAL: &str = r#"
+    const SPATIAL: &str = concat!(
+        r#"
 name = "crane"
 [robot]
 kind = "3t"
 mass = 10.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+        thesis_cable_toml!(),
+        r#"[[cables]]
 anchor = [-2.0, -1.5, 3.0]
 [[cables]]
 anchor = [2.0, -1.5, 3.0]
@@ -844,7 +839,8 @@ seed = 3
 polish = { max_evaluations = 12 }
 [optimize.constraints]
 min_separation = [{ cables = [3, 4], deg = 60 }, { cables = [2, 5], distance = 3.5 }]
-"#;
+"#
+    );
 
     #[test]
     fn spatial_swept_fields_become_intervals() {

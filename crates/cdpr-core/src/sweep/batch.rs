@@ -175,18 +175,15 @@ mod tests {
 
     /// 2T, one fixed anchor and a rail whose first position (0) is that anchor
     /// (degenerate job); 151 × 120 poses = 5 chunks of 27 rows.
-    const SPEC: &str = r#"
+    const SPEC: &str = concat!(
+        r#"
 name = "b"
 [robot]
 kind = "2t"
 mass = 2.0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+        thesis_cable_toml!(),
+        r#"[[cables]]
 anchor = [0.0, 1.0]
 [[cables]]
 rail = { segment = { from = [0.0, 1.0], to = [-1.0, -1.0] } }
@@ -197,7 +194,8 @@ at = [300.0, 330.0]
 [grid]
 x = { start = -0.75, stop = 0.75, step = 0.01 }
 y = { start = -0.6, stop = 0.59, step = 0.01 }
-"#;
+"#
+    );
 
     /// The batch driver's jobs table equals `evaluate_map` job by job, bit for bit, on a
     /// grid of several chunks (so the chunks' statistics are merged in chunk order), and

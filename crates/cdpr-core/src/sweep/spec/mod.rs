@@ -496,18 +496,15 @@ mod tests {
     use super::*;
     use std::path::Path;
 
-    pub(crate) const BASE: &str = r#"
+    pub(crate) const BASE: &str = concat!(
+        r#"
 name = "t"
 [robot]
 kind = "2t"
 mass = 0
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+        thesis_cable_toml!(),
+        r#"[[cables]]
 anchor = [0.7071, 0.7071]
 [[cables]]
 rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }
@@ -518,7 +515,8 @@ at = [0.0, 0.5, 1.0]
 [grid]
 x = { start = -1.0, stop = 1.0, step = 0.1 }
 y = { start = -1.0, stop = 1.0, step = 0.1 }
-"#;
+"#
+    );
 
     pub(super) fn parse(t: &str) -> Result<Spec, SpecError> {
         Spec::from_str_at(t, Path::new("s.toml"))
@@ -553,18 +551,15 @@ y = { start = -1.0, stop = 1.0, step = 0.1 }
 
     /// A 3t robot under four top anchors, one of them on a vertical post (segment) and
     /// one on a horizontal ring (circle with a normal).
-    pub(crate) const SPATIAL: &str = r#"
+    pub(crate) const SPATIAL: &str = concat!(
+        r#"
 name = "s"
 [robot]
 kind = "3t"
 mass = 10
-[cable]
-E = 57.3e9
-diameter = 0.0015
-lc = 0.3
-tau_min = 5.0
-tau_max = 500.0
-[[cables]]
+"#,
+        thesis_cable_toml!(),
+        r#"[[cables]]
 anchor = [-2.0, -1.5, 3.0]
 [[cables]]
 rail = { segment = { from = [2.0, -1.5, 2.0], to = [2.0, -1.5, 3.0] } }
@@ -580,7 +575,8 @@ fz = [0, -10]
 x = { start = -1.0, stop = 1.0, step = 0.5 }
 y = { start = -1.0, stop = 1.0, step = 0.5 }
 z = { start = 1.0, stop = 2.0, step = 0.5 }
-"#;
+"#
+    );
 
     #[test]
     fn parses_spatial() {
