@@ -1,4 +1,5 @@
 //! `cdpr sweep` (run a spec into the lake) and `cdpr plan` (validate and preview a spec).
+use crate::spec::numbered;
 use crate::sweep::run::{self, Mode, NoProgress, Progress, RunConfig, Shard};
 use crate::sweep::{Plan, Spec};
 use anyhow::{Context, Result, bail};
@@ -136,7 +137,7 @@ pub fn plan(args: PlanArgs) -> Result<()> {
         .dims()
         .iter()
         .filter(|d| d.len > 1)
-        .map(|d| format!("{} {}", d.field, d.len))
+        .map(|d| format!("{} {}", numbered(&d.field), d.len))
         .collect();
     let dims = if dims.is_empty() {
         "one job (nothing swept)".to_string()
@@ -149,7 +150,7 @@ pub fn plan(args: PlanArgs) -> Result<()> {
         "         (job_id odometer over {}; the last varies fastest)",
         plan.dims()
             .iter()
-            .map(|d| d.field.as_str())
+            .map(|d| numbered(&d.field))
             .collect::<Vec<_>>()
             .join(", ")
     )?;

@@ -238,7 +238,7 @@ fn bad_optimize_input_fails_before_any_work() {
         (
             "at = { start = 150, stop = 250, step = 5 }",
             "at = { start = 250, stop = 150, step = 5 }",
-            "bad.toml:16: cables[1].at: empty range: stop = 150 is below start = 250",
+            "bad.toml:16: cables[1] (cable 2).at: empty range: stop = 150 is below start = 250",
         ),
         (
             "seed = 5",

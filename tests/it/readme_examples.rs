@@ -25,7 +25,7 @@ fn spec_reference_plans() {
     // 72 circle positions x 3 segment fractions x 2 fy values x 3 failure modes.
     assert!(
         out.contains(
-            "jobs     1,296 = cables[1].at 72 x cables[2].at 3 x wrench.fy 2 x failure.modes 3"
+            "jobs     1,296 = cables[1] (cable 2).at 72 x cables[2] (cable 3).at 3 x wrench.fy 2 x failure.modes 3"
         ),
         "plan output does not report the 1296 jobs of the reference spec:\n{out}"
     );
@@ -42,7 +42,9 @@ fn spatial_spec_reference_plans() {
     let out = ok(&["plan", spec.to_str().unwrap()]);
     // 5 post positions x 2 ring positions x 2 fz values; 21 x 21 x 21 poses.
     assert!(
-        out.contains("jobs     20 = cables[1].at 5 x cables[2].at 2 x wrench.fz 2"),
+        out.contains(
+            "jobs     20 = cables[1] (cable 2).at 5 x cables[2] (cable 3).at 2 x wrench.fz 2"
+        ),
         "{out}"
     );
     assert!(

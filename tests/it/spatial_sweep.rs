@@ -849,7 +849,12 @@ fn bad_spatial_specs_name_the_field_and_write_nothing() {
             text.find(to).unwrap() + to.find(key).unwrap_or(0)
         };
         let line = text[..at].matches('\n').count() + 1;
-        let head = format!("bad.toml:{line}: {field}: ");
+        // Messages give each cable's number from 1 next to its 0-based path.
+        let shown = field
+            .replace("cables[0]", "cables[0] (cable 1)")
+            .replace("cables[2]", "cables[2] (cable 3)")
+            .replace("cables[3]", "cables[3] (cable 4)");
+        let head = format!("bad.toml:{line}: {shown}: ");
         let located = head;
         assert!(err.contains(&located), "{field}: want {located:?} in {err}");
         assert!(err.contains(msg), "{field}: want {msg:?} in {err}");

@@ -106,7 +106,7 @@ fn the_base_spec_is_valid() {
     let s = ok(&["plan", spec.to_str().unwrap()]);
     // 4 rail positions x 2 fx x 2 failure modes.
     assert!(
-        s.contains("jobs     16 = cables[1].at 4 x wrench.fx 2 x failure.modes 2"),
+        s.contains("jobs     16 = cables[1] (cable 2).at 4 x wrench.fx 2 x failure.modes 2"),
         "{s}"
     );
     assert!(s.contains("25 poses per job"), "{s}");
@@ -130,7 +130,7 @@ fn unknown_field_in_inline_table() {
     fails(
         "stop = 210, step = 30",
         "stop = 210, stp = 30",
-        &["bad.toml:15: cables[1].at: unknown field `stp`"],
+        &["bad.toml:15: cables[1] (cable 2).at: unknown field `stp`"],
     );
 }
 
@@ -166,7 +166,7 @@ fn negative_step() {
     fails(
         "step = 30 }",
         "step = -30 }",
-        &["bad.toml:15: cables[1].at.step: step is -30: it must be > 0"],
+        &["bad.toml:15: cables[1] (cable 2).at.step: step is -30: it must be > 0"],
     );
 }
 
@@ -175,7 +175,7 @@ fn empty_range() {
     fails(
         "start = 120, stop = 210",
         "start = 210, stop = 120",
-        &["bad.toml:15: cables[1].at: empty range: stop = 120 is below start = 210"],
+        &["bad.toml:15: cables[1] (cable 2).at: empty range: stop = 120 is below start = 210"],
     );
 }
 
@@ -193,7 +193,7 @@ fn anchor_of_wrong_length() {
     fails(
         "anchor = [0.7071, 0.7071]",
         "anchor = [0.7071, 0.7071, 0.0]",
-        &["bad.toml:12: cables[0].anchor: expected [x, y] (2 numbers), got 3 numbers"],
+        &["bad.toml:12: cables[0] (cable 1).anchor: expected [x, y] (2 numbers), got 3 numbers"],
     );
 }
 
@@ -211,7 +211,7 @@ fn attach_on_a_2t_robot() {
     fails(
         "anchor = [0.7071, 0.7071]",
         "anchor = [0.7071, 0.7071]\nattach = [0.1, 0.0]",
-        &["bad.toml:13: cables[0].attach: attach is given for a 2t (point-mass) robot"],
+        &["bad.toml:13: cables[0] (cable 1).attach: attach is given for a 2t (point-mass) robot"],
     );
 }
 
@@ -345,7 +345,7 @@ fn rail_fraction_off_the_segment() {
     fails(
         "rail = { circle = { center = [0.0, 0.0], radius = 1.0 } }\nat = { start = 120, stop = 210, step = 30 }",
         "rail = { segment = { from = [-1.0, -0.75], to = [-1.0, 0.75] } }\nat = [0.5, 1.5]",
-        &["bad.toml:15: cables[1].at: 1.5 is off the segment"],
+        &["bad.toml:15: cables[1] (cable 2).at: 1.5 is off the segment"],
     );
 }
 

@@ -30,7 +30,7 @@ use thiserror::Error;
 pub enum OptimizeError {
     #[error(transparent)]
     Spec(#[from] crate::sweep::SpecError),
-    #[error("{file}: {field}: {message}")]
+    #[error("{file}: {}: {message}", crate::spec::numbered(field))]
     Problem {
         file: String,
         field: String,
@@ -71,7 +71,7 @@ pub fn search_order() -> impl Iterator<Item = (usize, &'static SweptValue)> {
 pub struct Dim {
     /// A short column-friendly name: `at_2` (cable 2's rail position), `phi_deg`, `fx`, …
     pub name: String,
-    /// The spec field it came from, as the user wrote it (`cables[2].at`, `platform.phi_deg`).
+    /// The spec field it came from, as the user wrote it (`cables[2] (cable 3).at`, `platform.phi_deg`).
     pub field: String,
     pub target: Target,
     pub lo: f64,
@@ -122,7 +122,7 @@ fn search_dims(spec: &Spec) -> (Vec<Dim>, Vec<f64>) {
         if hi > lo {
             dims.push(Dim {
                 name: format!("at_{}", i + 1),
-                field: format!("cables[{}].at (cable {})", i, i + 1),
+                field: crate::spec::numbered(&format!("cables[{i}].at")),
                 target: Target::RailAt(k),
                 lo,
                 hi,

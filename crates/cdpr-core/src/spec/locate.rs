@@ -12,6 +12,33 @@ pub fn line_of(text: &str, pos: usize) -> usize {
         + 1
 }
 
+/// A field path as a user reads it: each `cables[i]` (counted from 0, as TOML arrays are)
+/// gains the cable number counted from 1, `cables[1].anchor` -> `cables[1] (cable 2).anchor`.
+pub fn numbered(field: &str) -> String {
+    const KEY: &str = "cables[";
+    let mut out = String::with_capacity(field.len() + 12);
+    let mut rest = field;
+    while let Some(k) = rest.find(KEY) {
+        let after = &rest[k + KEY.len()..];
+        let digits = after.bytes().take_while(u8::is_ascii_digit).count();
+        let index = after[..digits].parse::<usize>().ok();
+        match (index, after[digits..].starts_with(']')) {
+            (Some(i), true) => {
+                let end = k + KEY.len() + digits + 1;
+                out.push_str(&rest[..end]);
+                out.push_str(&format!(" (cable {})", i + 1));
+                rest = &rest[end..];
+            }
+            _ => {
+                out.push_str(&rest[..k + KEY.len()]);
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 /// Best-effort dotted key path (e.g. `cables[2].at.step`) of the key or value at byte `pos`.
 pub fn key_path_at(text: &str, pos: usize) -> String {
     let pos = pos.min(text.len());
@@ -185,6 +212,23 @@ mod tests {
     use super::*;
 
     const TEXT: &str = "name = \"x\"\n[optimize]\npopulation = 20\npolish = { tol = 0 }\n[[plots]]\nkind = \"map\"\n[[plots]]\nkind = \"curve\"\nx = \"a\"\n";
+
+    #[test]
+    fn cable_paths_gain_the_number_from_one() {
+        assert_eq!(numbered("cables[1].anchor"), "cables[1] (cable 2).anchor");
+        assert_eq!(numbered("cables[0]"), "cables[0] (cable 1)");
+        assert_eq!(
+            numbered("cables[11].rail.circle"),
+            "cables[11] (cable 12).rail.circle"
+        );
+        assert_eq!(numbered("cables"), "cables");
+        assert_eq!(numbered("plots[1].x"), "plots[1].x");
+        assert_eq!(numbered("cables[x].at"), "cables[x].at");
+        assert_eq!(
+            numbered("a.cables[2].b.cables[0]"),
+            "a.cables[2] (cable 3).b.cables[0] (cable 1)"
+        );
+    }
 
     #[test]
     fn lines_of_paths() {

@@ -12,7 +12,7 @@ mod locate;
 mod swept;
 pub mod table;
 
-pub use locate::{key_path_at, line_of, line_of_path};
+pub use locate::{key_path_at, line_of, line_of_path, numbered};
 pub use swept::{Swept, range_len};
 
 use std::ops::Range;
@@ -24,7 +24,7 @@ use toml::Spanned;
 pub enum SpecError {
     #[error("{file}: cannot read the spec: {message}")]
     Read { file: String, message: String },
-    #[error("{file}{}: {field}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    #[error("{file}{}: {}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default(), numbered(field))]
     Invalid {
         file: String,
         field: String,
@@ -85,7 +85,7 @@ impl std::error::Error for FieldError {}
 
 impl std::fmt::Display for FieldError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}: {}", self.field, self.message)
+        write!(f, "{}: {}", numbered(&self.field), self.message)
     }
 }
 
