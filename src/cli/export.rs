@@ -21,6 +21,11 @@ pub struct ExportArgs {
     /// SQL WHERE expression on the table's scalar columns.
     #[arg(long = "where", value_name = "EXPR")]
     pub filter: Option<String>,
+    /// Comma-separated lake columns to export, in this order (list columns, e.g.
+    /// `anchor_x` or `tau`, as one CSV column per cable). Default: every column that
+    /// carries values for the lake's robot.
+    #[arg(long, value_delimiter = ',', value_name = "COLS")]
+    pub columns: Option<Vec<String>>,
     /// Output CSV file (`-` for standard output). Written to a temporary name, then renamed.
     #[arg(long, value_name = "OUT.csv")]
     pub csv: PathBuf,
@@ -30,7 +35,13 @@ pub struct ExportArgs {
 pub fn run(a: ExportArgs) -> anyhow::Result<()> {
     let lake = Lake::open(&a.lake)?;
     let table: Table = a.table.parse()?;
-    let s = export::export_csv_to(&lake, table, a.filter.as_deref(), &a.csv)?;
+    let s = export::export_csv_to(
+        &lake,
+        table,
+        a.filter.as_deref(),
+        a.columns.as_deref(),
+        &a.csv,
+    )?;
     if a.csv.as_os_str() != "-" {
         eprintln!(
             "wrote {} rows × {} columns of {} to {} ({} rows read)",

@@ -99,7 +99,7 @@ pub fn run(a: QueryArgs) -> anyhow::Result<()> {
     let by = match (&a.by, table) {
         (Some(b), _) => Some(b.clone()),
         // Spatial maps by volume, unless the grid is one horizontal slice.
-        (None, Table::Jobs) if lake.schema(table)?.contains("volume") && !one_slice(&lake)? => {
+        (None, Table::Jobs) if lake.schema(table)?.contains("volume") && !lake.one_slice()? => {
             Some("volume".to_string())
         }
         (None, Table::Jobs) if lake.schema(table)?.contains("area") => Some("area".to_string()),
@@ -160,23 +160,3 @@ const SPATIAL_POSE_COLUMNS: &[&str] = &[
     "job_id", "ix", "iy", "iz", "x", "y", "z", "status", "kx", "ky", "kz", "krx", "kry", "krz",
     "kappa",
 ];
-
-/// Whether the lake's spec grid has one z value (`z = h`, or a range with one value).
-fn one_slice(lake: &Lake) -> anyhow::Result<bool> {
-    let z = lake
-        .spec()?
-        .and_then(|s| s.get("grid").and_then(|g| g.get("z")).cloned());
-    Ok(match z {
-        Some(toml::Value::Table(t)) => {
-            let f = |k: &str| {
-                t.get(k)
-                    .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
-            };
-            match (f("start"), f("stop"), f("step")) {
-                (Some(a), Some(b), Some(d)) => b - a < d * 0.999,
-                _ => false,
-            }
-        }
-        _ => true,
-    })
-}

@@ -55,10 +55,76 @@ fn list_width(lake: &Lake) -> Result<usize> {
     Ok(df.columns()[0].u64()?.get(0).unwrap_or(0) as usize)
 }
 
-/// The CSV header for an arrow schema.
-fn header(table: Table, schema: &ASchema, width: usize) -> Vec<String> {
+/// Columns of a spatial lake that are always null for it (planar-only): its jobs never
+/// have `phi_deg` or ellipse areas, its poses no `ellipse_area`.
+const PLANAR_ONLY: &[&str] = &[
+    "phi_deg",
+    "max_ellipse_area",
+    "mean_ellipse_area",
+    "ellipse_area",
+];
+
+/// A spatial column and the column it is written after, so that each z sits next to its
+/// x and y: `iz` after `iy`, `z` after `y`, `anchor_z` after `anchor_y`.
+const Z_AFTER: &[(&str, &str)] = &[("iz", "iy"), ("z", "y"), ("anchor_z", "anchor_y")];
+
+/// The schema indices to export, in CSV order. `columns` (lake column names) picks and
+/// orders them; by default every column that carries values for the lake's robot: a
+/// spatial lake (its schema has `anchor_z` or `iz`) drops the planar-only columns, and
+/// the areas when its grid has more than one z value; each z follows its y.
+fn export_columns(
+    lake: &Lake,
+    table: Table,
+    schema: &ASchema,
+    columns: Option<&[String]>,
+) -> Result<Vec<usize>> {
+    let index = |n: &str| schema.fields().iter().position(|f| f.name() == n);
+    if let Some(cols) = columns {
+        return cols
+            .iter()
+            .map(|c| {
+                index(c).ok_or_else(|| QueryError::UnknownColumn {
+                    name: c.clone(),
+                    context: "--columns".into(),
+                    table,
+                    available: schema
+                        .fields()
+                        .iter()
+                        .map(|f| f.name().as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })
+            })
+            .collect();
+    }
+    let spatial = index("anchor_z").is_some() || index("iz").is_some();
+    if !spatial {
+        return Ok((0..schema.fields().len()).collect());
+    }
+    let areas = lake.one_slice()?;
+    let moved = |n: &str| Z_AFTER.iter().any(|(z, _)| *z == n);
+    let mut out = Vec::with_capacity(schema.fields().len());
+    for (i, f) in schema.fields().iter().enumerate() {
+        let n = f.name().as_str();
+        if PLANAR_ONLY.contains(&n) || (!areas && matches!(n, "area" | "area_req")) || moved(n) {
+            continue;
+        }
+        out.push(i);
+        for (z, after) in Z_AFTER {
+            if n == *after
+                && let Some(k) = index(z)
+            {
+                out.push(k);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The CSV header of the schema's columns `keep`.
+fn header(table: Table, schema: &ASchema, keep: &[usize], width: usize) -> Vec<String> {
     let mut h = Vec::new();
-    for f in schema.fields() {
+    for f in keep.iter().map(|&i| schema.field(i)) {
         if is_list(f.data_type()) {
             h.extend((1..=width).map(|i| columns::flat_list_name(table, f.name(), i)));
         } else {
@@ -215,11 +281,13 @@ fn push_f64(buf: &mut String, x: f64) {
     }
 }
 
-/// Streams `table` (filtered by the SQL `WHERE` expression `filter`) as CSV into `w`.
+/// Streams `table` (filtered by the SQL `WHERE` expression `filter`) as CSV into `w`:
+/// the lake columns `columns` in that order, else those of [`export_columns`].
 pub fn export_csv(
     lake: &Lake,
     table: Table,
     filter: Option<&str>,
+    columns: Option<&[String]>,
     w: &mut dyn Write,
 ) -> Result<ExportStats> {
     let files = lake.files(table)?;
@@ -248,6 +316,7 @@ pub fn export_csv(
     };
 
     let mut first_schema: Option<Arc<ASchema>> = None;
+    let mut keep: Vec<usize> = Vec::new();
     let mut width = 0usize;
     let mut stats = ExportStats {
         rows: 0,
@@ -264,10 +333,11 @@ pub fn export_csv(
         let schema = builder.schema().clone();
         match &first_schema {
             None => {
-                if schema.fields().iter().any(|f| is_list(f.data_type())) {
+                keep = export_columns(lake, table, &schema, columns)?;
+                if keep.iter().any(|&i| is_list(schema.field(i).data_type())) {
                     width = list_width(lake)?;
                 }
-                let h = header(table, &schema, width);
+                let h = header(table, &schema, &keep, width);
                 stats.columns = h.len();
                 let h: Vec<String> = h.iter().map(|s| csv_quote(s)).collect();
                 writeln!(w, "{}", h.join(",")).map_err(io)?;
@@ -301,8 +371,8 @@ pub fn export_csv(
             let cols = batch.columns();
             for row in 0..batch.num_rows() {
                 text.clear();
-                for c in cols {
-                    push_field(&mut text, c.as_ref(), row, width)?;
+                for &c in &keep {
+                    push_field(&mut text, cols[c].as_ref(), row, width)?;
                 }
                 text.push('\n');
                 // Each field was written as `,value`: drop the first comma.
@@ -320,12 +390,13 @@ pub fn export_csv_to(
     lake: &Lake,
     table: Table,
     filter: Option<&str>,
+    columns: Option<&[String]>,
     out: &Path,
 ) -> Result<ExportStats> {
     if out.as_os_str() == "-" {
         let stdout = std::io::stdout();
         let mut w = BufWriter::new(stdout.lock());
-        let s = export_csv(lake, table, filter, &mut w)?;
+        let s = export_csv(lake, table, filter, columns, &mut w)?;
         w.flush().map_err(|source| QueryError::Io {
             path: "<stdout>".into(),
             source,
@@ -350,7 +421,7 @@ pub fn export_csv_to(
     };
     let f = File::create(&tmp).map_err(ioerr(&tmp))?;
     let mut w = BufWriter::with_capacity(1 << 20, f);
-    let res = export_csv(lake, table, filter, &mut w).and_then(|s| {
+    let res = export_csv(lake, table, filter, columns, &mut w).and_then(|s| {
         w.flush().map_err(ioerr(&tmp))?;
         Ok(s)
     });

@@ -260,6 +260,19 @@ impl Lake {
         Ok(self.scan(table)?.collect_schema()?)
     }
 
+    /// Whether every job's grid is one horizontal slice (`grid_z_points` at most 1, or a
+    /// planar lake): its maps have areas, not volumes.
+    pub fn one_slice(&self) -> Result<bool> {
+        if !self.schema(Table::Jobs)?.contains("grid_z_points") {
+            return Ok(true);
+        }
+        let df = self
+            .scan(Table::Jobs)?
+            .select([col("grid_z_points").cast(DataType::UInt64).max()])
+            .collect()?;
+        Ok(df.columns()[0].u64()?.get(0).unwrap_or(1) <= 1)
+    }
+
     /// The spec the lake was written from (`spec.toml`), if present.
     pub fn spec(&self) -> Result<Option<toml::Table>> {
         let p = self.dir.spec_path();

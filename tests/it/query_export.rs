@@ -269,3 +269,115 @@ fn filtered_export_counts_match_and_failures_leave_no_file() {
         .collect();
     assert!(left.is_empty(), "no partial files: {left:?}");
 }
+
+/// A small 3T crane: cable 2 on a vertical segment, three z values.
+const CRANE: &str = concat!(
+    "name = \"crane\"\n[robot]\nkind = \"3t\"\nmass = 10.0\n",
+    thesis_cable_toml!(),
+    r#"[[cables]]
+anchor = [-2.0, -1.5, 3.0]
+[[cables]]
+rail = { segment = { from = [2.0, -1.5, 2.0], to = [2.0, -1.5, 3.0] } }
+at = [0.5, 1.0]
+[[cables]]
+anchor = [2.0, 1.5, 3.0]
+[[cables]]
+anchor = [-2.0, 1.5, 3.0]
+[grid]
+x = { start = -1.0, stop = 1.0, step = 1.0 }
+y = { start = -1.0, stop = 1.0, step = 1.0 }
+z = { start = 0.5, stop = 1.5, step = 0.5 }
+[output]
+poses = true
+"#
+);
+
+/// A spatial lake's CSV: each z next to its x and y, no planar-only columns (nor areas,
+/// with three z values), and the values of every column still those of the Parquet files.
+#[test]
+fn spatial_export_orders_z_with_x_y_and_drops_planar_columns() {
+    let t = tempfile::tempdir().unwrap();
+    let lake = sweep(t.path(), CRANE);
+    let l = lake.to_str().unwrap();
+    let poses = ok(&["export", l, "--table", "poses", "--csv", "-"]);
+    let head: Vec<&str> = poses.lines().next().unwrap().split(',').collect();
+    assert_eq!(
+        &head[..7],
+        &["job_id", "ix", "iy", "iz", "x_m", "y_m", "z_m"],
+        "{head:?}"
+    );
+    assert!(!head.contains(&"ellipse_area_N2_per_m2"), "{head:?}");
+    // z_m is the z of the Parquet row: the same rows, in the same order.
+    let (names, rows) = parquet_rows(&lake, "poses", 4);
+    let zi = names.iter().position(|n| n == "z").unwrap();
+    let zi_flat: usize = names[..zi]
+        .iter()
+        .map(|n| if n == "tau" { 4 } else { 1 })
+        .sum();
+    let body: Vec<&str> = poses.lines().skip(1).collect();
+    assert_eq!(body.len(), rows.len());
+    for (line, row) in body.iter().zip(&rows) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), head.len());
+        assert_eq!(parse_like(f[6], &row[zi_flat]), row[zi_flat], "{line}");
+    }
+
+    let jobs = ok(&["export", l, "--csv", "-"]);
+    let head: Vec<&str> = jobs.lines().next().unwrap().split(',').collect();
+    for gone in [
+        "phi_deg",
+        "max_ellipse_area_N2_per_m2",
+        "mean_ellipse_area_N2_per_m2",
+        "area_m2",
+        "area_req_m2",
+    ] {
+        assert!(!head.contains(&gone), "{gone} in {head:?}");
+    }
+    let at = |h: &str| {
+        head.iter()
+            .position(|c| *c == h)
+            .unwrap_or_else(|| panic!("{h}"))
+    };
+    assert_eq!(at("anchor1_z_m"), at("anchor4_y_m") + 1, "{head:?}");
+    assert!(at("volume_m3") > 0);
+
+    // --columns picks and orders lake columns; lists become one column per cable.
+    let some = ok(&[
+        "export",
+        l,
+        "--table",
+        "poses",
+        "--columns",
+        "z,job_id,tau",
+        "--csv",
+        "-",
+    ]);
+    assert_eq!(
+        some.lines().next().unwrap(),
+        "z_m,job_id,tau1_N,tau2_N,tau3_N,tau4_N"
+    );
+    assert_eq!(some.lines().count(), body.len() + 1);
+    let first: Vec<&str> = some.lines().nth(1).unwrap().split(',').collect();
+    let full: Vec<&str> = body[0].split(',').collect();
+    assert_eq!(first[0], full[6], "z of the first row");
+    assert_eq!(first[1], full[0], "job_id of the first row");
+    let e = fails(&["export", l, "--columns", "job_id,nope", "--csv", "-"]);
+    assert!(e.contains("unknown column `nope` in --columns"), "{e}");
+}
+
+/// A planar lake keeps every column by default; `--columns` works there too.
+#[test]
+fn planar_export_keeps_its_columns_and_takes_columns() {
+    let t = tempfile::tempdir().unwrap();
+    let lake = sweep(t.path(), &rect_spec());
+    let l = lake.to_str().unwrap();
+    let jobs = ok(&["export", l, "--csv", "-"]);
+    let head = jobs.lines().next().unwrap();
+    assert!(
+        head.contains(",phi_deg,") && head.contains(",area_m2,"),
+        "{head}"
+    );
+    let some = ok(&["export", l, "--columns", "area,job_id", "--csv", "-"]);
+    assert_eq!(some.lines().next().unwrap(), "area_m2,job_id");
+    assert_eq!(some.lines().count(), jobs.lines().count());
+}
