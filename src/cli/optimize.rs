@@ -1,7 +1,9 @@
 //! `cdpr optimize`: search the swept fields of a spec for the best map.
 use crate::optimize::ga::Sense;
-use crate::optimize::run::{Outcome, Problem, optimize, out_dir};
+use crate::optimize::run::{Dim, Outcome, Problem, Target, optimize, out_dir};
+use crate::query::format::human_f64;
 use crate::sweep::Spec;
+use crate::sweep::{Mount, Rail};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -99,6 +101,46 @@ fn search(args: &OptimizeArgs, problem: &Problem, bar: &ProgressBar) -> anyhow::
     }?)
 }
 
+/// The rail of a rail dimension (None for a swept value).
+fn rail_of<'a>(problem: &'a Problem, d: &Dim) -> Option<&'a Rail> {
+    let Target::RailAt(k) = d.target else {
+        return None;
+    };
+    let spec = &problem.spec;
+    match &spec.cables[spec.rail_cables()[k]].mount {
+        Mount::Rail { rail, .. } => Some(rail),
+        Mount::Fixed(_) => None,
+    }
+}
+
+/// One search dimension's best value `v` as a user reads it: the value (a circle rail's
+/// in degrees), its interval and spec field, and for a rail the anchor it puts, e.g.
+/// `at_2 = 0.224583 in [0, 1]  (cables[1] (cable 2).at): anchor (2, -1.5, 2.22458) m`.
+fn dim_line(problem: &Problem, d: &Dim, v: f64) -> String {
+    let rail = rail_of(problem, d);
+    let unit = match rail {
+        Some(Rail::Circle { .. }) => " deg",
+        _ => "",
+    };
+    let value = format!("{}{unit}", human_f64(v));
+    let mut line = format!(
+        "{:<10} = {value:<14} in [{}, {}]  ({})",
+        d.name,
+        human_f64(d.lo),
+        human_f64(d.hi),
+        d.field
+    );
+    if let Some(rail) = rail {
+        let p = rail.point(v);
+        let coords: Vec<String> = p[..problem.spec.kind.dim()]
+            .iter()
+            .map(|&c| human_f64(c))
+            .collect();
+        line.push_str(&format!(": anchor ({}) m", coords.join(", ")));
+    }
+    line
+}
+
 /// The best point, the evaluations and where the results are.
 fn print_summary(
     out: &mut impl Write,
@@ -120,20 +162,20 @@ fn print_summary(
         ga.generations,
         ga.seed
     )?;
-    writeln!(out, "  best {objective} = {}", outcome.best_value)?;
+    writeln!(
+        out,
+        "  best {objective} = {}",
+        human_f64(outcome.best_value)
+    )?;
     if problem.opt.polish.is_some() {
         writeln!(
             out,
             "  (GA best {}, then the polish)",
-            outcome.ga_best.value
+            human_f64(outcome.ga_best.value)
         )?;
     }
-    for (d, v) in problem.dims.iter().zip(&outcome.best_x) {
-        writeln!(
-            out,
-            "  {:<10} = {v:<22} in [{}, {}]  ({})",
-            d.name, d.lo, d.hi, d.field
-        )?;
+    for (d, &v) in problem.dims.iter().zip(&outcome.best_x) {
+        writeln!(out, "  {}", dim_line(problem, d, v))?;
     }
     let evals = outcome.ga_evaluations + outcome.polish_evaluations;
     writeln!(

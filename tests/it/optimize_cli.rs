@@ -285,3 +285,112 @@ fn bad_optimize_input_fails_before_any_work() {
     ]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("no [optimize] table"));
 }
+
+/// The rectangle robot with anchor 2 on a vertical segment and anchor 3 on a circle.
+const RAILS: &str = concat!(
+    r#"
+name = "rails"
+[robot]
+kind = "2t"
+mass = 2.0
+"#,
+    thesis_cable_toml!(),
+    r#"[[cables]]
+anchor = [-1.0, -0.75]
+[[cables]]
+rail = { segment = { from = [1.0, -0.75], to = [1.2, 0.25] } }
+at = { start = 0.0, stop = 1.0, step = 0.25 }
+[[cables]]
+rail = { circle = { center = [1.0, 0.75], radius = 0.25 } }
+at = { start = 0, stop = 90, step = 10 }
+[[cables]]
+anchor = [-1.0, 0.75]
+[grid]
+x = { start = -0.8, stop = 0.8, step = 0.2 }
+y = { start = -0.6, stop = 0.6, step = 0.2 }
+[optimize]
+objective = "mean_kx"
+population = 8
+generations = 4
+seed = 3
+"#
+);
+
+/// Parses `name = value ... anchor (a, b) m` of the summary line of dimension `name`.
+fn summary_line(out: &str, name: &str) -> (String, Vec<f64>) {
+    let line = out
+        .lines()
+        .find(|l| l.trim_start().starts_with(&format!("{name} ")))
+        .unwrap_or_else(|| panic!("no {name} line in:\n{out}"));
+    let value = line
+        .split('=')
+        .nth(1)
+        .unwrap()
+        .split(" in ")
+        .next()
+        .unwrap();
+    let anchor = line.split("anchor (").nth(1).expect(line).split(')').next();
+    let anchor = anchor
+        .unwrap()
+        .split(", ")
+        .map(|v| v.parse().unwrap())
+        .collect();
+    (value.trim().to_string(), anchor)
+}
+
+/// Six significant digits, as the summary prints them.
+fn close6(printed: f64, exact: f64) -> bool {
+    (printed - exact).abs() <= 5e-6 * exact.abs().max(1e-3)
+}
+
+/// The summary gives each rail's best position with the anchor it puts (from + t·(to −
+/// from) on the segment, center + r(cos θ, sin θ) on the circle), and numbers without
+/// float noise (six significant digits).
+#[test]
+fn summary_prints_the_anchor_of_each_rail_position() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "rails.toml", RAILS);
+    let lake = dir.path().join("lake");
+    let out = ok(&[
+        "optimize",
+        spec.to_str().unwrap(),
+        "--out",
+        lake.to_str().unwrap(),
+    ]);
+    let h = read_parquet(&lake.join("rails/optimize/history.parquet"));
+    let last = |c: &str| *f64s(&h, c).last().unwrap();
+
+    let (t_s, anchor) = summary_line(&out, "at_2");
+    let t = last("best_at_2");
+    assert!(close6(t_s.parse().unwrap(), t), "{t_s} vs {t}");
+    let (from, to) = ([1.0, -0.75], [1.2, 0.25]);
+    for k in 0..2 {
+        let want = from[k] + t * (to[k] - from[k]);
+        assert!(close6(anchor[k], want), "segment {k}: {anchor:?} vs {want}");
+    }
+    assert_eq!(anchor.len(), 2, "a planar anchor has x and y");
+
+    let (deg_s, anchor) = summary_line(&out, "at_3");
+    let deg = last("best_at_3");
+    let deg_printed = deg_s.strip_suffix(" deg").expect(&deg_s);
+    assert!(
+        close6(deg_printed.parse().unwrap(), deg),
+        "{deg_s} vs {deg}"
+    );
+    let th = deg.to_radians();
+    let want = [1.0 + 0.25 * th.cos(), 0.75 + 0.25 * th.sin()];
+    for k in 0..2 {
+        assert!(
+            close6(anchor[k], want[k]),
+            "circle {k}: {anchor:?} vs {want:?}"
+        );
+    }
+
+    let best = out
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("best mean_kx = "))
+        .expect(&out);
+    let digits = best.chars().filter(char::is_ascii_digit).count();
+    assert!(digits <= 7, "no float noise: {best}");
+    assert!(close6(best.parse().unwrap(), last("best")), "{best}");
+}
