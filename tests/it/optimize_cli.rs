@@ -133,11 +133,12 @@ fn same_seed_same_history_for_one_and_two_threads() {
     for c in h1.get_column_names() {
         let (a, b) = (h1.column(c).unwrap(), h2.column(c).unwrap());
         if a.dtype() == &DataType::Float64 {
-            let bits = |s: &Column| -> Vec<u64> {
+            // Nulls (the polish row's mean and worst) must match too.
+            let bits = |s: &Column| -> Vec<Option<u64>> {
                 s.f64()
                     .unwrap()
                     .iter()
-                    .map(|v| v.unwrap().to_bits())
+                    .map(|v| v.map(f64::to_bits))
                     .collect()
             };
             assert_eq!(bits(a), bits(b), "column {c}");
@@ -393,4 +394,37 @@ fn summary_prints_the_anchor_of_each_rail_position() {
     let digits = best.chars().filter(char::is_ascii_digit).count();
     assert!(digits <= 7, "no float noise: {best}");
     assert!(close6(best.parse().unwrap(), last("best")), "{best}");
+}
+
+/// Undefined history values are null, never NaN: the polish row has no generation mean or
+/// worst; every other row and every `best*` value is a number.
+#[test]
+fn history_stores_null_not_nan() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "small.toml", SMALL);
+    let lake = dir.path().join("lake");
+    ok(&[
+        "optimize",
+        spec.to_str().unwrap(),
+        "--out",
+        lake.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let h = read_parquet(&lake.join("small/optimize/history.parquet"));
+    let polish = h.height() - 1;
+    for c in h.get_column_names() {
+        let col = h.column(c).unwrap();
+        if col.dtype() != &DataType::Float64 {
+            continue;
+        }
+        let v: Vec<Option<f64>> = col.f64().unwrap().iter().collect();
+        assert!(v.iter().flatten().all(|x| !x.is_nan()), "{c}: NaN in {v:?}");
+        let nulls: Vec<usize> = (0..v.len()).filter(|&i| v[i].is_none()).collect();
+        let want = if c == "mean" || c == "worst" {
+            vec![polish]
+        } else {
+            vec![]
+        };
+        assert_eq!(nulls, want, "{c}: {v:?}");
+    }
 }

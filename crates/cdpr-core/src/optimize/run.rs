@@ -454,25 +454,32 @@ fn write_history(
         }
     }
     let f = |name: &str, t: DataType| Field::new(name, t, false);
+    // An undefined value (no feasible individual yet, no mean on the polish row) is null.
+    let nullable = |name: &str| Field::new(name, DataType::Float64, true);
+    let nulls = |v: Vec<f64>| -> ArrayRef {
+        Arc::new(Float64Array::from_iter(
+            v.into_iter().map(|x| (!x.is_nan()).then_some(x)),
+        ))
+    };
     let mut fields = vec![
         f("stage", DataType::Utf8),
         f("generation", DataType::UInt64),
         f("evaluations", DataType::UInt64),
-        f("best", DataType::Float64),
-        f("mean", DataType::Float64),
-        f("worst", DataType::Float64),
+        nullable("best"),
+        nullable("mean"),
+        nullable("worst"),
     ];
     let mut cols: Vec<ArrayRef> = vec![
         Arc::new(StringArray::from(stage)),
         Arc::new(UInt64Array::from(generation)),
         Arc::new(UInt64Array::from(evaluations)),
-        Arc::new(Float64Array::from(best)),
-        Arc::new(Float64Array::from(mean)),
-        Arc::new(Float64Array::from(worst)),
+        nulls(best),
+        nulls(mean),
+        nulls(worst),
     ];
     for (d, col) in problem.dims.iter().zip(xs) {
-        fields.push(f(&format!("best_{}", d.name), DataType::Float64));
-        cols.push(Arc::new(Float64Array::from(col)));
+        fields.push(nullable(&format!("best_{}", d.name)));
+        cols.push(nulls(col));
     }
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), cols).map_err(|e| lake::LakeError::Arrow {
