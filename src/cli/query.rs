@@ -7,7 +7,9 @@ use clap::Args;
 
 use crate::model::SpatialKind;
 use crate::query::{self, Lake, OutputFormat, Query, Table, write_frame};
+use crate::spec::blocks::KINDS;
 use crate::sweep::RobotKind;
+use crate::sweep::spec::robot_has;
 use crate::sweep::values::swept_by;
 
 /// Arguments of `cdpr query`.
@@ -80,11 +82,9 @@ pub fn run(a: QueryArgs) -> anyhow::Result<()> {
         ),
         // A spatial (v2) lake: its parameters and volumes by default.
         None if matches!(table, Table::Jobs) && lake.schema(table)?.contains("anchor_z") => {
-            Some(spatial_job_columns())
+            Some(spatial_job_columns(&lake)?)
         }
-        None if lake.schema(table)?.contains("iz") => {
-            Some(SPATIAL_POSE_COLUMNS.iter().map(|c| c.to_string()).collect())
-        }
+        None if lake.schema(table)?.contains("iz") => Some(spatial_pose_columns(&lake)?),
         other => other.clone(),
     };
     let grouped = !a.group_by.is_empty();
@@ -142,21 +142,48 @@ pub fn run(a: QueryArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The columns a jobs query of a spatial lake shows by default: its parameters (the
-/// spatial swept values in odometer order) and volumes.
-fn spatial_job_columns() -> Vec<String> {
-    let spatial = RobotKind::Spatial(SpatialKind::T3);
-    let swept = swept_by(spatial).map(|(_, v)| v.name);
-    ["job_id", "rail_at"]
+/// What a spatial lake's robot has, from its `spec.toml`: its kind (3r3t when unknown)
+/// and whether any cable runs on a rail (assumed when unknown).
+fn spatial_robot(lake: &Lake) -> anyhow::Result<(RobotKind, bool)> {
+    let spec = lake.spec()?;
+    let kind = spec
+        .as_ref()
+        .and_then(|s| s.get("robot")?.get("kind")?.as_str().map(str::to_string))
+        .and_then(|k| KINDS.iter().copied().find(|r| r.as_str() == k))
+        .unwrap_or(RobotKind::Spatial(SpatialKind::R3T3));
+    let rails = spec
+        .as_ref()
+        .and_then(|s| s.get("cables")?.as_array().cloned())
+        .is_none_or(|cs| cs.iter().any(|c| c.get("rail").is_some()));
+    Ok((kind, rails))
+}
+
+/// The columns a jobs query of a spatial lake shows by default: its parameters (`rail_at`
+/// when it has rails, the swept values its robot has, in odometer order) and volumes.
+fn spatial_job_columns(lake: &Lake) -> anyhow::Result<Vec<String>> {
+    let (kind, rails) = spatial_robot(lake)?;
+    let swept = swept_by(kind)
+        .filter(|(_, v)| robot_has(kind, v))
+        .map(|(_, v)| v.name);
+    Ok(["job_id"]
         .into_iter()
+        .chain(rails.then_some("rail_at"))
         .chain(swept)
         .chain(["failure", "volume", "volume_req", "area"])
         .map(String::from)
-        .collect()
+        .collect())
 }
 
-/// The columns a poses query of a spatial lake shows by default.
-const SPATIAL_POSE_COLUMNS: &[&str] = &[
-    "job_id", "ix", "iy", "iz", "x", "y", "z", "status", "kx", "ky", "kz", "krx", "kry", "krz",
-    "kappa",
-];
+/// The columns a poses query of a spatial lake shows by default (a point mass has no
+/// rotational stiffness: `krx`, `kry`, `krz` are then left out).
+fn spatial_pose_columns(lake: &Lake) -> anyhow::Result<Vec<String>> {
+    let (kind, _) = spatial_robot(lake)?;
+    Ok([
+        "job_id", "ix", "iy", "iz", "x", "y", "z", "status", "kx", "ky", "kz", "krx", "kry", "krz",
+        "kappa",
+    ]
+    .into_iter()
+    .filter(|c| !(kind.is_point_mass() && matches!(*c, "krx" | "kry" | "krz")))
+    .map(String::from)
+    .collect())
+}

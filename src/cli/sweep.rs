@@ -1,6 +1,8 @@
 //! `cdpr sweep` (run a spec into the lake) and `cdpr plan` (validate and preview a spec).
 use crate::spec::numbered;
 use crate::sweep::run::{self, Mode, NoProgress, Progress, RunConfig, Shard};
+use crate::sweep::spec::robot_has;
+use crate::sweep::values::SWEPT;
 use crate::sweep::{Plan, Spec};
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -150,16 +152,26 @@ pub fn plan(args: PlanArgs) -> Result<()> {
         "         (job_id odometer over {}; the last varies fastest)",
         plan.dims()
             .iter()
+            // A point mass's angles and moments stay 0: digits of one value, not shown.
+            .filter(|d| {
+                SWEPT
+                    .iter()
+                    .find(|v| v.key == d.field)
+                    .is_none_or(|v| robot_has(s.kind, v))
+            })
             .map(|d| numbered(&d.field))
             .collect::<Vec<_>>()
             .join(", ")
     )?;
     let poses = plan.n_poses();
     writeln!(o, "poses    {poses} ({:.3e})", poses as f64)?;
+    let n_batches = plan.n_batches();
     writeln!(
         o,
-        "batches  {} of {} jobs",
-        thousands(plan.n_batches()),
+        "batches  {} batch{} ({} jobs; up to {} per batch)",
+        thousands(n_batches),
+        if n_batches == 1 { "" } else { "es" },
+        thousands(plan.n_jobs()),
         thousands(plan.batch_jobs())
     )?;
     let n = s.cables.len() as f64;

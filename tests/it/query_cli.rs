@@ -442,3 +442,90 @@ fn a_closed_stdout_is_a_normal_end() {
         assert_eq!(stderr, "", "{args:?}");
     }
 }
+
+/// A 3T crane on four fixed anchors: 2 jobs (fz), 3 z values.
+const CRANE_FIXED: &str = concat!(
+    "name = \"crane\"\n[robot]\nkind = \"3t\"\nmass = 10.0\n",
+    thesis_cable_toml!(),
+    r#"[[cables]]
+anchor = [-2.0, -1.5, 3.0]
+[[cables]]
+anchor = [2.0, -1.5, 3.0]
+[[cables]]
+anchor = [2.0, 1.5, 3.0]
+[[cables]]
+anchor = [-2.0, 1.5, 3.0]
+[wrench]
+fz = [0.0, -20.0]
+[grid]
+x = { start = -1.0, stop = 1.0, step = 1.0 }
+y = { start = -1.0, stop = 1.0, step = 1.0 }
+z = { start = 0.5, stop = 1.5, step = 0.5 }
+[output]
+poses = true
+"#
+);
+
+/// A 3T lake's default columns are what the robot has: no orientation, no moments, no
+/// rotational stiffness, no `rail_at` without rails; `plan` says the same and counts its
+/// batches as they are.
+#[test]
+fn point_mass_lakes_show_what_the_robot_has() {
+    let t = tempfile::tempdir().unwrap();
+    let spec = crate::common::write_spec(t.path(), "crane.toml", CRANE_FIXED);
+    let lake = sweep(t.path(), CRANE_FIXED);
+    let l = lake.to_str().unwrap();
+    let head = |table: &str| -> Vec<String> {
+        let out = ok(&["query", l, "--table", table, "--format", "csv"]);
+        out.lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .map(String::from)
+            .collect()
+    };
+    let jobs = head("jobs");
+    let gone = ["roll", "pitch", "yaw", "mx", "my", "mz", "rail"];
+    for g in gone {
+        assert!(!jobs.iter().any(|c| c.starts_with(g)), "{g} in {jobs:?}");
+    }
+    for want in ["job_id", "fx", "fy", "fz", "failure", "volume"] {
+        assert!(
+            jobs.iter().any(|c| c.starts_with(want)),
+            "{want} not in {jobs:?}"
+        );
+    }
+    let poses = head("poses");
+    assert!(!poses.iter().any(|c| c.starts_with("kr")), "{poses:?}");
+    assert!(poses.iter().any(|c| c.starts_with("kz")), "{poses:?}");
+
+    let plan = ok(&["plan", spec.to_str().unwrap()]);
+    for g in [
+        "roll_deg",
+        "pitch_deg",
+        "yaw_deg",
+        "wrench.mx",
+        "wrench.my",
+        "wrench.mz",
+        "rpy=",
+        "m=[",
+        "at=[",
+    ] {
+        assert!(!plan.contains(g), "{g} in plan:\n{plan}");
+    }
+    assert!(
+        plan.contains("odometer over wrench.fx, wrench.fy, wrench.fz, failure.modes;"),
+        "{plan}"
+    );
+    assert!(
+        plan.contains("       1  f=[0,0,-20] failure=none"),
+        "{plan}"
+    );
+    let batch = plan.lines().find(|l| l.starts_with("batches")).unwrap();
+    let up_to = batch.split("up to ").nth(1).expect(batch);
+    assert_eq!(
+        batch,
+        format!("batches  1 batch (2 jobs; up to {up_to}"),
+        "{plan}"
+    );
+}

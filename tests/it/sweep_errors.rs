@@ -111,7 +111,7 @@ fn the_base_spec_is_valid() {
     );
     assert!(s.contains("25 poses per job"), "{s}");
     assert!(
-        s.contains("       1  at=[-,120,-] phi=0 fx=0 fy=0 mz=0 failure=cable:1"),
+        s.contains("       1  at=[-,120,-] fx=0 fy=0 failure=cable:1"),
         "{s}"
     );
 }

@@ -16,7 +16,7 @@ use crate::model::{
     Cable, CableDef, Failure, Kind, MAX_CABLES, ModelError, Options, Robot, RobotDef,
     SpatialCableDef, SpatialKind, SpatialRobot, SpatialRobotDef,
 };
-use crate::sweep::values::{JobValues, Quantity, SWEPT, Values, swept_by};
+use crate::sweep::values::{JobValues, Quantity, SWEPT, SweptValue, Values, swept_by};
 use std::path::PathBuf;
 
 /// Where a cable's anchor is: fixed, or on a rail with swept positions `at`. Points are
@@ -458,14 +458,19 @@ pub struct JobParams {
 
 impl JobParams {
     /// A short text like `at=[45,-,0.5] phi=5 fx=0 fy=0 mz=0 failure=none` (planar) or
-    /// `at=[..] rpy=[0,0,5] f=[0,0,-10] m=[0,0,0] failure=none` (spatial).
+    /// `at=[..] rpy=[0,0,5] f=[0,0,-10] m=[0,0,0] failure=none` (spatial), of what the
+    /// robot has: no `at` without a rail, no angles or moments for a point mass (`2t`, `3t`).
     pub fn describe(&self) -> String {
         let at: Vec<String> = self
             .rail_at
             .iter()
             .map(|a| a.map(|v| format!("{v}")).unwrap_or_else(|| "-".into()))
             .collect();
-        let swept = || swept_by(self.kind).map(|(i, v)| (v, *self.values.each()[i]));
+        let swept = || {
+            swept_by(self.kind)
+                .filter(|(_, v)| robot_has(self.kind, v))
+                .map(|(i, v)| (v, *self.values.each()[i]))
+        };
         let values = if self.kind.is_spatial() {
             let group = |q: Quantity| {
                 let g: Vec<String> = swept()
@@ -474,12 +479,16 @@ impl JobParams {
                     .collect();
                 g.join(",")
             };
-            format!(
-                "rpy=[{}] f=[{}] m=[{}]",
-                group(Quantity::Angle),
-                group(Quantity::Force),
-                group(Quantity::Moment)
-            )
+            let f = format!("f=[{}]", group(Quantity::Force));
+            if self.kind.is_point_mass() {
+                f
+            } else {
+                format!(
+                    "rpy=[{}] {f} m=[{}]",
+                    group(Quantity::Angle),
+                    group(Quantity::Moment)
+                )
+            }
         } else {
             // Planar labels drop the unit: phi=5.
             let v: Vec<String> = swept()
@@ -487,8 +496,17 @@ impl JobParams {
                 .collect();
             v.join(" ")
         };
+        if self.rail_at.iter().all(Option::is_none) {
+            return format!("{values} failure={}", self.failure);
+        }
         format!("at=[{}] {values} failure={}", at.join(","), self.failure)
     }
+}
+
+/// Whether a robot of `kind` has swept value `v`: a point mass (`2t`, `3t`) has no
+/// orientation and takes no moment (its specs hold those at 0).
+pub fn robot_has(kind: RobotKind, v: &SweptValue) -> bool {
+    v.swept_by(kind) && (!kind.is_point_mass() || v.quantity == Quantity::Force)
 }
 
 #[cfg(test)]
