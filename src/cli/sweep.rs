@@ -426,16 +426,31 @@ impl Summary<'_> {
 
     /// The lake's best five jobs.
     fn top(&self, o: &mut impl Write) -> Result<()> {
-        // Spatial maps are ranked by volume, horizontal slices and planar maps by area.
-        let (col, unit) = match self.plan.spec().grid_z {
-            Some(z) if z.n > 1 => ("volume", "m^3"),
-            _ => ("area", "m^2"),
+        // Spatial maps are ranked by volume, horizontal slices and planar maps by area;
+        // by the part that meets min_stiffness when the spec sets one, as the optimiser.
+        let spec = self.plan.spec();
+        let a = &spec.analysis;
+        let required = [
+            a.min_kx, a.min_ky, a.min_krz, a.min_kz, a.min_krx, a.min_kry,
+        ]
+        .iter()
+        .any(Option::is_some);
+        let (col, unit) = match (spec.grid_z, required) {
+            (Some(z), false) if z.n > 1 => ("volume", "m^3"),
+            (Some(z), true) if z.n > 1 => ("volume_req", "m^3"),
+            (_, false) => ("area", "m^2"),
+            (_, true) => ("area_req", "m^2"),
         };
         let top = self.outcome.lake.top_by(col, 5)?;
         if top.is_empty() {
             return Ok(());
         }
-        writeln!(o, "  top {} jobs by {col} (whole lake):", top.len())?;
+        let why = if required {
+            ", the map meeting analysis.min_stiffness"
+        } else {
+            ""
+        };
+        writeln!(o, "  top {} jobs by {col}{why} (whole lake):", top.len())?;
         writeln!(
             o,
             "    {:>10}  {:>12}  parameters",

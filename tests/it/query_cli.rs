@@ -529,3 +529,66 @@ fn point_mass_lakes_show_what_the_robot_has() {
         "{plan}"
     );
 }
+
+/// With `min_stiffness` set, the sweep summary ranks its best jobs by `area_req` (and says
+/// so): the ids and values `query --by area_req` gives.
+#[test]
+fn sweep_summary_ranks_by_the_required_area() {
+    let t = tempfile::tempdir().unwrap();
+    let text = rect_spec().replace(
+        "[grid]",
+        "[analysis]\nmin_stiffness = { kx = 2.0e4 }\n[grid]",
+    );
+    let spec = crate::common::write_spec(t.path(), "rect.toml", &text);
+    let out = t.path().join("lake");
+    let s = ok(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let head = "top 4 jobs by area_req, the map meeting analysis.min_stiffness (whole lake):";
+    assert!(s.contains(head), "{s}");
+    let listed: Vec<(u64, f64)> = s
+        .lines()
+        .skip_while(|l| !l.contains(head))
+        .skip(2)
+        .take(4)
+        .map(|l| {
+            let mut w = l.split_whitespace();
+            (
+                w.next().unwrap().parse().unwrap(),
+                w.next().unwrap().parse().unwrap(),
+            )
+        })
+        .collect();
+    let q = ok(&[
+        "query",
+        out.join("rect").to_str().unwrap(),
+        "--by",
+        "area_req",
+        "--columns",
+        "job_id,area_req",
+        "--format",
+        "csv",
+    ]);
+    let want: Vec<(u64, f64)> = q
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let (a, b) = l.split_once(',').unwrap();
+            (a.parse().unwrap(), b.parse().unwrap())
+        })
+        .collect();
+    assert_eq!(listed.len(), 4, "{s}");
+    for ((i, a), (j, b)) in listed.iter().zip(&want) {
+        assert_eq!(i, j, "{s}\n{q}");
+        // The summary prints 6 decimals.
+        assert!((a - b).abs() <= 5e-7, "{a} vs {b}");
+    }
+    assert!(want.windows(2).all(|w| w[0].1 >= w[1].1), "{q}");
+    assert!(
+        want.iter().any(|w| w.1 > 0.0),
+        "some job meets the requirement: {q}"
+    );
+}
