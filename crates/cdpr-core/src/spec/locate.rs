@@ -26,8 +26,11 @@ pub fn numbered(field: &str) -> String {
             (Some(i), true) => {
                 let end = k + KEY.len() + digits + 1;
                 out.push_str(&rest[..end]);
-                out.push_str(&format!(" (cable {})", i + 1));
                 rest = &rest[end..];
+                // Already numbered (a path made with this function): once is enough.
+                if !rest.starts_with(" (cable ") {
+                    out.push_str(&format!(" (cable {})", i + 1));
+                }
             }
             _ => {
                 out.push_str(&rest[..k + KEY.len()]);
@@ -222,6 +225,8 @@ mod tests {
             "cables[11] (cable 12).rail.circle"
         );
         assert_eq!(numbered("cables"), "cables");
+        let once = numbered("cables[1].at");
+        assert_eq!(numbered(&once), once);
         assert_eq!(numbered("plots[1].x"), "plots[1].x");
         assert_eq!(numbered("cables[x].at"), "cables[x].at");
         assert_eq!(
