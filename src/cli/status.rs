@@ -20,6 +20,11 @@ pub struct StatusArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Print only the part files of TABLE that cdpr's readers read (superseded inputs of
+    /// an interrupted compaction and temporary dot files left out), one path per line:
+    /// the file list to hand to DuckDB, polars or pyarrow.
+    #[arg(long, value_name = "TABLE", value_parser = ["jobs", "poses"], conflicts_with_all = ["json", "tasks"])]
+    pub files: Option<String>,
 }
 
 /// The facts `status` needs of a sweep, from its plan.
@@ -235,9 +240,21 @@ fn print_shards(
 
 /// Handler of `cdpr status`.
 pub fn status(args: StatusArgs) -> Result<()> {
+    let lake = LakeDir::at(&args.lake);
+    if let Some(table) = &args.files {
+        crate::lake::status::spec_file(&args.lake)?;
+        let dir = match table.as_str() {
+            "jobs" => lake.jobs_dir(),
+            _ => lake.poses_dir(),
+        };
+        let mut out = std::io::stdout().lock();
+        for f in crate::lake::list_parts(&dir)?.effective {
+            writeln!(out, "{}", f.display())?;
+        }
+        return Ok(());
+    }
     let st = read_lake_status(&args.lake, args.tasks)?;
     let mut out = std::io::stdout().lock();
-    let lake = LakeDir::at(&args.lake);
     let queue: Option<BTreeMap<u64, Vec<String>>> = SlurmRecord::read(&lake)
         .ok()
         .flatten()

@@ -389,9 +389,18 @@ fn draw_lines<'a>(chart: &mut Chart<'a, 'a>, lines: &[Line], out: &Path) -> Resu
 
 /// Draws the curve plot into the PNG `out`; returns what was drawn.
 pub fn draw_curve(lake: &Lake, o: &CurveOptions, out: &Path) -> Result<Curve> {
-    let curve = curve_lines(lake, o)?;
+    let mut curve = curve_lines(lake, o)?;
     let spec = lake.spec()?;
-    let xl = column_label(spec.as_ref(), o.table, &o.x);
+    let xm = super::map::axis_map(spec.as_ref(), o.table, &o.x);
+    if curve.categories.is_none() {
+        for l in &mut curve.lines {
+            l.points.iter_mut().for_each(|p| p.0 = xm.apply(p.0));
+            if xm.reverses() {
+                l.points.reverse();
+            }
+        }
+    }
+    let xl = xm.label.clone();
     let yl = column_label(spec.as_ref(), o.table, &o.y);
     let (x0, x1, y0, y1) = axis_ranges(&curve.lines);
     let xa = x_axis((x0, x1), curve.categories.as_ref());

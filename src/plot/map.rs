@@ -538,21 +538,95 @@ impl TitleFacts<'_> {
 
 /// The human label of a jobs column, with the rail's unit when the spec tells it.
 pub fn column_label(spec: Option<&toml::Table>, table: Table, name: &str) -> String {
-    if let Some((base, i)) = columns::list_element(name)
-        && base == "rail_at"
-    {
-        let rail = spec.map(rails).and_then(|r| r.get(i).cloned().flatten());
-        return match rail {
-            Some(Rail::Circle { .. }) => {
-                format!("anchor {} angle on its circular rail [deg]", i + 1)
-            }
-            Some(Rail::Segment { .. }) => {
-                format!("anchor {} position along its rail [fraction]", i + 1)
-            }
-            None => columns::pretty_label(table, name),
-        };
+    axis_map(spec, table, name).label
+}
+
+/// How an axis shows a column: its label, and the affine map `a + b·v` from the stored
+/// value to the one drawn. Identity except for `rail_at` elements of segment rails,
+/// which are drawn as the anchor's coordinate (a rail along one axis) or its distance
+/// from the rail's start (m), rather than as the stored fraction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisMap {
+    /// Axis title with its unit.
+    pub label: String,
+    /// What a value is called in a subtitle (`anchor 4 y`, or the column name).
+    pub short: String,
+    a: f64,
+    b: f64,
+}
+
+impl AxisMap {
+    /// The drawn value of stored value `v`.
+    pub fn apply(&self, v: f64) -> f64 {
+        if self.b == 1.0 && self.a == 0.0 {
+            v
+        } else {
+            self.a + self.b * v
+        }
     }
-    columns::pretty_label(table, name)
+    /// Whether the drawn value falls as the stored one rises.
+    pub fn reverses(&self) -> bool {
+        self.b < 0.0
+    }
+    /// The subtitle text of stored value `v`: `anchor 4 y = -0.075 m`, `phi_deg = 21`.
+    pub fn quote(&self, v: f64) -> String {
+        let unit = if self.b == 1.0 && self.a == 0.0 {
+            ""
+        } else {
+            " m"
+        };
+        format!(
+            "{} = {}{unit}",
+            self.short,
+            crate::query::format::human_f64(self.apply(v))
+        )
+    }
+}
+
+/// The [`AxisMap`] of column `name` of `table`, with the rails of the lake's `spec`.
+pub fn axis_map(spec: Option<&toml::Table>, table: Table, name: &str) -> AxisMap {
+    let plain = |label: String| AxisMap {
+        label,
+        short: name.to_string(),
+        a: 0.0,
+        b: 1.0,
+    };
+    let Some((base, i)) = columns::list_element(name) else {
+        return plain(columns::pretty_label(table, name));
+    };
+    if base != "rail_at" {
+        return plain(columns::pretty_label(table, name));
+    }
+    match spec.map(rails).and_then(|r| r.get(i).cloned().flatten()) {
+        Some(Rail::Circle { .. }) => {
+            plain(format!("anchor {} angle on its circular rail [deg]", i + 1))
+        }
+        Some(Rail::Segment { from, to }) => {
+            let moving: Vec<usize> = (0..3).filter(|&k| from[k] != to[k]).collect();
+            let n = i + 1;
+            if let [k] = moving[..] {
+                let axis = ["x", "y", "z"][k];
+                AxisMap {
+                    label: format!("anchor {n} {axis} on its rail [m]"),
+                    short: format!("anchor {n} {axis}"),
+                    a: from[k],
+                    b: to[k] - from[k],
+                }
+            } else {
+                let len = (0..3)
+                    .map(|k| (to[k] - from[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                AxisMap {
+                    label: format!("anchor {n} distance along its rail [m]"),
+                    short: format!("anchor {n} distance"),
+                    a: 0.0,
+                    b: len,
+                }
+            }
+        }
+        None => plain(columns::pretty_label(table, name)),
+    }
 }
 
 #[cfg(test)]
@@ -600,5 +674,47 @@ rail = { circle = { center = [0.0, 0.0, 3.0], radius = 2.5, normal = [0, 0, 2] }
         assert_eq!(wrench_text(&j), "fz = -100 N, mx = 2.5 N·m");
         assert_eq!(wrench_text(&JobInfo::default()), "none");
         assert_eq!(mass_text(Some(&spec)), None);
+    }
+
+    /// Rail axes are drawn in metres: the moving coordinate of an axis-aligned segment
+    /// (falling when the rail runs downwards), else the distance along it.
+    #[test]
+    fn rail_axes_are_positions() {
+        let spec: toml::Table = toml::from_str(
+            r#"
+[robot]
+kind = "3t"
+[[cables]]
+rail = { segment = { from = [2.0, -1.5, 2.0], to = [2.0, -1.5, 3.0] } }
+[[cables]]
+rail = { segment = { from = [0.0, 0.0, 3.0], to = [0.0, 0.0, 1.0] } }
+[[cables]]
+rail = { segment = { from = [0.0, 0.0, 0.0], to = [3.0, 4.0, 0.0] } }
+[[cables]]
+rail = { circle = { center = [0.0, 0.0, 3.0], radius = 2.5, normal = [0, 0, 1] } }
+"#,
+        )
+        .unwrap();
+        let m = |name: &str| axis_map(Some(&spec), Table::Jobs, name);
+        let up = m("rail1_at");
+        assert_eq!(up.label, "anchor 1 z on its rail [m]");
+        assert_eq!(
+            (up.apply(0.0), up.apply(0.25), up.apply(1.0)),
+            (2.0, 2.25, 3.0)
+        );
+        assert_eq!(up.quote(0.25), "anchor 1 z = 2.25 m");
+        let down = m("rail2_at");
+        assert!(down.reverses());
+        assert_eq!((down.apply(0.0), down.apply(0.5)), (3.0, 2.0));
+        let diag = m("rail3_at");
+        assert_eq!(diag.label, "anchor 3 distance along its rail [m]");
+        assert_eq!(diag.apply(0.2), 1.0, "0.2 of a 5 m rail (exact in f64)");
+        let circle = m("rail4_at");
+        assert_eq!(circle.label, "anchor 4 angle on its circular rail [deg]");
+        assert_eq!(
+            (circle.apply(37.5), circle.quote(37.5)),
+            (37.5, "rail4_at = 37.5".into())
+        );
+        assert_eq!(m("phi_deg").apply(-3.0), -3.0);
     }
 }

@@ -11,7 +11,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::curve::{ordered_bits, read_xyz};
-use super::map::column_label;
+use super::map::{AxisMap, axis_map, column_label};
 use super::util::{
     ColourBar, FONT, Scale, axis_ticks, colour_bar, draw_err, heading, viridis, write_png,
 };
@@ -142,12 +142,29 @@ fn best_cell(g: &Grid) -> Option<(usize, usize, f64)> {
     best
 }
 
+/// The grid `g` in drawn units (see [`AxisMap`]): axes mapped, and flipped back to
+/// ascending order where a map reverses them.
+fn drawn(mut g: Grid, xm: &AxisMap, ym: &AxisMap) -> Grid {
+    g.xs.iter_mut().for_each(|x| *x = xm.apply(*x));
+    g.ys.iter_mut().for_each(|y| *y = ym.apply(*y));
+    if xm.reverses() {
+        g.xs.reverse();
+        g.z.iter_mut().for_each(|row| row.reverse());
+    }
+    if ym.reverses() {
+        g.ys.reverse();
+        g.z.reverse();
+    }
+    g
+}
+
 /// The second title line: the lake, the filter, how rows are combined, the best cell.
 fn subtitle(
     lake: &Lake,
     o: &SurfaceOptions,
     g: &Grid,
     best: Option<(usize, usize, f64)>,
+    axes: (&AxisMap, &AxisMap),
 ) -> String {
     let mut sub = lake.name();
     if let Some(f) = &o.filter {
@@ -161,13 +178,11 @@ fn subtitle(
     }
     if let Some((i, j, v)) = best {
         sub.push_str(&format!(
-            "; largest {} = {} at {} = {}, {} = {} (×)",
+            "; largest {} = {} at {}, {} (×)",
             o.z,
             crate::query::format::human_f64(v),
-            o.x,
-            crate::query::format::human_f64(g.xs[i]),
-            o.y,
-            crate::query::format::human_f64(g.ys[j])
+            axes.0.quote(g.xs[i]),
+            axes.1.quote(g.ys[j])
         ));
     }
     sub
@@ -215,18 +230,31 @@ fn label_cells(
 
 /// Draws the surface into the PNG `out`; returns the grid drawn.
 pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid> {
-    let g = surface_grid(lake, o)?;
-    let scale = Scale::spanning(g.z.iter().flatten().copied(), o.log)
+    let stored = surface_grid(lake, o)?;
+    let scale = Scale::spanning(stored.z.iter().flatten().copied(), o.log)
         .ok_or_else(|| PlotError::Empty(format!("`{}` has no finite value to colour", o.z)))?;
     let spec = lake.spec()?;
-    let xl = column_label(spec.as_ref(), o.table, &o.x);
-    let yl = column_label(spec.as_ref(), o.table, &o.y);
+    let (xm, ym) = (
+        axis_map(spec.as_ref(), o.table, &o.x),
+        axis_map(spec.as_ref(), o.table, &o.y),
+    );
+    let best = best_cell(&stored);
+    let sub = subtitle(lake, o, &stored, best, (&xm, &ym));
+    let flip = |k: usize, n: usize, rev: bool| if rev { n - 1 - k } else { k };
+    let best = best.map(|(i, j, v)| {
+        (
+            flip(i, stored.xs.len(), xm.reverses()),
+            flip(j, stored.ys.len(), ym.reverses()),
+            v,
+        )
+    });
+    let g = drawn(stored, &xm, &ym);
+    let (xl, yl) = (xm.label.clone(), ym.label.clone());
     let zl = column_label(spec.as_ref(), o.table, &o.z);
     let ex = edges(&g.xs);
     let ey = edges(&g.ys);
     let (x0, x1) = (ex[0], *ex.last().unwrap());
     let (y0, y1) = (ey[0], *ey.last().unwrap());
-    let best = best_cell(&g);
     let z_unit = {
         let base = columns::list_element(&o.z)
             .map(|(b, _)| b)
@@ -237,7 +265,6 @@ pub fn draw_surface(lake: &Lake, o: &SurfaceOptions, out: &Path) -> Result<Grid>
         .title
         .clone()
         .unwrap_or_else(|| format!("{zl} over {xl} × {yl}"));
-    let sub = subtitle(lake, o, &g, best);
     let size = o.size.check()?;
     let (w, hgt) = (size.width as i32, size.height as i32);
     let bar_w = 140.min(w / 4);
@@ -318,5 +345,28 @@ mod tests {
     fn edges_are_midpoints() {
         assert_eq!(edges(&[0.0, 1.0, 3.0]), vec![-0.5, 0.5, 2.0, 4.0]);
         assert_eq!(edges(&[2.0]), vec![1.5, 2.5]);
+    }
+
+    /// A rail running downwards is drawn with its axis ascending again, the cells moving
+    /// with their values.
+    #[test]
+    fn drawn_grid_flips_a_reversed_rail_axis() {
+        let spec: toml::Table = toml::from_str(
+            "[robot]\nkind = \"3t\"\n[[cables]]\n\
+             rail = { segment = { from = [0.0, 0.0, 3.0], to = [0.0, 0.0, 1.0] } }\n",
+        )
+        .unwrap();
+        let xm = axis_map(Some(&spec), Table::Jobs, "rail1_at");
+        let ym = axis_map(Some(&spec), Table::Jobs, "phi_deg");
+        let g = Grid {
+            xs: vec![0.0, 0.5, 1.0],
+            ys: vec![-1.0, 1.0],
+            z: vec![vec![1.0, 2.0, 3.0], vec![4.0, 5.0, 6.0]],
+            shared: false,
+        };
+        let d = drawn(g, &xm, &ym);
+        assert_eq!(d.xs, [1.0, 2.0, 3.0], "z of the anchor, ascending");
+        assert_eq!(d.ys, [-1.0, 1.0]);
+        assert_eq!(d.z, [vec![3.0, 2.0, 1.0], vec![6.0, 5.0, 4.0]]);
     }
 }

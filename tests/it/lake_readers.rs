@@ -46,6 +46,39 @@ struct Answers {
     map_summary: String,
     map_png: Vec<u8>,
     status_jobs_done: serde_json::Value,
+    /// Rows in the files `status --files jobs` / `--files poses` lists, counted from the
+    /// Parquet footers by the parquet crate (not by cdpr's readers).
+    listed_rows: (i64, i64),
+}
+
+/// The files `cdpr status LAKE --files TABLE` prints.
+fn listed_files(lake: &Path, table: &str) -> Vec<PathBuf> {
+    ok(&["status", lake.to_str().unwrap(), "--files", table])
+        .lines()
+        .map(PathBuf::from)
+        .collect()
+}
+
+/// Rows of the Parquet files `files`, from their footers.
+fn footer_rows(files: &[PathBuf]) -> i64 {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    files
+        .iter()
+        .map(|f| {
+            let r = SerializedFileReader::new(std::fs::File::open(f).unwrap()).unwrap();
+            r.metadata().file_metadata().num_rows()
+        })
+        .sum()
+}
+
+/// Every `*.parquet` file of `lake/<table>/`, as a raw glob sees them.
+fn glob_files(lake: &Path, table: &str) -> Vec<PathBuf> {
+    let dir = lake.join(table);
+    names(&dir)
+        .into_iter()
+        .filter(|n| n.ends_with(".parquet"))
+        .map(|n| dir.join(n))
+        .collect()
 }
 
 fn answers(lake: &Path, scratch: &Path) -> Answers {
@@ -88,6 +121,10 @@ fn answers(lake: &Path, scratch: &Path) -> Answers {
         map_summary: String::from_utf8_lossy(&map.stderr).replace(png.to_str().unwrap(), "<png>"),
         map_png: std::fs::read(&png).unwrap(),
         status_jobs_done: status["jobs_done"].clone(),
+        listed_rows: (
+            footer_rows(&listed_files(lake, "jobs")),
+            footer_rows(&listed_files(lake, "poses")),
+        ),
     }
 }
 
@@ -129,6 +166,7 @@ fn every_reader_sees_each_job_once_at_every_stage_of_a_compaction() {
     let before = answers(&base, d);
     // The answers are those of 4 jobs and all their poses (so a doubled count shows).
     assert_eq!(before.status_jobs_done, 4);
+    assert_eq!(before.listed_rows, (4, 4 * 37 * 29), "status --files");
     assert_eq!(before.export_jobs.lines().count(), 1 + 4, "header + 4 jobs");
     let poses_per_job = 37 * 29;
     assert_eq!(
@@ -167,6 +205,8 @@ fn every_reader_sees_each_job_once_at_every_stage_of_a_compaction() {
     let jobs = names(&s.join("jobs"));
     assert_eq!(jobs.len(), 5, "merged file + 4 superseded inputs: {jobs:?}");
     assert!(jobs.contains(&"part-b00000000-b00000003.parquet".to_string()));
+    // README's caveat: a raw glob here reads every job twice; `status --files` does not.
+    assert_eq!(footer_rows(&glob_files(&s, "jobs")), 8, "raw glob");
     stages.push(("after the jobs rename, before removing inputs", s));
 
     // 3. Jobs finished, killed after renaming the merged poses file in.
@@ -216,6 +256,10 @@ fn every_reader_sees_each_job_once_at_every_stage_of_a_compaction() {
         assert_eq!(
             got.status_jobs_done, before.status_jobs_done,
             "{what}: status"
+        );
+        assert_eq!(
+            got.listed_rows, before.listed_rows,
+            "{what}: status --files"
         );
         assert_eq!(got.sql, before.sql, "{what}: query --sql");
         assert_eq!(got.query_jobs, before.query_jobs, "{what}: query jobs");
@@ -418,5 +462,57 @@ fn truncated_parts_are_named_counted_missing_and_recomputed_on_resume() {
         ok(&["export", l, "--table", "poses", "--csv", "-"]),
         poses_before,
         "poses recomputed"
+    );
+}
+
+/// README's DuckDB and polars recipes: over the files `cdpr status --files` lists, both
+/// count each job once while a compaction is interrupted; the raw glob counts the
+/// superseded inputs too.
+#[test]
+#[ignore = "needs DuckDB and polars (CDPR_PYTHON); .ci/run provides them"]
+fn duckdb_and_polars_over_status_files_count_each_job_once_mid_compaction() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let base = crate::common::sweep(d, &four_batch_spec());
+    let s = compacted(&base, &d.join("mid/rect"), Some(1), &[]);
+    let list: Vec<String> = listed_files(&s, "jobs")
+        .iter()
+        .map(|f| format!("'{}'", f.display()))
+        .collect();
+    let count = |from: String| {
+        crate::common::python::duckdb(&format!(
+            "SELECT COUNT(*), COUNT(DISTINCT job_id) FROM read_parquet({from})"
+        ))[0]
+            .clone()
+    };
+    assert_eq!(
+        count(format!("[{}]", list.join(", "))),
+        [serde_json::json!(4), serde_json::json!(4)],
+        "status --files"
+    );
+    assert_eq!(
+        count(format!("'{}/jobs/*.parquet'", s.display())),
+        [serde_json::json!(8), serde_json::json!(4)],
+        "raw glob"
+    );
+    let py = crate::common::python::python();
+    let script = format!(
+        "import polars as pl\nfiles = [{}]\ndf = pl.scan_parquet(files).select(pl.len(), \
+         pl.col('job_id').n_unique()).collect()\nprint(df.row(0))",
+        list.join(", ")
+    );
+    let o = std::process::Command::new(&py)
+        .args(["-c", &script])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "polars with {py} (set CDPR_PYTHON; .ci/run makes one): {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).trim(),
+        "(4, 4)",
+        "polars"
     );
 }

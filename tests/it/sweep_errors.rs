@@ -139,7 +139,22 @@ fn wrong_type() {
     fails(
         "mass = 2.0",
         "mass = \"heavy\"",
-        &["bad.toml:4: robot.mass: invalid type: string \"heavy\""],
+        &["bad.toml:4: robot.mass: expected a number, found the text \"heavy\""],
+    );
+}
+
+/// serde's and toml's wording (`invalid type: …, expected f64`) never reaches the user.
+#[test]
+fn wrong_types_are_named_in_spec_words() {
+    fails(
+        "kind = \"2t\"",
+        "kind = 2",
+        &["bad.toml:3: robot.kind: expected a text in quotes, found the whole number 2"],
+    );
+    fails(
+        "mass = 2.0",
+        "mass = true",
+        &["bad.toml:4: robot.mass: expected a number, found true"],
     );
 }
 

@@ -20,7 +20,7 @@
 //! kind = "slices"               # spatial jobs: a panel of z slices, one colour scale
 //! index = "kz"                  # and job/jobs/where/best, min, log, file, … as for map
 //! count = 4                     # optional: 4 z values evenly chosen (default: up to 9)
-//! z = [0.5, 1.0]                # or these z values (not both)
+//! z = [0.5, 1.0]                # or these heights, each at the grid z nearest it (not a range)
 //!
 //! [[plots]]
 //! kind = "curve"
@@ -388,7 +388,9 @@ fn slice_pick(n: usize, p: &RawPlot) -> Check<Pick> {
                     return Err(err(
                         n,
                         "z",
-                        "expected a number or a non-empty list of numbers (m)",
+                        "expected a height or a non-empty list of the slice heights to draw \
+                         (m), e.g. z = [0.5, 1.0]: each is drawn at the grid z nearest it \
+                         (a list here is never a start/stop/step range)",
                     ));
                 }
             };
@@ -406,7 +408,12 @@ fn map_z(n: usize, p: &RawPlot) -> Check<Option<f64>> {
     match &p.z {
         None => Ok(None),
         Some(RawZ::Height(h)) => number(n, "z", *h).map(Some),
-        Some(_) => Err(err(n, "z", "expected a number")),
+        Some(_) => Err(err(
+            n,
+            "z",
+            "a map draws one z slice: give one height, e.g. z = 1.0 (for several slices, \
+             use kind = \"slices\" with z = [..])",
+        )),
     }
 }
 
@@ -521,10 +528,12 @@ fn table_entries(plots: &[toml::Table]) -> Check<Vec<Entry>> {
         .iter()
         .enumerate()
         .map(|(i, t)| {
-            let raw: RawPlot = t
-                .clone()
-                .try_into()
-                .map_err(|e| FieldError::new(format!("plots[{i}]"), e.message().trim()))?;
+            let raw: RawPlot = t.clone().try_into().map_err(|e| {
+                FieldError::new(
+                    format!("plots[{i}]"),
+                    crate::spec::words::plain(e.message()),
+                )
+            })?;
             parse_entry(i, &raw)
         })
         .collect()
@@ -595,10 +604,13 @@ mod tests {
                 "kind = \"curve\"\nx = \"a\"\ny = \"b\"\nindex = \"kx\"",
                 "plots[0].index: unknown field for kind = \"curve\"; allowed: kind, file, width, height, title, x, y, series, where, agg",
             ),
-            ("kind = 3", "plots[0].kind: invalid type: integer `3`"),
+            (
+                "kind = 3",
+                "plots[0].kind: expected a text in quotes, found the whole number 3",
+            ),
             (
                 "kind = \"map\"\nindex = [\"kx\", 2]",
-                "plots[0].index: invalid type: integer `2`",
+                "plots[0].index: expected a text in quotes, found the whole number 2",
             ),
             (
                 "kind = \"map\"\nindex = []",
@@ -606,11 +618,11 @@ mod tests {
             ),
             (
                 "kind = \"map\"\nindex = \"kx\"\nz = [1.0]",
-                "plots[0].z: expected a number",
+                "plots[0].z: a map draws one z slice: give one height, e.g. z = 1.0 (for several slices, use kind = \"slices\" with z = [..])",
             ),
             (
                 "kind = \"map\"\nindex = \"kx\"\nz = true",
-                "plots[0].z: invalid type: boolean `true`, expected a height, a list of heights (m) or a column name",
+                "plots[0].z: expected a height, a list of heights (m) or a column name, found true",
             ),
             (
                 "kind = \"map\"\nindex = \"kx\"\nmin = nan",
@@ -630,7 +642,7 @@ mod tests {
             ),
             (
                 "kind = \"slices\"\nindex = \"kx\"\nz = \"a\"",
-                "plots[0].z: expected a number or a non-empty list of numbers (m)",
+                "plots[0].z: expected a height or a non-empty list of the slice heights to draw (m), e.g. z = [0.5, 1.0]: each is drawn at the grid z nearest it (a list here is never a start/stop/step range)",
             ),
             (
                 "kind = \"surface\"\nx = \"a\"\ny = \"b\"\nz = 1",
@@ -658,7 +670,7 @@ mod tests {
         let e = read_entries(&Source::new("p.toml", text)).unwrap_err();
         assert!(
             e.to_string()
-                .starts_with("p.toml:6: plots[0].log: invalid type"),
+                .starts_with("p.toml:6: plots[0].log: expected true or false"),
             "{e}"
         );
     }

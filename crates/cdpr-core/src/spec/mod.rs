@@ -11,6 +11,7 @@ pub mod blocks;
 mod locate;
 mod swept;
 pub mod table;
+pub mod words;
 
 pub use locate::{key_path_at, line_of, line_of_path};
 pub use swept::{Swept, range_len};
@@ -148,7 +149,7 @@ impl<'a> Source<'a> {
             .clone()
             .map(|s| key_path_at(self.text, s.start))
             .unwrap_or_default();
-        self.err(field, span, e.message().trim().to_string())
+        self.err(field, span, words::plain(e.message()))
     }
 
     /// Deserializes the whole text into `T` (a raw spec), errors located.
