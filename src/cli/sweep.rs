@@ -35,7 +35,8 @@ pub struct SweepArgs {
     /// Run even above 1e11 job-poses.
     #[arg(long)]
     pub force: bool,
-    /// Multiply the grid's x and y steps by K (quick runs of big specs).
+    /// Multiply the grid's x and y steps by K (quick runs of big specs), and the z step by
+    /// up to K, keeping at least two z values of a grid that had two or more.
     #[arg(long, default_value_t = 1, value_name = "K")]
     pub coarsen: u32,
 }
@@ -45,7 +46,8 @@ pub struct SweepArgs {
 pub struct PlanArgs {
     /// The sweep spec (TOML).
     pub spec: PathBuf,
-    /// Multiply the grid's x and y steps by K, as `cdpr sweep --coarsen K`.
+    /// Coarsen the grid as `cdpr sweep --coarsen K` does (x and y steps x K, z keeping
+    /// at least two values).
     #[arg(long, default_value_t = 1, value_name = "K")]
     pub coarsen: u32,
     /// How many of the first jobs to list.
@@ -58,11 +60,17 @@ fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
 }
 
 fn load(path: &Path, coarsen: u32) -> Result<Plan> {
+    Ok(load_coarsened(path, coarsen)?.0)
+}
+
+/// The plan of the spec coarsened by `coarsen`, and the factor its z step got.
+fn load_coarsened(path: &Path, coarsen: u32) -> Result<(Plan, u32)> {
     let mut spec = Spec::from_file(path)?;
-    // [[plots]] against the file as written (coarsening rewrites the text, not the jobs).
+    // [[plots]] against the file as written (coarsening rewrites the text, not the jobs;
+    // a slice off the coarse grid draws its nearest z).
     crate::plot::check_plots(&spec, Plan::new(&spec)?.n_jobs())?;
-    spec.coarsen(coarsen)?;
-    Ok(Plan::new(&spec)?)
+    let kz = spec.coarsen(coarsen)?;
+    Ok((Plan::new(&spec)?, kz))
 }
 
 /// `1234567` → `1,234,567`.
@@ -92,7 +100,7 @@ fn bytes(n: f64) -> String {
 /// Handler of `cdpr plan`.
 pub fn plan(args: PlanArgs) -> Result<()> {
     let mut o = std::io::stdout().lock();
-    let plan = load(&args.spec, args.coarsen)?;
+    let (plan, kz) = load_coarsened(&args.spec, args.coarsen)?;
     let s = plan.spec();
     let g = s.grid;
     writeln!(
@@ -130,6 +138,13 @@ pub fn plan(args: PlanArgs) -> Result<()> {
             } else {
                 format!("cell {:.4e} m^3: map volume", g.cell_area() * z.step)
             }
+        )?;
+    }
+    if args.coarsen > 1 {
+        writeln!(
+            o,
+            "coarsen  {k}: x and y steps x{k}, z step x{kz} (a grid of 2 or more z values keeps at least 2)",
+            k = args.coarsen
         )?;
     }
     let dims: Vec<String> = plan

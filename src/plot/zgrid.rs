@@ -12,11 +12,12 @@ pub struct ZGrid {
 }
 
 impl ZGrid {
-    /// The grid `start + i*step`, i < n (a spec's `[grid] z`).
+    /// The grid `start + i*step`, i < n (a spec's `[grid] z`), as the lake stores it.
     pub fn from_axis(start: f64, step: f64, n: u32) -> ZGrid {
+        let zs = crate::spec::DecimalSteps::new(start, step);
         ZGrid {
             iz: (0..n as i64).collect(),
-            z: (0..n).map(|i| start + i as f64 * step).collect(),
+            z: (0..n).map(|i| zs.at(i)).collect(),
         }
     }
 

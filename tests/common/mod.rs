@@ -376,3 +376,10 @@ pub fn rect_robot(at: f64, fx: f64, failure: cdpr::model::Failure) -> cdpr::mode
     };
     Robot::new(&def).unwrap().with_failure(failure).unwrap()
 }
+
+/// Grid value `i` as the binary stores it: the decimal `start + i*step` the spec wrote
+/// (issue 22), by another route than the binary's (printed to 12 decimals and parsed; the
+/// test grids have fewer).
+pub fn grid_value(start: f64, step: f64, i: u32) -> f64 {
+    format!("{:.12}", start + i as f64 * step).parse().unwrap()
+}

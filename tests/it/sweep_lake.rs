@@ -12,7 +12,7 @@ fn direct(at: f64, fx: f64, failure: Failure) -> (u64, u64, f64, f64, f64) {
         (0, 0, f64::MIN, 0.0, f64::MIN);
     for iy in 0..15 {
         for ix in 0..20 {
-            let (x, y) = (-0.95 + ix as f64 * 0.1, -0.7 + iy as f64 * 0.1);
+            let (x, y) = (grid_value(-0.95, 0.1, ix), grid_value(-0.7, 0.1, iy));
             let r = robot.evaluate([x, y, 0.0], &Options::default());
             if r.status.has_tensions() {
                 feas += 1;

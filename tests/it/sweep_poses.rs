@@ -202,8 +202,11 @@ fn poses_read_back_equal_direct_model_evaluation_and_use_the_chosen_layout() {
                 (j as u64, gx as u32, gy as u32),
                 "row {row}"
             );
-            // Grid values are start + i * step: exact.
-            let (px, py) = (-0.95 + gx as f64 * 0.02, -0.7 + gy as f64 * 0.02);
+            // Grid values are the decimals start + i * step: exact.
+            let (px, py) = (
+                grid_value(-0.95, 0.02, gx as u32),
+                grid_value(-0.7, 0.02, gy as u32),
+            );
             assert_eq!((x.value(i), y.value(i)), (px, py), "row {row}");
             let r = robots[j].evaluate([px, py, 0.0], &opts);
             assert_eq!(status.value(i), r.status.as_str(), "row {row}");

@@ -13,7 +13,7 @@ mod swept;
 pub mod table;
 
 pub use locate::{key_path_at, line_of, line_of_path};
-pub use swept::{Swept, range_len};
+pub use swept::{DecimalSteps, MAX_DECIMALS, Swept, decimals, range_len};
 
 use std::ops::Range;
 use thiserror::Error;
@@ -247,8 +247,8 @@ pub fn swept_values(field: &str, v: &Swept<f64>) -> Result<Vec<f64>, FieldError>
     }
 }
 
-/// The values `start + i*step` up to `stop` (within step/1000); the step must be > 0, the
-/// range non-empty and at most 1e8 values long.
+/// The values `start + i*step` up to `stop` (within step/1000), as decimals
+/// ([`DecimalSteps`]); the step must be > 0, the range non-empty and at most 1e8 values long.
 pub fn range(field: &str, start: f64, stop: f64, step: f64) -> Result<Vec<f64>, FieldError> {
     if step <= 0.0 {
         return Err(FieldError::new(
@@ -269,7 +269,8 @@ pub fn range(field: &str, start: f64, stop: f64, step: f64) -> Result<Vec<f64>, 
             format!("the range has {n} values; use a larger step"),
         ));
     }
-    Ok((0..n).map(|i| start + i as f64 * step).collect())
+    let steps = DecimalSteps::new(start, step);
+    Ok((0..n).map(|i| steps.at(i as u32)).collect())
 }
 
 /// The one spelling from `choices` (`(name, value)`) that `given` is, or an error that

@@ -120,11 +120,12 @@ pub(crate) fn for_each_pose(
     rows: Range<u64>,
     mut f: impl FnMut(([u32; 3], [f64; 3])),
 ) {
+    let (xs, ys, zs) = (grid.xy.xs(), grid.xy.ys(), grid.zs());
     for row in rows {
         let (iz, iy) = grid.row(row);
-        let (y, z) = (grid.xy.y(iy), grid.z(iz));
+        let (y, z) = (ys.at(iy), zs.at(iz));
         for ix in 0..grid.xy.nx {
-            f(([ix, iy, iz], [grid.xy.x(ix), y, z]));
+            f(([ix, iy, iz], [xs.at(ix), y, z]));
         }
     }
 }
@@ -145,12 +146,13 @@ pub(crate) struct LaneGroup {
 #[inline(always)]
 pub(crate) fn for_each_lane_group(grid: &MapGrid, rows: Range<u64>, mut f: impl FnMut(&LaneGroup)) {
     let nx = grid.xy.nx;
+    let (x_at, ys, zs) = (grid.xy.xs(), grid.xy.ys(), grid.zs());
     for row in rows {
         let (iz, iy) = grid.row(row);
-        let (y, z) = (grid.xy.y(iy), grid.z(iz));
+        let (y, z) = (ys.at(iy), zs.at(iz));
         for ix0 in (0..nx).step_by(LANES) {
             let used = (nx - ix0).min(LANES as u32) as usize;
-            let xs = std::array::from_fn(|l| grid.xy.x(ix0 + l.min(used - 1) as u32));
+            let xs = std::array::from_fn(|l| x_at.at(ix0 + l.min(used - 1) as u32));
             f(&LaneGroup {
                 ix0,
                 iy,
@@ -370,13 +372,14 @@ fn lane_stats(
     let mut acc = Acc::default();
     let mut left = (rows.end - rows.start) as usize * grid.nx as usize;
     let (mut ix, mut iy) = (0, rows.start as u32);
+    let (x_at, y_at) = (grid.xs(), grid.ys());
     while left > 0 {
         let used = left.min(LANES);
         let (mut xs, mut ys) = ([0.0; LANES], [0.0; LANES]);
         for l in 0..LANES {
             if l < used {
-                xs[l] = grid.x(ix);
-                ys[l] = grid.y(iy);
+                xs[l] = x_at.at(ix);
+                ys[l] = y_at.at(iy);
                 ix += 1;
                 if ix == grid.nx {
                     (ix, iy) = (0, iy + 1);

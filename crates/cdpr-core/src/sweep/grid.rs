@@ -3,12 +3,12 @@
 //! A grid row is one `(iz, iy)` pair (x inner); rows are numbered `iz·ny + iy`, so z is
 //! the slowest index. A planar grid has one z value. Chunks are whole rows, fixed by the
 //! grid alone, so results do not depend on how chunks are spread over threads.
-use super::spec::{Axis, Grid};
+use super::spec::{Axis, DecimalSteps, Grid};
 
 /// Poses per chunk (whole grid rows); the chunking depends only on the grid.
 pub const CHUNK_POSES: u32 = 4096;
 
-/// The x-y-z grid of a job: `z = z.start + iz·z.step` for `iz < z.n`.
+/// The x-y-z grid of a job: `z = z.start + iz·z.step` for `iz < z.n`, as a decimal.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MapGrid {
     pub xy: Grid,
@@ -27,8 +27,12 @@ impl MapGrid {
             },
         }
     }
+    /// The z values as the decimals the spec wrote; in a loop, make it once.
+    pub fn zs(&self) -> DecimalSteps {
+        DecimalSteps::new(self.z.start, self.z.step)
+    }
     pub fn z(&self, iz: u32) -> f64 {
-        self.z.start + iz as f64 * self.z.step
+        self.zs().at(iz)
     }
     /// Grid rows `(iz, iy)`.
     pub fn rows(&self) -> u64 {

@@ -281,10 +281,11 @@ impl PoseRows {
     pub fn push_degenerate(&mut self, grid: &MapGrid, rows: std::ops::Range<u64>) {
         let nan = [f64::NAN; SPATIAL_VALUES];
         let tau = [f64::NAN; crate::model::MAX_CABLES];
+        let (xs, ys, zs) = (grid.xy.xs(), grid.xy.ys(), grid.zs());
         for row in rows {
             let (iz, iy) = grid.row(row);
             for ix in 0..grid.xy.nx {
-                let p = [grid.xy.x(ix), grid.xy.y(iy), grid.z(iz)];
+                let p = [xs.at(ix), ys.at(iy), zs.at(iz)];
                 self.push(([ix, iy, iz], p), Status::Singular, &nan, &tau);
             }
         }

@@ -10,7 +10,7 @@ mod parse;
 
 pub use crate::lake::hash_text;
 pub use crate::spec::blocks::{Axis, Rail, RobotKind};
-pub use crate::spec::{SpecError, Swept, range_len};
+pub use crate::spec::{DecimalSteps, SpecError, Swept, range_len};
 
 use crate::model::{
     Cable, CableDef, Failure, Kind, MAX_CABLES, ModelError, Options, Robot, RobotDef,
@@ -36,7 +36,8 @@ pub struct CableSpec {
     pub cable: Cable,
 }
 
-/// The pose grid: `x = x0 + ix*dx` for `ix < nx`, likewise y.
+/// The pose grid: `x = x0 + ix*dx` for `ix < nx` as the decimal the spec wrote
+/// ([`DecimalSteps`]), likewise y.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
     pub x0: f64,
@@ -48,11 +49,19 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// The x values; in a pose loop, make it once and call `at(ix)`.
+    pub fn xs(&self) -> DecimalSteps {
+        DecimalSteps::new(self.x0, self.dx)
+    }
+    /// The y values.
+    pub fn ys(&self) -> DecimalSteps {
+        DecimalSteps::new(self.y0, self.dy)
+    }
     pub fn x(&self, ix: u32) -> f64 {
-        self.x0 + ix as f64 * self.dx
+        self.xs().at(ix)
     }
     pub fn y(&self, iy: u32) -> f64 {
-        self.y0 + iy as f64 * self.dy
+        self.ys().at(iy)
     }
     /// Poses in the grid.
     pub fn points(&self) -> u64 {
@@ -306,9 +315,12 @@ impl Spec {
             .map_err(|e| self.job_error(p, e))
     }
 
-    /// Multiplies the grid steps by `k` (fast runs of big specs); the spec text as run and
-    /// its hash change accordingly.
-    pub fn coarsen(&mut self, k: u32) -> Result<(), SpecError> {
+    /// Multiplies the x and y grid steps by `k` (fast runs of big specs) and the z step by
+    /// `min(k, n_z - 1)`, so a spatial grid of two or more z values keeps at least two (a
+    /// volume, not one slice); one z value stays one. Returns that z factor (1 when z is
+    /// not coarsened). Starts stay, stops are kept within the new step, steps are the
+    /// decimals `k·step`; the spec text as run and its hash change accordingly.
+    pub fn coarsen(&mut self, k: u32) -> Result<u32, SpecError> {
         if k == 0 {
             return Err(SpecError::Invalid {
                 file: self.file.display().to_string(),
@@ -318,23 +330,24 @@ impl Spec {
             });
         }
         if k == 1 {
-            return Ok(());
+            return Ok(1);
         }
-        let f = k as f64;
-        let re = |x0: f64, dx: f64, n: u32| -> u32 {
-            let stop = x0 + (n - 1) as f64 * dx;
-            range_len(x0, stop, dx * f) as u32
+        // The new step `k·step` as a decimal, the axis' values up to its old stop.
+        let re = |x0: f64, dx: &mut f64, n: &mut u32, k: u32| {
+            let stop = DecimalSteps::new(x0, *dx).at(*n - 1);
+            *dx = DecimalSteps::new(0.0, *dx).at(k);
+            *n = range_len(x0, stop, *dx) as u32;
         };
-        self.grid.nx = re(self.grid.x0, self.grid.dx, self.grid.nx);
-        self.grid.ny = re(self.grid.y0, self.grid.dy, self.grid.ny);
-        self.grid.dx *= f;
-        self.grid.dy *= f;
-        let mut steps = vec![("x", self.grid.dx), ("y", self.grid.dy)];
+        let g = &mut self.grid;
+        re(g.x0, &mut g.dx, &mut g.nx, k);
+        re(g.y0, &mut g.dy, &mut g.ny, k);
+        let mut steps = vec![("x", g.dx), ("y", g.dy)];
+        let mut kz = 1;
         if let Some(z) = &mut self.grid_z
             && z.n > 1
         {
-            z.n = re(z.start, z.step, z.n);
-            z.step *= f;
+            kz = k.min(z.n - 1);
+            re(z.start, &mut z.step, &mut z.n, kz);
             steps.push(("z", z.step));
         }
         if let Some(toml::Value::Table(g)) = self.table.get_mut("grid") {
@@ -345,11 +358,11 @@ impl Spec {
             }
         }
         self.text = format!(
-            "# {} run with --coarsen {k} (grid steps multiplied by {k})\n{}",
+            "# {} run with --coarsen {k} (x and y steps multiplied by {k}, z by {kz})\n{}",
             self.file.display(),
             toml::to_string(&self.table).unwrap_or_default()
         );
-        Ok(())
+        Ok(kz)
     }
 
     /// SHA-256 (hex, 16 chars) of the canonical spec without `[[plots]]` and `[optimize]`,
@@ -645,5 +658,33 @@ z = { start = 1.0, stop = 2.0, step = 0.5 }
         let again = parse(&s.text).unwrap();
         assert_eq!((again.grid, again.grid_z), (s.grid, s.grid_z));
         assert_eq!(again.hash(), s.hash());
+    }
+
+    /// `--coarsen K` keeps two z values of a grid that had two or more (z factor
+    /// `min(K, n - 1)`) and one of a grid that had one; steps are the decimals `K·step`.
+    #[test]
+    fn coarsen_keeps_two_z_values() {
+        let z = |text: &str, k: u32| {
+            let mut s =
+                parse(&SPATIAL.replace("z = { start = 1.0, stop = 2.0, step = 0.5 }", text))
+                    .unwrap();
+            let kz = s.coarsen(k).unwrap();
+            let again = parse(&s.text).unwrap();
+            assert_eq!(again.grid_z, s.grid_z);
+            (kz, s.grid_z.unwrap())
+        };
+        let axis = |start, step, n| Axis { start, step, n };
+        // Ten slices (the crane's): factor 9, the first and last slices.
+        let ten = "z = { start = 0.15, stop = 2.85, step = 0.3 }";
+        assert_eq!(z(ten, 16), (9, axis(0.15, 2.7, 2)));
+        assert_eq!(z(ten, 4), (4, axis(0.15, 1.2, 3)));
+        assert_eq!(
+            z("z = { start = 0.5, stop = 0.6, step = 0.1 }", 16),
+            (1, axis(0.5, 0.1, 2))
+        );
+        assert_eq!(z("z = 1.5", 16), (1, axis(1.5, 0.0, 1)));
+        let mut s = parse(BASE).unwrap();
+        s.coarsen(16).unwrap();
+        assert_eq!(s.grid.dx, 1.6, "16 * 0.1 is the decimal 1.6");
     }
 }
