@@ -1,7 +1,9 @@
 //! Byte identity of the lake: `tests/fixtures/lakes/` holds four small sweeps (2T on four
 //! cables with a rail and every failure kind, the 1R2T rectangle, a 3T crane with a
 //! failure, IPAnema 1 with a swept roll and a failure), each spec beside the lake that
-//! cdpr wrote for it at commit a8cd2fa, before the workspace split. Today's binary must
+//! cdpr wrote for it at commit a8cd2fa, before the workspace split, re-pinned when grid
+//! coordinates became the spec's decimals (issue 22: coordinates moved by an ulp or two,
+//! and what is computed from them by rounding). Today's binary must
 //! write the same files: every byte of every data page, and the same footer but for the
 //! one value that is a wall-clock reading (`cdpr.elapsed_s`).
 //!

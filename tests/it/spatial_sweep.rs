@@ -360,9 +360,9 @@ fn check_lake(
             for iy in 0..n[1] {
                 for ix in 0..n[0] {
                     let p = [
-                        grid_value(start[0], step[0], ix as u32),
-                        grid_value(start[1], step[1], iy as u32),
-                        grid_value(start[2], step[2], iz as u32),
+                        grid_value(start[0], step[0], ix),
+                        grid_value(start[1], step[1], iy),
+                        grid_value(start[2], step[2], iz),
                     ];
                     or.evaluate(p[0], p[1], p[2], &opts, &mut r);
                     assert_eq!(col_f64(&pt, "job_id", row), id as f64);
