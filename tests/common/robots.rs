@@ -49,6 +49,20 @@ macro_rules! thesis_cable_toml {
     };
 }
 
+/// `[robot]`, `[cable]` and `[[cables]]` of the suspended 3T crane (10 kg, thesis cable)
+/// under the four top corners (±2, ±1.5, 3) of a 4 × 3 × 3 m frame
+/// (`sweeps/spatial/crane3t_4cables.toml`'s robot), as a literal for `concat!`.
+macro_rules! crane3t_toml {
+    () => {
+        concat!(
+            "[robot]\nkind = \"3t\"\nmass = 10.0\n",
+            thesis_cable_toml!(),
+            "[[cables]]\nanchor = [-2.0, -1.5, 3.0]\n[[cables]]\nanchor = [2.0, -1.5, 3.0]\n",
+            "[[cables]]\nanchor = [2.0, 1.5, 3.0]\n[[cables]]\nanchor = [-2.0, 1.5, 3.0]\n",
+        )
+    };
+}
+
 /// The `[cable]` table of the thesis cable.
 pub fn cable_toml() -> String {
     thesis_cable_toml!().to_string()

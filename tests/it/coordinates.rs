@@ -9,21 +9,9 @@ use std::path::Path;
 /// One 3T job (the crane of `sweeps/spatial/crane3t_4cables.toml`) on 5 × 5 × 3 poses:
 /// x = -1.8 (naively -1.7999999999999998), y = -1.1, z = 0.45 (0.44999999999999996).
 const CRANE: &str = concat!(
-    r#"name = "crane"
-[robot]
-kind = "3t"
-mass = 10.0
-"#,
-    thesis_cable_toml!(),
-    r#"[[cables]]
-anchor = [-2.0, -1.5, 3.0]
-[[cables]]
-anchor = [2.0, -1.5, 3.0]
-[[cables]]
-anchor = [2.0, 1.5, 3.0]
-[[cables]]
-anchor = [-2.0, 1.5, 3.0]
-[grid]
+    "name = \"crane\"\n",
+    crane3t_toml!(),
+    r#"[grid]
 x = { start = -1.9, stop = -1.5, step = 0.1 }
 y = { start = -1.4, stop = -1.0, step = 0.1 }
 z = { start = 0.15, stop = 0.75, step = 0.3 }

@@ -445,17 +445,9 @@ fn a_closed_stdout_is_a_normal_end() {
 
 /// A 3T crane on four fixed anchors: 2 jobs (fz), 3 z values.
 const CRANE_FIXED: &str = concat!(
-    "name = \"crane\"\n[robot]\nkind = \"3t\"\nmass = 10.0\n",
-    thesis_cable_toml!(),
-    r#"[[cables]]
-anchor = [-2.0, -1.5, 3.0]
-[[cables]]
-anchor = [2.0, -1.5, 3.0]
-[[cables]]
-anchor = [2.0, 1.5, 3.0]
-[[cables]]
-anchor = [-2.0, 1.5, 3.0]
-[wrench]
+    "name = \"crane\"\n",
+    crane3t_toml!(),
+    r#"[wrench]
 fz = [0.0, -20.0]
 [grid]
 x = { start = -1.0, stop = 1.0, step = 1.0 }
