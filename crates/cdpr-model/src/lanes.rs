@@ -24,7 +24,7 @@
 use super::eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
 use super::robot::{Cable, Kind, MAX_CABLES};
 use super::space::{Dim, KindOf, LaneIndicesOf, RobotKind, Space};
-use super::tension::TensionPolicy;
+use super::tension::{FLAT_TRACE, TensionPolicy};
 use nalgebra::SMatrix;
 use std::f64::consts::PI;
 use std::fmt::Debug;
@@ -935,11 +935,15 @@ pub(crate) fn solve_r1<const N: usize>(
     let feasible = hmin.gt(hmax).not();
     let h = match policy {
         TensionPolicy::MaxStiffness => {
-            let mut slope = zero;
+            let (mut slope, mut scale) = (zero, zero);
             for s in 0..n {
-                slope = slope + v[s] * trace_weight(s);
+                let t = v[s] * trace_weight(s);
+                slope = slope + t;
+                scale = scale + t.abs();
             }
-            slope.ge(zero).select(hmax, hmin)
+            let flat = slope.abs().le(F::splat(FLAT_TRACE) * scale);
+            let end = slope.ge(zero).select(hmax, hmin);
+            flat.select(F::splat(0.5) * (hmin + hmax), end)
         }
         TensionPolicy::MinNorm => {
             let (mut pv, mut vv) = (zero, zero);

@@ -1824,3 +1824,95 @@ fn lanes_3t_refuse_robots_outside_the_lane_case() {
         "r = 0"
     );
 }
+
+/// The tension map of `sweeps/spatial/crane3t_4cables.toml` (intact, fz = 0) does not
+/// flicker: its anchors share one height, so tr K is flat along the interval at every
+/// pose and `max-stiffness` takes the midpoint, i.e. the `centroid` tensions (1e-12
+/// relative), and the largest tension jump between neighbouring grid poses is no larger
+/// than under `centroid`.
+#[test]
+fn crane_max_stiffness_takes_the_midpoint_everywhere() {
+    let a = [
+        [-2.0, -1.5, 3.0],
+        [2.0, -1.5, 3.0],
+        [2.0, 1.5, 3.0],
+        [-2.0, 1.5, 3.0],
+    ];
+    let crane = spatial_robot(SpatialKind::T3, &a, &[], 10.0, [0.0; 6]).at_rpy(0.0, 0.0, 0.0);
+    let (nx, ny, nz) = (39, 29, 10);
+    let at = |i: usize, j: usize, k: usize| {
+        [
+            -1.9 + i as f64 * 0.1,
+            -1.4 + j as f64 * 0.1,
+            0.15 + k as f64 * 0.3,
+        ]
+    };
+    let map = |policy: TensionPolicy| {
+        let opts = Options {
+            policy,
+            ..Options::default()
+        };
+        let mut out = SpatialPoseResult::default();
+        let mut taus = vec![None; nx * ny * nz];
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let p = at(i, j, k);
+                    crane.evaluate(p[0], p[1], p[2], &opts, &mut out);
+                    if out.status.has_tensions() {
+                        taus[(k * ny + j) * nx + i] =
+                            Some([out.tau[0], out.tau[1], out.tau[2], out.tau[3]]);
+                    }
+                }
+            }
+        }
+        taus
+    };
+    let (ms, ce) = (
+        map(TensionPolicy::MaxStiffness),
+        map(TensionPolicy::Centroid),
+    );
+    let mut feasible = 0;
+    for (m, c) in ms.iter().zip(&ce) {
+        assert_eq!(m.is_some(), c.is_some());
+        if let (Some(m), Some(c)) = (m, c) {
+            feasible += 1;
+            for s in 0..4 {
+                assert!(
+                    (m[s] - c[s]).abs() <= 1e-12 * c[s].abs(),
+                    "{m:?} != midpoint {c:?}"
+                );
+            }
+        }
+    }
+    assert!(feasible > 1000, "{feasible} feasible poses");
+    let jump = |taus: &[Option<[f64; 4]>]| {
+        let mut worst = 0.0f64;
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let Some(t) = taus[(k * ny + j) * nx + i] else {
+                        continue;
+                    };
+                    for (di, dj, dk) in [(1, 0, 0), (0, 1, 0), (0, 0, 1)] {
+                        let (i2, j2, k2) = (i + di, j + dj, k + dk);
+                        if i2 >= nx || j2 >= ny || k2 >= nz {
+                            continue;
+                        }
+                        if let Some(u) = taus[(k2 * ny + j2) * nx + i2] {
+                            for s in 0..4 {
+                                worst = worst.max((t[s] - u[s]).abs());
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        worst
+    };
+    let (jm, jc) = (jump(&ms), jump(&ce));
+    assert!(
+        jm <= jc * (1.0 + 1e-12),
+        "max-stiffness jump {jm} N > centroid {jc} N"
+    );
+}

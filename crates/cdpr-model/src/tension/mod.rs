@@ -26,12 +26,14 @@ pub(crate) mod tests;
 mod vertices;
 
 pub(crate) use polygon::{Polygon, max_numeric};
+pub(crate) use r1::FLAT_TRACE;
 
 /// How to pick τ among the feasible distributions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum TensionPolicy {
-    /// Largest stiffness: the end with the larger trace of K for r = 1, the largest
-    /// stiffness-ellipse area for r ≥ 2. The thesis's choice.
+    /// Largest stiffness: the end with the larger trace of K for r = 1 (the midpoint
+    /// when the trace is flat along the interval), the largest stiffness-ellipse area for
+    /// r ≥ 2. The thesis's choice.
     #[default]
     MaxStiffness,
     /// Feasible τ closest to the minimum-norm solution τ₀ (least ‖τ‖).

@@ -5,8 +5,13 @@ use crate::eval::Status;
 use crate::linalg::Col;
 use crate::robot::MAX_CABLES;
 
+/// A trace of K whose slope along v is within this fraction of `Σ |v_i ∂trK/∂τ_i|` is
+/// flat: r = 1 max-stiffness then takes the midpoint (MODEL §3, MODEL-SPATIAL §3).
+pub(crate) const FLAT_TRACE: f64 = 1e-9;
+
 /// r = 1: the feasible interval of h for `τ = τ_p + h v` (any particular solution τ_p and
-/// any non-zero null vector v), then the policy's point of it. The bounds are widened by
+/// any non-zero null vector v), then the policy's point of it (max-stiffness: the end
+/// with the larger trace of K, the midpoint when the trace is flat, [`FLAT_TRACE`]). The bounds are widened by
 /// the round-off tolerance; the caller clamps τ back onto them.
 pub(super) fn solve_r1<const M: usize, G: CableGeometry<M>>(
     geo: &G,
@@ -46,11 +51,19 @@ pub(super) fn solve_r1<const M: usize, G: CableGeometry<M>>(
     }
     let h = match policy {
         TensionPolicy::MaxStiffness => {
-            let mut slope = 0.0;
+            let (mut slope, mut scale) = (0.0, 0.0);
             for s in 0..n {
-                slope += v[s] * geo.trace_weight(s);
+                let t = v[s] * geo.trace_weight(s);
+                slope += t;
+                scale += t.abs();
             }
-            if slope >= 0.0 { hmax } else { hmin }
+            if slope.abs() <= FLAT_TRACE * scale {
+                0.5 * (hmin + hmax)
+            } else if slope >= 0.0 {
+                hmax
+            } else {
+                hmin
+            }
         }
         TensionPolicy::MinNorm => {
             let (mut pv, mut vv) = (0.0, 0.0);
