@@ -52,6 +52,27 @@ pub enum ModelError {
     FailureSyntax {
         text: String,
     },
+    /// A wrench-set box interval with lo > hi (component from 1).
+    SetInterval {
+        component: usize,
+        lo: f64,
+        hi: f64,
+    },
+    /// A wrench-set vertex list that is empty or too long.
+    SetVertexCount {
+        got: usize,
+        max: usize,
+    },
+    /// A wrench-set vertex (from 1) with the wrong number of components.
+    SetVertexLength {
+        vertex: usize,
+        got: usize,
+        want: usize,
+    },
+    /// A wrench set whose offsets do not have 2, 3 or 6 components.
+    SetComponents {
+        got: usize,
+    },
 }
 
 impl std::fmt::Display for ModelError {
@@ -105,6 +126,21 @@ impl std::fmt::Display for ModelError {
             Self::FailureSyntax { text } => write!(
                 f,
                 "failure mode '{text}' is not understood; write \"none\", \"cable:I\" or \"motor:I@L\" (I from 1, L in metres)"
+            ),
+            Self::SetInterval { component, lo, hi } => write!(
+                f,
+                "wrench set component {component}: lo = {lo} > hi = {hi}; write the interval as [lo, hi]"
+            ),
+            Self::SetVertexCount { got, max } => {
+                write!(f, "a wrench set has {got} vertices; give 1 to {max}")
+            }
+            Self::SetVertexLength { vertex, got, want } => write!(
+                f,
+                "wrench set vertex {vertex} has {got} components; give the kind's {want}"
+            ),
+            Self::SetComponents { got } => write!(
+                f,
+                "a wrench set with {got} components; a kind has 2, 3 or 6"
             ),
         }
     }

@@ -2,6 +2,7 @@
 use super::indices;
 use super::robot::{JamState, Kind, MAX_CABLES, Robot, jam_state};
 use super::space::{Dim, OrientationOf, Space};
+use super::spatial::GeometryOutcome;
 use super::tension::{self, TensionPolicy, Tensions};
 use nalgebra::Matrix3;
 
@@ -220,19 +221,20 @@ impl Oriented<2> {
         }
     }
 
-    /// The kernel for M degrees of freedom (const, so the small loops unroll).
-    fn evaluate_m<const M: usize>(&self, x: f64, y: f64, opts: &Options, out: &mut PoseResult) {
+    /// Geometry of the modelled cables at `(x, y)` into `geo` (for `geo.m` degrees of
+    /// freedom); lengths go to `lengths` (intact-robot indices), a slack jammed cable's
+    /// tension 0 to `tau`, kernel-slot indices to `slot`.
+    #[inline(always)]
+    pub(crate) fn geometry(
+        &self,
+        x: f64,
+        y: f64,
+        geo: &mut Geometry,
+        slot: &mut [usize; MAX_CABLES],
+        lengths: &mut [f64; MAX_CABLES],
+        tau: &mut [f64; MAX_CABLES],
+    ) -> GeometryOutcome {
         let r = &self.robot;
-        out.idx = Indices::default();
-        out.k = Matrix3::zeros();
-        out.c = Matrix3::from_element(f64::NAN);
-        for t in out.tau.iter_mut().take(r.n_def) {
-            *t = f64::NAN;
-        }
-        // Geometry of every modelled cable.
-        let mut geo = Geometry::empty(M);
-        // Map from kernel slot to intact-robot index.
-        let mut slot = [0usize; MAX_CABLES];
         let mut singular = false;
         let mut unreachable = false;
         for i in 0..r.n.min(MAX_CABLES) {
@@ -241,12 +243,12 @@ impl Oriented<2> {
             let dx = x + b[0] - a[0];
             let dy = y + b[1] - a[1];
             let l = (dx * dx + dy * dy).sqrt();
-            out.lengths[r.orig[i]] = l;
+            lengths[r.orig[i]] = l;
             match jam_state(r.jam, i, l) {
                 JamState::Taut => {}
                 JamState::Unreachable => unreachable = true,
                 JamState::Slack => {
-                    out.tau[r.orig[i]] = 0.0;
+                    tau[r.orig[i]] = 0.0;
                     continue;
                 }
             }
@@ -270,12 +272,37 @@ impl Oriented<2> {
             geo.n += 1;
         }
         if singular {
-            out.status = Status::Singular;
-            return;
+            GeometryOutcome::Singular
+        } else if unreachable {
+            GeometryOutcome::Unreachable
+        } else {
+            GeometryOutcome::Ok
         }
-        if unreachable {
-            out.status = Status::Infeasible;
-            return;
+    }
+
+    /// The kernel for M degrees of freedom (const, so the small loops unroll).
+    fn evaluate_m<const M: usize>(&self, x: f64, y: f64, opts: &Options, out: &mut PoseResult) {
+        let r = &self.robot;
+        out.idx = Indices::default();
+        out.k = Matrix3::zeros();
+        out.c = Matrix3::from_element(f64::NAN);
+        for t in out.tau.iter_mut().take(r.n_def) {
+            *t = f64::NAN;
+        }
+        // Geometry of every modelled cable.
+        let mut geo = Geometry::empty(M);
+        // Map from kernel slot to intact-robot index.
+        let mut slot = [0usize; MAX_CABLES];
+        match self.geometry(x, y, &mut geo, &mut slot, &mut out.lengths, &mut out.tau) {
+            GeometryOutcome::Ok => {}
+            GeometryOutcome::Singular => {
+                out.status = Status::Singular;
+                return;
+            }
+            GeometryOutcome::Unreachable => {
+                out.status = Status::Infeasible;
+                return;
+            }
         }
         let mut ten = Tensions::default();
         let st = tension::distribute::<M, _>(&geo, &r.load, opts.policy, &mut ten);

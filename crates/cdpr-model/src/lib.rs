@@ -32,6 +32,7 @@ mod robot;
 mod space;
 pub mod spatial;
 mod tension;
+mod wrench_set;
 
 pub use error::ModelError;
 pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
@@ -43,6 +44,7 @@ pub use spatial::{
     SpatialLaneOut, SpatialOriented, SpatialPoseResult, SpatialRobot, SpatialRobotDef,
 };
 pub use tension::TensionPolicy;
+pub use wrench_set::{MAX_SET_VERTICES, WrenchSet};
 
 #[cfg(test)]
 mod lanes_tests;
@@ -50,3 +52,5 @@ mod lanes_tests;
 mod spatial_tests;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod wrench_set_tests;
