@@ -26,3 +26,4 @@ mod thesis_specs;
 mod trajectory_errors;
 mod trajectory_runs;
 mod workspace_layers;
+mod wrench_sets;

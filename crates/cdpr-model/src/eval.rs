@@ -43,21 +43,30 @@ pub enum Status {
     Singular,
     /// Tensions feasible but K is not positive definite.
     NotPd,
+    /// In the map for the nominal wrench but not for every wrench of the sweep's wrench
+    /// set (capacity λ* < 1, MODEL-WORKSPACE §1); K and indices are the nominal wrench's.
+    SetInfeasible,
 }
 
 impl Status {
-    /// The lake spelling: `feasible`, `infeasible`, `singular`, `not_pd`.
+    /// The lake spelling: `feasible`, `infeasible`, `singular`, `not_pd`,
+    /// `set_infeasible`.
     pub fn as_str(self) -> &'static str {
         match self {
             Status::Feasible => "feasible",
             Status::Infeasible => "infeasible",
             Status::Singular => "singular",
             Status::NotPd => "not_pd",
+            Status::SetInfeasible => "set_infeasible",
         }
     }
-    /// Tensions exist (feasible or not positive definite): K and indices are meaningful.
+    /// Tensions exist (feasible, not positive definite, or short of the wrench set): K
+    /// and indices are meaningful.
     pub fn has_tensions(self) -> bool {
-        matches!(self, Status::Feasible | Status::NotPd)
+        matches!(
+            self,
+            Status::Feasible | Status::NotPd | Status::SetInfeasible
+        )
     }
 }
 

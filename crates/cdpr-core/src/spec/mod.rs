@@ -11,6 +11,7 @@ pub mod blocks;
 mod locate;
 mod swept;
 pub mod table;
+pub mod wrench_set;
 
 pub use locate::{key_path_at, line_of, line_of_path};
 pub use swept::{Swept, range_len};

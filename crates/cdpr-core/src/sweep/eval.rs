@@ -9,7 +9,9 @@ use super::grid::MapGrid;
 use super::pose_rows::{PLANAR_VALUES, PoseRows, at};
 use super::spec::{Analysis, JobParams, Spec};
 use super::stats::{Acc, JobStats, PoseStat};
-use crate::model::{Indices, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult};
+use crate::model::{
+    Indices, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult, Status, WrenchSet,
+};
 use std::ops::Range;
 
 /// A robot at one orientation, as the map loop evaluates it: the per-kind parts of a
@@ -39,6 +41,10 @@ pub trait MapRobot: Sized + Send + Sync {
     fn status(r: &Self::Pose) -> crate::model::Status;
     /// Pushes one pose's row.
     fn push_pose(rows: &mut PoseRows, at: ([u32; 3], [f64; 3]), rot: bool, r: &Self::Pose);
+    /// λ* of `set` at `p` (`None` where undefined, MODEL-WORKSPACE §1).
+    fn capacity(&self, p: [f64; 3], set: &WrenchSet) -> Option<f64>;
+    /// Overwrites a pose's status (a map pose short of the wrench set).
+    fn set_status(r: &mut Self::Pose, st: crate::model::Status);
     /// Rows `rows` through the lane kernel; `None` when it does not take this robot.
     fn lane_rows(
         job: &MapJob<Self>,
@@ -83,7 +89,11 @@ impl<R: MapRobot> MapJob<'_, R> {
         scratch: &mut Scratch<R>,
         mut poses: Option<&mut PoseRows>,
     ) -> Acc {
-        if let Some(acc) = R::lane_rows(self, rows.clone(), scratch, poses.as_deref_mut()) {
+        let set = self.analysis.wrench_set.as_ref();
+        // (The lane kernels know no wrench set; the scalar kernel gives the same bits.)
+        if set.is_none()
+            && let Some(acc) = R::lane_rows(self, rows.clone(), scratch, poses.as_deref_mut())
+        {
             return acc;
         }
         let rot = self.robot.rotational();
@@ -92,6 +102,12 @@ impl<R: MapRobot> MapJob<'_, R> {
         for_each_pose(self.grid, rows, |at| {
             let r = &mut scratch.pose;
             self.robot.evaluate_pose(at.1, &self.analysis.options, r);
+            if let Some(set) = set
+                && R::status(r) == Status::Feasible
+                && !self.robot.capacity(at.1, set).is_some_and(|l| l >= 1.0)
+            {
+                R::set_status(r, Status::SetInfeasible);
+            }
             acc.add_pose(self.analysis, &dirs, R::status(r), || R::pose_stat(r));
             if let Some(p) = poses.as_deref_mut() {
                 R::push_pose(p, at, rot, r);
@@ -210,6 +226,12 @@ impl MapRobot for Oriented {
     #[inline]
     fn push_pose(rows: &mut PoseRows, at: ([u32; 3], [f64; 3]), rot: bool, r: &PoseResult) {
         rows.push(at, r.status, &planar_values(rot, r), &r.tau);
+    }
+    fn capacity(&self, [x, y, _]: [f64; 3], set: &WrenchSet) -> Option<f64> {
+        Oriented::<2>::capacity(self, x, y, set)
+    }
+    fn set_status(r: &mut PoseResult, st: Status) {
+        r.status = st;
     }
     fn lane_rows(
         job: &MapJob<Oriented>,

@@ -68,6 +68,12 @@ impl MapRobot for SpatialOriented {
     fn push_pose(rows: &mut PoseRows, at: ([u32; 3], [f64; 3]), rot: bool, r: &SpatialPoseResult) {
         rows.push(at, r.status, &pose_values(rot, r), &r.tau);
     }
+    fn capacity(&self, p: [f64; 3], set: &crate::model::WrenchSet) -> Option<f64> {
+        SpatialOriented::capacity(self, p, set)
+    }
+    fn set_status(r: &mut SpatialPoseResult, st: Status) {
+        r.status = st;
+    }
     /// 3T on four cables (see [`SpatialLaneKernel`]): [`crate::model::LANES`] poses of a
     /// row at a time.
     fn lane_rows(
@@ -233,6 +239,7 @@ mod tests {
             min_kz: Some(1.0e4),
             min_krx: None,
             min_kry: None,
+            wrench_set: None,
         };
         for (name, r, lanes) in [
             ("crane", crane, true),

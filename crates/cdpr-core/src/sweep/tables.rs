@@ -181,26 +181,36 @@ fn nullable_vec_counted(v: Vec<f64>, n_valid: usize, feasible: &NullBuffer) -> A
 }
 
 /// The `status` column of a poses batch: a dictionary array (UInt8 keys) over one shared
-/// array of the four spellings. Parquet's writer interns each spelling once per column
+/// array of the spellings. Parquet's writer interns each spelling once per column
 /// chunk instead of hashing every row's string; the file stores the same dictionary-encoded
 /// Utf8 column as from a string array (the file's schema says Utf8).
 fn status_column(status: &[Status]) -> ArrayRef {
-    const ALL: [Status; 4] = [
+    const ALL: [Status; 5] = [
         Status::Feasible,
         Status::Infeasible,
         Status::Singular,
         Status::NotPd,
+        Status::SetInfeasible,
     ];
-    static VALUES: LazyLock<ArrayRef> =
-        LazyLock::new(|| Arc::new(StringArray::from_iter_values(ALL.map(Status::as_str))));
+    // The dictionary of a batch without `set_infeasible` rows keeps the four spellings of
+    // lakes without a wrench set (their files stay byte-identical).
+    static VALUES: LazyLock<[ArrayRef; 2]> = LazyLock::new(|| {
+        [4, 5].map(|n| {
+            Arc::new(StringArray::from_iter_values(
+                ALL[..n].iter().map(|s| s.as_str()),
+            )) as ArrayRef
+        })
+    });
     let key = |s: &Status| match s {
         Status::Feasible => 0u8,
         Status::Infeasible => 1,
         Status::Singular => 2,
         Status::NotPd => 3,
+        Status::SetInfeasible => 4,
     };
     let keys = UInt8Array::from_iter_values(status.iter().map(key));
-    Arc::new(DictionaryArray::<UInt8Type>::new(keys, VALUES.clone()))
+    let set = status.contains(&Status::SetInfeasible) as usize;
+    Arc::new(DictionaryArray::<UInt8Type>::new(keys, VALUES[set].clone()))
 }
 
 /// `table`'s Arrow schema with `status` as the dictionary type of [`status_column`]: the

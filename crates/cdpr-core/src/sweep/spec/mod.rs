@@ -14,7 +14,7 @@ pub use crate::spec::{SpecError, Swept, range_len};
 
 use crate::model::{
     Cable, CableDef, Failure, Kind, MAX_CABLES, ModelError, Options, Robot, RobotDef,
-    SpatialCableDef, SpatialKind, SpatialRobot, SpatialRobotDef,
+    SpatialCableDef, SpatialKind, SpatialRobot, SpatialRobotDef, WrenchSet,
 };
 use crate::sweep::values::{JobValues, Quantity, SWEPT, Values, swept_by};
 use std::path::PathBuf;
@@ -76,6 +76,8 @@ pub struct Analysis {
     pub min_kz: Option<f64>,
     pub min_krx: Option<f64>,
     pub min_kry: Option<f64>,
+    /// `[wrench.set]`: a pose is in the map only if it holds every wrench of the set.
+    pub wrench_set: Option<WrenchSet>,
 }
 
 /// A validated sweep spec.

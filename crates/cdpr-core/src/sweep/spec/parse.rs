@@ -513,7 +513,11 @@ impl Spec {
         let values = read_values(&src, robot.kind, &raw.platform, &raw.wrench)?;
         let failures = read_failures(&src, &raw.failure, cables.len())?;
         let (grid, grid_z) = read_grid(&src, robot.kind, &raw.grid)?;
-        let analysis = read_analysis(&src, robot.kind, &raw.analysis)?;
+        let mut analysis = read_analysis(&src, robot.kind, &raw.analysis)?;
+        let names = crate::spec::wrench_set::components(robot.kind);
+        analysis.wrench_set =
+            crate::spec::wrench_set::read(table.get("wrench"), robot.kind.as_str(), names)
+                .map_err(|e| src.locate(e))?;
         let batch_jobs = read_batch_jobs(&src, &raw.output)?;
         let spec = Spec {
             name,
