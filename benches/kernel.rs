@@ -6,10 +6,14 @@
 //! (`shared/bench/w1.toml`, `w2.toml`: the whole grid, all indices) through the scalar kernel
 //! pose by pose and through the lane kernel four poses at a time, side by side;
 //! `kernel/spatial_3t_4cable_{scalar,lanes}` do the same for the 3T crane on four cables.
+//! `kernel/set_*` time wrench sets (MODEL-WORKSPACE §1): each pose evaluated and, where
+//! its nominal tensions exist, the capacity λ* of a box (`_nominal`: the same poses
+//! without the set), for IPAnema 1 with a 6-D box (64 vertices) and the planar 2T robot
+//! on four cables with a 2-D box.
 use cdpr::model::{
     Cable, CableDef, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult, Robot,
     RobotDef, SpatialCableDef, SpatialKind, SpatialLaneKernel, SpatialLaneOut, SpatialPoseResult,
-    SpatialRobot, SpatialRobotDef, Status, TensionPolicy,
+    SpatialRobot, SpatialRobotDef, Status, TensionPolicy, WrenchSet,
 };
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -422,5 +426,124 @@ fn spatial(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, kernel, spatial);
+/// A planar `n × n` grid over `±half` with and without the capacity of `set`.
+fn planar_set_bench(c: &mut Criterion, name: &str, or: &Oriented, half: [f64; 2], set: &WrenchSet) {
+    const N: usize = 32;
+    let opts = Options::default();
+    let mut out = PoseResult::default();
+    let at = |k: usize, i: usize| -half[k] + i as f64 * (2.0 * half[k] / (N - 1) as f64);
+    let mut group = c.benchmark_group("kernel");
+    group.throughput(Throughput::Elements((N * N) as u64));
+    for with_set in [false, true] {
+        let id = format!("{name}_{}", if with_set { "capacity" } else { "nominal" });
+        group.bench_function(id, |b| {
+            b.iter(|| {
+                let mut acc = 0.0;
+                for i in 0..N {
+                    for j in 0..N {
+                        let (x, y) = (black_box(at(0, i)), black_box(at(1, j)));
+                        or.evaluate(x, y, &opts, &mut out);
+                        if with_set && out.status.has_tensions() {
+                            acc += or.capacity(x, y, set).unwrap_or(0.0);
+                        }
+                        acc += out.idx.kx;
+                    }
+                }
+                black_box(acc)
+            })
+        });
+    }
+    group.finish();
+}
+
+/// A spatial 16 × 16 × 4 grid over `lo..hi` with and without the capacity of `set`.
+fn spatial_set_bench(
+    c: &mut Criterion,
+    name: &str,
+    or: &cdpr::model::SpatialOriented,
+    bx: [[f64; 3]; 2],
+    set: &WrenchSet,
+) {
+    const N: [usize; 3] = [16, 16, 4];
+    let [lo, hi] = bx;
+    let opts = Options::default();
+    let mut out = SpatialPoseResult::default();
+    let at = |k: usize, i: usize| lo[k] + i as f64 * ((hi[k] - lo[k]) / (N[k] - 1) as f64);
+    let mut group = c.benchmark_group("kernel");
+    group.throughput(Throughput::Elements((N[0] * N[1] * N[2]) as u64));
+    for with_set in [false, true] {
+        let id = format!("{name}_{}", if with_set { "capacity" } else { "nominal" });
+        group.bench_function(id, |b| {
+            b.iter(|| {
+                let mut acc = 0.0;
+                for i in 0..N[0] {
+                    for j in 0..N[1] {
+                        for l in 0..N[2] {
+                            let p = [at(0, i), at(1, j), at(2, l)].map(black_box);
+                            or.evaluate(p[0], p[1], p[2], &opts, &mut out);
+                            if with_set && out.status.has_tensions() {
+                                acc += or.capacity(p, set).unwrap_or(0.0);
+                            }
+                            acc += out.idx.k_dir[0];
+                        }
+                    }
+                }
+                black_box(acc)
+            })
+        });
+    }
+    group.finish();
+}
+
+fn wrench_sets(c: &mut Criterion) {
+    let rect = [[-1.0, -0.75], [1.0, -0.75], [1.0, 0.75], [-1.0, 0.75]];
+    let t2 = robot(Kind::T2, &rect, &[[0.0; 2]; 4]);
+    let box2 = WrenchSet::from_box(&[[-20.0, 20.0], [-10.0, 10.0]]).unwrap();
+    planar_set_bench(c, "set_2t_4cable_box4", &t2.at_phi(0.0), [0.9, 0.65], &box2);
+    let mut anchors = Vec::new();
+    let mut attach = Vec::new();
+    let a = [[-2.0, 1.5], [2.0, 1.5], [2.0, -1.5], [-2.0, -1.5]];
+    let b = [[-0.06, 0.06], [0.06, 0.06], [0.06, -0.06], [-0.06, -0.06]];
+    for z in [2.0, 0.0] {
+        for i in 0..4 {
+            anchors.push([a[i][0], a[i][1], z]);
+            attach.push([b[i][0], b[i][1], 0.0]);
+        }
+    }
+    let cable = Cable::from_diameter(57.3e9, 0.0015, 0.3, 0.0, 720.0);
+    let ipanema = SpatialRobot::new(&SpatialRobotDef {
+        kind: SpatialKind::R3T3,
+        cables: anchors
+            .iter()
+            .zip(&attach)
+            .map(|(a, b)| SpatialCableDef {
+                anchor: *a,
+                attach: *b,
+                cable,
+            })
+            .collect(),
+        mass: 25.0,
+        g: 9.81,
+        wrench: [0.0; 6],
+    })
+    .unwrap();
+    let box6 = WrenchSet::from_box(&[
+        [-20.0, 20.0],
+        [-20.0, 20.0],
+        [-30.0, 30.0],
+        [-2.0, 2.0],
+        [-2.0, 2.0],
+        [-1.0, 1.0],
+    ])
+    .unwrap();
+    spatial_set_bench(
+        c,
+        "set_ipanema1_box64",
+        &ipanema.at_rpy(3.0 * DEG, -2.0 * DEG, 4.0 * DEG),
+        [[-0.6, -0.45, 0.8], [0.6, 0.45, 1.2]],
+        &box6,
+    );
+}
+
+criterion_group!(benches, kernel, spatial, wrench_sets);
 criterion_main!(benches);
