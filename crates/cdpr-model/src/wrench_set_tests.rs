@@ -50,8 +50,8 @@ fn set_of(kind: &str, spec: &Value) -> WrenchSet {
 
 /// A robot at one orientation, of any kind (the test's view of both dimensions).
 enum Posed {
-    Planar(Oriented<2>, [f64; 2]),
-    Spatial(Oriented<3>, [f64; 3]),
+    Planar(Box<Oriented<2>>, [f64; 2]),
+    Spatial(Box<Oriented<3>>, [f64; 3]),
 }
 
 impl Posed {
@@ -91,8 +91,8 @@ impl Posed {
     }
     fn with_pose(&self, q: &[f64]) -> Posed {
         match self {
-            Posed::Planar(o, _) => Posed::Planar(*o, [q[0], q[1]]),
-            Posed::Spatial(o, _) => Posed::Spatial(*o, [q[0], q[1], q[2]]),
+            Posed::Planar(o, _) => Posed::Planar(o.clone(), [q[0], q[1]]),
+            Posed::Spatial(o, _) => Posed::Spatial(o.clone(), [q[0], q[1], q[2]]),
         }
     }
 }
@@ -138,7 +138,7 @@ fn golden_posed(case: &Value) -> Posed {
             r = r.with_failure(Failure::Cable(f - 1)).unwrap();
         }
         let phi = case["orient"].as_f64().unwrap_or(0.0) * DEG;
-        Posed::Planar(r.at_phi(phi), [pose[0], pose[1]])
+        Posed::Planar(Box::new(r.at_phi(phi)), [pose[0], pose[1]])
     } else {
         let cables = (0..anchors.len())
             .map(|i| SpatialCableDef {
@@ -170,7 +170,7 @@ fn golden_posed(case: &Value) -> Posed {
             [v[0] * DEG, v[1] * DEG, v[2] * DEG]
         });
         Posed::Spatial(
-            r.at_rpy(rpy[0], rpy[1], rpy[2]),
+            Box::new(r.at_rpy(rpy[0], rpy[1], rpy[2])),
             [pose[0], pose[1], pose[2]],
         )
     }
@@ -378,7 +378,8 @@ fn ipanema_parts() -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
 /// r = 2, 1R2T with r = 1), some in and some out of the set's map.
 #[test]
 fn capacity_equals_bisection_planar() {
-    let tri = [[0.7071, 0.7071], [-0.7071, 0.7071], [0.2588, -0.9659]];
+    // Anchors on the unit circle at 45°, 135° and 285°.
+    let tri = [45.0f64, 135.0, 285.0].map(|a| [(a * DEG).cos(), (a * DEG).sin()]);
     let t2r1 = planar(Kind::T2, &tri, &[[0.0; 2]; 3], 2.0).at_phi(0.0);
     let t2r2 = planar(Kind::T2, &RECT, &[[0.0; 2]; 4], 2.0).at_phi(0.0);
     let c = 0.125 / 2f64.sqrt();
@@ -389,18 +390,22 @@ fn capacity_equals_bisection_planar() {
     let cases = [
         (
             "2t r = 1",
-            Posed::Planar(t2r1, [0.0; 2]),
+            Posed::Planar(Box::new(t2r1), [0.0; 2]),
             sym_box(2, &[20.0, 30.0]),
         ),
         (
             "2t r = 2",
-            Posed::Planar(t2r2, [0.0; 2]),
+            Posed::Planar(Box::new(t2r2), [0.0; 2]),
             sym_box(2, &[100.0, 60.0]),
         ),
-        ("2t r = 2 list", Posed::Planar(t2r2, [0.0; 2]), lists),
+        (
+            "2t r = 2 list",
+            Posed::Planar(Box::new(t2r2), [0.0; 2]),
+            lists,
+        ),
         (
             "1r2t",
-            Posed::Planar(body, [0.0; 2]),
+            Posed::Planar(Box::new(body), [0.0; 2]),
             sym_box(3, &[20.0, 20.0, 1.0]),
         ),
     ];
@@ -455,7 +460,7 @@ fn capacity_equals_bisection_spatial() {
         } else {
             ([-1.0, -0.8, 0.3], [1.0, 0.8, 1.7])
         };
-        let base = Posed::Spatial(o, [0.0; 3]);
+        let base = Posed::Spatial(Box::new(o), [0.0; 3]);
         let inside = check_random(name, &base, &set, &lo, &hi, 200);
         assert!(inside > 0, "{name}: no pose holds the set");
     }
