@@ -12,6 +12,7 @@ mod locate;
 mod swept;
 pub mod table;
 pub mod words;
+pub mod wrench_set;
 
 pub use locate::{key_path_at, line_of, line_of_path, numbered};
 pub use swept::{DecimalSteps, MAX_DECIMALS, Swept, decimals, range_len};
