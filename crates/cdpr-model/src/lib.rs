@@ -26,6 +26,7 @@
 mod error;
 mod eval;
 mod indices;
+pub mod interference;
 mod lanes;
 mod linalg;
 mod robot;
@@ -35,6 +36,7 @@ mod tension;
 
 pub use error::ModelError;
 pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
+pub use interference::{Interference, InterferenceAt, InterferenceDef};
 pub use lanes::{LANES, LaneIndices, LaneKernel, LaneOut};
 pub use robot::{Cable, CableDef, Failure, Kind, MAX_CABLES, Robot, RobotDef};
 pub use space::{Dim, KindOf, LaneIndicesOf, OrientationOf, RobotKind, Space, WrenchOf};
