@@ -59,7 +59,7 @@ fn list_width(lake: &Lake) -> Result<usize> {
 fn header(table: Table, schema: &ASchema, width: usize) -> Vec<String> {
     let mut h = Vec::new();
     for f in schema.fields() {
-        if is_list(f.data_type()) {
+        if is_list(f.data_type()) && !is_text_list(f.data_type()) {
             h.extend((1..=width).map(|i| columns::flat_list_name(table, f.name(), i)));
         } else {
             h.push(columns::flat_scalar_name(table, f.name()));
@@ -70,6 +70,11 @@ fn header(table: Table, schema: &ASchema, width: usize) -> Vec<String> {
 
 fn is_list(dt: &ADataType) -> bool {
     matches!(dt, ADataType::List(_) | ADataType::LargeList(_))
+}
+
+/// A list of strings (poses.v3 `interference`): one CSV field, its items joined by `;`.
+fn is_text_list(dt: &ADataType) -> bool {
+    matches!(dt, ADataType::List(f) if f.data_type() == &ADataType::Utf8)
 }
 
 /// Converts one arrow-rs column to a polars column (for evaluating the filter).
@@ -169,6 +174,27 @@ fn push_field(buf: &mut String, a: &dyn Array, row: usize, width: usize) -> Resu
         ADataType::Utf8 => text!(StringArray),
         ADataType::LargeUtf8 => text!(LargeStringArray),
         ADataType::Utf8View => text!(StringViewArray),
+        t if is_text_list(t) => {
+            let l = a
+                .as_any()
+                .downcast_ref::<ListArray>()
+                .expect("type checked");
+            buf.push(',');
+            if !l.is_null(row) {
+                let v = l.value(row);
+                let items = v
+                    .as_any()
+                    .downcast_ref::<StringArray>()
+                    .expect("type checked");
+                let joined: Vec<&str> = items.iter().flatten().collect();
+                let joined = joined.join(";");
+                if joined.contains([',', '"', '\n', '\r']) {
+                    buf.push_str(&csv_quote(&joined));
+                } else {
+                    buf.push_str(&joined);
+                }
+            }
+        }
         ADataType::List(_) | ADataType::LargeList(_) => {
             let inner: Option<ArrayRef> = if a.is_null(row) {
                 None

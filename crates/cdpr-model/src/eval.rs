@@ -42,21 +42,29 @@ pub enum Status {
     Singular,
     /// Tensions feasible but K is not positive definite.
     NotPd,
+    /// In the map but for its cables: they meet each other, the platform body or an
+    /// obstacle (MODEL-WORKSPACE §2; set by the sweep when `[interference]` is given).
+    Interference,
 }
 
 impl Status {
-    /// The lake spelling: `feasible`, `infeasible`, `singular`, `not_pd`.
+    /// The lake spelling: `feasible`, `infeasible`, `singular`, `not_pd`, `interference`.
     pub fn as_str(self) -> &'static str {
         match self {
             Status::Feasible => "feasible",
             Status::Infeasible => "infeasible",
             Status::Singular => "singular",
             Status::NotPd => "not_pd",
+            Status::Interference => "interference",
         }
     }
-    /// Tensions exist (feasible or not positive definite): K and indices are meaningful.
+    /// Tensions exist (feasible, not positive definite or interfering): K and indices
+    /// are meaningful.
     pub fn has_tensions(self) -> bool {
-        matches!(self, Status::Feasible | Status::NotPd)
+        matches!(
+            self,
+            Status::Feasible | Status::NotPd | Status::Interference
+        )
     }
 }
 

@@ -80,7 +80,11 @@ pub fn poses_properties(layout: PosesLayout) -> WriterPropertiesBuilder {
                 },
             );
     }
-    b
+    // The interference findings (poses.v3; a list's leaf is `<name>.list.item`): few
+    // distinct strings, dictionary-encoded with a PLAIN fallback whatever `floats` is.
+    let findings = ColumnPath::from(vec!["interference".into(), "list".into(), "item".into()]);
+    b.set_column_dictionary_enabled(findings.clone(), true)
+        .set_column_encoding(findings, Encoding::PLAIN)
 }
 
 /// Columns of the jobs table that repeat few values per file (the swept parameters, the

@@ -10,7 +10,7 @@ use std::sync::{Arc, OnceLock};
 #[derive(Clone, Debug, Deserialize)]
 pub struct ColumnDef {
     pub name: String,
-    /// `uint64`, `uint32`, `float64`, `utf8` or `list<float64>`.
+    /// `uint64`, `uint32`, `float64`, `utf8`, `list<float64>` or `list<utf8>`.
     #[serde(rename = "type")]
     pub ty: String,
     pub nullable: bool,
@@ -34,6 +34,8 @@ const JOBS_JSON: &str = include_str!("../../../../schemas/jobs.v1.json");
 const POSES_JSON: &str = include_str!("../../../../schemas/poses.v1.json");
 const JOBS_V2_JSON: &str = include_str!("../../../../schemas/jobs.v2.json");
 const POSES_V2_JSON: &str = include_str!("../../../../schemas/poses.v2.json");
+const JOBS_V3_JSON: &str = include_str!("../../../../schemas/jobs.v3.json");
+const POSES_V3_JSON: &str = include_str!("../../../../schemas/poses.v3.json");
 const TRAJECTORY_JSON: &str = include_str!("../../../../schemas/trajectory.v1.json");
 
 /// Arrow type of a schema type name. List elements are nullable `item` fields.
@@ -45,6 +47,7 @@ pub fn arrow_type(ty: &str) -> Option<DataType> {
         "utf8" => DataType::Utf8,
         "bool" => DataType::Boolean,
         "list<float64>" => DataType::List(Arc::new(Field::new_list_field(DataType::Float64, true))),
+        "list<utf8>" => DataType::List(Arc::new(Field::new_list_field(DataType::Utf8, true))),
         _ => return None,
     })
 }
@@ -81,6 +84,16 @@ impl TableSchema {
         static S: OnceLock<TableSchema> = OnceLock::new();
         S.get_or_init(|| TableSchema::from_json(POSES_V2_JSON).expect("schemas/poses.v2.json"))
     }
+    /// `jobs.v3`: `jobs.v2`'s columns, then the workspace columns (MODEL-WORKSPACE).
+    pub fn jobs_v3() -> &'static TableSchema {
+        static S: OnceLock<TableSchema> = OnceLock::new();
+        S.get_or_init(|| TableSchema::from_json(JOBS_V3_JSON).expect("schemas/jobs.v3.json"))
+    }
+    /// `poses.v3`: `poses.v2`'s columns, then the workspace columns (MODEL-WORKSPACE).
+    pub fn poses_v3() -> &'static TableSchema {
+        static S: OnceLock<TableSchema> = OnceLock::new();
+        S.get_or_init(|| TableSchema::from_json(POSES_V3_JSON).expect("schemas/poses.v3.json"))
+    }
     /// The jobs schema a sweep writes: `jobs.v2` for a spatial robot, `jobs.v1` otherwise.
     pub fn jobs_for(spatial: bool) -> &'static TableSchema {
         if spatial {
@@ -95,6 +108,56 @@ impl TableSchema {
             TableSchema::poses_v2()
         } else {
             TableSchema::poses()
+        }
+    }
+    /// The jobs schema of a sweep with workspace checks (`[interference]`): `jobs.v3`,
+    /// for a planar robot its planar columns.
+    pub fn jobs_v3_for(spatial: bool) -> &'static TableSchema {
+        static PLANAR: OnceLock<TableSchema> = OnceLock::new();
+        if spatial {
+            TableSchema::jobs_v3()
+        } else {
+            PLANAR.get_or_init(|| {
+                TableSchema::jobs_v3().planar(TableSchema::jobs(), TableSchema::jobs_v2())
+            })
+        }
+    }
+    /// The poses schema of a sweep with workspace checks: `poses.v3`, for a planar robot
+    /// its planar columns.
+    pub fn poses_v3_for(spatial: bool) -> &'static TableSchema {
+        static PLANAR: OnceLock<TableSchema> = OnceLock::new();
+        if spatial {
+            TableSchema::poses_v3()
+        } else {
+            PLANAR.get_or_init(|| {
+                TableSchema::poses_v3().planar(TableSchema::poses(), TableSchema::poses_v2())
+            })
+        }
+    }
+    /// The jobs schema a sweep writes: v3 with workspace checks, else v2 (spatial) or v1.
+    pub fn jobs_of(spatial: bool, workspace: bool) -> &'static TableSchema {
+        if workspace {
+            TableSchema::jobs_v3_for(spatial)
+        } else {
+            TableSchema::jobs_for(spatial)
+        }
+    }
+    /// The poses schema a sweep writes: v3 with workspace checks, else v2 (spatial) or v1.
+    pub fn poses_of(spatial: bool, workspace: bool) -> &'static TableSchema {
+        if workspace {
+            TableSchema::poses_v3_for(spatial)
+        } else {
+            TableSchema::poses_for(spatial)
+        }
+    }
+    /// The planar table of this version: the columns of `v1` (the planar table, as v1
+    /// defines them), then those this version appends after `v2`; same id.
+    fn planar(&self, v1: &TableSchema, v2: &TableSchema) -> TableSchema {
+        let added = &self.columns[v2.columns.len()..];
+        let columns = v1.columns.iter().chain(added).cloned().collect();
+        TableSchema {
+            columns,
+            ..self.clone()
         }
     }
     /// `trajectory.v1` (`cdpr trajectory`'s `trajectory.parquet`).
@@ -174,6 +237,38 @@ mod tests {
         let t = TableSchema::trajectory();
         assert_eq!(t.id(), "trajectory.v1");
         assert_eq!(t.columns[0].name, "step");
+    }
+
+    /// v3 is a superset of v2 (every v2 column at the same index, the same name, type,
+    /// unit and nullability); a planar v3 table is v1's columns, then v3's appended ones.
+    #[test]
+    fn v3_extends_v2() {
+        for (v1, v2, v3, planar) in [
+            (
+                TableSchema::jobs(),
+                TableSchema::jobs_v2(),
+                TableSchema::jobs_v3(),
+                TableSchema::jobs_v3_for(false),
+            ),
+            (
+                TableSchema::poses(),
+                TableSchema::poses_v2(),
+                TableSchema::poses_v3(),
+                TableSchema::poses_v3_for(false),
+            ),
+        ] {
+            assert_eq!(v3.id(), format!("{}.v3", v1.table));
+            assert_eq!(planar.id(), v3.id());
+            let key = |c: &ColumnDef| (c.name.clone(), c.ty.clone(), c.unit.clone(), c.nullable);
+            let head: Vec<_> = v3.columns[..v2.columns.len()].iter().map(key).collect();
+            assert_eq!(head, v2.columns.iter().map(key).collect::<Vec<_>>());
+            let added = &v3.columns[v2.columns.len()..];
+            let want: Vec<_> = v1.columns.iter().chain(added).map(key).collect();
+            assert_eq!(planar.columns.iter().map(key).collect::<Vec<_>>(), want);
+            assert!(added.iter().all(|c| c.description.len() > 5));
+        }
+        assert_eq!(TableSchema::jobs_of(true, false).id(), "jobs.v2");
+        assert_eq!(TableSchema::poses_of(false, true).id(), "poses.v3");
     }
 
     /// v2 is a superset of v1: every v1 column at the same index with the same name, type

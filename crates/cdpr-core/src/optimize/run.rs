@@ -652,6 +652,8 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
             min_kry: 34.0,
             max_ellipsoid_volume: 35.0,
             mean_ellipsoid_volume: 36.0,
+            interference_count: 37,
+            min_cable_distance: 38.0,
         }
     }
 

@@ -12,7 +12,8 @@ use super::pose_rows::PoseRows;
 use super::progress::Progress;
 use super::spec::JobParams;
 use super::stats::{Acc, JobStats};
-use super::tables::{job_rows, jobs_batch, poses_batch};
+use super::tables::{job_rows, jobs_batch_in, poses_batch};
+use crate::lake::TableSchema;
 use arrow::array::RecordBatch;
 use arrow::error::ArrowError;
 use rayon::prelude::*;
@@ -70,6 +71,9 @@ impl<'a, R: MapRobot> Jobs<'a, R> {
         let mut poses = self.want_poses.then(|| {
             let mut p = PoseRows::with_capacity(R::SPATIAL, spec.cables.len(), cap);
             p.job = job;
+            if spec.workspace_columns() {
+                p.interference = Some(Vec::with_capacity(cap));
+            }
             p
         });
         let acc = match robot {
@@ -143,7 +147,8 @@ impl<'a, R: MapRobot> Jobs<'a, R> {
             .map(|k| {
                 let r = k * slice..((k + 1) * slice).min(ids.len());
                 let rows = job_rows(&ids[r.clone()], &params[r.clone()], &stats[r]);
-                jobs_batch(self.kind, R::SPATIAL, &rows)
+                let table = TableSchema::jobs_of(R::SPATIAL, spec.workspace_columns());
+                jobs_batch_in(table, self.kind, R::SPATIAL, &rows)
             })
             .collect::<Result<Vec<_>, _>>()?;
         let poses = if self.want_poses {

@@ -6,6 +6,7 @@
 //!
 //! [`SpatialOriented`]: crate::model::SpatialOriented
 use super::grid::MapGrid;
+use super::interference::{Interfering, PoseStatus};
 use super::pose_rows::{PLANAR_VALUES, PoseRows, at};
 use super::spec::{Analysis, JobParams, Spec};
 use super::stats::{Acc, JobStats, PoseStat};
@@ -14,9 +15,9 @@ use std::ops::Range;
 
 /// A robot at one orientation, as the map loop evaluates it: the per-kind parts of a
 /// map (how a pose is evaluated, read and stored, and the lane kernel).
-pub trait MapRobot: Sized + Send + Sync {
+pub trait MapRobot: Sized + Send + Sync + Interfering {
     /// One pose's result.
-    type Pose: Default + Send;
+    type Pose: Default + Send + PoseStatus;
     /// The lane kernel's output.
     type Lanes: Default + Send;
     /// Spatial robots write jobs.v2 and poses.v2, planar ones jobs.v1 and poses.v1.
@@ -83,6 +84,9 @@ impl<R: MapRobot> MapJob<'_, R> {
         scratch: &mut Scratch<R>,
         mut poses: Option<&mut PoseRows>,
     ) -> Acc {
+        if let Some(checks) = self.interference_checks() {
+            return self.rows_interfering(&checks, rows, scratch, poses);
+        }
         if let Some(acc) = R::lane_rows(self, rows.clone(), scratch, poses.as_deref_mut()) {
             return acc;
         }

@@ -233,6 +233,7 @@ mod tests {
             min_kz: Some(1.0e4),
             min_krx: None,
             min_kry: None,
+            interference: None,
         };
         for (name, r, lanes) in [
             ("crane", crane, true),

@@ -8,6 +8,7 @@ pub mod batch;
 pub mod eval;
 pub mod eval_spatial;
 pub mod grid;
+pub mod interference;
 pub mod plan;
 pub mod pose_rows;
 pub mod progress;

@@ -204,6 +204,9 @@ pub struct PoseRows {
     pub tau: Vec<f64>,
     /// Whether the row's tau list is present (tensions feasible).
     pub tau_valid: Vec<bool>,
+    /// One interference result per row when `[interference]` is given (the
+    /// `min_cable_distance` and `interference` columns; null without).
+    pub interference: Option<Vec<crate::model::Interference>>,
 }
 
 impl PoseRows {
@@ -232,6 +235,7 @@ impl PoseRows {
             n_valid: vec![0; n_values],
             tau: Vec::with_capacity(cap * n_cables),
             tau_valid: Vec::with_capacity(cap),
+            interference: None,
         }
     }
     pub fn len(&self) -> usize {
@@ -286,6 +290,9 @@ impl PoseRows {
             for ix in 0..grid.xy.nx {
                 let p = [grid.xy.x(ix), grid.xy.y(iy), grid.z(iz)];
                 self.push(([ix, iy, iz], p), Status::Singular, &nan, &tau);
+                if let Some(v) = self.interference.as_mut() {
+                    v.push(crate::model::Interference::default());
+                }
             }
         }
     }
@@ -300,10 +307,24 @@ mod tests {
     /// position, status and tau columns; the K and C names follow the entry tables.
     #[test]
     fn value_columns_follow_the_schemas() {
-        let other = ["job_id", "ix", "iy", "iz", "x", "y", "z", "status", "tau"];
+        let other = [
+            "job_id",
+            "ix",
+            "iy",
+            "iz",
+            "x",
+            "y",
+            "z",
+            "status",
+            "tau",
+            "min_cable_distance",
+            "interference",
+        ];
         for (table, n) in [
             (TableSchema::poses(), PLANAR_VALUES),
             (TableSchema::poses_v2(), SPATIAL_VALUES),
+            (TableSchema::poses_v3_for(false), PLANAR_VALUES),
+            (TableSchema::poses_v3_for(true), SPATIAL_VALUES),
         ] {
             let names: Vec<&str> = table
                 .columns

@@ -79,6 +79,10 @@ pub struct Acc {
     pub kappa: Stat,
     pub ellipse: Stat,
     pub ellipsoid: Stat,
+    /// Poses of status `interference`.
+    pub interference: u64,
+    /// `min_cable_distance` over the map poses.
+    pub cable_distance: Stat,
 }
 
 impl Acc {
@@ -92,6 +96,19 @@ impl Acc {
         self.kappa.merge(&o.kappa);
         self.ellipse.merge(&o.ellipse);
         self.ellipsoid.merge(&o.ellipsoid);
+        self.interference += o.interference;
+        self.cable_distance.merge(&o.cable_distance);
+    }
+
+    /// Counts a pose of status `st` whose least cable distance is `d` (after
+    /// [`Acc::add_pose`], when interference is checked).
+    #[inline]
+    pub(crate) fn add_interference(&mut self, st: Status, d: Option<f64>) {
+        match (st, d) {
+            (Status::Interference, _) => self.interference += 1,
+            (Status::Feasible, Some(d)) => self.cable_distance.add(d),
+            _ => {}
+        }
     }
 
     /// Adds one pose of status `st`; `read` is called only for a map pose. `dirs` says
@@ -183,6 +200,8 @@ impl Acc {
             mean_ellipse_area: self.ellipse.mean(),
             max_ellipsoid_volume: self.ellipsoid.max(),
             mean_ellipsoid_volume: self.ellipsoid.mean(),
+            interference_count: self.interference,
+            min_cable_distance: self.cable_distance.min(),
         }
     }
 }
@@ -232,6 +251,10 @@ pub struct JobStats {
     pub mean_ellipse_area: f64,
     pub max_ellipsoid_volume: f64,
     pub mean_ellipsoid_volume: f64,
+    /// Poses that pass everything else but interfere (MODEL-WORKSPACE §2).
+    pub interference_count: u64,
+    /// Least `min_cable_distance` over the map (NaN when none is checked).
+    pub min_cable_distance: f64,
 }
 
 /// One statistic's value, typed like its column.
@@ -297,7 +320,8 @@ macro_rules! stat {
     };
 }
 
-/// Every jobs-table statistic, in jobs.v2 column order (jobs.v1 has those of planar kinds).
+/// Every jobs-table statistic, in jobs.v3 column order (planar jobs have those of planar
+/// kinds).
 pub const STATS: &[StatDef] = &[
     stat!(grid_points, "", ALL, U64),
     stat!(cell_area, "m^2", ALL, F64),
@@ -335,6 +359,8 @@ pub const STATS: &[StatDef] = &[
     stat!(min_kry, "N*m/rad", RIGID3, F64),
     stat!(max_ellipsoid_volume, "N^3/m^3", SPATIAL, F64),
     stat!(mean_ellipsoid_volume, "N^3/m^3", SPATIAL, F64),
+    stat!(interference_count, "", ALL, U64),
+    stat!(min_cable_distance, "m", ALL, F64),
 ];
 
 /// The statistic of column `name` (None for a column that is not a map statistic).
@@ -366,11 +392,11 @@ mod tests {
         assert_eq!((a.min(), a.max(), a.mean()), (2.0, 4.0, 3.0));
     }
 
-    /// The table lists the statistic columns of jobs.v2 in order, with the schema's units
-    /// and types; jobs.v1 has exactly those of planar kinds, in the same order.
+    /// The table lists the statistic columns of jobs.v3 in order, with the schema's units
+    /// and types; planar jobs have exactly those of planar kinds, in the same order.
     #[test]
     fn table_follows_the_jobs_schemas() {
-        let v2 = TableSchema::jobs_v2();
+        let v2 = TableSchema::jobs_v3();
         let stats: Vec<_> = v2
             .columns
             .iter()
@@ -397,7 +423,7 @@ mod tests {
             };
             assert_eq!(c.ty, ty, "{}", d.name);
         }
-        let v1: Vec<&str> = TableSchema::jobs()
+        let v1: Vec<&str> = TableSchema::jobs_v3_for(false)
             .columns
             .iter()
             .filter(|c| stat(&c.name).is_some())

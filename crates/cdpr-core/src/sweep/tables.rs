@@ -6,7 +6,7 @@ use super::spec::JobParams;
 use super::stats::{self, JobStats, StatValue};
 use super::values::{Robots, SWEPT};
 use crate::lake::{ColumnDef, TableSchema};
-use crate::model::{Failure, Status};
+use crate::model::{Failure, Interference, Status};
 use arrow::array::BooleanBufferBuilder;
 use arrow::array::{
     ArrayRef, DictionaryArray, Float64Array, ListArray, RecordBatch, StringArray, StringBuilder,
@@ -88,6 +88,17 @@ fn float_column(c: &ColumnDef, v: Vec<f64>) -> ArrayRef {
 /// The jobs table for `rows` (in the given order) of a robot of kind `kind` (`2t`, ...):
 /// the columns of `jobs.v1` (planar) or `jobs.v2` (spatial), in the schema's order.
 pub fn jobs_batch(kind: &str, spatial: bool, rows: &[JobRow]) -> Result<RecordBatch, ArrowError> {
+    jobs_batch_in(TableSchema::jobs_for(spatial), kind, spatial, rows)
+}
+
+/// [`jobs_batch`] with the columns of `table` (e.g. `jobs.v3` for a sweep with
+/// workspace checks).
+pub fn jobs_batch_in(
+    table: &TableSchema,
+    kind: &str,
+    spatial: bool,
+    rows: &[JobRow],
+) -> Result<RecordBatch, ArrowError> {
     let nc = rows.first().map(|r| r.params.anchors.len()).unwrap_or(0);
     if let Some(r) = rows
         .iter()
@@ -108,7 +119,6 @@ pub fn jobs_batch(kind: &str, spatial: bool, rows: &[JobRow]) -> Result<RecordBa
                 .flat_map(move |r| r.params.anchors.iter().map(move |a| Some(a[k]))),
         )
     };
-    let table = TableSchema::jobs_for(spatial);
     let mut cols: Vec<ArrayRef> = Vec::with_capacity(table.columns.len());
     for c in &table.columns {
         let col: ArrayRef = match c.name.as_str() {
@@ -181,15 +191,16 @@ fn nullable_vec_counted(v: Vec<f64>, n_valid: usize, feasible: &NullBuffer) -> A
 }
 
 /// The `status` column of a poses batch: a dictionary array (UInt8 keys) over one shared
-/// array of the four spellings. Parquet's writer interns each spelling once per column
+/// array of the five spellings. Parquet's writer interns each spelling once per column
 /// chunk instead of hashing every row's string; the file stores the same dictionary-encoded
 /// Utf8 column as from a string array (the file's schema says Utf8).
 fn status_column(status: &[Status]) -> ArrayRef {
-    const ALL: [Status; 4] = [
+    const ALL: [Status; 5] = [
         Status::Feasible,
         Status::Infeasible,
         Status::Singular,
         Status::NotPd,
+        Status::Interference,
     ];
     static VALUES: LazyLock<ArrayRef> =
         LazyLock::new(|| Arc::new(StringArray::from_iter_values(ALL.map(Status::as_str))));
@@ -198,6 +209,7 @@ fn status_column(status: &[Status]) -> ArrayRef {
         Status::Infeasible => 1,
         Status::Singular => 2,
         Status::NotPd => 3,
+        Status::Interference => 4,
     };
     let keys = UInt8Array::from_iter_values(status.iter().map(key));
     Arc::new(DictionaryArray::<UInt8Type>::new(keys, VALUES.clone()))
@@ -231,10 +243,16 @@ pub fn poses_batch(mut rows: PoseRows) -> Result<RecordBatch, ArrowError> {
     static V1: LazyLock<SchemaRef> = LazyLock::new(|| with_status_dictionary(TableSchema::poses()));
     static V2: LazyLock<SchemaRef> =
         LazyLock::new(|| with_status_dictionary(TableSchema::poses_v2()));
-    let (table, schema) = if rows.spatial {
-        (TableSchema::poses_v2(), &V2)
-    } else {
-        (TableSchema::poses(), &V1)
+    static V3: [LazyLock<SchemaRef>; 2] = [
+        LazyLock::new(|| with_status_dictionary(TableSchema::poses_v3_for(false))),
+        LazyLock::new(|| with_status_dictionary(TableSchema::poses_v3_for(true))),
+    ];
+    let workspace = rows.interference.is_some();
+    let table = TableSchema::poses_of(rows.spatial, workspace);
+    let schema = match (workspace, rows.spatial) {
+        (true, s) => &V3[s as usize],
+        (false, true) => &V2,
+        (false, false) => &V1,
     };
     let (n, len) = (rows.n_cables, rows.len());
     // Every value is NaN where the row has no tensions, so a column with as many values
@@ -252,6 +270,8 @@ pub fn poses_batch(mut rows: PoseRows) -> Result<RecordBatch, ArrowError> {
             "z" => Arc::new(Float64Array::from(take(&mut rows.z))),
             "status" => status_column(&rows.status),
             "tau" => tau_list(n, len, take(&mut rows.tau), &feasible)?,
+            "min_cable_distance" => min_cable_distance(len, rows.interference.as_deref()),
+            "interference" => interference_list(len, rows.interference.as_deref())?,
             name => {
                 let k = VALUE_COLUMNS[..rows.vals.len()]
                     .iter()
@@ -268,6 +288,58 @@ pub fn poses_batch(mut rows: PoseRows) -> Result<RecordBatch, ArrowError> {
         cols.push(col);
     }
     RecordBatch::try_new(SchemaRef::clone(schema), cols)
+}
+
+/// The `min_cable_distance` column of `len` rows: null without interference checks, where
+/// the geometry is undefined and where no pair is checked.
+fn min_cable_distance(len: usize, rows: Option<&[Interference]>) -> ArrayRef {
+    match rows {
+        None => Arc::new(Float64Array::new_null(len)),
+        Some(r) => Arc::new(Float64Array::from_iter(
+            r.iter()
+                .map(|i| i.defined.then_some(i.min_cable_distance).flatten()),
+        )),
+    }
+}
+
+/// The `interference` list column of `len` rows: each row's findings as text (`1-4`,
+/// `body:2`, `obstacle:1:3`), written into one string buffer; null without interference
+/// checks and where the geometry is undefined.
+fn interference_list(len: usize, rows: Option<&[Interference]>) -> Result<ArrayRef, ArrowError> {
+    use std::fmt::Write;
+    let item = Arc::new(Field::new_list_field(DataType::Utf8, true));
+    let Some(rows) = rows else {
+        let values = Arc::new(StringArray::from(Vec::<&str>::new()));
+        let offsets = OffsetBuffer::new_zeroed(len);
+        return Ok(Arc::new(ListArray::try_new(
+            item,
+            offsets,
+            values,
+            Some(NullBuffer::new_null(len)),
+        )?));
+    };
+    let mut values = StringBuilder::new();
+    let mut lengths = Vec::with_capacity(len);
+    let mut text = String::new();
+    for r in rows {
+        let mut n = 0;
+        r.for_each(|f| {
+            text.clear();
+            // Writing into a String does not fail.
+            let _ = write!(text, "{f}");
+            values.append_value(&text);
+            n += 1;
+        });
+        lengths.push(n);
+    }
+    let valid = NullBuffer::from_iter(rows.iter().map(|r| r.defined));
+    let valid = (valid.null_count() > 0).then_some(valid);
+    Ok(Arc::new(ListArray::try_new(
+        item,
+        OffsetBuffer::from_lengths(lengths),
+        Arc::new(values.finish()),
+        valid,
+    )?))
 }
 
 /// The `tau` column of `len` rows of `n` tensions each: every row holds n tensions (NaN

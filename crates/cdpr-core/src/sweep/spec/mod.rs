@@ -76,6 +76,8 @@ pub struct Analysis {
     pub min_kz: Option<f64>,
     pub min_krx: Option<f64>,
     pub min_kry: Option<f64>,
+    /// The `[interference]` checks (None: nothing checked).
+    pub interference: Option<crate::spec::interference::InterferenceSpec>,
 }
 
 /// A validated sweep spec.

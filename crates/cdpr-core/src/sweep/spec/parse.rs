@@ -38,6 +38,8 @@ struct RawSpec {
     plots: Vec<toml::Table>,
     #[serde(default)]
     optimize: Option<toml::Table>,
+    #[serde(default)]
+    interference: crate::spec::interference::RawInterference,
 }
 
 #[derive(Deserialize)]
@@ -513,7 +515,9 @@ impl Spec {
         let values = read_values(&src, robot.kind, &raw.platform, &raw.wrench)?;
         let failures = read_failures(&src, &raw.failure, cables.len())?;
         let (grid, grid_z) = read_grid(&src, robot.kind, &raw.grid)?;
-        let analysis = read_analysis(&src, robot.kind, &raw.analysis)?;
+        let mut analysis = read_analysis(&src, robot.kind, &raw.analysis)?;
+        analysis.interference =
+            crate::spec::interference::read(&src, robot.kind, &raw.interference)?;
         let batch_jobs = read_batch_jobs(&src, &raw.output)?;
         let spec = Spec {
             name,

@@ -1,0 +1,354 @@
+//! Cable interference through the real binary (MODEL-WORKSPACE §2): every interference
+//! case of `tests/golden/workspace_poses.json` as a one-pose sweep, the jobs columns of a
+//! small map, and the bad `[interference]` tables (named errors, nothing written).
+use crate::common::*;
+use polars::prelude::*;
+use serde_json::Value;
+use std::fmt::Write;
+
+const GOLDEN: &str = include_str!("../golden/workspace_poses.json");
+
+fn nums(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// A TOML array of numbers (`{:?}` keeps every digit).
+fn arr(v: &[f64]) -> String {
+    let items: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// The one-pose sweep of a golden case, with its `[interference]` table.
+fn case_spec(case: &Value) -> String {
+    let kind = case["kind"].as_str().unwrap();
+    let name = case["name"].as_str().unwrap().replace('_', "-");
+    let mut s = format!(
+        "name = \"{name}\"\n[robot]\nkind = \"{kind}\"\nmass = {:?}\ng = {:?}\n\
+         [cable]\nE = 1.0e11\narea = 1.0e-5\nlc = 0.0\ntau_min = {:?}\ntau_max = {:?}\n",
+        case["mass"].as_f64().unwrap(),
+        case["g"].as_f64().unwrap(),
+        case["tau_min"].as_f64().unwrap(),
+        case["tau_max"].as_f64().unwrap(),
+    );
+    let anchors = case["anchors"].as_array().unwrap();
+    for (i, a) in anchors.iter().enumerate() {
+        writeln!(s, "[[cables]]\nanchor = {}", arr(&nums(a))).unwrap();
+        if !case["attach"].is_null() {
+            writeln!(s, "attach = {}", arr(&nums(&case["attach"][i]))).unwrap();
+        }
+    }
+    match &case["orient"] {
+        Value::Number(phi) => writeln!(s, "[platform]\nphi_deg = {phi}").unwrap(),
+        Value::Array(_) => {
+            let o = nums(&case["orient"]);
+            writeln!(
+                s,
+                "[platform]\nroll_deg = {:?}\npitch_deg = {:?}\nyaw_deg = {:?}",
+                o[0], o[1], o[2]
+            )
+            .unwrap();
+        }
+        _ => {}
+    }
+    let p = nums(&case["pose"]);
+    s += "[grid]\n";
+    for (axis, v) in ["x", "y", "z"].iter().zip(&p) {
+        writeln!(s, "{axis} = {{ start = {v:?}, stop = {v:?}, step = 1.0 }}").unwrap();
+    }
+    let cfg = &case["interference_config"];
+    s += "[interference]\n";
+    if let Some(d) = cfg["cable_distance"].as_f64() {
+        writeln!(s, "cable_distance = {d:?}").unwrap();
+    }
+    if let Some(b) = cfg.get("body_box") {
+        writeln!(s, "platform = {{ box = {} }}", arr(&nums(b))).unwrap();
+    }
+    if let Some(obs) = cfg.get("obstacles") {
+        let items: Vec<String> = obs
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|o| {
+                format!(
+                    "{{ min = {}, max = {} }}",
+                    arr(&nums(&o["min"])),
+                    arr(&nums(&o["max"]))
+                )
+            })
+            .collect();
+        writeln!(s, "obstacles = [{}]", items.join(", ")).unwrap();
+    }
+    s + "[output]\nposes = true\n"
+}
+
+/// The golden findings of a case as the lake spells them.
+fn golden_findings(case: &Value) -> Vec<String> {
+    let mut want = Vec::new();
+    for p in case["cable_cable"].as_array().unwrap() {
+        let p = nums(p);
+        want.push(format!("{}-{}", p[0], p[1]));
+    }
+    for c in nums(&case["cable_body"]) {
+        want.push(format!("body:{c}"));
+    }
+    let mut obst: Vec<(u64, u64)> = case["cable_obstacle"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            let p = nums(p);
+            (p[1] as u64, p[0] as u64)
+        })
+        .collect();
+    obst.sort();
+    for (k, c) in obst {
+        want.push(format!("obstacle:{k}:{c}"));
+    }
+    want
+}
+
+fn strings(df: &DataFrame, col: &str) -> Vec<Option<Vec<String>>> {
+    let c = df.column(col).unwrap().list().unwrap();
+    (0..c.len())
+        .map(|i| {
+            c.get_as_series(i).map(|s| {
+                s.str()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.unwrap().to_string())
+                    .collect()
+            })
+        })
+        .collect()
+}
+
+/// Every interference case of the golden file as a one-pose sweep: the pose row's
+/// `min_cable_distance` (1e-9 m; null where no pair is checked) and `interference` list,
+/// the status `interference` exactly where the golden pose interferes and holds its
+/// wrench, and the job row's `interference_count` and `min_cable_distance`.
+#[test]
+fn golden_cases_through_one_pose_sweeps() {
+    let doc: Value = serde_json::from_str(GOLDEN).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut n = 0;
+    for case in doc["cases"].as_array().unwrap() {
+        if case.get("interference_config").is_none() {
+            continue;
+        }
+        let name = case["name"].as_str().unwrap();
+        let lake = sweep(dir.path(), &case_spec(case));
+        let poses = read_table(&lake, "poses", &["ix"]);
+        let jobs = read_table(&lake, "jobs", &["job_id"]);
+        assert_eq!(poses.height(), 1, "{name}");
+        let d = f64s(&poses, "min_cable_distance")[0];
+        match case["min_cable_distance"].as_f64() {
+            Some(want) => assert!((d - want).abs() <= 1e-9, "{name}: {d} vs {want}"),
+            None => assert!(d.is_nan(), "{name}: {d}"),
+        }
+        let got = strings(&poses, "interference");
+        assert_eq!(got, [Some(golden_findings(case))], "{name}");
+        let status = poses
+            .column("status")
+            .unwrap()
+            .str()
+            .unwrap()
+            .get(0)
+            .unwrap()
+            .to_string();
+        let interferes = case["interferes"].as_bool().unwrap();
+        let nominal = case["nominal_feasible"].as_bool().unwrap();
+        if interferes && nominal {
+            assert_eq!(status, "interference", "{name}");
+        } else {
+            assert_ne!(status, "interference", "{name}");
+        }
+        let count = jobs
+            .column("interference_count")
+            .unwrap()
+            .u64()
+            .unwrap()
+            .get(0);
+        assert_eq!(count, Some((status == "interference") as u64), "{name}");
+        let jd = f64s(&jobs, "min_cable_distance")[0];
+        if status == "feasible" && !d.is_nan() {
+            assert_eq!(jd, d, "{name}: the map's one pose");
+        } else {
+            assert!(jd.is_nan(), "{name}: {jd}");
+        }
+        n += 1;
+    }
+    assert_eq!(n, 11);
+}
+
+/// The thesis's uncrossed layout b over a small map with and without checks (cables
+/// that meet, an obstacle near anchor 2): the same poses and values but for the
+/// interfering ones, which leave the map (status `interference`, counted in
+/// `interference_count`); without `[interference]` the lake has no workspace columns.
+#[test]
+fn obstacle_takes_poses_out_of_the_map() {
+    let base = format!(
+        "[robot]\nkind = \"1r2t\"\nmass = 2.0\n{}{}[grid]\n\
+         x = {{ start = -0.6, stop = 0.6, step = 0.1 }}\ny = {{ start = -0.5, stop = 0.5, step = 0.1 }}\n\
+         [output]\nposes = true\n",
+        robots::cable_toml(),
+        robots::rect_cables_toml(&[0, 1, 2, 3], Some(&robots::RECT_B)),
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let off = sweep(dir.path(), &format!("name = \"off\"\n{base}"));
+    let on = sweep(
+        dir.path(),
+        &format!(
+            "name = \"on\"\n{base}[interference]\ncable_distance = 0.0\n\
+             obstacles = [{{ min = [0.55, -0.65], max = [0.7, -0.45] }}]\n"
+        ),
+    );
+    let (p0, p1) = (
+        read_table(&off, "poses", &["iy", "ix"]),
+        read_table(&on, "poses", &["iy", "ix"]),
+    );
+    let st = |df: &DataFrame| -> Vec<String> {
+        let c = df.column("status").unwrap().str().unwrap().clone();
+        c.iter().map(|s| s.unwrap().to_string()).collect()
+    };
+    let (s0, s1) = (st(&p0), st(&p1));
+    let lost = s1.iter().filter(|s| *s == "interference").count();
+    assert!(lost > 0, "no pose interferes: {s1:?}");
+    for (i, (a, b)) in s0.iter().zip(&s1).enumerate() {
+        if b == "interference" {
+            assert_eq!(a, "feasible", "pose {i}");
+        } else {
+            assert_eq!(a, b, "pose {i}");
+        }
+    }
+    assert_eq!(f64s(&p0, "kx"), f64s(&p1, "kx"));
+    for (lake, v) in [(&off, "v1"), (&on, "v3")] {
+        for table in ["jobs", "poses"] {
+            for p in parquet_files(&lake.join(table)) {
+                let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
+                    std::fs::File::open(&p).unwrap(),
+                )
+                .unwrap();
+                let kv = b.metadata().file_metadata().key_value_metadata().unwrap();
+                let schema = kv.iter().find(|k| k.key == "cdpr.schema").unwrap();
+                assert_eq!(
+                    schema.value.as_deref(),
+                    Some(format!("{table}.{v}").as_str())
+                );
+            }
+        }
+    }
+    // Without checks the lake is the v1 lake it always was: no workspace columns.
+    assert!(p0.column("min_cable_distance").is_err() && p0.column("interference").is_err());
+    let d = f64s(&p1, "min_cable_distance");
+    for (i, f) in strings(&p1, "interference").iter().enumerate() {
+        let f = f.as_ref().expect("checked");
+        assert!(f.iter().all(|f| f == "obstacle:1:2"), "pose {i}: {f:?}");
+        assert!(
+            d[i] > 0.1,
+            "pose {i}: layout b's cables stay apart: {}",
+            d[i]
+        );
+    }
+    let (j0, j1) = (
+        read_table(&off, "jobs", &["job_id"]),
+        read_table(&on, "jobs", &["job_id"]),
+    );
+    let count = |j: &DataFrame, c: &str| j.column(c).unwrap().u64().unwrap().get(0).unwrap();
+    assert!(j0.column("interference_count").is_err());
+    assert_eq!(count(&j1, "interference_count"), lost as u64);
+    assert_eq!(
+        count(&j0, "map_count"),
+        count(&j1, "map_count") + lost as u64
+    );
+    let map_min = s1
+        .iter()
+        .zip(&d)
+        .filter(|(s, _)| *s == "feasible")
+        .map(|(_, d)| *d)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(f64s(&j1, "min_cable_distance")[0], map_min);
+}
+
+/// A 1R2T spec whose `[interference]` table is `table`.
+fn spec_with(table: &str) -> String {
+    format!(
+        "name = \"bad\"\n[robot]\nkind = \"1r2t\"\nmass = 2.0\n{}{}[grid]\n\
+         x = {{ start = -0.3, stop = 0.3, step = 0.1 }}\ny = {{ start = -0.3, stop = 0.3, step = 0.1 }}\n\
+         [interference]\n{table}\n",
+        robots::cable_toml(),
+        robots::rect_cables_toml(&[0, 1, 2, 3], Some(&robots::RECT_C)),
+    )
+}
+
+/// `cdpr sweep` refuses `spec`: exit status 2, the file, line and every `expect` on
+/// stderr, nothing written.
+fn refused(spec: &str, expect: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_spec(dir.path(), "bad.toml", spec);
+    let out = dir.path().join("lake");
+    let o = run(&[
+        "sweep",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for e in expect {
+        assert!(err.contains(e), "expected {e:?} in: {err}");
+    }
+    assert!(!out.exists(), "nothing may be written");
+}
+
+#[test]
+fn bad_interference_tables_are_named_errors() {
+    // Each table's entry is on the line after `[interference]`.
+    let line = spec_with("")
+        .lines()
+        .position(|l| l == "[interference]")
+        .unwrap()
+        + 2;
+    let at = |field: &str| format!("bad.toml:{line}: interference.{field}");
+    refused(
+        &spec_with("cable_distance = -0.01"),
+        &[&at("cable_distance"), "-0.01 m", ">= 0"],
+    );
+    refused(
+        &spec_with("platform = { box = [0.1, 0.1, 0.1] }"),
+        &[&at("platform.box"), "box has 3 values; give 2: [x, y]"],
+    );
+    refused(
+        &spec_with("platform = { box = [0.1, 0.0] }"),
+        &[&at("platform.box"), "side 2 is 0 m", "> 0"],
+    );
+    refused(
+        &spec_with("platform = { box = [0.1, 0.1], center = [0.0] }"),
+        &[&at("platform.center"), "center has 1 values; give 2"],
+    );
+    refused(
+        &spec_with(
+            "obstacles = [{ min = [0.0, 0.0], max = [1.0, 1.0] }, { min = [0.5, 0.2], max = [0.4, 0.3] }]",
+        ),
+        &[&at("obstacles[1]"), "min x = 0.5 > max x = 0.4"],
+    );
+    refused(
+        &spec_with("obstacles = [{ min = [0.0, 0.0, 0.0], max = [1.0, 1.0, 1.0] }]"),
+        &[&at("obstacles[0].min"), "min has 3 values; give 2"],
+    );
+    refused(&spec_with("distance = 0.1"), &["interference", "distance"]);
+    // A point mass has no body.
+    let t2 = spec_with("platform = { box = [0.1, 0.1] }")
+        .replace("kind = \"1r2t\"", "kind = \"2t\"")
+        .lines()
+        .filter(|l| !l.starts_with("attach"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    refused(
+        &t2,
+        &["interference.platform", "point-mass", "kind = \"1r2t\""],
+    );
+}
