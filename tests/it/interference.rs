@@ -352,3 +352,59 @@ fn bad_interference_tables_are_named_errors() {
         &["interference.platform", "point-mass", "kind = \"1r2t\""],
     );
 }
+
+/// Every study of `sweeps/workspace/` says what it shows, runs on a coarsened grid and
+/// draws each of its `[[plots]]`; the studies' interference shows in their jobs tables.
+#[test]
+fn workspace_studies_run_coarsened_and_draw_their_plots() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/workspace");
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("lake");
+    let mut specs: Vec<_> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    specs.sort();
+    assert_eq!(specs.len(), 4, "{specs:?}");
+    for s in &specs {
+        let text = std::fs::read_to_string(s).unwrap();
+        assert!(
+            text.starts_with("# Workspace study"),
+            "{}: header",
+            s.display()
+        );
+        let spec: toml::Table = toml::from_str(&text).unwrap();
+        let name = spec["name"].as_str().unwrap();
+        let (spec_path, out_dir) = (s.to_str().unwrap(), out.to_str().unwrap());
+        ok(&[
+            "sweep",
+            spec_path,
+            "--out",
+            out_dir,
+            "--coarsen",
+            "4",
+            "--quiet",
+        ]);
+        let lake = out.join(name);
+        let plots = lake.join("plots");
+        let pngs = files(&plots)
+            .into_iter()
+            .filter(|p| p.extension().is_some_and(|e| e == "png"));
+        let n = spec["plots"].as_array().unwrap().len();
+        assert!(pngs.count() >= n, "{name}: {n} [[plots]]");
+        let jobs = read_table(&lake, "jobs", &["job_id"]);
+        let lost: u64 = jobs
+            .column("interference_count")
+            .unwrap()
+            .u64()
+            .unwrap()
+            .into_no_null_iter()
+            .sum();
+        match name {
+            // Layout b's cables never meet nor enter the platform.
+            "rect_b_interference" => assert_eq!(lost, 0, "{name}"),
+            _ => assert!(lost > 0, "{name}: no pose lost to interference"),
+        }
+    }
+}

@@ -14,8 +14,9 @@ use crate::sweep::Spec;
 /// documented column, or one element of a per-cable list (`anchor3_x`, `rail3_at`, ...)
 /// of a cable that exists and, for `rail_at`, rides a rail.
 fn job_column_problem(spec: &Spec, name: &str) -> Option<String> {
-    // The table this sweep writes: jobs.v1 for planar robots, jobs.v2 for spatial ones.
-    let docs = &TableSchema::jobs_for(spec.kind.is_spatial()).columns;
+    // The table this sweep writes: jobs.v1 for planar robots, jobs.v2 for spatial ones,
+    // jobs.v3 with workspace checks.
+    let docs = &TableSchema::jobs_of(spec.kind.is_spatial(), spec.workspace_columns()).columns;
     if docs.iter().any(|c| c.name == name) {
         return None;
     }
