@@ -20,6 +20,9 @@
 //!   (`kernel_only`) against statistics, pose rows and their Arrow arrays
 //!   (`rows_and_arrays`).
 //!
+//! * `interference/*`: job 0 of three studies with and without `[interference]` (see
+//!   [`interference`]).
+//!
 //! The issue's target: end_to_end >= 80 % of kernel_only. For the full-size run
 //! (1.16e8 poses) use `target/release/cdpr sweep sweeps/bench-1e8.toml --out /tmp/cdpr-bench
 //! --overwrite`, whose summary prints poses/s.
@@ -32,7 +35,7 @@ use cdpr::lake::TableSchema;
 use cdpr::lake::encode::{PosesLayout, encode_parallel, poses_properties};
 use cdpr::sweep::run::{self, Mode, NoProgress, RunConfig, Shard};
 use cdpr::sweep::tables::poses_batch;
-use cdpr::sweep::{MapGrid, MapJob, Plan, PoseRows, Scratch, Spec};
+use cdpr::sweep::{MapGrid, MapJob, MapRobot, Plan, PoseRows, Scratch, Spec};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use parquet::basic::{Compression, Encoding};
 use parquet::file::properties::EnabledStatistics;
@@ -311,5 +314,71 @@ fn poses_writer(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, per_job, poses_writer);
+/// Job 0 of `spec` through `MapJob::evaluate` on one thread: its map count.
+fn job0<R: MapRobot>(spec: &Spec) -> u64 {
+    let robot = R::of_job(spec, &Plan::new(spec).unwrap().params(0)).unwrap();
+    let grid = R::grid(spec);
+    let job = MapJob {
+        robot: &robot,
+        grid: &grid,
+        analysis: &spec.analysis,
+    };
+    job.evaluate(&mut Scratch::default(), None).map_count
+}
+
+/// `interference/<robot>_{on,off}` (elements = poses): job 0 of a study with its
+/// `[interference]` checks and without them (the same spec, `analysis.interference`
+/// cleared), one thread: IPAnema 1 (`sweeps/spatial/ipanema1_map.toml` with cables 1 cm
+/// apart and its 12 cm x 12 cm x 10 cm platform box), CoGiRo
+/// (`sweeps/workspace/cogiro_yaw_interference.toml`, job 0 = yaw -45 deg) and the planar
+/// 1R2T layout b (`sweeps/workspace/rect_b_interference.toml`). Target (issue 18): on ≥ 80 %
+/// of off's poses/s.
+fn interference(c: &mut Criterion) {
+    use cdpr::model::interference::{Body, InterferenceDef};
+    use cdpr::model::{Oriented, SpatialOriented};
+    use cdpr::spec::interference::InterferenceSpec;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let load = |f: &str| Spec::from_file(&root.join(f)).unwrap();
+    let mut ipanema = load("sweeps/spatial/ipanema1_map.toml");
+    let body = Body {
+        size: [0.12, 0.12, 0.1],
+        center: [0.0; 3],
+    };
+    let def = InterferenceDef::new(Some(0.01), Some(body), &[]).unwrap();
+    ipanema.analysis.interference = Some(InterferenceSpec::Spatial(def));
+    let cases = [
+        ("ipanema1", ipanema, true),
+        (
+            "cogiro",
+            load("sweeps/workspace/cogiro_yaw_interference.toml"),
+            true,
+        ),
+        (
+            "rect_b_1r2t",
+            load("sweeps/workspace/rect_b_interference.toml"),
+            false,
+        ),
+    ];
+    let mut g = c.benchmark_group("interference");
+    g.sample_size(10);
+    for (name, on, spatial) in cases {
+        let mut off = on.clone();
+        off.analysis.interference = None;
+        g.throughput(Throughput::Elements(on.poses_per_job()));
+        for (state, spec) in [("on", &on), ("off", &off)] {
+            g.bench_function(format!("{name}_{state}"), |b| {
+                b.iter(|| {
+                    black_box(if spatial {
+                        job0::<SpatialOriented>(spec)
+                    } else {
+                        job0::<Oriented>(spec)
+                    })
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, per_job, poses_writer, interference);
 criterion_main!(benches);

@@ -253,6 +253,39 @@ fn obstacle_takes_poses_out_of_the_map() {
             d[i]
         );
     }
+    // CSV: the unit in the header, the findings in one field joined by ';'.
+    let csv = dir.path().join("poses.csv");
+    let on_dir = on.to_str().unwrap();
+    ok(&[
+        "export",
+        on_dir,
+        "--table",
+        "poses",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let at = |name: &str| header.iter().position(|h| *h == name);
+    let (dc, fc) = (
+        at("min_cable_distance_m").unwrap(),
+        at("interference").unwrap(),
+    );
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), s1.len());
+    assert_eq!(
+        rows.iter().filter(|r| r[fc] == "obstacle:1:2").count(),
+        lost
+    );
+    assert!(
+        rows.iter()
+            .all(|r| r[fc].is_empty() || r[fc] == "obstacle:1:2")
+    );
+    assert!(rows.iter().all(|r| r[dc].parse::<f64>().unwrap() > 0.1));
     let (j0, j1) = (
         read_table(&off, "jobs", &["job_id"]),
         read_table(&on, "jobs", &["job_id"]),

@@ -32,7 +32,10 @@ struct RawObstacle {
     max: Vec<f64>,
 }
 
-/// The validated checks, in the robot's dimension.
+/// The validated checks, in the robot's dimension. One per sweep (not per pose): the
+/// variants' sizes differ by the obstacles' third coordinate, and boxing one would cost
+/// [`crate::sweep::Analysis`] its `Copy`.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum InterferenceSpec {
     Planar(InterferenceDef<2>),
