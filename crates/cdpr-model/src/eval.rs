@@ -46,11 +46,15 @@ pub enum Status {
     /// In the map for the nominal wrench but not for every wrench of the sweep's wrench
     /// set (capacity λ* < 1, MODEL-WORKSPACE §1); K and indices are the nominal wrench's.
     SetInfeasible,
+    /// In the map but for its cables: they meet each other, the platform body or an
+    /// obstacle (MODEL-WORKSPACE §2; set by the sweep when `[interference]` is given;
+    /// checked before the wrench set).
+    Interference,
 }
 
 impl Status {
     /// The lake spelling: `feasible`, `infeasible`, `singular`, `not_pd`,
-    /// `set_infeasible`.
+    /// `set_infeasible`, `interference`.
     pub fn as_str(self) -> &'static str {
         match self {
             Status::Feasible => "feasible",
@@ -58,14 +62,15 @@ impl Status {
             Status::Singular => "singular",
             Status::NotPd => "not_pd",
             Status::SetInfeasible => "set_infeasible",
+            Status::Interference => "interference",
         }
     }
-    /// Tensions exist (feasible, not positive definite, or short of the wrench set): K
-    /// and indices are meaningful.
+    /// Tensions exist (feasible, not positive definite, short of the wrench set or
+    /// interfering): K and indices are meaningful.
     pub fn has_tensions(self) -> bool {
         matches!(
             self,
-            Status::Feasible | Status::NotPd | Status::SetInfeasible
+            Status::Feasible | Status::NotPd | Status::SetInfeasible | Status::Interference
         )
     }
 }

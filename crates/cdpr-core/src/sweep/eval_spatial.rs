@@ -240,6 +240,7 @@ mod tests {
             min_krx: None,
             min_kry: None,
             wrench_set: None,
+            interference: None,
         };
         for (name, r, lanes) in [
             ("crane", crane, true),

@@ -87,6 +87,8 @@ pub struct Analysis {
     pub min_kry: Option<f64>,
     /// `[wrench.set]`: a pose is in the map only if it holds every wrench of the set.
     pub wrench_set: Option<WrenchSet>,
+    /// The `[interference]` checks (None: nothing checked).
+    pub interference: Option<crate::spec::interference::InterferenceSpec>,
 }
 
 /// A validated sweep spec.

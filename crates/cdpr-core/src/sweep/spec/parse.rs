@@ -38,6 +38,8 @@ struct RawSpec {
     plots: Vec<toml::Table>,
     #[serde(default)]
     optimize: Option<toml::Table>,
+    #[serde(default)]
+    interference: crate::spec::interference::RawInterference,
 }
 
 #[derive(Deserialize)]
@@ -518,6 +520,8 @@ impl Spec {
         analysis.wrench_set =
             crate::spec::wrench_set::read(table.get("wrench"), robot.kind.as_str(), names)
                 .map_err(|e| src.locate(e))?;
+        analysis.interference =
+            crate::spec::interference::read(&src, robot.kind, &raw.interference)?;
         let batch_jobs = read_batch_jobs(&src, &raw.output)?;
         let spec = Spec {
             name,
