@@ -3,6 +3,7 @@ use clap::{Parser, Subcommand};
 
 pub mod compact;
 pub mod export;
+pub mod import;
 pub mod optimize;
 pub mod plot;
 pub mod query;
@@ -41,6 +42,8 @@ pub enum Command {
     Trajectory(trajectory::TrajectoryArgs),
     /// Search the swept fields of a spec for the best stiffness map (GA + polish).
     Optimize(optimize::OptimizeArgs),
+    /// Writes a sweep spec from a CASPR (`*_cables.xml`) or WireX (`.wcrfx`) robot model.
+    Import(import::ImportArgs),
 }
 
 /// Runs one parsed command line.
@@ -56,6 +59,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Compact(a) => compact::compact(a),
         Command::Trajectory(args) => trajectory::run(args),
         Command::Optimize(a) => optimize::run(a),
+        Command::Import(a) => import::run(a),
     }
 }
 

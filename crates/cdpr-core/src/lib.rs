@@ -15,6 +15,7 @@ pub use cdpr_model as model;
 #[path = "../../../tests/common/robots.rs"]
 pub(crate) mod test_robots;
 
+pub mod import;
 pub mod lake;
 pub mod numeric;
 pub mod optimize;
