@@ -1,6 +1,7 @@
 //! The crate layers, read from `Cargo.lock`: `cdpr-model` depends on nalgebra only, and
 //! neither it nor `cdpr-core` pulls in polars, plotters or clap (what `cargo tree -p
-//! cdpr-core` shows, checked without running cargo).
+//! cdpr-core` shows, checked without running cargo); nor does the Python extension
+//! `cdpr-py`, which links both and hands its results to Python's own polars.
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -70,7 +71,7 @@ fn model_depends_on_nalgebra_only() {
 #[test]
 fn no_polars_under_model_or_core() {
     let g = lock_graph();
-    for root in ["cdpr-model", "cdpr-core"] {
+    for root in ["cdpr-model", "cdpr-core", "cdpr-py"] {
         let c = closure(&g, root);
         assert!(c.len() > 3, "{root}: {} packages", c.len());
         assert!(
@@ -84,6 +85,8 @@ fn no_polars_under_model_or_core() {
         );
     }
     assert!(closure(&g, "cdpr-core").contains("cdpr-model"));
+    let py = closure(&g, "cdpr-py");
+    assert!(py.contains("cdpr-core") && py.contains("pyo3") && py.contains("numpy"));
     // The check can fail: the binary's crate does pull polars in.
     assert!(!forbidden(&closure(&g, "cdpr")).is_empty());
 }
