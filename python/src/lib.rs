@@ -31,17 +31,25 @@ fn spec_of(text: &str, file: &str) -> PyResult<Spec> {
     Spec::from_str_at(text, Path::new(file)).map_err(value_err)
 }
 
-/// A rayon pool of `threads` (None: rayon's default).
-fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
-    let mut b = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        if n == 0 {
-            return Err(PyValueError::new_err("threads: 0: give at least 1"));
-        }
-        b = b.num_threads(n);
+/// A rayon pool of `threads` threads; None for rayon's global pool (all cores).
+fn pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
+    match threads {
+        None => Ok(None),
+        Some(0) => Err(PyValueError::new_err("threads: 0: give at least 1")),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map(Some)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string())),
     }
-    b.build()
-        .map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// Runs `f` on `pool`, or on the global pool.
+fn on<T: Send>(pool: &Option<rayon::ThreadPool>, f: impl FnOnce() -> T + Send) -> T {
+    match pool {
+        Some(p) => p.install(f),
+        None => f(),
+    }
 }
 
 /// Validates spec text; raises ValueError with the spec layer's `file:line: field` message.
@@ -126,7 +134,7 @@ fn evaluate<'py>(
     let pts: Vec<[f64; 3]> = (0..x.len()).map(|i| [x[i], y[i], z[i]]).collect();
     let pool = pool(threads)?;
     let batches = py.detach(|| {
-        pool.install(|| {
+        on(&pool, || {
             let rows = if spec.kind.is_spatial() {
                 rows_of::<SpatialOriented>(&spec, &pts)
             } else {
@@ -343,8 +351,7 @@ fn start_sweep(
     let counts = Arc::new(Counts::default());
     let progress = Counter(counts.clone());
     let thread = std::thread::spawn(move || {
-        pool.install(|| run::run(&plan, &cfg, &progress))
-            .map_err(|e| e.to_string())
+        on(&pool, || run::run(&plan, &cfg, &progress)).map_err(|e| e.to_string())
     });
     Ok(SweepRun {
         counts,
@@ -378,7 +385,7 @@ fn optimize<'py>(
     let problem = Problem::new(spec, seed).map_err(value_err)?;
     let pool = pool(threads)?;
     let o = py
-        .detach(|| pool.install(|| run_optimize(&problem, &out, |_| {})))
+        .detach(|| on(&pool, || run_optimize(&problem, &out, |_| {})))
         .map_err(value_err)?;
     let d = PyDict::new(py);
     d.set_item("best_x", o.best_x.clone())?;

@@ -116,23 +116,31 @@ def test_bad_input_raises_value_error_naming_the_field(make, field):
 
 
 def test_two_threads_evaluate_at_the_same_time():
-    """Thread A runs one long evaluate; thread B runs short ones meanwhile. B can finish a
-    call inside A's call only if A's call does not hold the GIL."""
+    """Thread A runs one long kernel call; thread B runs short ones meanwhile. B can finish
+    calls during the first 80 % of A's call only if A's call does not hold the GIL. The
+    timestamps are taken right around the kernel calls (cdpr._core.evaluate), so the Python
+    around them (spec text, reshaping) is outside A's interval; the last 20 % leaves room
+    for the switch interval in which B may run after A's call returned and before A reads
+    the clock (without the GIL release B ends 5 to 10 calls there, and none before)."""
     robot = crane()
-    big = np.random.default_rng(2).uniform(-1.5, 1.5, (3, 400_000))
+    text = robot._spec_text(robot._options(0.0, (0, 0, 0), None, "max-stiffness", "complete", None))
+    big = np.random.default_rng(2).uniform(-1.5, 1.5, (3, 200_000))
+    big[2] += 1.5
+    big = [np.ascontiguousarray(v) for v in big]
+    small = [np.array([0.1]), np.array([0.2]), np.array([1.5])]
     a_span = {}
     b_ends = []
     done = threading.Event()
 
     def a():
         a_span["start"] = time.perf_counter()
-        robot.evaluate(big[0], big[1], big[2] + 1.5, threads=1)
+        cdpr._core.evaluate(text, "t", *big, 1)
         a_span["end"] = time.perf_counter()
         done.set()
 
     def b():
         while not done.is_set():
-            robot.evaluate(0.1, 0.2, 1.5, threads=1)
+            cdpr._core.evaluate(text, "t", *small, 1)
             b_ends.append(time.perf_counter())
 
     ta, tb = threading.Thread(target=a), threading.Thread(target=b)
@@ -140,5 +148,6 @@ def test_two_threads_evaluate_at_the_same_time():
     ta.start()
     ta.join()
     tb.join()
-    inside = [t for t in b_ends if a_span["start"] < t < a_span["end"]]
-    assert len(inside) >= 3, f"{len(inside)} of B's calls ended during A's call"
+    cut = a_span["start"] + 0.8 * (a_span["end"] - a_span["start"])
+    inside = [t for t in b_ends if a_span["start"] < t < cut]
+    assert len(inside) >= 3, f"{len(inside)} of B's {len(b_ends)} calls ended during A's call"
