@@ -8,6 +8,7 @@ mod cluster_cli;
 mod cluster_compact;
 mod cluster_slurm;
 mod coordinates;
+mod import;
 mod interference;
 mod lake_fixtures;
 mod lake_readers;
