@@ -98,7 +98,7 @@ def test_vectorised_equals_the_cli_poses_table(tmp_path, run_cdpr):
 @pytest.mark.parametrize(
     "make, field",
     [
-        (lambda: cdpr.Robot("3t", [[0, 0, 3], [1, 0, 3], [0, 1], [1, 1, 3]], cable=ROPE, mass=1.0), "cables[2].anchor"),
+        (lambda: cdpr.Robot("3t", [[0, 0, 3], [1, 0, 3], [0, 1], [1, 1, 3]], cable=ROPE, mass=1.0), "cables[2] (cable 3).anchor"),
         (lambda: cdpr.Robot("3t", [[0, 0, 3], [1, 0, 3], [0, 1, 3], [1, 1, 3]], cable=ROPE | {"E": -1.0}, mass=1.0), "cable.E"),
         (lambda: cdpr.Robot("3r3t", IPANEMA_ANCHORS, cable=ROPE, mass=25.0), "attach"),
         (lambda: cdpr.Robot("4t", IPANEMA_ANCHORS, cable=ROPE, mass=1.0), "robot.kind"),
