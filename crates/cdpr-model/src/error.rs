@@ -52,6 +52,17 @@ pub enum ModelError {
     FailureSyntax {
         text: String,
     },
+    InertiaLength {
+        kind: &'static str,
+        want: usize,
+        got: usize,
+    },
+    InertiaNotPd,
+    CableCount {
+        field: &'static str,
+        want: usize,
+        got: usize,
+    },
 }
 
 impl std::fmt::Display for ModelError {
@@ -105,6 +116,27 @@ impl std::fmt::Display for ModelError {
             Self::FailureSyntax { text } => write!(
                 f,
                 "failure mode '{text}' is not understood; write \"none\", \"cable:I\" or \"motor:I@L\" (I from 1, L in metres)"
+            ),
+            Self::InertiaLength { kind, want: 0, .. } => write!(
+                f,
+                "platform.inertia is given for a {kind} (point-mass) robot; remove it"
+            ),
+            Self::InertiaLength { kind, want, got } => write!(
+                f,
+                "platform.inertia has {got} numbers, a {kind} robot takes {want} ({})",
+                if *want == 1 {
+                    "I_zz in kg m^2"
+                } else {
+                    "[Ixx, Iyy, Izz, Ixy, Ixz, Iyz] in kg m^2"
+                }
+            ),
+            Self::InertiaNotPd => write!(
+                f,
+                "platform.inertia is not positive definite; give the inertia tensor about the centre of mass (diagonal entries > 0, products of inertia small enough)"
+            ),
+            Self::CableCount { field, want, got } => write!(
+                f,
+                "{field} has {got} entries for a robot with {want} cables; give one per cable"
             ),
         }
     }

@@ -290,6 +290,9 @@ impl Oriented<2> {
         for s in 0..geo.n.min(MAX_CABLES) {
             out.tau[slot[s] % MAX_CABLES] = ten.tau[s];
         }
+        if r.dynamics.sag {
+            crate::dynamics::sag_planar(r, &mut geo, &slot, &ten.tau);
+        }
         stiffness::<M>(&geo, &ten.tau, opts.stiffness, &mut out.k);
         out.idx = indices::compute(r.kind, &out.k, &mut out.c);
         out.status = if !ten.full_rank {

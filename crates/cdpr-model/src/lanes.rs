@@ -239,11 +239,12 @@ where
     Dim<D>: Space + LaneSpace<D>,
 {
     /// The lane kernel for `or` under `opts`, or `None` when the robot is outside the lane
-    /// case (n ≠ M + 1 modelled cables, more than four, or a jammed motor; so 3R3T never):
+    /// case (n ≠ M + 1 modelled cables, more than four, a jammed motor or a sagging
+    /// cable; so 3R3T never):
     /// use the scalar kernel.
     pub fn new(or: &'a Oriented<D>, opts: &Options) -> Option<LaneKernel<'a, D>> {
         let r = &or.robot;
-        if r.n != r.kind.dof() + 1 || r.n > LANE_CABLES || r.jam.is_some() {
+        if r.n != r.kind.dof() + 1 || r.n > LANE_CABLES || r.jam.is_some() || r.dynamics.sag {
             return None;
         }
         let mut cab = [CableConst::NONE; LANE_CABLES];

@@ -23,6 +23,7 @@
 // Index loops mirror the matrix notation of MODEL.md; iterator chains would obscure it.
 #![allow(clippy::needless_range_loop)]
 
+mod dynamics;
 mod error;
 mod eval;
 mod indices;
@@ -33,6 +34,7 @@ mod space;
 pub mod spatial;
 mod tension;
 
+pub use dynamics::{Frequencies, Plane, ernst_stiffness, mid_span_tension, natural_frequencies};
 pub use error::ModelError;
 pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
 pub use lanes::{LANES, LaneIndices, LaneKernel, LaneOut};
@@ -44,6 +46,8 @@ pub use spatial::{
 };
 pub use tension::TensionPolicy;
 
+#[cfg(test)]
+mod dynamics_tests;
 #[cfg(test)]
 mod lanes_tests;
 #[cfg(test)]

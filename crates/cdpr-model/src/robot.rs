@@ -1,4 +1,5 @@
 //! Robot definitions (MODEL.md §1, §8): anchors, attachments, cables, load, failure.
+use super::dynamics::Dynamics;
 use super::error::ModelError;
 use super::space::{Dim, KindOf, RobotKind, Space, WrenchOf};
 use std::fmt;
@@ -186,6 +187,8 @@ where
     pub(crate) failure: Failure,
     /// For a jammed motor: the modelled-cable index and its fixed length.
     pub(crate) jam: Option<(usize, f64)>,
+    /// Inertia, cable mass, sag and plane (MODEL-DYNAMICS); [`Dynamics::NONE`] by default.
+    pub(crate) dynamics: Dynamics,
 }
 
 /// What every robot definition states, for the checks all kinds share.
@@ -444,6 +447,7 @@ where
             wrench,
             failure: Failure::None,
             jam: None,
+            dynamics: Dynamics::NONE,
         };
         robot.set_load();
         for (i, c) in cables.iter().enumerate() {
@@ -465,12 +469,17 @@ where
         Ok(robot)
     }
 
-    /// `load` from `wrench`: the weight on the last force axis, no moments for a point
-    /// mass.
-    fn set_load(&mut self) {
+    /// `load` from `wrench`: the weight on the last force axis (none in a horizontal
+    /// plane), no moments for a point mass.
+    pub(crate) fn set_load(&mut self) {
         let mut load = self.wrench;
         let f = load.as_mut();
-        f[D - 1] = self.wrench.as_ref()[D - 1] - self.mass * self.g;
+        let weight = if self.dynamics.plane == crate::dynamics::Plane::Horizontal {
+            0.0
+        } else {
+            self.mass * self.g
+        };
+        f[D - 1] = self.wrench.as_ref()[D - 1] - weight;
         if self.kind.is_point_mass() {
             f[D..].fill(0.0);
         }
