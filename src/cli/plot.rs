@@ -173,6 +173,7 @@ const INDEX_HELP: &str = "Indices (kinds without one refuse it, naming the kind)
   ellipse_area                                                 2t, 1r2t
   kz ke_z ellipsoid_volume energy_z defl_z                     3t, 3r3t
   krx kry energy_rx energy_ry defl_rx defl_ry                  3r3t
+  f1 (lowest natural frequency, Hz; [analysis] frequencies)    every kind
 defl_j = |translational part of column j of C|: planar |(c_xj, c_yj)|, spatial
 |(c_xj, c_yj, c_zj)|.
 

@@ -61,6 +61,7 @@ pub const DEFS: &[IndexDef] = &[
         SPATIAL,
     ),
     def("kappa", "inverse condition number λmin/λmax", "1", ALL),
+    def("f1", "lowest natural frequency f_1", "Hz", ALL),
     def("ellipse_area", "stiffness-ellipse area", "N^2/m^2", PLANAR),
     def(
         "ellipsoid_volume",

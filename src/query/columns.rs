@@ -7,13 +7,13 @@ use crate::lake::TableSchema;
 /// `lake::schema` parsed them from `schemas/*.json`.
 pub type ColumnDoc = crate::lake::ColumnDef;
 
-/// The schema documenting `table`: v2, a superset of v1 (every v1 column at the same
-/// place with the same name, type and unit; `lake::schema` tests it), so it documents
-/// planar (v1) and spatial (v2) lakes alike.
+/// The schema documenting `table`: v3, a superset of v2 and so of v1 (every older
+/// column at the same place with the same name, type and unit; `lake::schema` tests it),
+/// so it documents planar (v1), spatial (v2) and dynamics (v3) lakes alike.
 fn schema(table: Table) -> &'static TableSchema {
     match table {
-        Table::Jobs => TableSchema::jobs_v2(),
-        Table::Poses => TableSchema::poses_v2(),
+        Table::Jobs => TableSchema::jobs_v3(),
+        Table::Poses => TableSchema::poses_v3(),
     }
 }
 

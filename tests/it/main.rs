@@ -7,6 +7,7 @@ mod common;
 mod cluster_cli;
 mod cluster_compact;
 mod cluster_slurm;
+mod dynamics;
 mod lake_fixtures;
 mod lake_readers;
 mod optimize_cli;

@@ -15,7 +15,7 @@ use crate::sweep::Spec;
 /// of a cable that exists and, for `rail_at`, rides a rail.
 fn job_column_problem(spec: &Spec, name: &str) -> Option<String> {
     // The table this sweep writes: jobs.v1 for planar robots, jobs.v2 for spatial ones.
-    let docs = &TableSchema::jobs_for(spec.kind.is_spatial()).columns;
+    let docs = &TableSchema::jobs_of(spec.kind.is_spatial(), spec.analysis.frequencies).columns;
     if docs.iter().any(|c| c.name == name) {
         return None;
     }
@@ -142,6 +142,13 @@ fn check_slices(
     let kind = spec.kind.as_str();
     if let Some(p) = indices.iter().find_map(|i| index::problem(i, kind)) {
         return Err(err(n, "index", p));
+    }
+    if indices.iter().any(|i| i == "f1") && !spec.analysis.frequencies {
+        return Err(err(
+            n,
+            "index",
+            "index `f1` needs the natural frequencies: set [analysis] frequencies = true in the sweep",
+        ));
     }
     let planar = |f: &str, what: &str| {
         err(

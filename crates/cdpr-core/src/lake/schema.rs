@@ -34,6 +34,8 @@ const JOBS_JSON: &str = include_str!("../../../../schemas/jobs.v1.json");
 const POSES_JSON: &str = include_str!("../../../../schemas/poses.v1.json");
 const JOBS_V2_JSON: &str = include_str!("../../../../schemas/jobs.v2.json");
 const POSES_V2_JSON: &str = include_str!("../../../../schemas/poses.v2.json");
+const JOBS_V3_JSON: &str = include_str!("../../../../schemas/jobs.v3.json");
+const POSES_V3_JSON: &str = include_str!("../../../../schemas/poses.v3.json");
 const TRAJECTORY_JSON: &str = include_str!("../../../../schemas/trajectory.v1.json");
 
 /// Arrow type of a schema type name. List elements are nullable `item` fields.
@@ -80,6 +82,34 @@ impl TableSchema {
     pub fn poses_v2() -> &'static TableSchema {
         static S: OnceLock<TableSchema> = OnceLock::new();
         S.get_or_init(|| TableSchema::from_json(POSES_V2_JSON).expect("schemas/poses.v2.json"))
+    }
+    /// `jobs.v3`: jobs.v2's columns, then the dynamics ones (`min_f1`, `mean_f1`); written
+    /// by sweeps with `[analysis] frequencies = true`, planar or spatial.
+    pub fn jobs_v3() -> &'static TableSchema {
+        static S: OnceLock<TableSchema> = OnceLock::new();
+        S.get_or_init(|| TableSchema::from_json(JOBS_V3_JSON).expect("schemas/jobs.v3.json"))
+    }
+    /// `poses.v3`: poses.v2's columns, then `f1` and `frequencies`.
+    pub fn poses_v3() -> &'static TableSchema {
+        static S: OnceLock<TableSchema> = OnceLock::new();
+        S.get_or_init(|| TableSchema::from_json(POSES_V3_JSON).expect("schemas/poses.v3.json"))
+    }
+    /// The jobs schema of a sweep: `jobs.v3` with frequencies, else [`TableSchema::jobs_for`].
+    pub fn jobs_of(spatial: bool, frequencies: bool) -> &'static TableSchema {
+        if frequencies {
+            TableSchema::jobs_v3()
+        } else {
+            TableSchema::jobs_for(spatial)
+        }
+    }
+    /// The poses schema of a sweep: `poses.v3` with frequencies, else
+    /// [`TableSchema::poses_for`].
+    pub fn poses_of(spatial: bool, frequencies: bool) -> &'static TableSchema {
+        if frequencies {
+            TableSchema::poses_v3()
+        } else {
+            TableSchema::poses_for(spatial)
+        }
     }
     /// The jobs schema a sweep writes: `jobs.v2` for a spatial robot, `jobs.v1` otherwise.
     pub fn jobs_for(spatial: bool) -> &'static TableSchema {
@@ -183,6 +213,8 @@ mod tests {
         for (v1, v2) in [
             (TableSchema::jobs(), TableSchema::jobs_v2()),
             (TableSchema::poses(), TableSchema::poses_v2()),
+            (TableSchema::jobs_v2(), TableSchema::jobs_v3()),
+            (TableSchema::poses_v2(), TableSchema::poses_v3()),
         ] {
             assert!(v2.columns.len() > v1.columns.len());
             for (i, a) in v1.columns.iter().enumerate() {

@@ -198,6 +198,7 @@ impl Problem {
         let robot = ObjectiveKind {
             kind: spec.kind,
             z_points: spec.grid_z.map_or(1, |z| z.n),
+            frequencies: spec.analysis.frequencies,
         };
         let mut opt = OptimizeSpec::from_table(spec.optimize.as_ref(), &src, robot)?;
         if let Some(s) = seed {
@@ -652,6 +653,8 @@ min_separation = [{ cables = [2, 3], deg = 40 }, { cables = [1, 2], distance = 1
             min_kry: 34.0,
             max_ellipsoid_volume: 35.0,
             mean_ellipsoid_volume: 36.0,
+            min_f1: 37.0,
+            mean_f1: 38.0,
         }
     }
 
@@ -906,6 +909,7 @@ min_separation = [{ cables = [3, 4], deg = 60 }, { cables = [2, 5], distance = 3
         let all = ObjectiveKind {
             kind: RobotKind::Spatial(crate::model::SpatialKind::R3T3),
             z_points: 5,
+            frequencies: false,
         };
         let cols = all.columns();
         // 3r3t with a volume: everything but area, area_req and the two ellipse columns.
@@ -921,6 +925,7 @@ min_separation = [{ cables = [3, 4], deg = 60 }, { cables = [2, 5], distance = 3
         let t3 = ObjectiveKind {
             kind: RobotKind::Spatial(crate::model::SpatialKind::T3),
             z_points: 1,
+            frequencies: false,
         }
         .columns();
         for c in [

@@ -67,12 +67,17 @@ fn stat_columns(schema: &crate::lake::TableSchema) -> Vec<String> {
         .collect()
 }
 
+/// The jobs statistics of the natural frequencies (jobs.v3).
+const DYNAMICS_STATS: [&str; 2] = ["min_f1", "mean_f1"];
+
 /// The robot an objective is scored on: which jobs columns it fills.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObjectiveKind {
     pub kind: RobotKind,
     /// z values of a spatial grid (1 = a horizontal slice, which has an area, not a volume).
     pub z_points: u32,
+    /// `[analysis] frequencies = true`: `min_f1` and `mean_f1` are filled.
+    pub frequencies: bool,
 }
 
 impl ObjectiveKind {
@@ -81,11 +86,17 @@ impl ObjectiveKind {
         ObjectiveKind {
             kind: RobotKind::Planar(kind),
             z_points: 1,
+            frequencies: false,
         }
     }
 
     /// Why jobs column `name` is null for every job of this robot (None: it is filled).
     fn null_reason(&self, name: &str) -> Option<String> {
+        if DYNAMICS_STATS.contains(&name) && !self.frequencies {
+            return Some(format!(
+                "{name:?} is filled only with natural frequencies; set [analysis] frequencies = true"
+            ));
+        }
         let RobotKind::Spatial(k) = self.kind else {
             return None;
         };
@@ -124,13 +135,17 @@ impl ObjectiveKind {
     /// The jobs columns an optimisation of this robot may target: the map statistics of
     /// its jobs schema (jobs.v1 planar, jobs.v2 spatial) that are not null for it.
     pub fn columns(&self) -> Vec<String> {
-        match self.kind {
+        let mut c = match self.kind {
             RobotKind::Planar(_) => objective_columns(),
             RobotKind::Spatial(_) => stat_columns(crate::lake::TableSchema::jobs_v2())
                 .into_iter()
                 .filter(|c| self.null_reason(c).is_none())
                 .collect(),
+        };
+        if self.frequencies {
+            c.extend(DYNAMICS_STATS.map(String::from));
         }
+        c
     }
 }
 

@@ -110,6 +110,8 @@ pub struct RawRobot {
     pub kind: Spanned<String>,
     pub mass: Spanned<f64>,
     pub g: Option<Spanned<f64>>,
+    /// Read by [`super::dynamics`] (sweep specs).
+    pub plane: Option<toml::Value>,
 }
 
 /// A validated `[robot]`: kind, mass (kg, >= 0) and g (m/s², default 9.81).
@@ -152,6 +154,9 @@ pub struct CableProps {
     pub lc: Option<Spanned<f64>>,
     pub tau_min: Option<Spanned<f64>>,
     pub tau_max: Option<Spanned<f64>>,
+    /// Read by [`super::dynamics`] (sweep specs).
+    pub mass_per_length: Option<toml::Value>,
+    pub sag: Option<toml::Value>,
 }
 
 /// A cable entry that may override `[cable]`: its field path (`cables[2]`), its own

@@ -8,6 +8,7 @@
 //! through serde by [`table`]'s blocks) returns a [`FieldError`] (field path + message)
 //! that [`Source::locate`] turns into a [`SpecError`] by looking the path up in the text.
 pub mod blocks;
+pub mod dynamics;
 mod locate;
 mod swept;
 pub mod table;

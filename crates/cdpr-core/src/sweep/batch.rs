@@ -12,7 +12,8 @@ use super::pose_rows::PoseRows;
 use super::progress::Progress;
 use super::spec::JobParams;
 use super::stats::{Acc, JobStats};
-use super::tables::{job_rows, jobs_batch, poses_batch};
+use super::tables::{job_rows, jobs_batch_in, poses_batch};
+use crate::lake::TableSchema;
 use arrow::array::RecordBatch;
 use arrow::error::ArrowError;
 use rayon::prelude::*;
@@ -69,6 +70,9 @@ impl<'a, R: MapRobot> Jobs<'a, R> {
         let cap = self.grid.chunk_poses(c as u64) as usize;
         let mut poses = self.want_poses.then(|| {
             let mut p = PoseRows::with_capacity(R::SPATIAL, spec.cables.len(), cap);
+            if spec.analysis.frequencies {
+                p = p.with_frequencies(cap);
+            }
             p.job = job;
             p
         });
@@ -143,7 +147,8 @@ impl<'a, R: MapRobot> Jobs<'a, R> {
             .map(|k| {
                 let r = k * slice..((k + 1) * slice).min(ids.len());
                 let rows = job_rows(&ids[r.clone()], &params[r.clone()], &stats[r]);
-                jobs_batch(self.kind, R::SPATIAL, &rows)
+                let table = TableSchema::jobs_of(R::SPATIAL, spec.analysis.frequencies);
+                jobs_batch_in(table, self.kind, R::SPATIAL, &rows)
             })
             .collect::<Result<Vec<_>, _>>()?;
         let poses = if self.want_poses {

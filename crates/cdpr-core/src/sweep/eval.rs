@@ -9,7 +9,9 @@ use super::grid::MapGrid;
 use super::pose_rows::{PLANAR_VALUES, PoseRows, at};
 use super::spec::{Analysis, JobParams, Spec};
 use super::stats::{Acc, JobStats, PoseStat};
-use crate::model::{Indices, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult};
+use crate::model::{
+    Frequencies, Indices, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult,
+};
 use std::ops::Range;
 
 /// A robot at one orientation, as the map loop evaluates it: the per-kind parts of a
@@ -34,6 +36,8 @@ pub trait MapRobot: Sized + Send + Sync {
     /// Which directions of [`PoseStat::k`] a robot has.
     fn dirs(rotational: bool) -> [bool; 6];
     fn evaluate_pose(&self, p: [f64; 3], opts: &Options, out: &mut Self::Pose);
+    /// The natural frequencies of an evaluated pose (MODEL-DYNAMICS §2).
+    fn pose_frequencies(&self, p: [f64; 3], r: &Self::Pose) -> Frequencies;
     /// The statistics' view of a pose with tensions.
     fn pose_stat(r: &Self::Pose) -> PoseStat;
     fn status(r: &Self::Pose) -> crate::model::Status;
@@ -83,6 +87,9 @@ impl<R: MapRobot> MapJob<'_, R> {
         scratch: &mut Scratch<R>,
         mut poses: Option<&mut PoseRows>,
     ) -> Acc {
+        if self.analysis.frequencies {
+            return self.rows_with_frequencies(rows, scratch, poses);
+        }
         if let Some(acc) = R::lane_rows(self, rows.clone(), scratch, poses.as_deref_mut()) {
             return acc;
         }
@@ -95,6 +102,32 @@ impl<R: MapRobot> MapJob<'_, R> {
             acc.add_pose(self.analysis, &dirs, R::status(r), || R::pose_stat(r));
             if let Some(p) = poses.as_deref_mut() {
                 R::push_pose(p, at, rot, r);
+            }
+        });
+        acc
+    }
+
+    /// [`MapJob::rows`] with the natural frequencies of every map pose (scalar kernel).
+    fn rows_with_frequencies(
+        &self,
+        rows: Range<u64>,
+        scratch: &mut Scratch<R>,
+        mut poses: Option<&mut PoseRows>,
+    ) -> Acc {
+        let rot = self.robot.rotational();
+        let dirs = R::dirs(rot);
+        let mut acc = Acc::default();
+        for_each_pose(self.grid, rows, |at| {
+            let r = &mut scratch.pose;
+            self.robot.evaluate_pose(at.1, &self.analysis.options, r);
+            let f = self.robot.pose_frequencies(at.1, r);
+            acc.add_pose(self.analysis, &dirs, R::status(r), || PoseStat {
+                f1: f.f1(),
+                ..R::pose_stat(r)
+            });
+            if let Some(p) = poses.as_deref_mut() {
+                R::push_pose(p, at, rot, r);
+                p.push_frequencies(&f);
             }
         });
         acc
@@ -171,6 +204,7 @@ fn planar_stat(i: &Indices) -> PoseStat {
         kappa: i.kappa,
         ellipse_area: i.ellipse_area,
         ellipsoid_volume: nan,
+        f1: nan,
     }
 }
 
@@ -198,6 +232,10 @@ impl MapRobot for Oriented {
     #[inline]
     fn evaluate_pose(&self, [x, y, _]: [f64; 3], opts: &Options, out: &mut PoseResult) {
         self.evaluate(x, y, opts, out);
+    }
+    #[inline]
+    fn pose_frequencies(&self, [x, y, _]: [f64; 3], r: &PoseResult) -> Frequencies {
+        Oriented::<2>::frequencies(self, x, y, r)
     }
     #[inline]
     fn pose_stat(r: &PoseResult) -> PoseStat {

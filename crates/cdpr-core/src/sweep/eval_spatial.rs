@@ -8,8 +8,8 @@ use super::pose_rows::{KC_REST, KC_V1, PoseRows, SPATIAL_VALUES, at};
 use super::spec::{JobParams, Spec};
 use super::stats::{Acc, PoseStat};
 use crate::model::{
-    Options, SpatialIndices, SpatialKind, SpatialLaneKernel, SpatialLaneOut, SpatialOriented,
-    SpatialPoseResult, Status,
+    Frequencies, Options, SpatialIndices, SpatialKind, SpatialLaneKernel, SpatialLaneOut,
+    SpatialOriented, SpatialPoseResult, Status,
 };
 use std::ops::Range;
 
@@ -19,6 +19,7 @@ fn spatial_stat(i: &SpatialIndices) -> PoseStat {
         kappa: i.kappa,
         ellipse_area: f64::NAN,
         ellipsoid_volume: i.ellipsoid_volume,
+        f1: f64::NAN,
     }
 }
 
@@ -55,6 +56,10 @@ impl MapRobot for SpatialOriented {
     #[inline]
     fn evaluate_pose(&self, [x, y, z]: [f64; 3], opts: &Options, out: &mut SpatialPoseResult) {
         self.evaluate(x, y, z, opts, out);
+    }
+    #[inline]
+    fn pose_frequencies(&self, p: [f64; 3], r: &SpatialPoseResult) -> Frequencies {
+        SpatialOriented::frequencies(self, p, r)
     }
     #[inline]
     fn pose_stat(r: &SpatialPoseResult) -> PoseStat {
@@ -233,6 +238,8 @@ mod tests {
             min_kz: Some(1.0e4),
             min_krx: None,
             min_kry: None,
+            frequencies: false,
+            min_f1: None,
         };
         for (name, r, lanes) in [
             ("crane", crane, true),

@@ -204,6 +204,12 @@ pub struct PoseRows {
     pub tau: Vec<f64>,
     /// Whether the row's tau list is present (tensions feasible).
     pub tau_valid: Vec<bool>,
+    /// poses.v3 rows (frequencies on): `f1` per row, and the `frequencies` lists as
+    /// values with each row's count (0: null).
+    pub dynamics: bool,
+    pub f1: Vec<f64>,
+    pub freq: Vec<f64>,
+    pub freq_n: Vec<u8>,
 }
 
 impl PoseRows {
@@ -232,7 +238,26 @@ impl PoseRows {
             n_valid: vec![0; n_values],
             tau: Vec::with_capacity(cap * n_cables),
             tau_valid: Vec::with_capacity(cap),
+            dynamics: false,
+            f1: Vec::new(),
+            freq: Vec::new(),
+            freq_n: Vec::new(),
         }
+    }
+    /// The same rows as poses.v3 rows (with frequencies), room for `cap` poses.
+    pub fn with_frequencies(mut self, cap: usize) -> PoseRows {
+        self.dynamics = true;
+        self.f1 = Vec::with_capacity(cap);
+        self.freq = Vec::with_capacity(cap * 6);
+        self.freq_n = Vec::with_capacity(cap);
+        self
+    }
+    /// Pushes the frequencies of the row pushed last.
+    #[inline]
+    pub(crate) fn push_frequencies(&mut self, f: &crate::model::Frequencies) {
+        self.f1.push(f.f1());
+        self.freq.extend_from_slice(f.as_slice());
+        self.freq_n.push(f.n as u8);
     }
     pub fn len(&self) -> usize {
         self.job_id.len()
@@ -286,6 +311,9 @@ impl PoseRows {
             for ix in 0..grid.xy.nx {
                 let p = [grid.xy.x(ix), grid.xy.y(iy), grid.z(iz)];
                 self.push(([ix, iy, iz], p), Status::Singular, &nan, &tau);
+                if self.dynamics {
+                    self.push_frequencies(&crate::model::Frequencies::default());
+                }
             }
         }
     }

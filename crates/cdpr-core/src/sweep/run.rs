@@ -272,8 +272,8 @@ pub fn run(plan: &Plan, cfg: &RunConfig, progress: &dyn Progress) -> Result<Outc
         shard: cfg.shard,
         done,
         progress,
-        jobs_table: TableSchema::jobs_for(spatial),
-        poses_table: TableSchema::poses_for(spatial),
+        jobs_table: TableSchema::jobs_of(spatial, spec.analysis.frequencies),
+        poses_table: TableSchema::poses_of(spatial, spec.analysis.frequencies),
     };
     let mut out = Outcome {
         lake,

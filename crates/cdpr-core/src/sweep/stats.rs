@@ -66,6 +66,8 @@ pub struct PoseStat {
     pub ellipse_area: f64,
     /// Spatial robots' stiffness-ellipsoid volume (NaN for planar robots).
     pub ellipsoid_volume: f64,
+    /// The lowest natural frequency, Hz (NaN when frequencies are off).
+    pub f1: f64,
 }
 
 /// Partial statistics of some poses of one job; merged in chunk order.
@@ -79,6 +81,7 @@ pub struct Acc {
     pub kappa: Stat,
     pub ellipse: Stat,
     pub ellipsoid: Stat,
+    pub f1: Stat,
 }
 
 impl Acc {
@@ -92,6 +95,7 @@ impl Acc {
         self.kappa.merge(&o.kappa);
         self.ellipse.merge(&o.ellipse);
         self.ellipsoid.merge(&o.ellipsoid);
+        self.f1.merge(&o.f1);
     }
 
     /// Adds one pose of status `st`; `read` is called only for a map pose. `dirs` says
@@ -120,6 +124,7 @@ impl Acc {
         self.kappa.add(p.kappa);
         self.ellipse.add(p.ellipse_area);
         self.ellipsoid.add(p.ellipsoid_volume);
+        self.f1.add(p.f1);
         let a = analysis;
         let mins = [
             a.min_kx, a.min_ky, a.min_kz, a.min_krx, a.min_kry, a.min_krz,
@@ -128,6 +133,7 @@ impl Acc {
             .iter()
             .zip(&p.k)
             .all(|(m, k)| m.is_none_or(|m| *k >= m))
+            && a.min_f1.is_none_or(|m| p.f1 >= m)
         {
             self.req += 1;
         }
@@ -183,6 +189,8 @@ impl Acc {
             mean_ellipse_area: self.ellipse.mean(),
             max_ellipsoid_volume: self.ellipsoid.max(),
             mean_ellipsoid_volume: self.ellipsoid.mean(),
+            min_f1: self.f1.min(),
+            mean_f1: self.f1.mean(),
         }
     }
 }
@@ -198,7 +206,7 @@ pub struct JobStats {
     pub feasible_count: u64,
     /// Poses in the map: feasible and K positive definite.
     pub map_count: u64,
-    /// Map poses that also meet the minimum stiffness.
+    /// Map poses that also meet the minimum stiffness (and frequency).
     pub req_count: u64,
     /// Map area (NaN for a spatial grid of several z values).
     pub area: f64,
@@ -232,6 +240,9 @@ pub struct JobStats {
     pub mean_ellipse_area: f64,
     pub max_ellipsoid_volume: f64,
     pub mean_ellipsoid_volume: f64,
+    /// Min and mean over the map of the lowest natural frequency f_1 (Hz).
+    pub min_f1: f64,
+    pub mean_f1: f64,
 }
 
 /// One statistic's value, typed like its column.
@@ -297,7 +308,8 @@ macro_rules! stat {
     };
 }
 
-/// Every jobs-table statistic, in jobs.v2 column order (jobs.v1 has those of planar kinds).
+/// Every jobs-table statistic, in jobs.v3 column order (jobs.v2 has those before
+/// `min_f1`, jobs.v1 those of planar kinds among them).
 pub const STATS: &[StatDef] = &[
     stat!(grid_points, "", ALL, U64),
     stat!(cell_area, "m^2", ALL, F64),
@@ -335,6 +347,8 @@ pub const STATS: &[StatDef] = &[
     stat!(min_kry, "N*m/rad", RIGID3, F64),
     stat!(max_ellipsoid_volume, "N^3/m^3", SPATIAL, F64),
     stat!(mean_ellipsoid_volume, "N^3/m^3", SPATIAL, F64),
+    stat!(min_f1, "Hz", ALL, F64),
+    stat!(mean_f1, "Hz", ALL, F64),
 ];
 
 /// The statistic of column `name` (None for a column that is not a map statistic).
@@ -366,11 +380,12 @@ mod tests {
         assert_eq!((a.min(), a.max(), a.mean()), (2.0, 4.0, 3.0));
     }
 
-    /// The table lists the statistic columns of jobs.v2 in order, with the schema's units
-    /// and types; jobs.v1 has exactly those of planar kinds, in the same order.
+    /// The table lists the statistic columns of jobs.v3 in order, with the schema's units
+    /// and types; jobs.v2 has those before the dynamics ones, jobs.v1 exactly those of
+    /// planar kinds among them, in the same order.
     #[test]
     fn table_follows_the_jobs_schemas() {
-        let v2 = TableSchema::jobs_v2();
+        let v2 = TableSchema::jobs_v3();
         let stats: Vec<_> = v2
             .columns
             .iter()
@@ -403,9 +418,10 @@ mod tests {
             .filter(|c| stat(&c.name).is_some())
             .map(|c| c.name.as_str())
             .collect();
+        let in_v2 = |n: &str| TableSchema::jobs_v2().index_of(n).is_some();
         let planar: Vec<&str> = STATS
             .iter()
-            .filter(|d| d.has_kind("2t") || d.has_kind("1r2t"))
+            .filter(|d| (d.has_kind("2t") || d.has_kind("1r2t")) && in_v2(d.name))
             .map(|d| d.name)
             .collect();
         assert_eq!(v1, planar);

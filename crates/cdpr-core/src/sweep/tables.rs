@@ -88,6 +88,16 @@ fn float_column(c: &ColumnDef, v: Vec<f64>) -> ArrayRef {
 /// The jobs table for `rows` (in the given order) of a robot of kind `kind` (`2t`, ...):
 /// the columns of `jobs.v1` (planar) or `jobs.v2` (spatial), in the schema's order.
 pub fn jobs_batch(kind: &str, spatial: bool, rows: &[JobRow]) -> Result<RecordBatch, ArrowError> {
+    jobs_batch_in(TableSchema::jobs_for(spatial), kind, spatial, rows)
+}
+
+/// [`jobs_batch`] with the columns of `table` (`jobs.v3` when frequencies are on).
+pub fn jobs_batch_in(
+    table: &TableSchema,
+    kind: &str,
+    spatial: bool,
+    rows: &[JobRow],
+) -> Result<RecordBatch, ArrowError> {
     let nc = rows.first().map(|r| r.params.anchors.len()).unwrap_or(0);
     if let Some(r) = rows
         .iter()
@@ -108,7 +118,6 @@ pub fn jobs_batch(kind: &str, spatial: bool, rows: &[JobRow]) -> Result<RecordBa
                 .flat_map(move |r| r.params.anchors.iter().map(move |a| Some(a[k]))),
         )
     };
-    let table = TableSchema::jobs_for(spatial);
     let mut cols: Vec<ArrayRef> = Vec::with_capacity(table.columns.len());
     for c in &table.columns {
         let col: ArrayRef = match c.name.as_str() {
@@ -231,12 +240,22 @@ pub fn poses_batch(mut rows: PoseRows) -> Result<RecordBatch, ArrowError> {
     static V1: LazyLock<SchemaRef> = LazyLock::new(|| with_status_dictionary(TableSchema::poses()));
     static V2: LazyLock<SchemaRef> =
         LazyLock::new(|| with_status_dictionary(TableSchema::poses_v2()));
-    let (table, schema) = if rows.spatial {
+    static V3: LazyLock<SchemaRef> =
+        LazyLock::new(|| with_status_dictionary(TableSchema::poses_v3()));
+    let (table, schema) = if rows.dynamics {
+        (TableSchema::poses_v3(), &V3)
+    } else if rows.spatial {
         (TableSchema::poses_v2(), &V2)
     } else {
         (TableSchema::poses(), &V1)
     };
     let (n, len) = (rows.n_cables, rows.len());
+    // Planar rows in poses.v3: z = 0 in the one slice, spatial values null.
+    let planar_v3 = rows.dynamics && !rows.spatial;
+    if planar_v3 {
+        rows.iz = vec![0; len];
+        rows.z = vec![0.0; len];
+    }
     // Every value is NaN where the row has no tensions, so a column with as many values
     // as feasible rows is valid exactly there: one bitmap serves all such columns.
     let feasible = NullBuffer::from(rows.tau_valid.as_slice());
@@ -252,6 +271,11 @@ pub fn poses_batch(mut rows: PoseRows) -> Result<RecordBatch, ArrowError> {
             "z" => Arc::new(Float64Array::from(take(&mut rows.z))),
             "status" => status_column(&rows.status),
             "tau" => tau_list(n, len, take(&mut rows.tau), &feasible)?,
+            "f1" => nullable_vec(take(&mut rows.f1)),
+            "frequencies" => frequency_list(&rows.freq_n, take(&mut rows.freq))?,
+            name if planar_v3 && VALUE_COLUMNS[rows.vals.len()..].contains(&name) => {
+                Arc::new(Float64Array::new_null(len))
+            }
             name => {
                 let k = VALUE_COLUMNS[..rows.vals.len()]
                     .iter()
@@ -268,6 +292,17 @@ pub fn poses_batch(mut rows: PoseRows) -> Result<RecordBatch, ArrowError> {
         cols.push(col);
     }
     RecordBatch::try_new(SchemaRef::clone(schema), cols)
+}
+
+/// The `frequencies` column: row i holds `counts[i]` values of `values` (in order), null
+/// when it has none.
+fn frequency_list(counts: &[u8], values: Vec<f64>) -> Result<ArrayRef, ArrowError> {
+    let valid = NullBuffer::from_iter(counts.iter().map(|&c| c > 0));
+    let valid = (valid.null_count() > 0).then_some(valid);
+    let offsets = OffsetBuffer::from_lengths(counts.iter().map(|&c| c as usize));
+    let item = Arc::new(Field::new_list_field(DataType::Float64, true));
+    let values = Arc::new(Float64Array::from(values));
+    Ok(Arc::new(ListArray::try_new(item, offsets, values, valid)?))
 }
 
 /// The `tau` column of `len` rows of `n` tensions each: every row holds n tensions (NaN

@@ -171,11 +171,19 @@ impl<'de> Visitor<'de> for TableVisitor {
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<RawValues, A::Error> {
         let mut raw = RawValues::default();
         while let Some(i) = map.next_key_seed(Key { table: self.table })? {
+            if i == OTHER_KEY {
+                map.next_value::<de::IgnoredAny>()?;
+                continue;
+            }
             *raw.each_mut()[i] = Some(map.next_value()?);
         }
         Ok(raw)
     }
 }
+
+/// The key of a table entry that is not swept (`[platform] inertia`, read by
+/// `crate::spec::dynamics`).
+const OTHER_KEY: usize = usize::MAX;
 
 /// A key of spec table `table`, read as the index of its entry in [`SWEPT`].
 struct Key {
@@ -195,6 +203,9 @@ impl<'de> Visitor<'de> for Key {
         write!(f, "a key of [{}]", self.table)
     }
     fn visit_str<E: de::Error>(self, k: &str) -> Result<usize, E> {
+        if self.table == "platform" && k == "inertia" {
+            return Ok(OTHER_KEY);
+        }
         SWEPT
             .iter()
             .position(|v| v.table() == self.table && v.name == k)

@@ -76,6 +76,10 @@ pub struct Analysis {
     pub min_kz: Option<f64>,
     pub min_krx: Option<f64>,
     pub min_kry: Option<f64>,
+    /// Natural frequencies per pose (MODEL-DYNAMICS §2).
+    pub frequencies: bool,
+    /// Minimum lowest natural frequency f_1 (Hz), joining the stiffness requirement.
+    pub min_f1: Option<f64>,
 }
 
 /// A validated sweep spec.
@@ -96,6 +100,8 @@ pub struct Spec {
     /// The z axis of a spatial grid (None for planar kinds).
     pub grid_z: Option<Axis>,
     pub analysis: Analysis,
+    /// Inertia, cable mass, sag and plane (MODEL-DYNAMICS).
+    pub dynamics: crate::spec::dynamics::DynamicsSpec,
     /// Also write the per-pose table.
     pub poses: bool,
     /// Jobs per batch given by `output.batch_jobs` (else chosen from the grid size).
@@ -295,6 +301,11 @@ impl Spec {
             Failure::None => r,
             f => r.and_then(|r| r.with_failure(f)),
         }
+        .and_then(|r| self.dynamics.apply(r))
+        .map(|r| match self.dynamics.plane {
+            crate::model::Plane::Vertical => r,
+            plane => r.in_plane(plane),
+        })
         .map_err(wrap)
     }
 
@@ -303,6 +314,7 @@ impl Spec {
     pub fn spatial_robot(&self, p: &JobParams) -> Result<SpatialRobot, SpecError> {
         SpatialRobot::new(&self.spatial_def(p))
             .and_then(|r| r.with_failure(p.failure))
+            .and_then(|r| self.dynamics.apply(r))
             .map_err(|e| self.job_error(p, e))
     }
 

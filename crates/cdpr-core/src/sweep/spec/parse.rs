@@ -8,6 +8,7 @@ use crate::spec::blocks::{
     self, Axis, CableEntry, CableProps, Coords, POLICIES, RawAttach, RawAxis, RawAxisOrValue,
     RawRail, RawRobot, RobotKind, STIFFNESS_FORMS,
 };
+use crate::spec::dynamics::DynamicsSpec;
 use crate::spec::{FieldError, Source, SpecError, Swept, one_of};
 use crate::sweep::values::{N_SWEPT, Quantity, RawValues, SWEPT, Values, raw_table};
 use serde::Deserialize;
@@ -54,6 +55,8 @@ struct RawCable {
     lc: Option<Spanned<f64>>,
     tau_min: Option<Spanned<f64>>,
     tau_max: Option<Spanned<f64>>,
+    mass_per_length: Option<toml::Value>,
+    sag: Option<toml::Value>,
 }
 
 impl RawCable {
@@ -66,6 +69,8 @@ impl RawCable {
             lc: self.lc.clone(),
             tau_min: self.tau_min.clone(),
             tau_max: self.tau_max.clone(),
+            mass_per_length: self.mass_per_length.clone(),
+            sag: self.sag.clone(),
         }
     }
 }
@@ -114,6 +119,13 @@ struct RawAnalysis {
     tension_policy: Option<Spanned<String>>,
     stiffness: Option<Spanned<String>>,
     min_stiffness: Option<Spanned<RawMin>>,
+    // Read by crate::spec::dynamics (from the spec's table).
+    #[serde(rename = "frequencies")]
+    _frequencies: Option<toml::Value>,
+    #[serde(rename = "cable_mass")]
+    _cable_mass: Option<toml::Value>,
+    #[serde(rename = "min_frequency")]
+    _min_frequency: Option<toml::Value>,
 }
 
 #[derive(Deserialize, Default)]
@@ -513,7 +525,9 @@ impl Spec {
         let values = read_values(&src, robot.kind, &raw.platform, &raw.wrench)?;
         let failures = read_failures(&src, &raw.failure, cables.len())?;
         let (grid, grid_z) = read_grid(&src, robot.kind, &raw.grid)?;
-        let analysis = read_analysis(&src, robot.kind, &raw.analysis)?;
+        let mut analysis = read_analysis(&src, robot.kind, &raw.analysis)?;
+        let dynamics = DynamicsSpec::read(&src, &table, robot.kind, cables.len())?;
+        (analysis.frequencies, analysis.min_f1) = (dynamics.frequencies, dynamics.min_frequency);
         let batch_jobs = read_batch_jobs(&src, &raw.output)?;
         let spec = Spec {
             name,
@@ -526,6 +540,7 @@ impl Spec {
             grid,
             grid_z,
             analysis,
+            dynamics,
             poses: raw.output.poses,
             batch_jobs,
             plots: raw.plots,
