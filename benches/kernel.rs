@@ -6,6 +6,7 @@
 //! (`shared/bench/w1.toml`, `w2.toml`: the whole grid, all indices) through the scalar kernel
 //! pose by pose and through the lane kernel four poses at a time, side by side;
 //! `kernel/spatial_3t_4cable_{scalar,lanes}` do the same for the 3T crane on four cables.
+//! `dynamics/ipanema1_*`: IPAnema 1 without and with natural frequencies or sag.
 use cdpr::model::{
     Cable, CableDef, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult, Robot,
     RobotDef, SpatialCableDef, SpatialKind, SpatialLaneKernel, SpatialLaneOut, SpatialPoseResult,
@@ -422,5 +423,67 @@ fn spatial(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, kernel, spatial);
+/// MODEL-DYNAMICS on IPAnema 1 (8 cables, 3R3T, 16 × 16 × 4 grid, max-stiffness, all
+/// indices): `dynamics/ipanema1_{plain,frequencies,sag}`: the kernel alone, the kernel
+/// plus the natural frequencies of every map pose (inertia diag(0.5, 0.5, 0.8) kg·m²),
+/// and the kernel with every cable sagging (Ernst, 0.1 kg/m). Targets: frequencies ≥ 60 %
+/// and sag ≥ 90 % of plain's poses/s.
+fn dynamics(c: &mut Criterion) {
+    let anchors = [
+        [-2.0, 1.5, 2.0],
+        [2.0, 1.5, 2.0],
+        [2.0, -1.5, 2.0],
+        [-2.0, -1.5, 2.0],
+        [-2.0, 1.5, 0.0],
+        [2.0, 1.5, 0.0],
+        [2.0, -1.5, 0.0],
+        [-2.0, -1.5, 0.0],
+    ];
+    let b = [
+        [-0.06, 0.06, 0.0],
+        [0.06, 0.06, 0.0],
+        [0.06, -0.06, 0.0],
+        [-0.06, -0.06, 0.0],
+    ];
+    let attach = [b[0], b[1], b[2], b[3], b[0], b[1], b[2], b[3]];
+    let plain = spatial_robot(SpatialKind::R3T3, &anchors, &attach)
+        .with_inertia(&[0.5, 0.5, 0.8, 0.0, 0.0, 0.0])
+        .unwrap();
+    let sag = plain.with_cable_mass(&[0.1; 8], &[true; 8], false).unwrap();
+    let n = [16usize, 16, 4];
+    let (lo, hi) = ([-0.6, -0.45, 0.8], [0.6, 0.45, 1.2]);
+    let at = |k: usize, i: usize| lo[k] + i as f64 * ((hi[k] - lo[k]) / (n[k] - 1) as f64);
+    let opts = Options::default();
+    let mut group = c.benchmark_group("dynamics");
+    group.throughput(Throughput::Elements((n[0] * n[1] * n[2]) as u64));
+    for (name, robot, freq) in [
+        ("ipanema1_plain", &plain, false),
+        ("ipanema1_frequencies", &plain, true),
+        ("ipanema1_sag", &sag, false),
+    ] {
+        let o = robot.at_rpy(3.0 * DEG, -4.0 * DEG, 6.0 * DEG);
+        let mut out = SpatialPoseResult::default();
+        group.bench_function(name, |bch| {
+            bch.iter(|| {
+                let mut acc = 0.0;
+                for i in 0..n[0] {
+                    for j in 0..n[1] {
+                        for l in 0..n[2] {
+                            let p = [at(0, i), at(1, j), at(2, l)];
+                            o.evaluate(black_box(p[0]), p[1], p[2], &opts, &mut out);
+                            acc += out.idx.k_dir[0];
+                            if freq {
+                                acc += o.frequencies(p, &out).f1();
+                            }
+                        }
+                    }
+                }
+                black_box(acc)
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, kernel, spatial, dynamics);
 criterion_main!(benches);

@@ -281,6 +281,11 @@ fn bad_dynamics_fields_are_refused() {
     );
     refused(
         "mass = 25.0\n",
+        "mass = 0.0\n",
+        &["analysis.frequencies", "[robot] mass > 0"],
+    );
+    refused(
+        "mass = 25.0\n",
         "mass = 25.0\nplane = \"horizontal\"\n",
         &["bad.toml:5: robot.plane", "planar kinds"],
     );

@@ -167,6 +167,14 @@ impl DynamicsSpec {
                 "only the natural frequencies use it; set [analysis] frequencies = true",
             ));
         }
+        let mass = get(t, &["robot", "mass"])
+            .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)));
+        if d.frequencies && mass.is_some_and(|m| m <= 0.0) {
+            return Err(src.at(
+                "analysis.frequencies",
+                "the natural frequencies need the platform's mass: give [robot] mass > 0 (in a horizontal plane, set plane = \"horizontal\" and the real mass)",
+            ));
+        }
         let rigid = matches!(
             kind,
             RobotKind::Planar(Kind::R1T2) | RobotKind::Spatial(SpatialKind::R3T3)
