@@ -9,7 +9,7 @@ pub type ColumnDoc = crate::lake::ColumnDef;
 
 /// The schema documenting `table`: v3, a superset of v2 and so of v1 (every earlier
 /// column at the same place with the same name, type and unit; `lake::schema` tests it),
-/// so it documents planar (v1), spatial (v2) and workspace (v3) lakes alike.
+/// so it documents planar (v1), spatial (v2) and v3 lakes (interference, dynamics) alike.
 fn schema(table: Table) -> &'static TableSchema {
     match table {
         Table::Jobs => TableSchema::jobs_v3(),

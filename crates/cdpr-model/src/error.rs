@@ -73,6 +73,17 @@ pub enum ModelError {
     SetComponents {
         got: usize,
     },
+    InertiaLength {
+        kind: &'static str,
+        want: usize,
+        got: usize,
+    },
+    InertiaNotPd,
+    CableCount {
+        field: &'static str,
+        want: usize,
+        got: usize,
+    },
 }
 
 impl std::fmt::Display for ModelError {
@@ -141,6 +152,27 @@ impl std::fmt::Display for ModelError {
             Self::SetComponents { got } => write!(
                 f,
                 "a wrench set with {got} components; a kind has 2, 3 or 6"
+            ),
+            Self::InertiaLength { kind, want: 0, .. } => write!(
+                f,
+                "platform.inertia is given for a {kind} (point-mass) robot; remove it"
+            ),
+            Self::InertiaLength { kind, want, got } => write!(
+                f,
+                "platform.inertia has {got} numbers, a {kind} robot takes {want} ({})",
+                if *want == 1 {
+                    "I_zz in kg m^2"
+                } else {
+                    "[Ixx, Iyy, Izz, Ixy, Ixz, Iyz] in kg m^2"
+                }
+            ),
+            Self::InertiaNotPd => write!(
+                f,
+                "platform.inertia is not positive definite; give the inertia tensor about the centre of mass (diagonal entries > 0, products of inertia small enough)"
+            ),
+            Self::CableCount { field, want, got } => write!(
+                f,
+                "{field} has {got} entries for a robot with {want} cables; give one per cable"
             ),
         }
     }

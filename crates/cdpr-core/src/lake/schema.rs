@@ -84,12 +84,14 @@ impl TableSchema {
         static S: OnceLock<TableSchema> = OnceLock::new();
         S.get_or_init(|| TableSchema::from_json(POSES_V2_JSON).expect("schemas/poses.v2.json"))
     }
-    /// `jobs.v3`: `jobs.v2`'s columns, then the workspace columns (MODEL-WORKSPACE).
+    /// `jobs.v3`: `jobs.v2`'s columns, then the interference columns (MODEL-WORKSPACE), then
+    /// the dynamics ones (`min_f1`, `mean_f1`); written with `[interference]` or frequencies.
     pub fn jobs_v3() -> &'static TableSchema {
         static S: OnceLock<TableSchema> = OnceLock::new();
         S.get_or_init(|| TableSchema::from_json(JOBS_V3_JSON).expect("schemas/jobs.v3.json"))
     }
-    /// `poses.v3`: `poses.v2`'s columns, then the workspace columns (MODEL-WORKSPACE).
+    /// `poses.v3`: `poses.v2`'s columns, then the interference columns, then `f1` and
+    /// `frequencies`.
     pub fn poses_v3() -> &'static TableSchema {
         static S: OnceLock<TableSchema> = OnceLock::new();
         S.get_or_init(|| TableSchema::from_json(POSES_V3_JSON).expect("schemas/poses.v3.json"))
@@ -110,8 +112,8 @@ impl TableSchema {
             TableSchema::poses()
         }
     }
-    /// The jobs schema of a sweep with workspace checks (`[interference]`): `jobs.v3`,
-    /// for a planar robot its planar columns.
+    /// The jobs schema of a sweep with `[interference]` or frequencies: `jobs.v3`, for a
+    /// planar robot its planar columns.
     pub fn jobs_v3_for(spatial: bool) -> &'static TableSchema {
         static PLANAR: OnceLock<TableSchema> = OnceLock::new();
         if spatial {
@@ -122,8 +124,8 @@ impl TableSchema {
             })
         }
     }
-    /// The poses schema of a sweep with workspace checks: `poses.v3`, for a planar robot
-    /// its planar columns.
+    /// The poses schema of a sweep with `[interference]` or frequencies: `poses.v3`, for a
+    /// planar robot its planar columns.
     pub fn poses_v3_for(spatial: bool) -> &'static TableSchema {
         static PLANAR: OnceLock<TableSchema> = OnceLock::new();
         if spatial {
@@ -134,17 +136,19 @@ impl TableSchema {
             })
         }
     }
-    /// The jobs schema a sweep writes: v3 with workspace checks, else v2 (spatial) or v1.
-    pub fn jobs_of(spatial: bool, workspace: bool) -> &'static TableSchema {
-        if workspace {
+    /// The jobs schema a sweep writes: v3 with `v3` (interference or frequencies on), else
+    /// v2 (spatial) or v1.
+    pub fn jobs_of(spatial: bool, v3: bool) -> &'static TableSchema {
+        if v3 {
             TableSchema::jobs_v3_for(spatial)
         } else {
             TableSchema::jobs_for(spatial)
         }
     }
-    /// The poses schema a sweep writes: v3 with workspace checks, else v2 (spatial) or v1.
-    pub fn poses_of(spatial: bool, workspace: bool) -> &'static TableSchema {
-        if workspace {
+    /// The poses schema a sweep writes: v3 with `v3` (interference or frequencies on), else
+    /// v2 (spatial) or v1.
+    pub fn poses_of(spatial: bool, v3: bool) -> &'static TableSchema {
+        if v3 {
             TableSchema::poses_v3_for(spatial)
         } else {
             TableSchema::poses_for(spatial)
@@ -278,6 +282,8 @@ mod tests {
         for (v1, v2) in [
             (TableSchema::jobs(), TableSchema::jobs_v2()),
             (TableSchema::poses(), TableSchema::poses_v2()),
+            (TableSchema::jobs_v2(), TableSchema::jobs_v3()),
+            (TableSchema::poses_v2(), TableSchema::poses_v3()),
         ] {
             assert!(v2.columns.len() > v1.columns.len());
             for (i, a) in v1.columns.iter().enumerate() {

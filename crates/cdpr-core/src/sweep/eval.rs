@@ -11,7 +11,8 @@ use super::pose_rows::{PLANAR_VALUES, PoseRows, at};
 use super::spec::{Analysis, JobParams, Spec};
 use super::stats::{Acc, JobStats, PoseStat};
 use crate::model::{
-    Indices, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult, Status, WrenchSet,
+    Frequencies, Indices, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult, Status,
+    WrenchSet,
 };
 use std::ops::Range;
 
@@ -37,6 +38,8 @@ pub trait MapRobot: Sized + Send + Sync + Interfering {
     /// Which directions of [`PoseStat::k`] a robot has.
     fn dirs(rotational: bool) -> [bool; 6];
     fn evaluate_pose(&self, p: [f64; 3], opts: &Options, out: &mut Self::Pose);
+    /// The natural frequencies of an evaluated pose (MODEL-DYNAMICS §2).
+    fn pose_frequencies(&self, p: [f64; 3], r: &Self::Pose) -> Frequencies;
     /// The statistics' view of a pose with tensions.
     fn pose_stat(r: &Self::Pose) -> PoseStat;
     fn status(r: &Self::Pose) -> crate::model::Status;
@@ -93,6 +96,9 @@ impl<R: MapRobot> MapJob<'_, R> {
         if let Some(checks) = self.interference_checks() {
             return self.rows_interfering(&checks, rows, scratch, poses);
         }
+        if self.analysis.frequencies {
+            return self.rows_with_frequencies(rows, scratch, poses);
+        }
         let set = self.analysis.wrench_set.as_ref();
         // (The lane kernels know no wrench set; the scalar kernel gives the same bits.)
         if set.is_none()
@@ -115,6 +121,40 @@ impl<R: MapRobot> MapJob<'_, R> {
             acc.add_pose(self.analysis, &dirs, R::status(r), || R::pose_stat(r));
             if let Some(p) = poses.as_deref_mut() {
                 R::push_pose(p, at, rot, r);
+            }
+        });
+        acc
+    }
+
+    /// [`MapJob::rows`] with the natural frequencies of every map pose (scalar kernel; the
+    /// wrench set checked first, as in the plain scalar loop).
+    fn rows_with_frequencies(
+        &self,
+        rows: Range<u64>,
+        scratch: &mut Scratch<R>,
+        mut poses: Option<&mut PoseRows>,
+    ) -> Acc {
+        let rot = self.robot.rotational();
+        let dirs = R::dirs(rot);
+        let mut acc = Acc::default();
+        for_each_pose(self.grid, rows, |at| {
+            let r = &mut scratch.pose;
+            self.robot.evaluate_pose(at.1, &self.analysis.options, r);
+            if let Some(set) = self.analysis.wrench_set.as_ref()
+                && R::status(r) == Status::Feasible
+                && !self.robot.capacity(at.1, set).is_some_and(|l| l >= 1.0)
+            {
+                R::set_status(r, Status::SetInfeasible);
+            }
+            // After every check: only map poses have frequencies.
+            let f = self.robot.pose_frequencies(at.1, r);
+            acc.add_pose(self.analysis, &dirs, R::status(r), || PoseStat {
+                f1: f.f1(),
+                ..R::pose_stat(r)
+            });
+            if let Some(p) = poses.as_deref_mut() {
+                R::push_pose(p, at, rot, r);
+                p.push_frequencies(&f);
             }
         });
         acc
@@ -193,6 +233,7 @@ fn planar_stat(i: &Indices) -> PoseStat {
         kappa: i.kappa,
         ellipse_area: i.ellipse_area,
         ellipsoid_volume: nan,
+        f1: nan,
     }
 }
 
@@ -220,6 +261,10 @@ impl MapRobot for Oriented {
     #[inline]
     fn evaluate_pose(&self, [x, y, _]: [f64; 3], opts: &Options, out: &mut PoseResult) {
         self.evaluate(x, y, opts, out);
+    }
+    #[inline]
+    fn pose_frequencies(&self, [x, y, _]: [f64; 3], r: &PoseResult) -> Frequencies {
+        Oriented::<2>::frequencies(self, x, y, r)
     }
     #[inline]
     fn pose_stat(r: &PoseResult) -> PoseStat {

@@ -7,8 +7,10 @@
 use super::eval::{MapJob, MapRobot, Scratch, for_each_pose};
 use super::pose_rows::PoseRows;
 use super::spec::Spec;
-use super::stats::Acc;
-use crate::model::{Interference, InterferenceAt, Oriented, PoseResult, SpatialPoseResult, Status};
+use super::stats::{Acc, PoseStat};
+use crate::model::{
+    Frequencies, Interference, InterferenceAt, Oriented, PoseResult, SpatialPoseResult, Status,
+};
 use crate::spec::interference::InterferenceSpec;
 use std::ops::Range;
 
@@ -73,6 +75,10 @@ impl Spec {
     pub fn workspace_columns(&self) -> bool {
         self.analysis.interference.is_some()
     }
+    /// Whether the lake is written as v3: `[interference]` or `[analysis] frequencies` on.
+    pub fn v3_tables(&self) -> bool {
+        self.workspace_columns() || self.analysis.frequencies
+    }
 }
 
 impl<R: MapRobot> MapJob<'_, R> {
@@ -86,7 +92,8 @@ impl<R: MapRobot> MapJob<'_, R> {
 
     /// [`MapJob::rows`] with interference checks: pose by pose through the scalar kernel
     /// (the same bits as the lane kernel), each pose checked, its status set to
-    /// `interference` when it would be in the map but its cables interfere.
+    /// `interference` when it would be in the map but its cables interfere; natural
+    /// frequencies of the map poses when they are on.
     pub(crate) fn rows_interfering(
         &self,
         checks: &R::Checks,
@@ -98,6 +105,7 @@ impl<R: MapRobot> MapJob<'_, R> {
         let dirs = R::dirs(rot);
         let mut acc = Acc::default();
         let mut found = Interference::default();
+        let freq = self.analysis.frequencies;
         if let Some(p) = poses.as_deref_mut() {
             let cap = p.x.capacity();
             p.interference
@@ -120,12 +128,21 @@ impl<R: MapRobot> MapJob<'_, R> {
                 st = Status::SetInfeasible;
                 r.set_status(st);
             }
-            acc.add_pose(self.analysis, &dirs, st, || R::pose_stat(r));
+            // After every check, as in `MapJob::rows_with_frequencies`: only map poses
+            // have frequencies.
+            let f = freq.then(|| self.robot.pose_frequencies(at.1, r));
+            acc.add_pose(self.analysis, &dirs, st, || PoseStat {
+                f1: f.as_ref().map_or(f64::NAN, Frequencies::f1),
+                ..R::pose_stat(r)
+            });
             acc.add_interference(st, found.min_cable_distance);
             if let Some(p) = poses.as_deref_mut() {
                 R::push_pose(p, at, rot, r);
                 if let Some(list) = p.interference.as_mut() {
                     list.push(found);
+                }
+                if let Some(f) = &f {
+                    p.push_frequencies(f);
                 }
             }
         });

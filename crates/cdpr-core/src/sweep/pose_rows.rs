@@ -207,6 +207,12 @@ pub struct PoseRows {
     /// One interference result per row when `[interference]` is given (the
     /// `min_cable_distance` and `interference` columns; null without).
     pub interference: Option<Vec<crate::model::Interference>>,
+    /// poses.v3 rows (frequencies on): `f1` per row, and the `frequencies` lists as
+    /// values with each row's count (0: null).
+    pub dynamics: bool,
+    pub f1: Vec<f64>,
+    pub freq: Vec<f64>,
+    pub freq_n: Vec<u8>,
 }
 
 impl PoseRows {
@@ -236,7 +242,26 @@ impl PoseRows {
             tau: Vec::with_capacity(cap * n_cables),
             tau_valid: Vec::with_capacity(cap),
             interference: None,
+            dynamics: false,
+            f1: Vec::new(),
+            freq: Vec::new(),
+            freq_n: Vec::new(),
         }
+    }
+    /// The same rows as poses.v3 rows (with frequencies), room for `cap` poses.
+    pub fn with_frequencies(mut self, cap: usize) -> PoseRows {
+        self.dynamics = true;
+        self.f1 = Vec::with_capacity(cap);
+        self.freq = Vec::with_capacity(cap * 6);
+        self.freq_n = Vec::with_capacity(cap);
+        self
+    }
+    /// Pushes the frequencies of the row pushed last.
+    #[inline]
+    pub(crate) fn push_frequencies(&mut self, f: &crate::model::Frequencies) {
+        self.f1.push(f.f1());
+        self.freq.extend_from_slice(f.as_slice());
+        self.freq_n.push(f.n as u8);
     }
     pub fn len(&self) -> usize {
         self.job_id.len()
@@ -294,6 +319,9 @@ impl PoseRows {
                 if let Some(v) = self.interference.as_mut() {
                     v.push(crate::model::Interference::default());
                 }
+                if self.dynamics {
+                    self.push_frequencies(&crate::model::Frequencies::default());
+                }
             }
         }
     }
@@ -320,6 +348,8 @@ mod tests {
             "tau",
             "min_cable_distance",
             "interference",
+            "f1",
+            "frequencies",
         ];
         for (table, n) in [
             (TableSchema::poses(), PLANAR_VALUES),

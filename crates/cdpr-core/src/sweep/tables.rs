@@ -91,8 +91,8 @@ pub fn jobs_batch(kind: &str, spatial: bool, rows: &[JobRow]) -> Result<RecordBa
     jobs_batch_in(TableSchema::jobs_for(spatial), kind, spatial, rows)
 }
 
-/// [`jobs_batch`] with the columns of `table` (e.g. `jobs.v3` for a sweep with
-/// workspace checks).
+/// [`jobs_batch`] with the columns of `table` (`jobs.v3` for a sweep with `[interference]`
+/// or frequencies).
 pub fn jobs_batch_in(
     table: &TableSchema,
     kind: &str,
@@ -251,9 +251,9 @@ pub fn poses_batch(mut rows: PoseRows) -> Result<RecordBatch, ArrowError> {
         LazyLock::new(|| with_status_dictionary(TableSchema::poses_v3_for(false))),
         LazyLock::new(|| with_status_dictionary(TableSchema::poses_v3_for(true))),
     ];
-    let workspace = rows.interference.is_some();
-    let table = TableSchema::poses_of(rows.spatial, workspace);
-    let schema = match (workspace, rows.spatial) {
+    let v3 = rows.interference.is_some() || rows.dynamics;
+    let table = TableSchema::poses_of(rows.spatial, v3);
+    let schema = match (v3, rows.spatial) {
         (true, s) => &V3[s as usize],
         (false, true) => &V2,
         (false, false) => &V1,
@@ -276,6 +276,11 @@ pub fn poses_batch(mut rows: PoseRows) -> Result<RecordBatch, ArrowError> {
             "tau" => tau_list(n, len, take(&mut rows.tau), &feasible)?,
             "min_cable_distance" => min_cable_distance(len, rows.interference.as_deref()),
             "interference" => interference_list(len, rows.interference.as_deref())?,
+            // Null without frequencies (a v3 lake for `[interference]`).
+            "f1" if !rows.dynamics => Arc::new(Float64Array::new_null(len)),
+            "frequencies" if !rows.dynamics => frequency_list(&vec![0; len], Vec::new())?,
+            "f1" => nullable_vec(take(&mut rows.f1)),
+            "frequencies" => frequency_list(&rows.freq_n, take(&mut rows.freq))?,
             name => {
                 let k = VALUE_COLUMNS[..rows.vals.len()]
                     .iter()
@@ -344,6 +349,17 @@ fn interference_list(len: usize, rows: Option<&[Interference]>) -> Result<ArrayR
         Arc::new(values.finish()),
         valid,
     )?))
+}
+
+/// The `frequencies` column: row i holds `counts[i]` values of `values` (in order), null
+/// when it has none.
+fn frequency_list(counts: &[u8], values: Vec<f64>) -> Result<ArrayRef, ArrowError> {
+    let valid = NullBuffer::from_iter(counts.iter().map(|&c| c > 0));
+    let valid = (valid.null_count() > 0).then_some(valid);
+    let offsets = OffsetBuffer::from_lengths(counts.iter().map(|&c| c as usize));
+    let item = Arc::new(Field::new_list_field(DataType::Float64, true));
+    let values = Arc::new(Float64Array::from(values));
+    Ok(Arc::new(ListArray::try_new(item, offsets, values, valid)?))
 }
 
 /// The `tau` column of `len` rows of `n` tensions each: every row holds n tensions (NaN

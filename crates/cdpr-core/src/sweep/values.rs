@@ -171,8 +171,9 @@ impl<'de> Visitor<'de> for TableVisitor {
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<RawValues, A::Error> {
         let mut raw = RawValues::default();
         while let Some(i) = map.next_key_seed(Key { table: self.table })? {
-            if i == SUBTABLE {
-                // `[wrench.set]`, read by `spec::wrench_set`.
+            if i == NOT_SWEPT {
+                // `[wrench.set]`, read by `spec::wrench_set`; `[platform] inertia`, read by
+                // `spec::dynamics`.
                 map.next_value::<de::IgnoredAny>()?;
                 continue;
             }
@@ -182,8 +183,9 @@ impl<'de> Visitor<'de> for TableVisitor {
     }
 }
 
-/// The [`Key`] of a sub-table that is not a swept value (`[wrench.set]`).
-const SUBTABLE: usize = usize::MAX;
+/// The [`Key`] of a table entry that is not a swept value (`[wrench.set]`,
+/// `[platform] inertia`).
+const NOT_SWEPT: usize = usize::MAX;
 
 /// A key of spec table `table`, read as the index of its entry in [`SWEPT`].
 struct Key {
@@ -203,8 +205,8 @@ impl<'de> Visitor<'de> for Key {
         write!(f, "a key of [{}]", self.table)
     }
     fn visit_str<E: de::Error>(self, k: &str) -> Result<usize, E> {
-        if self.table == "wrench" && k == "set" {
-            return Ok(SUBTABLE);
+        if (self.table, k) == ("wrench", "set") || (self.table, k) == ("platform", "inertia") {
+            return Ok(NOT_SWEPT);
         }
         SWEPT
             .iter()
