@@ -396,3 +396,51 @@ fn dynamics_studies_run_coarsened_and_draw_their_plots() {
     let mean = |name: &str| f64s(&read_table(&out.join(name), "jobs", &["job_id"]), "mean_f1")[0];
     assert!(mean("cogiro_sag") < mean("cogiro_straight"));
 }
+
+/// `[wrench.set]` with `frequencies = true`: the set is checked before the frequencies
+/// (as in the plain scalar loop, whose statuses the sweep matches), so a
+/// `set_infeasible` pose has no `f1`, and the map poses' `f1` is the set-free sweep's,
+/// bit for bit.
+#[test]
+fn wrench_set_poses_leave_the_map_before_their_frequencies() {
+    let cables: String = [[-1.0, -0.75], [1.0, -0.75], [1.0, 0.75], [-1.0, 0.75]]
+        .iter()
+        .map(|a| format!("[[cables]]\nanchor = {}\n", list(a)))
+        .collect();
+    let base = format!(
+        "[robot]\nkind = \"2t\"\nmass = 2.0\n{}{cables}[grid]\n\
+         x = {{ start = -0.9, stop = 0.9, step = 0.1 }}\ny = {{ start = -0.6, stop = 0.6, step = 0.1 }}\n\
+         [output]\nposes = true\n",
+        robots::cable_toml()
+    );
+    let set = "[wrench.set]\nbox = { fx = [-300, 300], fy = [-200, 200] }\n";
+    let freq = "[analysis]\nfrequencies = true\n";
+    let dir = tempfile::tempdir().unwrap();
+    let only_set = sweep(dir.path(), &format!("name = \"set\"\n{base}{set}"));
+    let only_freq = sweep(dir.path(), &format!("name = \"freq\"\n{base}{freq}"));
+    let both = sweep(dir.path(), &format!("name = \"both\"\n{base}{set}{freq}"));
+    let poses = |lake: &std::path::Path| read_table(lake, "poses", &["iy", "ix"]);
+    let (ps, pf, pb) = (poses(&only_set), poses(&only_freq), poses(&both));
+    let st = |df: &polars::prelude::DataFrame| -> Vec<String> {
+        let c = df.column("status").unwrap().str().unwrap().clone();
+        c.iter().map(|s| s.unwrap().to_string()).collect()
+    };
+    let (ss, sb) = (st(&ps), st(&pb));
+    assert_eq!(sb, ss);
+    let out = sb.iter().filter(|s| *s == "set_infeasible").count();
+    assert!(out > 0 && sb.iter().any(|s| s == "feasible"), "{sb:?}");
+    let (fb, ff) = (f64s(&pb, "f1"), f64s(&pf, "f1"));
+    for (i, s) in sb.iter().enumerate() {
+        if s == "feasible" {
+            assert_eq!(fb[i].to_bits(), ff[i].to_bits(), "pose {i}");
+        } else {
+            assert!(fb[i].is_nan(), "pose {i} ({s}): f1 {}", fb[i]);
+        }
+    }
+    let jobs = read_table(&both, "jobs", &["job_id"]);
+    let map: Vec<f64> = fb.iter().copied().filter(|f| !f.is_nan()).collect();
+    let map_count = jobs.column("map_count").unwrap().u64().unwrap().get(0);
+    assert_eq!(map_count, Some(map.len() as u64));
+    let min = map.iter().copied().fold(f64::INFINITY, f64::min);
+    assert_eq!(f64s(&jobs, "min_f1"), [min]);
+}
