@@ -306,6 +306,134 @@ fn obstacle_takes_poses_out_of_the_map() {
     assert_eq!(f64s(&j1, "min_cable_distance")[0], map_min);
 }
 
+/// `[interference]` and `frequencies = true` (with sagging cables) in one sweep: one v3
+/// lake (planar: v1's columns, then the interference and dynamics ones, no `iz`/`z`) whose
+/// rows carry both. Statuses and findings are those of the interference-only sweep; `f1`
+/// is that of the frequencies-only sweep (another loop: the lane-free frequency path)
+/// bit for bit on the map poses, null on the interfering ones; the jobs' `min_f1`,
+/// `mean_f1` are recomputed here over the map poses (1e-12 relative), and each feature's
+/// columns are null (count 0) in the other's lake.
+#[test]
+fn interference_and_frequencies_fill_the_same_rows() {
+    let cable = format!(
+        "{}mass_per_length = 0.05\nsag = \"ernst\"\n",
+        robots::cable_toml()
+    );
+    let base = format!(
+        "[robot]\nkind = \"1r2t\"\nmass = 2.0\n{cable}{}[grid]\n\
+         x = {{ start = -0.6, stop = 0.6, step = 0.1 }}\ny = {{ start = -0.5, stop = 0.5, step = 0.1 }}\n\
+         [output]\nposes = true\n",
+        robots::rect_cables_toml(&[0, 1, 2, 3], Some(&robots::RECT_B)),
+    );
+    let checks = "[interference]\ncable_distance = 0.0\n\
+                  obstacles = [{ min = [0.55, -0.65], max = [0.7, -0.45] }]\n";
+    let dynamics = "[platform]\ninertia = 0.01\n[analysis]\nfrequencies = true\n";
+    let dir = tempfile::tempdir().unwrap();
+    let interf = sweep(dir.path(), &format!("name = \"interf\"\n{base}{checks}"));
+    let freq = sweep(dir.path(), &format!("name = \"freq\"\n{base}{dynamics}"));
+    let both = sweep(
+        dir.path(),
+        &format!("name = \"both\"\n{base}{checks}{dynamics}"),
+    );
+    let poses = |lake: &std::path::Path| read_table(lake, "poses", &["iy", "ix"]);
+    let (pi, pf, pb) = (poses(&interf), poses(&freq), poses(&both));
+    for lake in [&interf, &freq, &both] {
+        for table in ["jobs", "poses"] {
+            for p in parquet_files(&lake.join(table)) {
+                let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
+                    std::fs::File::open(&p).unwrap(),
+                )
+                .unwrap();
+                let kv = b.metadata().file_metadata().key_value_metadata().unwrap();
+                let schema = kv.iter().find(|k| k.key == "cdpr.schema").unwrap();
+                let want = format!("{table}.v3");
+                assert_eq!(schema.value.as_deref(), Some(want.as_str()), "{p:?}");
+            }
+        }
+    }
+    let names = |df: &DataFrame| -> Vec<String> {
+        df.get_column_names()
+            .iter()
+            .map(|n| n.to_string())
+            .collect()
+    };
+    assert_eq!(names(&pb), names(&pi));
+    assert_eq!(names(&pb), names(&pf));
+    assert!(pb.column("iz").is_err() && pb.column("z").is_err());
+    let st = |df: &DataFrame| -> Vec<String> {
+        let c = df.column("status").unwrap().str().unwrap().clone();
+        c.iter().map(|s| s.unwrap().to_string()).collect()
+    };
+    let (si, sf, sb) = (st(&pi), st(&pf), st(&pb));
+    assert_eq!(sb, si);
+    let lost = sb.iter().filter(|s| *s == "interference").count();
+    assert!(lost > 0, "no pose interferes: {sb:?}");
+    assert!(sb.iter().any(|s| s == "feasible"));
+    assert_eq!(strings(&pb, "interference"), strings(&pi, "interference"));
+    let bits = |v: Vec<f64>| -> Vec<u64> { v.iter().map(|x| x.to_bits()).collect() };
+    assert_eq!(
+        bits(f64s(&pb, "min_cable_distance")),
+        bits(f64s(&pi, "min_cable_distance"))
+    );
+    let (fb, ff) = (f64s(&pb, "f1"), f64s(&pf, "f1"));
+    let mut map_f1 = Vec::new();
+    for i in 0..sb.len() {
+        match sb[i].as_str() {
+            "feasible" => {
+                assert_eq!(sf[i], "feasible", "pose {i}");
+                assert!(fb[i] > 0.0, "pose {i}: f1 {}", fb[i]);
+                assert_eq!(fb[i].to_bits(), ff[i].to_bits(), "pose {i}");
+                map_f1.push(fb[i]);
+            }
+            "interference" => {
+                assert_eq!(sf[i], "feasible", "pose {i}");
+                assert!(fb[i].is_nan() && ff[i] > 0.0, "pose {i}: f1 {}", fb[i]);
+            }
+            s => {
+                assert_eq!(sf[i], s, "pose {i}");
+                assert!(fb[i].is_nan(), "pose {i}");
+            }
+        }
+    }
+    let listed = pb.column("frequencies").unwrap().null_count();
+    assert_eq!(listed, sb.len() - map_f1.len());
+    // Each feature's columns are null in the other's lake.
+    assert_eq!(pi.column("f1").unwrap().null_count(), si.len());
+    assert_eq!(pi.column("frequencies").unwrap().null_count(), si.len());
+    assert_eq!(
+        pf.column("min_cable_distance").unwrap().null_count(),
+        sf.len()
+    );
+    assert_eq!(pf.column("interference").unwrap().null_count(), sf.len());
+    let jobs = |lake: &std::path::Path| read_table(lake, "jobs", &["job_id"]);
+    let (ji, jf, jb) = (jobs(&interf), jobs(&freq), jobs(&both));
+    let count = |j: &DataFrame, c: &str| j.column(c).unwrap().u64().unwrap().get(0).unwrap();
+    assert_eq!(count(&jb, "interference_count"), lost as u64);
+    assert_eq!(
+        count(&jb, "interference_count"),
+        count(&ji, "interference_count")
+    );
+    assert_eq!(count(&jf, "interference_count"), 0);
+    assert_eq!(count(&jb, "map_count"), map_f1.len() as u64);
+    assert_eq!(count(&jb, "map_count"), count(&ji, "map_count"));
+    assert_eq!(
+        f64s(&jb, "min_cable_distance")[0].to_bits(),
+        f64s(&ji, "min_cable_distance")[0].to_bits()
+    );
+    assert!(f64s(&jf, "min_cable_distance")[0].is_nan());
+    assert!(f64s(&ji, "min_f1")[0].is_nan() && f64s(&ji, "mean_f1")[0].is_nan());
+    let min = map_f1.iter().copied().fold(f64::INFINITY, f64::min);
+    let mean = map_f1.iter().sum::<f64>() / map_f1.len() as f64;
+    assert_eq!(f64s(&jb, "min_f1")[0], min);
+    let got = f64s(&jb, "mean_f1")[0];
+    assert!(
+        (got - mean).abs() <= 1e-12 * mean,
+        "mean_f1 {got} vs {mean}"
+    );
+    // Without the interfering poses the map's f_1 statistics are not the unchecked ones.
+    assert!(f64s(&jf, "mean_f1")[0] != got || f64s(&jf, "min_f1")[0] != min);
+}
+
 /// A 1R2T spec whose `[interference]` table is `table`.
 fn spec_with(table: &str) -> String {
     format!(

@@ -23,6 +23,7 @@
 // Index loops mirror the matrix notation of MODEL.md; iterator chains would obscure it.
 #![allow(clippy::needless_range_loop)]
 
+mod dynamics;
 mod error;
 mod eval;
 mod indices;
@@ -35,6 +36,7 @@ pub mod spatial;
 mod tension;
 mod wrench_set;
 
+pub use dynamics::{Frequencies, Plane, ernst_stiffness, mid_span_tension, natural_frequencies};
 pub use error::ModelError;
 pub use eval::{Indices, Options, Oriented, PoseResult, Status, StiffnessForm};
 pub use interference::{Interference, InterferenceAt, InterferenceDef};
@@ -48,6 +50,8 @@ pub use spatial::{
 pub use tension::TensionPolicy;
 pub use wrench_set::{MAX_SET_VERTICES, WrenchSet};
 
+#[cfg(test)]
+mod dynamics_tests;
 #[cfg(test)]
 mod lanes_tests;
 #[cfg(test)]

@@ -70,6 +70,9 @@ impl<'a, R: MapRobot> Jobs<'a, R> {
         let cap = self.grid.chunk_poses(c as u64) as usize;
         let mut poses = self.want_poses.then(|| {
             let mut p = PoseRows::with_capacity(R::SPATIAL, spec.cables.len(), cap);
+            if spec.analysis.frequencies {
+                p = p.with_frequencies(cap);
+            }
             p.job = job;
             if spec.workspace_columns() {
                 p.interference = Some(Vec::with_capacity(cap));
@@ -147,7 +150,7 @@ impl<'a, R: MapRobot> Jobs<'a, R> {
             .map(|k| {
                 let r = k * slice..((k + 1) * slice).min(ids.len());
                 let rows = job_rows(&ids[r.clone()], &params[r.clone()], &stats[r]);
-                let table = TableSchema::jobs_of(R::SPATIAL, spec.workspace_columns());
+                let table = TableSchema::jobs_of(R::SPATIAL, spec.v3_tables());
                 jobs_batch_in(table, self.kind, R::SPATIAL, &rows)
             })
             .collect::<Result<Vec<_>, _>>()?;

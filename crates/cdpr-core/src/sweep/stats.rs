@@ -66,6 +66,8 @@ pub struct PoseStat {
     pub ellipse_area: f64,
     /// Spatial robots' stiffness-ellipsoid volume (NaN for planar robots).
     pub ellipsoid_volume: f64,
+    /// The lowest natural frequency, Hz (NaN when frequencies are off).
+    pub f1: f64,
 }
 
 /// Partial statistics of some poses of one job; merged in chunk order.
@@ -83,6 +85,7 @@ pub struct Acc {
     pub interference: u64,
     /// `min_cable_distance` over the map poses.
     pub cable_distance: Stat,
+    pub f1: Stat,
 }
 
 impl Acc {
@@ -98,6 +101,7 @@ impl Acc {
         self.ellipsoid.merge(&o.ellipsoid);
         self.interference += o.interference;
         self.cable_distance.merge(&o.cable_distance);
+        self.f1.merge(&o.f1);
     }
 
     /// Counts a pose of status `st` whose least cable distance is `d` (after
@@ -137,6 +141,7 @@ impl Acc {
         self.kappa.add(p.kappa);
         self.ellipse.add(p.ellipse_area);
         self.ellipsoid.add(p.ellipsoid_volume);
+        self.f1.add(p.f1);
         let a = analysis;
         let mins = [
             a.min_kx, a.min_ky, a.min_kz, a.min_krx, a.min_kry, a.min_krz,
@@ -145,6 +150,7 @@ impl Acc {
             .iter()
             .zip(&p.k)
             .all(|(m, k)| m.is_none_or(|m| *k >= m))
+            && a.min_f1.is_none_or(|m| p.f1 >= m)
         {
             self.req += 1;
         }
@@ -202,6 +208,8 @@ impl Acc {
             mean_ellipsoid_volume: self.ellipsoid.mean(),
             interference_count: self.interference,
             min_cable_distance: self.cable_distance.min(),
+            min_f1: self.f1.min(),
+            mean_f1: self.f1.mean(),
         }
     }
 }
@@ -217,7 +225,7 @@ pub struct JobStats {
     pub feasible_count: u64,
     /// Poses in the map: feasible and K positive definite.
     pub map_count: u64,
-    /// Map poses that also meet the minimum stiffness.
+    /// Map poses that also meet the minimum stiffness (and frequency).
     pub req_count: u64,
     /// Map area (NaN for a spatial grid of several z values).
     pub area: f64,
@@ -255,6 +263,9 @@ pub struct JobStats {
     pub interference_count: u64,
     /// Least `min_cable_distance` over the map (NaN when none is checked).
     pub min_cable_distance: f64,
+    /// Min and mean over the map of the lowest natural frequency f_1 (Hz).
+    pub min_f1: f64,
+    pub mean_f1: f64,
 }
 
 /// One statistic's value, typed like its column.
@@ -320,8 +331,9 @@ macro_rules! stat {
     };
 }
 
-/// Every jobs-table statistic, in jobs.v3 column order (planar jobs have those of planar
-/// kinds).
+/// Every jobs-table statistic, in jobs.v3 column order (jobs.v2 has those before
+/// `interference_count`, jobs.v1 those of planar kinds among them; planar v3 jobs those of
+/// planar kinds).
 pub const STATS: &[StatDef] = &[
     stat!(grid_points, "", ALL, U64),
     stat!(cell_area, "m^2", ALL, F64),
@@ -361,6 +373,8 @@ pub const STATS: &[StatDef] = &[
     stat!(mean_ellipsoid_volume, "N^3/m^3", SPATIAL, F64),
     stat!(interference_count, "", ALL, U64),
     stat!(min_cable_distance, "m", ALL, F64),
+    stat!(min_f1, "Hz", ALL, F64),
+    stat!(mean_f1, "Hz", ALL, F64),
 ];
 
 /// The statistic of column `name` (None for a column that is not a map statistic).
@@ -393,7 +407,8 @@ mod tests {
     }
 
     /// The table lists the statistic columns of jobs.v3 in order, with the schema's units
-    /// and types; planar jobs have exactly those of planar kinds, in the same order.
+    /// and types; planar jobs.v3 has exactly those of planar kinds, jobs.v1 those of planar
+    /// kinds among jobs.v2's, in the same order.
     #[test]
     fn table_follows_the_jobs_schemas() {
         let v2 = TableSchema::jobs_v3();
@@ -434,6 +449,16 @@ mod tests {
             .filter(|d| d.has_kind("2t") || d.has_kind("1r2t"))
             .map(|d| d.name)
             .collect();
+        assert_eq!(v1, planar);
+        // jobs.v1: the planar ones among jobs.v2's.
+        let v1: Vec<&str> = TableSchema::jobs()
+            .columns
+            .iter()
+            .filter(|c| stat(&c.name).is_some())
+            .map(|c| c.name.as_str())
+            .collect();
+        let in_v2 = |n: &str| TableSchema::jobs_v2().index_of(n).is_some();
+        let planar: Vec<&str> = planar.into_iter().filter(|n| in_v2(n)).collect();
         assert_eq!(v1, planar);
     }
 }

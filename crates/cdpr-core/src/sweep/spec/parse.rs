@@ -8,6 +8,7 @@ use crate::spec::blocks::{
     self, Axis, CableEntry, CableProps, Coords, POLICIES, RawAttach, RawAxis, RawAxisOrValue,
     RawRail, RawRobot, RobotKind, STIFFNESS_FORMS,
 };
+use crate::spec::dynamics::DynamicsSpec;
 use crate::spec::{FieldError, Source, SpecError, Swept, one_of};
 use crate::sweep::values::{N_SWEPT, Quantity, RawValues, SWEPT, Values, raw_table};
 use serde::Deserialize;
@@ -56,6 +57,8 @@ struct RawCable {
     lc: Option<Spanned<f64>>,
     tau_min: Option<Spanned<f64>>,
     tau_max: Option<Spanned<f64>>,
+    mass_per_length: Option<toml::Value>,
+    sag: Option<toml::Value>,
 }
 
 impl RawCable {
@@ -68,6 +71,8 @@ impl RawCable {
             lc: self.lc.clone(),
             tau_min: self.tau_min.clone(),
             tau_max: self.tau_max.clone(),
+            mass_per_length: self.mass_per_length.clone(),
+            sag: self.sag.clone(),
         }
     }
 }
@@ -116,6 +121,13 @@ struct RawAnalysis {
     tension_policy: Option<Spanned<String>>,
     stiffness: Option<Spanned<String>>,
     min_stiffness: Option<Spanned<RawMin>>,
+    // Read by crate::spec::dynamics (from the spec's table).
+    #[serde(rename = "frequencies")]
+    _frequencies: Option<toml::Value>,
+    #[serde(rename = "cable_mass")]
+    _cable_mass: Option<toml::Value>,
+    #[serde(rename = "min_frequency")]
+    _min_frequency: Option<toml::Value>,
 }
 
 #[derive(Deserialize, Default)]
@@ -522,6 +534,8 @@ impl Spec {
                 .map_err(|e| src.locate(e))?;
         analysis.interference =
             crate::spec::interference::read(&src, robot.kind, &raw.interference)?;
+        let dynamics = DynamicsSpec::read(&src, &table, robot.kind, cables.len())?;
+        (analysis.frequencies, analysis.min_f1) = (dynamics.frequencies, dynamics.min_frequency);
         let batch_jobs = read_batch_jobs(&src, &raw.output)?;
         let spec = Spec {
             name,
@@ -534,6 +548,7 @@ impl Spec {
             grid,
             grid_z,
             analysis,
+            dynamics,
             poses: raw.output.poses,
             batch_jobs,
             plots: raw.plots,
