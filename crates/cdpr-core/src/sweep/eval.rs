@@ -6,13 +6,13 @@
 //!
 //! [`SpatialOriented`]: crate::model::SpatialOriented
 use super::grid::MapGrid;
-use super::interference::{Interfering, PoseStatus};
+use super::interference::Interfering;
 use super::pose_rows::{PLANAR_VALUES, PoseRows, at};
 use super::spec::{Analysis, JobParams, Spec};
 use super::stats::{Acc, JobStats, PoseStat};
 use crate::model::{
-    Frequencies, Indices, Kind, LANES, LaneKernel, LaneOut, Options, Oriented, PoseResult, Status,
-    WrenchSet,
+    Frequencies, Indices, Interference, Kind, LANES, LaneKernel, LaneOut, Options, Oriented,
+    PoseResult, Status, WrenchSet,
 };
 use std::ops::Range;
 
@@ -20,7 +20,7 @@ use std::ops::Range;
 /// map (how a pose is evaluated, read and stored, and the lane kernel).
 pub trait MapRobot: Sized + Send + Sync + Interfering {
     /// One pose's result.
-    type Pose: Default + Send + PoseStatus;
+    type Pose: Default + Send;
     /// The lane kernel's output.
     type Lanes: Default + Send;
     /// Spatial robots write jobs.v2 and poses.v2, planar ones jobs.v1 and poses.v1.
@@ -93,15 +93,14 @@ impl<R: MapRobot> MapJob<'_, R> {
         scratch: &mut Scratch<R>,
         mut poses: Option<&mut PoseRows>,
     ) -> Acc {
-        if let Some(checks) = self.interference_checks() {
-            return self.rows_interfering(&checks, rows, scratch, poses);
-        }
-        if self.analysis.frequencies {
-            return self.rows_with_frequencies(rows, scratch, poses);
-        }
+        let checks = self.interference_checks();
         let set = self.analysis.wrench_set.as_ref();
-        // (The lane kernels know no wrench set; the scalar kernel gives the same bits.)
-        if set.is_none()
+        let freq = self.analysis.frequencies;
+        // The lane kernels know no interference, wrench set or frequencies; the scalar
+        // kernel gives the same bits per pose.
+        if checks.is_none()
+            && set.is_none()
+            && !freq
             && let Some(acc) = R::lane_rows(self, rows.clone(), scratch, poses.as_deref_mut())
         {
             return acc;
@@ -109,52 +108,49 @@ impl<R: MapRobot> MapJob<'_, R> {
         let rot = self.robot.rotational();
         let dirs = R::dirs(rot);
         let mut acc = Acc::default();
+        let mut found = Interference::default();
+        if checks.is_some()
+            && let Some(p) = poses.as_deref_mut()
+        {
+            let cap = p.x.capacity();
+            p.interference
+                .get_or_insert_with(|| Vec::with_capacity(cap));
+        }
         for_each_pose(self.grid, rows, |at| {
             let r = &mut scratch.pose;
             self.robot.evaluate_pose(at.1, &self.analysis.options, r);
+            // Interference first, then the wrench set (MODEL-WORKSPACE §2), each only on
+            // a pose that passes everything else.
+            if let Some(c) = &checks {
+                R::check(c, at.1, &mut found);
+                if R::status(r) == Status::Feasible && found.interferes() {
+                    R::set_status(r, Status::Interference);
+                }
+            }
             if let Some(set) = set
                 && R::status(r) == Status::Feasible
                 && !self.robot.capacity(at.1, set).is_some_and(|l| l >= 1.0)
             {
                 R::set_status(r, Status::SetInfeasible);
             }
-            acc.add_pose(self.analysis, &dirs, R::status(r), || R::pose_stat(r));
-            if let Some(p) = poses.as_deref_mut() {
-                R::push_pose(p, at, rot, r);
-            }
-        });
-        acc
-    }
-
-    /// [`MapJob::rows`] with the natural frequencies of every map pose (scalar kernel; the
-    /// wrench set checked first, as in the plain scalar loop).
-    fn rows_with_frequencies(
-        &self,
-        rows: Range<u64>,
-        scratch: &mut Scratch<R>,
-        mut poses: Option<&mut PoseRows>,
-    ) -> Acc {
-        let rot = self.robot.rotational();
-        let dirs = R::dirs(rot);
-        let mut acc = Acc::default();
-        for_each_pose(self.grid, rows, |at| {
-            let r = &mut scratch.pose;
-            self.robot.evaluate_pose(at.1, &self.analysis.options, r);
-            if let Some(set) = self.analysis.wrench_set.as_ref()
-                && R::status(r) == Status::Feasible
-                && !self.robot.capacity(at.1, set).is_some_and(|l| l >= 1.0)
-            {
-                R::set_status(r, Status::SetInfeasible);
-            }
             // After every check: only map poses have frequencies.
-            let f = self.robot.pose_frequencies(at.1, r);
-            acc.add_pose(self.analysis, &dirs, R::status(r), || PoseStat {
-                f1: f.f1(),
+            let f = freq.then(|| self.robot.pose_frequencies(at.1, r));
+            let st = R::status(r);
+            acc.add_pose(self.analysis, &dirs, st, || PoseStat {
+                f1: f.as_ref().map_or(f64::NAN, Frequencies::f1),
                 ..R::pose_stat(r)
             });
+            if checks.is_some() {
+                acc.add_interference(st, found.min_cable_distance);
+            }
             if let Some(p) = poses.as_deref_mut() {
                 R::push_pose(p, at, rot, r);
-                p.push_frequencies(&f);
+                if let Some(list) = p.interference.as_mut() {
+                    list.push(found);
+                }
+                if let Some(f) = &f {
+                    p.push_frequencies(f);
+                }
             }
         });
         acc

@@ -4,15 +4,10 @@
 //! `interference` (it leaves the map), and each pose row carries its result.
 //!
 //! Without `[interference]` the map loop is unchanged: one `Option` per chunk.
-use super::eval::{MapJob, MapRobot, Scratch, for_each_pose};
-use super::pose_rows::PoseRows;
+use super::eval::{MapJob, MapRobot};
 use super::spec::Spec;
-use super::stats::{Acc, PoseStat};
-use crate::model::{
-    Frequencies, Interference, InterferenceAt, Oriented, PoseResult, SpatialPoseResult, Status,
-};
+use crate::model::{Interference, InterferenceAt, Oriented};
 use crate::spec::interference::InterferenceSpec;
-use std::ops::Range;
 
 /// The interference checks of a robot at its orientation, in its dimension.
 pub trait Interfering {
@@ -21,25 +16,6 @@ pub trait Interfering {
     fn checks(&self, spec: &InterferenceSpec) -> Option<Self::Checks>;
     /// Checks the pose at grid position `p` (planar robots read x and y).
     fn check(c: &Self::Checks, p: [f64; 3], out: &mut Interference);
-}
-
-/// A pose result whose status the interference check may change.
-pub trait PoseStatus {
-    fn set_status(&mut self, st: Status);
-}
-
-impl PoseStatus for PoseResult {
-    #[inline]
-    fn set_status(&mut self, st: Status) {
-        self.status = st;
-    }
-}
-
-impl PoseStatus for SpatialPoseResult {
-    #[inline]
-    fn set_status(&mut self, st: Status) {
-        self.status = st;
-    }
 }
 
 impl Interfering for Oriented<2> {
@@ -88,64 +64,5 @@ impl<R: MapRobot> MapJob<'_, R> {
             .interference
             .as_ref()
             .and_then(|s| self.robot.checks(s))
-    }
-
-    /// [`MapJob::rows`] with interference checks: pose by pose through the scalar kernel
-    /// (the same bits as the lane kernel), each pose checked, its status set to
-    /// `interference` when it would be in the map but its cables interfere; natural
-    /// frequencies of the map poses when they are on.
-    pub(crate) fn rows_interfering(
-        &self,
-        checks: &R::Checks,
-        rows: Range<u64>,
-        scratch: &mut Scratch<R>,
-        mut poses: Option<&mut PoseRows>,
-    ) -> Acc {
-        let rot = self.robot.rotational();
-        let dirs = R::dirs(rot);
-        let mut acc = Acc::default();
-        let mut found = Interference::default();
-        let freq = self.analysis.frequencies;
-        if let Some(p) = poses.as_deref_mut() {
-            let cap = p.x.capacity();
-            p.interference
-                .get_or_insert_with(|| Vec::with_capacity(cap));
-        }
-        for_each_pose(self.grid, rows, |at| {
-            let r = &mut scratch.pose;
-            self.robot.evaluate_pose(at.1, &self.analysis.options, r);
-            R::check(checks, at.1, &mut found);
-            let mut st = R::status(r);
-            if st == Status::Feasible && found.interferes() {
-                st = Status::Interference;
-                r.set_status(st);
-            }
-            // The wrench set is checked after interference (MODEL-WORKSPACE §2).
-            if let Some(set) = self.analysis.wrench_set.as_ref()
-                && st == Status::Feasible
-                && !self.robot.capacity(at.1, set).is_some_and(|l| l >= 1.0)
-            {
-                st = Status::SetInfeasible;
-                r.set_status(st);
-            }
-            // After every check, as in `MapJob::rows_with_frequencies`: only map poses
-            // have frequencies.
-            let f = freq.then(|| self.robot.pose_frequencies(at.1, r));
-            acc.add_pose(self.analysis, &dirs, st, || PoseStat {
-                f1: f.as_ref().map_or(f64::NAN, Frequencies::f1),
-                ..R::pose_stat(r)
-            });
-            acc.add_interference(st, found.min_cable_distance);
-            if let Some(p) = poses.as_deref_mut() {
-                R::push_pose(p, at, rot, r);
-                if let Some(list) = p.interference.as_mut() {
-                    list.push(found);
-                }
-                if let Some(f) = &f {
-                    p.push_frequencies(f);
-                }
-            }
-        });
-        acc
     }
 }
